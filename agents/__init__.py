@@ -1,0 +1,1 @@
+"""mobman's distributed system: bus, messages, agents, virtual robot and the ``mobman`` CLI."""

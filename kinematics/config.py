@@ -1,0 +1,251 @@
+"""Robot configuration files: YAML loaded into pydantic schemas, with errors that name file, line, field."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal, Self, TypeVar
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .errors import ConfigError
+
+LengthUnit = Literal["m", "cm", "mm"]
+AngleUnit = Literal["rad", "deg"]
+
+LENGTH_SCALE: dict[str, float] = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+ANGLE_SCALE: dict[str, float] = {"rad": 1.0, "deg": math.pi / 180.0}
+
+M = TypeVar("M", bound=BaseModel)
+
+
+class Schema(BaseModel):
+    """Base of every file schema: unknown keys are errors, numbers must be finite."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class MDHRow(Schema):
+    """One row of a Modified-DH table (Khalil-Kleinfinger), in the table's units.
+
+    ``theta`` is the joint variable's name for an actuated row, or the constant angle of a
+    fixed row. Actuated rows carry limits; fixed rows carry none.
+    """
+
+    k: int = Field(ge=1)
+    alpha: float
+    d: float
+    theta: float | str
+    a: float
+    q_min: float | None = None
+    q_max: float | None = None
+
+    @field_validator("theta", mode="before")
+    @classmethod
+    def _theta_number_or_name(cls, value: Any) -> Any:
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            raise ValueError("must be a number (fixed row) or a joint name (actuated row)")
+        if isinstance(value, str):
+            try:
+                return float(value)
+            except ValueError:
+                if not value.isidentifier():
+                    raise ValueError(f"joint name {value!r} must be an identifier") from None
+        return value
+
+    @property
+    def actuated(self) -> bool:
+        """True when theta is a joint variable."""
+        return isinstance(self.theta, str)
+
+    @model_validator(mode="after")
+    def _limits(self) -> Self:
+        if self.actuated:
+            if self.q_min is None or self.q_max is None:
+                raise ValueError(f"actuated row {self.k} needs q_min and q_max")
+            if self.q_min > self.q_max:
+                raise ValueError(f"q_min = {self.q_min} is greater than q_max = {self.q_max}")
+        elif self.q_min is not None or self.q_max is not None:
+            raise ValueError(f"fixed row {self.k} (theta = {self.theta}) takes no joint limits")
+        return self
+
+
+class MDHTable(Schema):
+    """A Modified-DH table with the units it is written in."""
+
+    length_unit: LengthUnit
+    angle_unit: AngleUnit
+    rows: list[MDHRow] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _rows(self) -> Self:
+        ks = [row.k for row in self.rows]
+        if ks != list(range(1, len(ks) + 1)):
+            raise ValueError(f"rows must be numbered k = 1..{len(ks)} in order, got {ks}")
+        names = [row.theta for row in self.rows if row.actuated]
+        if not names:
+            raise ValueError("the table has no actuated row")
+        if len(set(names)) != len(names):
+            raise ValueError(f"joint names repeat: {names}")
+        return self
+
+
+class JointVelocities(Schema):
+    """Joint speed limits, one per actuated joint."""
+
+    angle_unit: AngleUnit
+    values: list[float]
+
+    @field_validator("values")
+    @classmethod
+    def _positive(cls, values: list[float]) -> list[float]:
+        if any(v <= 0 for v in values):
+            raise ValueError("every joint speed limit must be > 0")
+        return values
+
+
+class ArmConfig(Schema):
+    """The serial arm: its MDH table and joint speed limits."""
+
+    mdh: MDHTable
+    max_velocity: JointVelocities | None = None
+
+    @model_validator(mode="after")
+    def _lengths(self) -> Self:
+        n = sum(row.actuated for row in self.mdh.rows)
+        if self.max_velocity is not None and len(self.max_velocity.values) != n:
+            raise ValueError(
+                f"max_velocity has {len(self.max_velocity.values)} values for {n} joints"
+            )
+        return self
+
+
+class Mount(Schema):
+    """A fixed pose: translation xyz and roll-pitch-yaw (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+
+    length_unit: LengthUnit
+    angle_unit: AngleUnit
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def homogeneous(self) -> np.ndarray:
+        """The pose as a (4, 4) matrix in SI units."""
+        from .frames import rpy_to_matrix
+
+        out = np.eye(4)
+        out[:3, :3] = rpy_to_matrix(np.asarray(self.rpy) * ANGLE_SCALE[self.angle_unit])
+        out[:3, 3] = np.asarray(self.xyz) * LENGTH_SCALE[self.length_unit]
+        return out
+
+
+class Footprint(Schema):
+    """Axis-aligned rectangle of the base in its own frame R_B."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Self:
+        for name, (lo, hi) in (("x", self.x), ("y", self.y)):
+            if lo >= hi:
+                raise ValueError(f"footprint {name} = [{lo}, {hi}]: the first must be < second")
+        return self
+
+
+class DifferentialBaseConfig(Schema):
+    """A differential-drive base (RobuTER): two driving wheels on one axle through O_B."""
+
+    type: Literal["differential"]
+    length_unit: LengthUnit
+    height: float = Field(ge=0, description="ZB: height of O_B above the floor")
+    wheel_radius: float = Field(gt=0)
+    half_track: float = Field(gt=0, description="L: half the distance between the wheels")
+    footprint: Footprint
+
+    def si(self, value: float) -> float:
+        """Convert a length of this section to metres."""
+        return value * LENGTH_SCALE[self.length_unit]
+
+
+class GripperConfig(Schema):
+    """A two-finger gripper."""
+
+    length_unit: LengthUnit
+    stroke: float = Field(gt=0, description="full opening between the fingers")
+    stroke_time: float = Field(gt=0, description="[s] from open to closed")
+
+
+class MobileManipulatorConfig(Schema):
+    """A mobile manipulator file such as ``configs/robuter_ulm.yaml``."""
+
+    name: str
+    arm: ArmConfig
+    mount: Mount
+    base: DifferentialBaseConfig
+    gripper: GripperConfig
+
+
+def _node_line(node: yaml.Node | None, loc: tuple[int | str, ...]) -> int | None:
+    """1-based line of the YAML node at ``loc`` (or of its deepest existing ancestor)."""
+    line = None if node is None else node.start_mark.line + 1
+    for key in loc:
+        if isinstance(node, yaml.MappingNode):
+            match = [v for k, v in node.value if getattr(k, "value", None) == str(key)]
+            if not match:
+                break
+            node = match[0]
+        elif isinstance(node, yaml.SequenceNode) and isinstance(key, int):
+            if key >= len(node.value):
+                break
+            node = node.value[key]
+        else:
+            break
+        line = node.start_mark.line + 1
+    return line
+
+
+def _field(loc: tuple[int | str, ...]) -> str:
+    out = ""
+    for key in loc:
+        out += f"[{key}]" if isinstance(key, int) else (f".{key}" if out else str(key))
+    return out or "(top level)"
+
+
+def load_yaml(path: str | Path, schema: type[M]) -> M:
+    """Read a YAML file into ``schema``.
+
+    Raises:
+        ConfigError: naming the file, the line and the field, for a missing or unreadable
+            file, a YAML syntax error, or any schema violation (the first one; the message
+            counts the others).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(str(path), None, None, f"cannot read the file: {exc.strerror}") from None
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = None if mark is None else mark.line + 1
+        raise ConfigError(str(path), line, None, f"invalid YAML: {exc.problem}") from None
+    try:
+        return schema.model_validate(data if data is not None else {})
+    except ValidationError as exc:
+        errors = exc.errors(include_url=False)
+        first = errors[0]
+        loc = tuple(k for k in first["loc"] if not (isinstance(k, str) and k[:1].isupper()))
+        loc = tuple(k for k in loc if k not in ("function-after", "float", "str"))
+        more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
+        message = first["msg"].removeprefix("Value error, ")
+        if first["type"] == "missing":
+            message = "missing: this field is required"
+        elif first["type"] == "extra_forbidden":
+            message = "unknown field: " + message.lower()
+        elif "input" in first and first["type"] not in ("value_error",):
+            message = f"{message} (got {first['input']!r})"
+        raise ConfigError(str(path), _node_line(node, loc), _field(loc), message + more) from None

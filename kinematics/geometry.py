@@ -1,0 +1,126 @@
+"""Planar obstacles (circles, polygons) and footprint collision tests, in the world frame [m]."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InvalidInputError
+
+
+def _points(name: str, value: object) -> np.ndarray:
+    pts = np.asarray(value, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3:
+        raise InvalidInputError(name, f"expected (N >= 3, 2) vertices, got shape {pts.shape}")
+    if not np.isfinite(pts).all():
+        raise InvalidInputError(name, "has non-finite vertices")
+    return pts
+
+
+def _segment_distances(point: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Distance from ``point`` (2,) to each edge of the closed polygon ``vertices`` (N, 2)."""
+    a, b = vertices, np.roll(vertices, -1, axis=0)
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    return np.linalg.norm(a + t[:, None] * ab - point, axis=1)
+
+
+def point_in_polygon(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Even-odd rule: which of ``points`` (M, 2) lie inside the polygon ``vertices`` (N, 2)."""
+    x, y = points[:, 0:1], points[:, 1:2]  # (M, 1)
+    x1, y1 = vertices[:, 0], vertices[:, 1]
+    x2, y2 = np.roll(x1, -1), np.roll(y1, -1)
+    crosses = (y1 > y) != (y2 > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+    return (crosses & (x < x_at)).sum(axis=1) % 2 == 1
+
+
+def _edges_intersect(p: np.ndarray, q: np.ndarray) -> bool:
+    """True if any edge of closed polygon ``p`` crosses or touches any edge of ``q``."""
+    a, b = p[:, None, :], np.roll(p, -1, axis=0)[:, None, :]  # (N, 1, 2)
+    c, d = q[None, :, :], np.roll(q, -1, axis=0)[None, :, :]  # (1, M, 2)
+
+    def cross(o: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return (u[..., 0] - o[..., 0]) * (v[..., 1] - o[..., 1]) - (u[..., 1] - o[..., 1]) * (
+            v[..., 0] - o[..., 0]
+        )
+
+    d1, d2 = cross(c, d, a), cross(c, d, b)
+    d3, d4 = cross(a, b, c), cross(a, b, d)
+    return bool((((d1 > 0) != (d2 > 0)) & ((d3 > 0) != (d4 > 0))).any())
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A round obstacle: centre (x, y) [m] and radius [m]."""
+
+    x: float
+    y: float
+    radius: float
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite([self.x, self.y, self.radius]).all() and self.radius > 0):
+            raise InvalidInputError("circle", f"needs a finite centre and radius > 0, got {self}")
+
+    @property
+    def bounds(self) -> tuple[float, float, float]:
+        """Bounding circle (x, y, radius) [m]."""
+        return (self.x, self.y, self.radius)
+
+    def intersects(self, polygon: np.ndarray) -> bool:
+        """True if the circle overlaps the closed polygon (N, 2)."""
+        centre = np.array([self.x, self.y])
+        if point_in_polygon(centre[None], polygon)[0]:
+            return True
+        return bool(_segment_distances(centre, polygon).min() < self.radius)
+
+
+@dataclass(frozen=True)
+class Polygon:
+    """A polygonal obstacle: vertices (N, 2) [m] in order (either winding)."""
+
+    vertices: tuple[tuple[float, float], ...]
+
+    def __init__(self, vertices: object) -> None:
+        pts = _points("polygon", vertices)
+        object.__setattr__(self, "vertices", tuple(map(tuple, pts.tolist())))
+        object.__setattr__(self, "_array", pts)
+
+    @property
+    def bounds(self) -> tuple[float, float, float]:
+        """Bounding circle (x, y, radius) [m] about the vertices' mean."""
+        centre = self.array.mean(axis=0)
+        return (float(centre[0]), float(centre[1]), float(np.linalg.norm(self.array - centre, axis=1).max()))
+
+    @property
+    def array(self) -> np.ndarray:
+        """Vertices as an (N, 2) array."""
+        return self._array  # type: ignore[attr-defined, no-any-return]
+
+    def intersects(self, polygon: np.ndarray) -> bool:
+        """True if this polygon overlaps the closed polygon (N, 2)."""
+        mine = self.array
+        if point_in_polygon(polygon[:1], mine)[0] or point_in_polygon(mine[:1], polygon)[0]:
+            return True
+        return _edges_intersect(mine, polygon)
+
+
+Obstacle = Circle | Polygon
+
+
+def near_obstacles(centres: np.ndarray, radius: float, obstacles: tuple[Obstacle, ...]) -> np.ndarray:
+    """(C, O) mask: which obstacles' bounding circles come within ``radius`` [m] of each of
+    the ``centres`` (C, 2): the only pairs worth an exact test."""
+    if not obstacles:
+        return np.zeros((len(centres), 0), dtype=bool)
+    bounds = np.array([obstacle.bounds for obstacle in obstacles])  # (O, 3)
+    gap = np.linalg.norm(centres[:, None, :] - bounds[None, :, :2], axis=2) - bounds[None, :, 2]
+    return gap < radius
+
+
+def rectangle(x: tuple[float, float], y: tuple[float, float], margin: float = 0.0) -> np.ndarray:
+    """Corners (4, 2), counter-clockwise, of [x0, x1] x [y0, y1] grown by ``margin`` [m]."""
+    x0, x1, y0, y1 = x[0] - margin, x[1] + margin, y[0] - margin, y[1] + margin
+    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
