@@ -48,7 +48,7 @@ def _run(*cmd: str) -> int:
 
 
 DEMO = [
-    # The arm's initial pose of Section V.B, in R_M: (51.63, -10.85, 66.5 cm; ZXZ -90, -90, -90 deg).
+    # The arm's initial pose of Section V.B in R_M: (51.63, -10.85, 66.5 cm; ZXZ -90, -90, -90 deg)
     ["arm", "ik", "0.5163", "-0.1085", "0.665", "--euler", "ZXZ", "-90", "-90", "-90", "--deg"],
     # The paper's grasp configuration Q of Section V.B, step 5.
     ["arm", "fk", "-53", "9", "30", "30", "14", "-10", "--deg"],

@@ -71,9 +71,20 @@ def fk_command(
     except KinematicsError as exc:
         raise _fail(exc) from None
     if json_out:
-        print(json.dumps({"position": armMee[:3, 3].tolist(), "euler": {"seq": euler, "angles": angles.tolist(),
-                          "unit": "deg" if deg else "rad"}, "armMee": armMee.tolist(),
-                          "within_limits": arm.within_limits(np.array(q) * scale)}))
+        print(
+            json.dumps(
+                {
+                    "position": armMee[:3, 3].tolist(),
+                    "euler": {
+                        "seq": euler,
+                        "angles": angles.tolist(),
+                        "unit": "deg" if deg else "rad",
+                    },
+                    "armMee": armMee.tolist(),
+                    "within_limits": arm.within_limits(np.array(q) * scale),
+                }
+            )
+        )
         return
     console.print(_pose_table("armMee", armMee, euler, deg))
     if not arm.within_limits(np.array(q) * scale):
@@ -85,8 +96,9 @@ def ik_command(
     x: float,
     y: float,
     z: float,
-    euler: Annotated[tuple[str, float, float, float], typer.Option(help="SEQ A B C: orientation.")] = (
-        "ZXZ", 0.0, 0.0, 0.0),
+    euler: Annotated[
+        tuple[str, float, float, float], typer.Option(help="SEQ A B C: orientation.")
+    ] = ("ZXZ", 0.0, 0.0, 0.0),
     config: ConfigOption = DEFAULT_ROBOT,
     deg: DegOption = False,
     json_out: JsonOption = False,
@@ -151,8 +163,13 @@ def workspace_command(
         raise _fail(ValueError("--samples must be >= 1"))
     workspace = ArmWorkspace.sample(_load_arm(config), samples=samples)
     lo, hi = workspace.z_range
-    summary = {"samples": samples, "z_min": lo, "z_max": hi, "reach": workspace.reach,
-               "radial_max": float(np.nanmax(workspace.radial_max))}
+    summary = {
+        "samples": samples,
+        "z_min": lo,
+        "z_max": hi,
+        "reach": workspace.reach,
+        "radial_max": float(np.nanmax(workspace.radial_max)),
+    }
     if json_out:
         print(json.dumps(summary))
         return

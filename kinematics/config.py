@@ -1,4 +1,4 @@
-"""Robot configuration files: YAML loaded into pydantic schemas, with errors that name file, line, field."""
+"""Robot config files: YAML into pydantic schemas; errors name the file, line and field."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Exceptions of the kinematics package: one root, structured fields, messages that say how to fix."""
+"""Exceptions of the kinematics package: one root, structured fields, messages that help."""
 
 from __future__ import annotations
 

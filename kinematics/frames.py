@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
 from .errors import InvalidInputError
@@ -56,7 +57,9 @@ def check_homogeneous(name: str, value: object, tol: float = 1e-6) -> np.ndarray
     return array
 
 
-def homogeneous(rotation: np.ndarray | None = None, translation: object = (0, 0, 0)) -> np.ndarray:
+def homogeneous(
+    rotation: np.ndarray | None = None, translation: ArrayLike = (0.0, 0.0, 0.0)
+) -> np.ndarray:
     """(4, 4) transform from a (3, 3) rotation and a (3,) translation [m]."""
     out = np.eye(4)
     if rotation is not None:
@@ -66,7 +69,7 @@ def homogeneous(rotation: np.ndarray | None = None, translation: object = (0, 0,
 
 
 def inverse(aMb: np.ndarray) -> np.ndarray:
-    """bMa from aMb, for rigid transforms: (R, p)^-1 = (R^T, -R^T p)."""
+    """BMa from aMb, for rigid transforms: (R, p)^-1 = (R^T, -R^T p)."""
     out = np.eye(4)
     rot_t = aMb[:3, :3].T
     out[:3, :3] = rot_t
@@ -75,7 +78,7 @@ def inverse(aMb: np.ndarray) -> np.ndarray:
 
 
 def inverse_batch(aMb: np.ndarray) -> np.ndarray:
-    """bMa (N, 4, 4) of rigid transforms aMb (N, 4, 4)."""
+    """BMa (N, 4, 4) of rigid transforms aMb (N, 4, 4)."""
     out = np.zeros_like(aMb)
     rot_t = np.transpose(aMb[:, :3, :3], (0, 2, 1))
     out[:, :3, :3] = rot_t

@@ -92,12 +92,16 @@ class Polygon:
     def bounds(self) -> tuple[float, float, float]:
         """Bounding circle (x, y, radius) [m] about the vertices' mean."""
         centre = self.array.mean(axis=0)
-        return (float(centre[0]), float(centre[1]), float(np.linalg.norm(self.array - centre, axis=1).max()))
+        return (
+            float(centre[0]),
+            float(centre[1]),
+            float(np.linalg.norm(self.array - centre, axis=1).max()),
+        )
 
     @property
     def array(self) -> np.ndarray:
         """Vertices as an (N, 2) array."""
-        return self._array  # type: ignore[attr-defined, no-any-return]
+        return self._array  # type: ignore[attr-defined]
 
     def intersects(self, polygon: np.ndarray) -> bool:
         """True if this polygon overlaps the closed polygon (N, 2)."""
@@ -110,9 +114,13 @@ class Polygon:
 Obstacle = Circle | Polygon
 
 
-def near_obstacles(centres: np.ndarray, radius: float, obstacles: tuple[Obstacle, ...]) -> np.ndarray:
-    """(C, O) mask: which obstacles' bounding circles come within ``radius`` [m] of each of
-    the ``centres`` (C, 2): the only pairs worth an exact test."""
+def near_obstacles(
+    centres: np.ndarray, radius: float, obstacles: tuple[Obstacle, ...]
+) -> np.ndarray:
+    """(C, O) mask of the obstacles whose bounding circle is within ``radius`` [m] of a centre.
+
+    Only those pairs of ``centres`` (C, 2) and obstacles are worth an exact test.
+    """
     if not obstacles:
         return np.zeros((len(centres), 0), dtype=bool)
     bounds = np.array([obstacle.bounds for obstacle in obstacles])  # (O, 3)

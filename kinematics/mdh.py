@@ -65,14 +65,16 @@ def mdh_rows_from_table(table: MDHTable) -> list[MDHParameters]:
     ls, ang = LENGTH_SCALE[table.length_unit], ANGLE_SCALE[table.angle_unit]
     rows = []
     for row in table.rows:
-        common = {"alpha": row.alpha * ang, "a": row.a * ls, "d": row.d * ls}
+        alpha, a, d = row.alpha * ang, row.a * ls, row.d * ls
         if isinstance(row.theta, str):
             assert row.q_min is not None and row.q_max is not None  # checked by the schema
             rows.append(
-                MDHParameters(**common, joint=row.theta, lower=row.q_min * ang, upper=row.q_max * ang)
+                MDHParameters(
+                    alpha, a, d, joint=row.theta, lower=row.q_min * ang, upper=row.q_max * ang
+                )
             )
         else:
-            rows.append(MDHParameters(**common, theta=row.theta * ang))
+            rows.append(MDHParameters(alpha, a, d, theta=row.theta * ang))
     return rows
 
 
@@ -106,7 +108,7 @@ class MDHArm:
         rows: Sequence[MDHParameters],
         max_velocity: Sequence[float] | None = None,
         tool: np.ndarray | None = None,
-        seed_count: int = 24,
+        seed_count: int = 32,
     ) -> None:
         """Build the model.
 
@@ -120,22 +122,26 @@ class MDHArm:
         self.model = pin.Model()
         self.model.name = "mdh_arm"
         parent_joint, parent_frame = 0, 0
-        self.model.addFrame(
-            pin.Frame("arm_base", 0, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
-        )
+        self.model.addFrame(pin.Frame("arm_base", 0, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
         pending = pin.SE3.Identity()  # fixed rows waiting to be folded into the next joint
-        lower, upper, names = [], [], []
+        lower: list[float] = []
+        upper: list[float] = []
+        names: list[str] = []
         for k, row in enumerate(self.rows, start=1):
             if row.joint is None:
                 pending = pending * row.placement()
                 parent_frame = self.model.addFrame(
-                    pin.Frame(f"row{k}", parent_joint, parent_frame, pending, pin.FrameType.FIXED_JOINT)
+                    pin.Frame(
+                        f"row{k}", parent_joint, parent_frame, pending, pin.FrameType.FIXED_JOINT
+                    )
                 )
                 continue
             # theta offset of an actuated row is folded in: RotZ(offset) commutes with TransZ
             placement = pending * row.placement()
             pending = pin.SE3.Identity()
-            parent_joint = self.model.addJoint(parent_joint, pin.JointModelRZ(), placement, row.joint)
+            parent_joint = self.model.addJoint(
+                parent_joint, pin.JointModelRZ(), placement, row.joint
+            )
             joint_frame = self.model.addJointFrame(parent_joint, parent_frame)
             parent_frame = self.model.addBodyFrame(
                 f"link{len(names) + 1}", parent_joint, pin.SE3.Identity(), joint_frame
@@ -146,10 +152,14 @@ class MDHArm:
         if not names:
             raise InvalidInputError("rows", "an arm needs at least one actuated row")
         if row.joint is None:
-            raise InvalidInputError("rows", "the last row must be actuated; give a tool pose instead")
+            raise InvalidInputError(
+                "rows", "the last row must be actuated; give a tool pose instead"
+            )
         self.tool = np.eye(4) if tool is None else check_homogeneous("tool", tool)
         self._ee = self.model.addFrame(
-            pin.Frame(self.EE, parent_joint, parent_frame, to_se3(self.tool), pin.FrameType.OP_FRAME)
+            pin.Frame(
+                self.EE, parent_joint, parent_frame, to_se3(self.tool), pin.FrameType.OP_FRAME
+            )
         )
         self.joint_names: tuple[str, ...] = tuple(names)
         self.nq = self.model.nq
@@ -182,16 +192,18 @@ class MDHArm:
         velocity = config.arm.max_velocity
         return cls(
             mdh_rows_from_table(config.arm.mdh),
-            None if velocity is None else [v * ANGLE_SCALE[velocity.angle_unit] for v in velocity.values],
+            None
+            if velocity is None
+            else [v * ANGLE_SCALE[velocity.angle_unit] for v in velocity.values],
         )
 
     # -- checks ------------------------------------------------------------------------------
 
     def _q(self, q: object, name: str = "q") -> np.ndarray:
         """``q`` as a finite (n,) float64 array, or InvalidInputError saying what is wrong."""
-        if q.__class__ is np.ndarray and q.dtype is _F64 and q.shape == self._shape:  # type: ignore[attr-defined]
-            if math.isfinite(q.dot(q)):  # type: ignore[attr-defined]
-                return q  # type: ignore[return-value]
+        if isinstance(q, np.ndarray) and q.dtype is _F64 and q.shape == self._shape:
+            if math.isfinite(q.dot(q)):
+                return q
         try:
             array = np.asarray(q, dtype=float)
         except (TypeError, ValueError):
@@ -218,21 +230,23 @@ class MDHArm:
     # -- kinematics --------------------------------------------------------------------------
 
     def fk(self, q: object) -> np.ndarray:
-        """armMee (4, 4): pose of the end effector in the arm frame R_M for joints ``q`` [rad]."""
+        """ArmMee (4, 4): pose of the end effector in the arm frame R_M for joints ``q`` [rad]."""
         pin.forwardKinematics(self.model, self.data, self._q(q))
         return pin.updateFramePlacement(self.model, self.data, self._ee).homogeneous
 
     def frame_pose(self, q: object, frame: str) -> np.ndarray:
-        """armMframe (4, 4) of any named frame of the model."""
+        """ArmMframe (4, 4) of any named frame of the model."""
         from .errors import UnknownFrameError
 
         if not self.model.existFrame(frame):
             raise UnknownFrameError(frame, [f.name for f in self.model.frames])
         pin.forwardKinematics(self.model, self.data, self._q(q))
-        return pin.updateFramePlacement(self.model, self.data, self.model.getFrameId(frame)).homogeneous
+        return pin.updateFramePlacement(
+            self.model, self.data, self.model.getFrameId(frame)
+        ).homogeneous
 
     def fk_batch(self, Q: object) -> np.ndarray:  # noqa: N803 (Q: a batch of q)
-        """armMee for each row of ``Q`` (N, n): (N, 4, 4)."""
+        """ArmMee for each row of ``Q`` (N, n): (N, 4, 4)."""
         Q = np.asarray(Q, dtype=float)  # noqa: N806
         if Q.ndim != 2 or Q.shape[1] != self.nq:
             raise InvalidInputError("Q", f"expected shape (N, {self.nq}), got {Q.shape}")
@@ -286,7 +300,7 @@ class MDHArm:
         position_tolerance: float = 1e-5,
         orientation_tolerance: float = 1e-4,
         max_iterations: int = 60,
-        restarts: int = 12,
+        restarts: int = 20,
     ) -> IKResult:
         """Joint angles that place the end effector at ``armMee_target`` (4, 4) in R_M.
 
@@ -307,11 +321,15 @@ class MDHArm:
         target = to_se3(check_homogeneous("armMee_target", armMee_target))
         if not (position_tolerance > 0 and orientation_tolerance > 0):
             raise InvalidInputError("tolerance", "position and orientation tolerances must be > 0")
-        seeds: list[np.ndarray] = [] if q0 is None else [np.clip(self._q(q0, "q0"), self.lower, self.upper)]
+        seeds: list[np.ndarray] = (
+            [] if q0 is None else [np.clip(self._q(q0, "q0"), self.lower, self.upper)]
+        )
         seeds.extend(self._seeds[: restarts + 1 - len(seeds)])
         total, best = 0, None
         for attempt, seed in enumerate(seeds):
-            q, iterations = self._solve(target, seed, max_iterations, position_tolerance, orientation_tolerance)
+            q, iterations = self._solve(
+                target, seed, max_iterations, position_tolerance, orientation_tolerance
+            )
             total += iterations
             position, orientation = self.pose_errors(q, target)
             ok = position <= position_tolerance and orientation <= orientation_tolerance
@@ -347,20 +365,27 @@ class MDHArm:
                 return q, iteration  # stalled (limits or out of reach): let a restart try
             previous = energy
             jac = pin.getFrameJacobian(model, data, ee, local)  # (6, n)
-            jt = jac.T
-            q = np.clip(q + np.linalg.solve(jt @ jac + (energy + 1e-9) * eye, jt @ error), lower, upper)
+            damping = (energy + 1e-9) * eye
+            step = np.linalg.solve(jac.T @ jac + damping, jac.T @ error)
+            blocked = ((q <= lower) & (step < 0)) | ((q >= upper) & (step > 0))
+            if blocked.any():  # joints pinned at a limit: solve again without them
+                jac = jac * ~blocked
+                step = np.linalg.solve(jac.T @ jac + damping, jac.T @ error)
+            q = np.clip(q + step, lower, upper)
         return q, max_iterations
 
     # -- export ------------------------------------------------------------------------------
 
     def to_urdf(self, name: str = "mdh_arm") -> str:
-        """A URDF of this arm: a revolute joint per actuated row, a fixed joint per fixed row
-        and for the end effector, each with its row's MDH placement as origin.
+        """A URDF of this arm, each joint's origin its row's MDH placement.
 
-        ``pinocchio.buildModelFromXML`` loads it back with the same FK and limits.
+        One revolute joint per actuated row, one fixed joint per fixed row and for the end
+        effector. ``pinocchio.buildModelFromXML`` loads it back with the same FK and limits.
         """
 
-        def joint(kind: str, joint_name: str, parent: str, child: str, placement: pin.SE3) -> list[str]:
+        def joint(
+            kind: str, joint_name: str, parent: str, child: str, placement: pin.SE3
+        ) -> list[str]:
             xyz = " ".join(f"{v:.17g}" for v in placement.translation)
             rpy = " ".join(f"{v:.17g}" for v in matrix_to_rpy(placement.rotation))
             return [
@@ -371,11 +396,18 @@ class MDHArm:
                 f'    <origin xyz="{xyz}" rpy="{rpy}"/>',
             ]
 
-        lines = ['<?xml version="1.0"?>', f"<robot name={quoteattr(name)}>", '  <link name="arm_base"/>']
+        lines = [
+            '<?xml version="1.0"?>',
+            f"<robot name={quoteattr(name)}>",
+            '  <link name="arm_base"/>',
+        ]
         parent, i = "arm_base", 0
         for k, row in enumerate(self.rows, start=1):
             if row.joint is None:
-                lines += [*joint("fixed", f"row{k}_fixed", parent, f"row{k}", row.placement()), "  </joint>"]
+                lines += [
+                    *joint("fixed", f"row{k}_fixed", parent, f"row{k}", row.placement()),
+                    "  </joint>",
+                ]
                 parent = f"row{k}"
                 continue
             lines += joint("revolute", row.joint, parent, f"link{i + 1}", row.placement())
@@ -386,5 +418,9 @@ class MDHArm:
                 "  </joint>",
             ]
             parent, i = f"link{i + 1}", i + 1
-        lines += [*joint("fixed", "ee_fixed", parent, self.EE, to_se3(self.tool)), "  </joint>", "</robot>"]
+        lines += [
+            *joint("fixed", "ee_fixed", parent, self.EE, to_se3(self.tool)),
+            "  </joint>",
+            "</robot>",
+        ]
         return "\n".join(lines) + "\n"

@@ -1,6 +1,4 @@
-"""The mobile manipulator: base pose, arm mount and arm composed (Hentout et al. eqs. 23-25),
-and the search for a base placement from which the arm reaches a target ("New Position").
-"""
+"""The mobile manipulator (Hentout et al. eqs. 23-25) and its base placement ("New Position")."""
 
 from __future__ import annotations
 
@@ -92,23 +90,29 @@ class MobileManipulator:
     # -- frames ------------------------------------------------------------------------------
 
     def world_M_base(self, base_pose: Pose2D) -> np.ndarray:
-        """worldMbase (4, 4) of a planar base pose (eq. 24)."""
+        """WorldMbase (4, 4) of a planar base pose (eq. 24)."""
         return base_pose.homogeneous(self.base_height)
 
     def world_M_arm(self, base_pose: Pose2D) -> np.ndarray:
-        """worldMarm (4, 4): the arm frame R_M in the world for a base pose."""
+        """WorldMarm (4, 4): the arm frame R_M in the world for a base pose."""
         return self.world_M_base(base_pose) @ self.baseMarm
 
     def ee_pose(self, base_pose: Pose2D, q: object) -> np.ndarray:
-        """worldMee (4, 4) for a base pose and arm joints ``q`` [rad] (eq. 23)."""
+        """WorldMee (4, 4) for a base pose and arm joints ``q`` [rad] (eq. 23)."""
         return self.world_M_arm(base_pose) @ self.arm.fk(q)
 
     def arm_target(self, worldMtarget: np.ndarray, base_pose: Pose2D) -> np.ndarray:  # noqa: N803
-        """armMtarget (4, 4): a world target expressed in the arm frame for a base pose."""
-        return inverse(self.world_M_arm(base_pose)) @ check_homogeneous("worldMtarget", worldMtarget)
+        """ArmMtarget (4, 4): a world target expressed in the arm frame for a base pose."""
+        return inverse(self.world_M_arm(base_pose)) @ check_homogeneous(
+            "worldMtarget", worldMtarget
+        )
 
     def reachable(
-        self, worldMtarget: np.ndarray, base_pose: Pose2D, q0: object | None = None, **ik_options: float
+        self,
+        worldMtarget: np.ndarray,
+        base_pose: Pose2D,
+        q0: object | None = None,
+        **ik_options: float,
     ) -> IKResult:  # noqa: N803
         """IK of a world target from a fixed base pose (success means reachable from there)."""
         return self.arm.ik(self.arm_target(worldMtarget, base_pose), q0, **ik_options)  # type: ignore[arg-type]
@@ -117,7 +121,9 @@ class MobileManipulator:
         """Corners (4, 2) of the base footprint in the world, grown by ``clearance`` [m]."""
         return base_pose.transform_point(rectangle(*self.footprint, margin=clearance))
 
-    def collides(self, base_pose: Pose2D, obstacles: Iterable[Obstacle], clearance: float = 0.0) -> bool:
+    def collides(
+        self, base_pose: Pose2D, obstacles: Iterable[Obstacle], clearance: float = 0.0
+    ) -> bool:
         """True if the footprint (grown by ``clearance``) overlaps any obstacle."""
         polygon = self.footprint_polygon(base_pose, clearance)
         return any(obstacle.intersects(polygon) for obstacle in obstacles)
@@ -154,12 +160,16 @@ class MobileManipulator:
 
         def base_of_arm(x: float, y: float, theta: float) -> Pose2D:
             c, s = math.cos(theta), math.sin(theta)
-            return Pose2D(x - (c * mount[0] - s * mount[1]), y - (s * mount[0] + c * mount[1]), theta)
+            return Pose2D(
+                x - (c * mount[0] - s * mount[1]), y - (s * mount[0] + c * mount[1]), theta
+            )
 
         out = []
         ee_M_arm = self.workspace.inverse_poses  # (N, 4, 4)
         row_z = worldMtarget[2] @ ee_M_arm  # (N, 4): third row of worldMarm for each sample
-        mismatch = np.abs(row_z[:, 3] - arm_height) / height + (1.0 - row_z[:, 2]) / (1.0 - math.cos(tilt))
+        mismatch = np.abs(row_z[:, 3] - arm_height) / height + (1.0 - row_z[:, 2]) / (
+            1.0 - math.cos(tilt)
+        )
         best = np.argsort(mismatch, kind="stable")[:inverse_reach]
         for i, m in zip(best, worldMtarget @ ee_M_arm[best], strict=True):
             if mismatch[i] > 1.0:
@@ -169,8 +179,9 @@ class MobileManipulator:
         radii = np.linspace(r_min + 0.15 * (r_max - r_min), r_max - 0.1 * (r_max - r_min), rings)
         for radius in radii:
             for phi in np.linspace(-math.pi, math.pi, around, endpoint=False):
-                arm_xy = target[:2] + radius * np.array([math.cos(phi), math.sin(phi)])
-                out.extend(base_of_arm(*arm_xy, phi + math.pi - bearing) for bearing in bearings)
+                x = target[0] + radius * math.cos(phi)
+                y = target[1] + radius * math.sin(phi)
+                out.extend(base_of_arm(x, y, phi + math.pi - bearing) for bearing in bearings)
         return out
 
     def place_base(
@@ -184,18 +195,18 @@ class MobileManipulator:
         margin_weight: float = 0.5,
         max_ik: int = 60,
         solutions: int = 3,
-        reach_weight: float = 4.0,
+        reach_weight: float = 10.0,
         prune_distance: float = 0.3,
     ) -> BasePlacement:
         """Find a base pose from which the arm reaches ``worldMtarget`` (4, 4).
 
         Candidates (:meth:`base_candidates`) are examined in order of travel from
-        ``current_base``, cost = distance [m] + heading_weight * |heading change| [m/rad];
+        ``current_base``, cost = distance [m] + heading_weight * |heading change| [m/rad],
         plus reach_weight times the distance from the target (in the arm frame) to the
-        nearest sampled arm pose, a cheap reachability estimate; those farther than
-        ``prune_distance`` from any sample are skipped, so are those whose footprint, grown by ``clearance`` [m], hits an
-        obstacle; IK, seeded with the nearest sample, is solved on the rest until ``solutions`` succeed or
-        ``max_ik`` have been tried.
+        nearest sampled arm pose, a cheap reachability estimate. Candidates farther than
+        ``prune_distance`` from any sample are skipped, so are those whose footprint, grown
+        by ``clearance`` [m], hits an obstacle. IK, seeded with the nearest sample, is
+        solved on the rest until ``solutions`` succeed or ``max_ik`` have been tried.
         The winner minimises cost - margin_weight * joint-limit margin (a fraction of the
         joint range, so poses away from the limits win ties). Deterministic.
         """
@@ -207,36 +218,56 @@ class MobileManipulator:
             lo, hi = self.workspace.z_range
             floor = self.base_height + self.baseMarm[2, 3]
             return BasePlacement(
-                False, None, None,
+                False,
+                None,
+                None,
                 f"target height {target[2, 3]:.3f} m is out of the arm's vertical reach "
                 f"[{lo + floor:.3f}, {hi + floor:.3f}] m above the floor from any base pose",
             )
 
         def travel(pose: Pose2D) -> float:
-            return current.distance(pose) + heading_weight * abs(wrap_angle(pose.theta - current.theta))
+            return current.distance(pose) + heading_weight * abs(
+                wrap_angle(pose.theta - current.theta)
+            )
 
         # Rank by travel plus distance to the nearest sampled arm pose (a cheap reachability
         # estimate: the target's orientation rules out whole headings and radii).
         radius = float(np.linalg.norm(self.footprint_polygon(Pose2D(), clearance), axis=1).max())
         near = near_obstacles(np.array([(p.x, p.y) for p in candidates]), radius, obstacles)
         clear = [
-            i for i, pose in enumerate(candidates)
+            i
+            for i, pose in enumerate(candidates)
             if not near[i].any()
-            or not self.collides(pose, [o for o, c in zip(obstacles, near[i], strict=True) if c], clearance)
+            or not self.collides(
+                pose, [o for o, c in zip(obstacles, near[i], strict=True) if c], clearance
+            )
         ]
         free = len(clear)
         poses = [candidates[i] for i in clear]
         xyt = np.array([pose.as_tuple() for pose in poses]).reshape(-1, 3)
         world_M_base = np.zeros((len(poses), 4, 4))
         c, s = np.cos(xyt[:, 2]), np.sin(xyt[:, 2])
-        world_M_base[:, 0, 0], world_M_base[:, 0, 1], world_M_base[:, 1, 0], world_M_base[:, 1, 1] = c, -s, s, c
+        (
+            world_M_base[:, 0, 0],
+            world_M_base[:, 0, 1],
+            world_M_base[:, 1, 0],
+            world_M_base[:, 1, 1],
+        ) = c, -s, s, c
         world_M_base[:, 0, 3], world_M_base[:, 1, 3] = xyt[:, 0], xyt[:, 1]
-        world_M_base[:, 2, 2], world_M_base[:, 2, 3], world_M_base[:, 3, 3] = 1.0, self.base_height, 1.0
+        world_M_base[:, 2, 2], world_M_base[:, 2, 3], world_M_base[:, 3, 3] = (
+            1.0,
+            self.base_height,
+            1.0,
+        )
         world_M_arm = world_M_base @ self.baseMarm
         arm_targets = inverse_batch(world_M_arm) @ target
         seeds, distances = self.workspace.nearest_batch(arm_targets)
         cost = np.array([travel(pose) for pose in poses])
-        order = [i for i in np.argsort(cost + reach_weight * distances, kind="stable") if distances[i] <= prune_distance]
+        order = [
+            i
+            for i in np.argsort(cost + reach_weight * distances, kind="stable")
+            if distances[i] <= prune_distance
+        ]
         tried = 0
         found: list[tuple[float, Pose2D, IKResult]] = []
         for i in order:

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from scipy.spatial import cKDTree
 
 from .frames import inverse_batch
@@ -16,7 +15,9 @@ ROTATION_WEIGHT = 0.2  # [m] per unit of rotation-matrix entry in the pose dista
 
 def _features(poses: np.ndarray) -> np.ndarray:
     """(N, 9) pose features of (N, 4, 4) poses: position, weighted x and z axes."""
-    return np.hstack([poses[:, :3, 3], ROTATION_WEIGHT * poses[:, :3, 0], ROTATION_WEIGHT * poses[:, :3, 2]])
+    return np.hstack(
+        [poses[:, :3, 3], ROTATION_WEIGHT * poses[:, :3, 0], ROTATION_WEIGHT * poses[:, :3, 2]]
+    )
 
 
 @dataclass(frozen=True)
@@ -40,7 +41,9 @@ class ArmWorkspace:
     tree: cKDTree  # over pose features (position [m], ROTATION_WEIGHT * rotation entries)
 
     @classmethod
-    def sample(cls, arm: MDHArm, samples: int = 40000, band: float = 0.05, seed: int = 0) -> ArmWorkspace:
+    def sample(
+        cls, arm: MDHArm, samples: int = 40000, band: float = 0.05, seed: int = 0
+    ) -> ArmWorkspace:
         """Sample ``samples`` joint vectors uniformly within the limits (deterministic)."""
         rng = np.random.default_rng(seed)
         q = rng.uniform(arm.lower, arm.upper, size=(samples, arm.nq))
@@ -54,7 +57,9 @@ class ArmWorkspace:
         rmax = np.full(len(edges) - 1, np.nan)
         for b in np.unique(index):
             rmin[b], rmax[b] = radial[index == b].min(), radial[index == b].max()
-        return cls(points, edges, rmin, rmax, q, poses, inverse_batch(poses), cKDTree(_features(poses)))
+        return cls(
+            points, edges, rmin, rmax, q, poses, inverse_batch(poses), cKDTree(_features(poses))
+        )
 
     @property
     def z_range(self) -> tuple[float, float]:
@@ -67,9 +72,10 @@ class ArmWorkspace:
         return float(np.linalg.norm(self.points, axis=1).max())
 
     def radial_range(self, z: float, margin: float = 0.05) -> tuple[float, float] | None:
-        """Horizontal reach (min, max) [m] at height ``z`` in R_M, widened by ``margin`` and
-        taken over the neighbouring bands; None if ``z`` is out of vertical reach by more
-        than ``margin``.
+        """Horizontal reach (min, max) [m] at height ``z`` in R_M, or None if out of reach.
+
+        Taken over the neighbouring bands and widened by ``margin`` [m]; None if ``z`` is
+        out of the vertical reach by more than ``margin``.
         """
         lo, hi = self.z_range
         if not lo - margin <= z <= hi + margin:
@@ -82,8 +88,12 @@ class ArmWorkspace:
         return max(0.0, float(np.nanmin(rmin)) - margin), float(np.nanmax(rmax)) + margin
 
     def nearest(self, armMtarget: np.ndarray) -> tuple[np.ndarray, float]:  # noqa: N803
-        """The sampled q whose end-effector pose is nearest ``armMtarget`` (4, 4), and the
-        feature distance to it (position [m] plus ROTATION_WEIGHT-weighted x and z axes)."""
+        """The sampled q whose end-effector pose is nearest ``armMtarget`` (4, 4).
+
+        Returns:
+            q (n,) and the feature distance (position [m] plus ROTATION_WEIGHT-weighted x
+            and z axes).
+        """
         distance, index = self.tree.query(_features(armMtarget[None])[0])
         return self.q[index], float(distance)
 

@@ -32,18 +32,39 @@ def test_shipped_config_loads_as_printed():
 @pytest.mark.parametrize(
     ("old", "new", "field", "words"),
     [
-        ("{k: 4, alpha: 90,  d: 0,      theta: q3, a: 0,", "{k: 4, alpha: 90,  d: 0,      theta: q3,",
-         "arm.mdh.rows[3].a", "missing"),
-        ("{k: 5, alpha: 90,  d: 389,", "{k: 5, alpha: ninety,  d: 389,", "arm.mdh.rows[4].alpha", "number"),
-        ("q_min: -50, q_max: 107", "q_min: 107, q_max: -50", "arm.mdh.rows[4]", "greater than q_max"),
-        ("length_unit: mm\n    angle_unit: deg", "length_unit: inch\n    angle_unit: deg",
-         "arm.mdh.length_unit", "'m', 'cm' or 'mm'"),
+        (
+            "{k: 4, alpha: 90,  d: 0,      theta: q3, a: 0,",
+            "{k: 4, alpha: 90,  d: 0,      theta: q3,",
+            "arm.mdh.rows[3].a",
+            "missing",
+        ),
+        (
+            "{k: 5, alpha: 90,  d: 389,",
+            "{k: 5, alpha: ninety,  d: 389,",
+            "arm.mdh.rows[4].alpha",
+            "number",
+        ),
+        (
+            "q_min: -50, q_max: 107",
+            "q_min: 107, q_max: -50",
+            "arm.mdh.rows[4]",
+            "greater than q_max",
+        ),
+        (
+            "length_unit: mm\n    angle_unit: deg",
+            "length_unit: inch\n    angle_unit: deg",
+            "arm.mdh.length_unit",
+            "'m', 'cm' or 'mm'",
+        ),
         ("  xyz: [3, 0, 52]", "  xyz: [3, 0]", "mount.xyz[2]", "missing"),
         ("  half_track: 0.29", "  half_track: -0.29", "base.half_track", "greater than 0"),
         ("  stroke: 80 ", "  stroke: 80\n  colour: red\n  #", "gripper.colour", "unknown field"),
-        ("{k: 3, alpha: -90, d: 113,    theta: 0,  a: 402}",
-         "{k: 3, alpha: -90, d: 113,    theta: 0,  a: 402, q_min: 0, q_max: 1}",
-         "arm.mdh.rows[2]", "takes no joint limits"),
+        (
+            "{k: 3, alpha: -90, d: 113,    theta: 0,  a: 402}",
+            "{k: 3, alpha: -90, d: 113,    theta: 0,  a: 402, q_min: 0, q_max: 1}",
+            "arm.mdh.rows[2]",
+            "takes no joint limits",
+        ),
     ],
 )
 def test_bad_file_names_file_line_field(tmp_path, old, new, field, words):
@@ -56,7 +77,10 @@ def test_bad_file_names_file_line_field(tmp_path, old, new, field, words):
     assert err.path == str(path) and err.field == field
     assert words in str(err)
     assert str(err).startswith(f"{path}:{err.line}: {field}: ")
-    assert err.line is not None and abs(err.line - line_of(text, new.splitlines()[0].strip()[:20])) <= 1
+    assert (
+        err.line is not None
+        and abs(err.line - line_of(text, new.splitlines()[0].strip()[:20])) <= 1
+    )
 
 
 def test_yaml_syntax_error_has_line(tmp_path):

@@ -25,7 +25,9 @@ SEQUENCES += [s.lower() for s in SEQUENCES]
 
 
 def close(a: Pose2D, b: Pose2D, tol: float = 1e-9) -> bool:
-    return abs(a.x - b.x) < tol and abs(a.y - b.y) < tol and abs(wrap_angle(a.theta - b.theta)) < tol
+    return (
+        abs(a.x - b.x) < tol and abs(a.y - b.y) < tol and abs(wrap_angle(a.theta - b.theta)) < tol
+    )
 
 
 @given(poses)
@@ -62,8 +64,10 @@ def test_euler_convention_intrinsic_and_extrinsic():
     rz, rx = euler_to_matrix("ZXZ", [0.3, 0, 0]), euler_to_matrix("ZXZ", [0, 0.4, 0])
     assert np.allclose(euler_to_matrix("ZXZ", [0.3, 0.4, 0]), rz @ rx)  # intrinsic: moving axes
     assert np.allclose(euler_to_matrix("zxz", [0.3, 0.4, 0]), rx @ rz)  # extrinsic: fixed axes
-    assert np.allclose(euler_to_matrix("ZYX", [1, 2, 3], degrees=True),
-                       euler_to_matrix("xyz", [3, 2, 1], degrees=True))
+    assert np.allclose(
+        euler_to_matrix("ZYX", [1, 2, 3], degrees=True),
+        euler_to_matrix("xyz", [3, 2, 1], degrees=True),
+    )
 
 
 @given(angle, st.floats(-1.5, 1.5), angle)

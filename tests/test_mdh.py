@@ -9,8 +9,15 @@ from kinematics.frames import homogeneous, pose_error
 
 # Table 1 of Hentout et al. in SI, typed in again here, independent of the config loader:
 # (alpha [deg], d [m], theta (None: joint), a [m])
-TABLE = [(0, 0.290, None, 0), (90, 0.10849, None, 0), (-90, 0.113, 0.0, 0.402), (90, 0, None, 0),
-         (90, 0.389, None, 0), (-90, 0, None, 0), (90, 0.220, None, 0)]
+TABLE = [
+    (0, 0.290, None, 0),
+    (90, 0.10849, None, 0),
+    (-90, 0.113, 0.0, 0.402),
+    (90, 0, None, 0),
+    (90, 0.389, None, 0),
+    (-90, 0, None, 0),
+    (90, 0.220, None, 0),
+]
 
 
 def numpy_fk(q: np.ndarray) -> np.ndarray:
@@ -21,8 +28,14 @@ def numpy_fk(q: np.ndarray) -> np.ndarray:
             theta, i = q[i], i + 1
         al = math.radians(alpha_deg)
         ca, sa, ct, st = math.cos(al), math.sin(al), math.cos(theta), math.sin(theta)
-        out = out @ np.array([[ct, -st, 0, a], [ca * st, ca * ct, -sa, -d * sa],
-                              [sa * st, sa * ct, ca, d * ca], [0, 0, 0, 1]])
+        out = out @ np.array(
+            [
+                [ct, -st, 0, a],
+                [ca * st, ca * ct, -sa, -d * sa],
+                [sa * st, sa * ct, ca, d * ca],
+                [0, 0, 0, 1],
+            ]
+        )
     return out
 
 
@@ -37,7 +50,10 @@ def test_model_structure(arm):
     assert np.array_equal(arm.model.lowerPositionLimit, arm.lower)
     names = [f.name for f in arm.model.frames]
     assert {"arm_base", "row3", "ee", "link1", "link6"} <= set(names)
-    assert all(isinstance(j, pin.JointModelRZ) or j.shortname() == "JointModelRZ" for j in arm.model.joints[1:])
+    assert all(
+        isinstance(j, pin.JointModelRZ) or j.shortname() == "JointModelRZ"
+        for j in arm.model.joints[1:]
+    )
 
 
 def test_fk_matches_numpy_product(arm, rng):
@@ -114,7 +130,9 @@ def test_ik_is_deterministic_and_uses_warm_start(arm, rng):
 
 def test_paper_initial_arm_pose(arm):
     """V.B: (51.63, -10.85, 66.5 cm; -90, -90, -90 deg), Euler sequence ZXZ (intrinsic)."""
-    target = homogeneous(euler_to_matrix("ZXZ", [-90, -90, -90], degrees=True), [0.5163, -0.1085, 0.665])
+    target = homogeneous(
+        euler_to_matrix("ZXZ", [-90, -90, -90], degrees=True), [0.5163, -0.1085, 0.665]
+    )
     result = arm.ik(target)
     assert result.success and arm.within_limits(result.q)
     assert_honest(arm, target, result)
@@ -135,7 +153,9 @@ def test_urdf_round_trip(arm, rng):
     model = pin.buildModelFromXML(arm.to_urdf())
     data = model.createData()
     ee = model.getFrameId("ee")
-    assert np.allclose(model.lowerPositionLimit, arm.lower) and np.allclose(model.upperPositionLimit, arm.upper)
+    assert np.allclose(model.lowerPositionLimit, arm.lower) and np.allclose(
+        model.upperPositionLimit, arm.upper
+    )
     assert np.allclose(model.velocityLimit, arm.max_velocity)
     assert model.existFrame("row3")
     for q in random_q(arm, rng, 200):
@@ -145,8 +165,13 @@ def test_urdf_round_trip(arm, rng):
 
 @pytest.mark.parametrize(
     ("q", "match"),
-    [([0, 0, 0], r"shape \(6,\)"), ([0, 0, math.nan, 0, 0, 0], r"\['q3'\] are not finite"),
-     ([0, 0, 0, math.inf, 0, 0], "q4"), ("abc", "6 joint angles"), (np.zeros((6, 1)), "shape")],
+    [
+        ([0, 0, 0], r"shape \(6,\)"),
+        ([0, 0, math.nan, 0, 0, 0], r"\['q3'\] are not finite"),
+        ([0, 0, 0, math.inf, 0, 0], "q4"),
+        ("abc", "6 joint angles"),
+        (np.zeros((6, 1)), "shape"),
+    ],
 )
 def test_fk_bad_input(arm, q, match):
     with pytest.raises(InvalidInputError, match=match):

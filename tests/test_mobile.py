@@ -48,7 +48,11 @@ def grid_targets(robot, rng):
             armMee = robot.arm.fk(q)
             z = robot.ee_pose(Pose2D(), q)[2, 3]
             orientation = rot_z(rng.uniform(-math.pi, math.pi)) @ armMee[:3, :3]
-            targets.append(homogeneous(orientation, (distance * math.cos(angle), distance * math.sin(angle), z)))
+            targets.append(
+                homogeneous(
+                    orientation, (distance * math.cos(angle), distance * math.sin(angle), z)
+                )
+            )
     return targets
 
 
@@ -85,8 +89,10 @@ def test_place_base_refuses_a_target_3_m_up(robot):
 
 def test_place_base_refuses_an_enclosed_target(robot):
     centre = np.array([2.0, 1.0])
-    ring = [Circle(*(centre + 0.9 * np.array([math.cos(a), math.sin(a)])), 0.3)
-            for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)]
+    ring = [
+        Circle(*(centre + 0.9 * np.array([math.cos(a), math.sin(a)])), 0.3)
+        for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)
+    ]
     target = homogeneous(euler_to_matrix("ZXZ", [0, 180, 0], degrees=True), (*centre, 0.75))
     placement = robot.place_base(target, ring, Pose2D())
     assert not placement.success
@@ -109,6 +115,8 @@ def test_footprint_and_obstacle_geometry(robot):
     assert not Polygon([(2, 2), (3, 2), (3, 3)]).intersects(square)
     pose = Pose2D(5, 5, math.pi / 2)
     corners = robot.footprint_polygon(pose)
-    assert np.allclose(corners.min(axis=0), [5 - 0.34, 4.5]) and np.allclose(corners.max(axis=0), [5.34, 5.5])
+    assert np.allclose(corners.min(axis=0), [5 - 0.34, 4.5]) and np.allclose(
+        corners.max(axis=0), [5.34, 5.5]
+    )
     with pytest.raises(InvalidInputError):
         Circle(0, 0, -1)

@@ -1,0 +1,92 @@
+import json
+
+import numpy as np
+import pinocchio as pin
+from typer.testing import CliRunner
+
+from agents.cli import app
+from tests.conftest import ROBOT
+
+runner = CliRunner()
+
+
+def last_json(output: str) -> dict:
+    return json.loads(output.strip().splitlines()[-1])
+
+
+def test_fk_json_in_degrees():
+    result = runner.invoke(
+        app,
+        [
+            "arm",
+            "fk",
+            "-53",
+            "9",
+            "30",
+            "30",
+            "14",
+            "-10",
+            "--deg",
+            "--json",
+            "--config",
+            str(ROBOT),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    out = last_json(result.output)
+    assert np.allclose(out["position"], [0.37015, -0.71569, 0.02530], atol=1e-5)
+    assert out["euler"]["seq"] == "ZXZ" and out["within_limits"]
+
+
+def test_ik_paper_initial_pose():
+    result = runner.invoke(
+        app,
+        [
+            "arm",
+            "ik",
+            "0.5163",
+            "-0.1085",
+            "0.665",
+            "--euler",
+            "ZXZ",
+            "-90",
+            "-90",
+            "-90",
+            "--deg",
+            "--json",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    out = last_json(result.output)
+    assert out["success"] and out["position_error"] < 1e-5 and out["unit"] == "deg"
+    assert abs(out["q"][1] - 86.93) < 0.1
+
+
+def test_ik_unreachable_exits_1():
+    result = runner.invoke(app, ["arm", "ik", "3", "0", "0", "--json"])
+    assert result.exit_code == 1 and last_json(result.output)["success"] is False
+
+
+def test_bad_inputs_exit_2():
+    result = runner.invoke(app, ["arm", "fk", "1", "2"])
+    assert result.exit_code == 2 and "expected shape (6,)" in result.output
+    result = runner.invoke(app, ["arm", "ik", "0", "0", "0", "--euler", "ZZX", "0", "0", "0"])
+    assert result.exit_code == 2 and "not an Euler sequence" in result.output
+    result = runner.invoke(
+        app, ["arm", "fk", "0", "0", "0", "0", "0", "0", "--config", "missing.yaml"]
+    )
+    assert result.exit_code == 2 and "cannot read the file" in result.output
+
+
+def test_urdf_loads(tmp_path):
+    out = tmp_path / "ulm.urdf"
+    result = runner.invoke(app, ["arm", "urdf", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert pin.buildModelFromXML(out.read_text()).nq == 6
+
+
+def test_workspace_json():
+    result = runner.invoke(app, ["arm", "workspace", "--samples", "2000", "--json"])
+    assert result.exit_code == 0, result.output
+    out = last_json(result.output)
+    assert 1.0 < out["reach"] < 1.4 and out["z_min"] < 0 < out["z_max"]
