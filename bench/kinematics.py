@@ -26,25 +26,19 @@ sys.path.insert(0, str(ROOT))
 
 from kinematics import Circle, MobileManipulator, Polygon, Pose2D  # noqa: E402
 from kinematics.frames import homogeneous, rot_z  # noqa: E402
+from kinematics.mdh import MDHParameters, mdh_transform  # noqa: E402
 
 CONFIG = ROOT / "configs" / "robuter_ulm.yaml"
 
 
-def numpy_mdh_fk(rows: list[tuple[float, float, float, float, bool]], q: np.ndarray) -> np.ndarray:
+def numpy_mdh_fk(rows: list[MDHParameters], q: np.ndarray) -> np.ndarray:
     """Plain-numpy product of the MDH matrices (eq. 2): the baseline a hand-written FK would be."""
     out, i = np.eye(4), 0
-    for alpha, a, d, theta, actuated in rows:
-        if actuated:
-            theta, i = q[i], i + 1
-        ca, sa, ct, st = math.cos(alpha), math.sin(alpha), math.cos(theta), math.sin(theta)
-        out = out @ np.array(
-            [
-                [ct, -st, 0, a],
-                [ca * st, ca * ct, -sa, -d * sa],
-                [sa * st, sa * ct, ca, d * ca],
-                [0, 0, 0, 1],
-            ]
-        )
+    for row in rows:
+        theta = row.theta  # constant, or the joint's offset
+        if row.joint is not None:
+            theta, i = theta + q[i], i + 1
+        out = out @ mdh_transform(row.alpha, row.a, theta, row.d)
     return out
 
 
@@ -111,7 +105,7 @@ def main() -> None:
         pin.forwardKinematics(model, data, q)
         pin.updateFramePlacement(model, data, ee)
 
-    rows = [(r.alpha, r.a, r.d, r.theta, r.joint is not None) for r in arm.rows]
+    rows = list(arm.rows)
     fk_us = per_call_us(arm.fk, qs, repeat)
     bare_us = per_call_us(bare, qs, repeat)
     numpy_us = per_call_us(lambda q: numpy_mdh_fk(rows, q), qs[: max(50, n // 10)], repeat)

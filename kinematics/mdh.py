@@ -39,6 +39,19 @@ _REFERENCE = {
 }
 
 
+def mdh_transform(alpha: float, a: float, theta: float, d: float) -> np.ndarray:
+    """k-1Tk (4, 4) of one MDH row (eq. 2 of Hentout et al.), in plain numpy."""
+    ca, sa, ct, st = math.cos(alpha), math.sin(alpha), math.cos(theta), math.sin(theta)
+    return np.array(
+        [
+            [ct, -st, 0.0, a],
+            [ca * st, ca * ct, -sa, -d * sa],
+            [sa * st, sa * ct, ca, d * ca],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
 @dataclass(frozen=True, slots=True)
 class MDHParameters:
     """One MDH row in SI units: alpha, theta [rad]; a, d [m]; limits [rad] for joints."""
@@ -53,11 +66,7 @@ class MDHParameters:
 
     def placement(self) -> pin.SE3:
         """RotX(alpha) TransX(a) RotZ(theta) TransZ(d)."""
-        rot_x = pin.SE3(pin.utils.rotate("x", self.alpha), np.zeros(3))
-        trans_x = pin.SE3(np.eye(3), np.array([self.a, 0.0, 0.0]))
-        rot_z = pin.SE3(pin.utils.rotate("z", self.theta), np.zeros(3))
-        trans_z = pin.SE3(np.eye(3), np.array([0.0, 0.0, self.d]))
-        return rot_x * trans_x * rot_z * trans_z
+        return to_se3(mdh_transform(self.alpha, self.a, self.theta, self.d))
 
 
 def mdh_rows_from_table(table: MDHTable) -> list[MDHParameters]:
