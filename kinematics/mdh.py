@@ -145,7 +145,6 @@ class MDHArm:
                     )
                 )
                 continue
-            # theta offset of an actuated row is folded in: RotZ(offset) commutes with TransZ
             placement = pending * row.placement()
             pending = pin.SE3.Identity()
             parent_joint = self.model.addJoint(
@@ -155,6 +154,12 @@ class MDHArm:
             parent_frame = self.model.addBodyFrame(
                 f"link{len(names) + 1}", parent_joint, pin.SE3.Identity(), joint_frame
             )
+            if not (
+                math.isfinite(row.lower) and math.isfinite(row.upper) and row.lower <= row.upper
+            ):
+                raise InvalidInputError(
+                    f"rows[{k - 1}]", f"joint {row.joint}: limits [{row.lower}, {row.upper}]"
+                )
             lower.append(row.lower)
             upper.append(row.upper)
             names.append(row.joint)

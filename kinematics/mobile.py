@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -121,6 +121,37 @@ class MobileManipulator:
         """Corners (4, 2) of the base footprint in the world, grown by ``clearance`` [m]."""
         return base_pose.transform_point(rectangle(*self.footprint, margin=clearance))
 
+    def world_M_arm_batch(self, poses: Sequence[Pose2D]) -> np.ndarray:
+        """worldMarm (N, 4, 4) for N base poses, vectorised."""
+        xyt = np.array([pose.as_tuple() for pose in poses]).reshape(-1, 3)
+        c, s = np.cos(xyt[:, 2]), np.sin(xyt[:, 2])
+        world_M_base = np.zeros((len(xyt), 4, 4))
+        world_M_base[:, 0, 0], world_M_base[:, 0, 1] = c, -s
+        world_M_base[:, 1, 0], world_M_base[:, 1, 1] = s, c
+        world_M_base[:, :2, 3] = xyt[:, :2]
+        world_M_base[:, 2, 2], world_M_base[:, 3, 3] = 1.0, 1.0
+        world_M_base[:, 2, 3] = self.base_height
+        return world_M_base @ self.baseMarm
+
+    def clear_poses(
+        self, poses: Sequence[Pose2D], obstacles: Sequence[Obstacle], clearance: float = 0.0
+    ) -> list[Pose2D]:
+        """The poses whose footprint (grown by ``clearance`` [m]) hits no obstacle.
+
+        A bounding-circle test over all pairs first, the exact test only where it fails.
+        """
+        radius = float(np.linalg.norm(self.footprint_polygon(Pose2D(), clearance), axis=1).max())
+        centres = np.array([(p.x, p.y) for p in poses]).reshape(-1, 2)
+        near = near_obstacles(centres, radius, tuple(obstacles))
+        return [
+            pose
+            for pose, close in zip(poses, near, strict=True)
+            if not close.any()
+            or not self.collides(
+                pose, [o for o, c in zip(obstacles, close, strict=True) if c], clearance
+            )
+        ]
+
     def collides(
         self, base_pose: Pose2D, obstacles: Iterable[Obstacle], clearance: float = 0.0
     ) -> bool:
@@ -232,34 +263,9 @@ class MobileManipulator:
 
         # Rank by travel plus distance to the nearest sampled arm pose (a cheap reachability
         # estimate: the target's orientation rules out whole headings and radii).
-        radius = float(np.linalg.norm(self.footprint_polygon(Pose2D(), clearance), axis=1).max())
-        near = near_obstacles(np.array([(p.x, p.y) for p in candidates]), radius, obstacles)
-        clear = [
-            i
-            for i, pose in enumerate(candidates)
-            if not near[i].any()
-            or not self.collides(
-                pose, [o for o, c in zip(obstacles, near[i], strict=True) if c], clearance
-            )
-        ]
-        free = len(clear)
-        poses = [candidates[i] for i in clear]
-        xyt = np.array([pose.as_tuple() for pose in poses]).reshape(-1, 3)
-        world_M_base = np.zeros((len(poses), 4, 4))
-        c, s = np.cos(xyt[:, 2]), np.sin(xyt[:, 2])
-        (
-            world_M_base[:, 0, 0],
-            world_M_base[:, 0, 1],
-            world_M_base[:, 1, 0],
-            world_M_base[:, 1, 1],
-        ) = c, -s, s, c
-        world_M_base[:, 0, 3], world_M_base[:, 1, 3] = xyt[:, 0], xyt[:, 1]
-        world_M_base[:, 2, 2], world_M_base[:, 2, 3], world_M_base[:, 3, 3] = (
-            1.0,
-            self.base_height,
-            1.0,
-        )
-        world_M_arm = world_M_base @ self.baseMarm
+        poses = self.clear_poses(candidates, obstacles, clearance)
+        free = len(poses)
+        world_M_arm = self.world_M_arm_batch(poses)
         arm_targets = inverse_batch(world_M_arm) @ target
         seeds, distances = self.workspace.nearest_batch(arm_targets)
         cost = np.array([travel(pose) for pose in poses])
