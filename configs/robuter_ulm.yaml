@@ -43,6 +43,9 @@ base:
   # L, half the distance between the driving wheels: not printed; 0.29 m fits a base
   # about 0.68 m wide with the wheels inside its sides.
   half_track: 0.29
+  # Odometric sensor on each driving wheel: a 500-line incremental encoder read in
+  # quadrature (2000 counts per wheel revolution); not printed in the paper.
+  encoder_counts: 2000
   # Footprint rectangle in R_B, used for collision checks of base placements.
   footprint:
     x: [-0.50, 0.50]

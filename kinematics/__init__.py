@@ -1,6 +1,15 @@
-"""Kinematics of mobile manipulators: MDH arms on Pinocchio, frames, base placement. Pure math."""
+"""Kinematics of mobile manipulators: MDH arm, SEA delta, wheeled bases, odometry. Pure math."""
 
-from .config import MobileManipulatorConfig, load_yaml
+from .config import MobileManipulatorConfig, SEADeltaAMRConfig, load_yaml
+from .delta import DeltaGeometry, DeltaKinematics
+from .drives import (
+    DifferentialDrive,
+    MecanumDrive,
+    OmniDrive,
+    Twist,
+    WheeledBase,
+    drive_from_config,
+)
 from .errors import (
     ConfigError,
     InvalidInputError,
@@ -13,6 +22,7 @@ from .frames import Pose2D, euler_to_matrix, matrix_to_euler
 from .geometry import Circle, Obstacle, Polygon
 from .mdh import IKResult, MDHArm, MDHParameters
 from .mobile import BasePlacement, MobileManipulator
+from .odometry import Encoder, Odometry, integrate_twist
 from .workspace import ArmWorkspace
 
 __all__ = [
@@ -23,6 +33,18 @@ __all__ = [
     "Obstacle",
     "Polygon",
     "ConfigError",
+    "DeltaGeometry",
+    "DeltaKinematics",
+    "DifferentialDrive",
+    "Encoder",
+    "MecanumDrive",
+    "Odometry",
+    "OmniDrive",
+    "SEADeltaAMRConfig",
+    "Twist",
+    "WheeledBase",
+    "drive_from_config",
+    "integrate_twist",
     "IKResult",
     "InvalidInputError",
     "JointLimitError",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Literal, Self, TypeVar
+from typing import Annotated, Any, Literal, Self, TypeVar
 
 import numpy as np
 import yaml
@@ -154,19 +154,46 @@ class Footprint(Schema):
         return self
 
 
-class DifferentialBaseConfig(Schema):
-    """A differential-drive base (RobuTER): two driving wheels on one axle through O_B."""
+class BaseConfig(Schema):
+    """What every wheeled base has: unit, height of its frame, wheels, encoders, footprint."""
 
-    type: Literal["differential"]
     length_unit: LengthUnit
-    height: float = Field(ge=0, description="ZB: height of O_B above the floor")
+    height: float = Field(default=0.0, ge=0, description="height of O_B above the floor")
     wheel_radius: float = Field(gt=0)
-    half_track: float = Field(gt=0, description="L: half the distance between the wheels")
-    footprint: Footprint
+    encoder_counts: int = Field(default=4096, gt=0, description="wheel encoder counts per rev")
+    footprint: Footprint | None = None
 
     def si(self, value: float) -> float:
         """Convert a length of this section to metres."""
         return value * LENGTH_SCALE[self.length_unit]
+
+
+class DifferentialBaseConfig(BaseConfig):
+    """A differential-drive base (RobuTER): two driving wheels on one axle through O_B."""
+
+    type: Literal["differential"]
+    half_track: float = Field(gt=0, description="L: half the distance between the wheels")
+
+
+class MecanumBaseConfig(BaseConfig):
+    """Four mecanum wheels (rollers at 45 deg, X layout) at (+-half_length, +-half_width)."""
+
+    type: Literal["mecanum"]
+    half_length: float = Field(gt=0)
+    half_width: float = Field(gt=0)
+
+
+class OmniBaseConfig(BaseConfig):
+    """n omni wheels evenly spaced on a circle, driving tangentially."""
+
+    type: Literal["omni"]
+    base_radius: float = Field(gt=0, description="centre to wheel contact")
+    n_wheels: int = Field(default=3, ge=3)
+
+
+WheeledBaseConfig = Annotated[
+    DifferentialBaseConfig | MecanumBaseConfig | OmniBaseConfig, Field(discriminator="type")
+]
 
 
 class GripperConfig(Schema):
@@ -185,6 +212,80 @@ class MobileManipulatorConfig(Schema):
     mount: Mount
     base: DifferentialBaseConfig
     gripper: GripperConfig
+
+    @model_validator(mode="after")
+    def _footprint(self) -> Self:
+        if self.base.footprint is None:
+            raise ValueError("base.footprint is required for a mobile manipulator")
+        return self
+
+
+class DeltaConfig(Schema):
+    """Delta geometry as radii (f base, e platform), arm lengths, leg angles, joint limits."""
+
+    length_unit: LengthUnit
+    angle_unit: AngleUnit
+    f: float = Field(gt=0, description="centre of the base to a motor axis")
+    e: float = Field(gt=0, description="centre of the platform to a forearm joint")
+    rf: float = Field(gt=0, description="upper arm")
+    re: float = Field(gt=0, description="forearm")
+    leg_angles: tuple[float, float, float]
+    theta_min: float
+    theta_max: float
+    neutral: float = Field(description="joint angle of the rest pose, all three legs")
+
+    @model_validator(mode="after")
+    def _limits(self) -> Self:
+        if self.theta_min > self.theta_max:
+            raise ValueError(
+                f"theta_min = {self.theta_min} is greater than theta_max = {self.theta_max}"
+            )
+        if not self.theta_min <= self.neutral <= self.theta_max:
+            raise ValueError(f"neutral = {self.neutral} is outside [theta_min, theta_max]")
+        if self.re <= self.rf / 2:
+            raise ValueError(f"re = {self.re} is too short for rf = {self.rf}")
+        return self
+
+
+class SEAConfig(Schema):
+    """Series-elastic joints: spring, encoders, deflection range."""
+
+    angle_unit: AngleUnit
+    stiffness: float = Field(gt=0, description="[N m/rad] torsion spring per joint")
+    encoder_counts_yoke: int = Field(gt=0, description="counts per revolution")
+    encoder_counts_proximal: int = Field(gt=0, description="counts per revolution")
+    max_deflection: float = Field(gt=0, description="mechanical stop of yoke - proximal")
+
+
+class HRIConfig(Schema):
+    """Collaborative-mode settings; the HRI controllers read them (defaults: ISO-cited caps)."""
+
+    rate: float = Field(default=500.0, gt=0, description="[Hz] control loop")
+    translation: Literal["p", "pi", "switched_pi"] = "switched_pi"
+    rotation: Literal["none", "z", "orientation_hold"] = "none"
+    kp: float = Field(default=2.0, ge=0, description="[1/s] (m/s per m)")
+    ki: float = Field(default=1.0, ge=0, description="[1/s^2]")
+    ki_decay: float = Field(default=2.0, ge=0, description="[1/s] switched PI, below e_tol")
+    e_tol: float = Field(default=0.005, ge=0, description="[m]")
+    kp_rotation: float = Field(default=10.0, ge=0, description="[rad/s per m]")
+    hold_time: float = Field(default=1.0, gt=0, description="[s] orientation hold")
+    deadband: float = Field(default=0.002, ge=0, description="[m]")
+    max_speed: float = Field(default=0.25, gt=0, description="[m/s] ISO 10218-1 reduced speed")
+    max_angular_speed: float = Field(default=0.5, gt=0, description="[rad/s]")
+    max_acceleration: float = Field(default=0.5, gt=0, description="[m/s^2]")
+    force_limit: float = Field(default=140.0, gt=0, description="[N] ISO/TS 15066, hand")
+    stale_after: float = Field(default=0.05, gt=0, description="[s] readings older stop")
+
+
+class SEADeltaAMRConfig(Schema):
+    """The SEA-delta on a holonomic AMR, such as ``configs/sea_delta_amr.yaml``."""
+
+    name: str
+    delta: DeltaConfig
+    sea: SEAConfig
+    base: WheeledBaseConfig
+    mount: Mount
+    hri: HRIConfig = HRIConfig()
 
 
 def _node_line(node: yaml.Node | None, loc: tuple[int | str, ...]) -> int | None:

@@ -72,6 +72,7 @@ class MobileManipulator:
         """From a config file such as ``configs/robuter_ulm.yaml``."""
         config = load_yaml(path, MobileManipulatorConfig)
         base = config.base
+        assert base.footprint is not None  # required by the schema
         return cls(
             MDHArm.from_schema(config),
             config.mount.homogeneous(),

@@ -98,3 +98,51 @@ def test_nan_rejected(tmp_path):
     path = write(tmp_path, GOOD.replace("height: 0.12", "height: .nan"))
     with pytest.raises(ConfigError, match=r"base\.height"):
         load_yaml(path, MobileManipulatorConfig)
+
+
+AMR = ROBOT.parent / "sea_delta_amr.yaml"
+AMR_TEXT = AMR.read_text()
+
+
+def test_shipped_amr_config_loads():
+    from kinematics import SEADeltaAMRConfig
+
+    config = load_yaml(AMR, SEADeltaAMRConfig)
+    assert config.delta.f == 100 and config.delta.length_unit == "mm"
+    assert config.base.type == "mecanum" and config.sea.encoder_counts_yoke == 16384
+    assert config.hri.max_speed == 0.25 and config.hri.force_limit == 140
+
+
+def test_omni_variant_loads(tmp_path):
+    from kinematics import OmniDrive, SEADeltaAMRConfig, drive_from_config
+
+    block = AMR_TEXT[
+        AMR_TEXT.index("base:\n  type: mecanum") : AMR_TEXT.index("# Pose of the delta")
+    ]
+    omni = (
+        "base: {type: omni, length_unit: m, wheel_radius: 0.05, base_radius: 0.22, n_wheels: 3}\n\n"
+    )
+    path = write(tmp_path, AMR_TEXT.replace(block, omni))
+    drive = drive_from_config(load_yaml(path, SEADeltaAMRConfig).base)
+    assert isinstance(drive, OmniDrive) and drive.n == 3
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field", "words"),
+    [
+        ("  theta_min: -40", "  theta_min: 90", "delta", "greater than theta_max"),
+        ("  type: mecanum", "  type: tracked", "base", "does not match any of the expected tags"),
+        ("  stiffness: 8.0 ", "  stiffness: stiff ", "sea.stiffness", "valid number"),
+        ("  rf: 120 ", "  rf: 120 \n  rg: 3 ", "delta.rg", "unknown field"),
+        ("  half_width: 0.20 ", "  #", "base.mecanum.half_width", "missing"),
+        ("  max_speed: 0.25", "  max_speed: -0.25", "hri.max_speed", "greater than 0"),
+    ],
+)
+def test_bad_amr_file_names_the_field(tmp_path, old, new, field, words):
+    from kinematics import SEADeltaAMRConfig
+
+    assert old in AMR_TEXT, old
+    path = write(tmp_path, AMR_TEXT.replace(old, new, 1))
+    with pytest.raises(ConfigError) as info:
+        load_yaml(path, SEADeltaAMRConfig)
+    assert info.value.field == field and words in str(info.value) and info.value.line is not None
