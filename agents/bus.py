@@ -1,0 +1,598 @@
+"""The bus: typed publish/subscribe and inbox messaging, over Zenoh or in memory.
+
+The only module of mobman that imports zenoh. Key scheme (DESIGN.md): ``mm/<robot>/<agent>/inbox``
+for messages to an agent, ``mm/<robot>/<agent>/<stream>`` for telemetry, ``mm/<robot>/clock``,
+liveliness tokens at ``mm/<robot>/alive/<agent>``.
+
+:class:`Bus` holds everything but the transport: typed publish/subscribe of pydantic models,
+``tell``/``ask``/``reply`` over inboxes with envelopes, replies matched to pending requests,
+latest-value subscriptions, the wildcard guard, and the rejection path for bad input.
+:class:`ZenohBus` and :class:`LocalBus` give the transport (five primitives).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import threading
+import time
+import uuid
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from concurrent.futures import Future
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol, TypeVar
+
+from pydantic import BaseModel, ValidationError
+
+from .errors import BusClosedError, KeyGuardError, NoReply
+from .messages import NAME, Content, Envelope, Failure, Performative, describe_error
+
+M = TypeVar("M", bound=BaseModel)
+PROFILES = Path(__file__).resolve().parents[1] / "configs" / "zenoh"
+_FORBIDDEN = set("*$?#")
+
+
+class Handle(Protocol):
+    """Something declared on the bus that can be released."""
+
+    def close(self) -> None:
+        """Undeclare it."""
+
+
+def check_key(key: str) -> str:
+    """``key`` if it is a concrete key one may publish on, else KeyGuardError."""
+    if not key or _FORBIDDEN & set(key) or "//" in key or key.startswith("/") or key.endswith("/"):
+        raise KeyGuardError(f"refusing to publish on {key!r}: not a concrete key (no wildcards)")
+    return key
+
+
+def key_matches(expr: str, key: str) -> bool:
+    """Zenoh key-expression matching for ``*`` (one chunk) and ``**`` (any chunks)."""
+    def match(e: list[str], k: list[str]) -> bool:
+        if not e:
+            return not k
+        if e[0] == "**":
+            return any(match(e[1:], k[i:]) for i in range(len(k) + 1))
+        return bool(k) and (e[0] == "*" or e[0] == k[0]) and match(e[1:], k[1:])
+
+    return match(expr.split("/"), key.split("/"))
+
+
+@dataclass
+class Counters:
+    """Message counters of one bus endpoint."""
+
+    received: int = 0  # valid envelopes into the inbox
+    sent: int = 0  # envelopes sent
+    published: int = 0  # stream messages published
+    rejected: int = 0  # undecodable, invalid or misaddressed messages
+    stream_rejected: int = 0  # stream payloads that did not validate
+    callback_errors: int = 0  # exceptions raised by subscriber callbacks (caught)
+    last_rejection: str = ""
+    lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def bump(self, name: str, by: int = 1) -> None:
+        """Thread-safe increment."""
+        with self.lock:
+            setattr(self, name, getattr(self, name) + by)
+
+
+class Latest:
+    """The newest value on a key: a slow consumer never acts on a stale command."""
+
+    def __init__(self, pull: Callable[[], bytes | None], model: type[M], counters: Counters,
+                 handle: Handle) -> None:
+        self._pull, self._model, self._counters, self._handle = pull, model, counters, handle
+        self._value: Any = None
+
+    def get(self) -> Any:
+        """The newest valid value received so far (None before the first)."""
+        payload = self._pull()
+        if payload is not None:
+            try:
+                self._value = self._model.model_validate_json(payload)
+            except ValidationError:
+                self._counters.bump("stream_rejected")
+        return self._value
+
+    def close(self) -> None:
+        """Undeclare the subscription."""
+        self._handle.close()
+
+
+class Bus(ABC):
+    """Typed messaging for one endpoint (an agent, or a tool) of one robot."""
+
+    def __init__(self, robot: str, name: str, now: Callable[[], int] = time.time_ns) -> None:
+        """Args: robot, name: [a-z][a-z0-9_]* names; now: the clock stamping envelopes [ns]."""
+        for label, value in (("robot", robot), ("name", name)):
+            if not NAME.match(value):
+                raise ValueError(f"{label} {value!r} must match [a-z][a-z0-9_]*")
+        self.robot, self.name, self.now = robot, name, now
+        self.prefix = f"mm/{robot}"
+        self.inbox_key = f"{self.prefix}/{name}/inbox"
+        self.counters = Counters()
+        self._seq = itertools.count()
+        self._pending: dict[str, tuple[Future[Envelope], int | None]] = {}
+        self._lock = threading.Lock()
+        self._handles: list[Handle] = []
+        self._inbox: Handle | None = None
+        self._on_message: Callable[[Envelope], None] | None = None
+        self._closed = False
+
+    # -- transport primitives -------------------------------------------------------------
+
+    @abstractmethod
+    def _put(self, key: str, payload: bytes) -> None:
+        """Send bytes on a concrete key, reliably (blocking under congestion)."""
+
+    @abstractmethod
+    def _subscribe(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
+        """Call ``callback(key, payload)`` for every sample on ``key_expr``."""
+
+    @abstractmethod
+    def _subscribe_latest(self, key_expr: str) -> tuple[Callable[[], bytes | None], Handle]:
+        """A one-slot ring: the returned pull gives the newest payload not yet pulled."""
+
+    @abstractmethod
+    def _declare_token(self, key: str) -> Handle:
+        """A liveliness token at ``key``, alive until closed or the process dies."""
+
+    @abstractmethod
+    def _watch_tokens(self, key_expr: str, callback: Callable[[str, bool], None]) -> Handle:
+        """``callback(key, alive)`` for tokens on ``key_expr``, the current ones first."""
+
+    @abstractmethod
+    def _close_transport(self) -> None:
+        """Release the transport."""
+
+    # -- keys ------------------------------------------------------------------------------
+
+    def key(self, *parts: str) -> str:
+        """``mm/<robot>/<parts...>``."""
+        return "/".join((self.prefix, *parts))
+
+    # -- streams ---------------------------------------------------------------------------
+
+    def publish(self, key: str, message: BaseModel) -> None:
+        """Publish a model as JSON on a concrete key of this robot."""
+        self._check_open()
+        if not check_key(key).startswith(self.prefix + "/"):
+            raise KeyGuardError(f"refusing to publish on {key!r}: outside {self.prefix}/")
+        self._put(key, message.model_dump_json(serialize_as_any=True).encode())
+        self.counters.bump("published")
+
+    def subscribe(self, key_expr: str, model: type[M], callback: Callable[[str, M], None]) -> Handle:
+        """Call ``callback(key, message)`` for each valid message on ``key_expr``.
+
+        Payloads that do not validate are counted (``stream_rejected``) and dropped;
+        exceptions in ``callback`` are caught and counted (``callback_errors``).
+        """
+        self._check_open()
+
+        def deliver(key: str, payload: bytes) -> None:
+            try:
+                message = model.model_validate_json(payload)
+            except ValidationError:
+                self.counters.bump("stream_rejected")
+                return
+            try:
+                callback(key, message)
+            except Exception as exc:  # noqa: BLE001 - a callback must never kill the transport
+                self.counters.bump("callback_errors")
+                self.counters.last_rejection = f"callback error on {key}: {exc!r}"
+
+        return self._keep(self._subscribe(key_expr, deliver))
+
+    def latest(self, key_expr: str, model: type[M]) -> Latest:
+        """A latest-value subscription (one-slot ring) for command streams."""
+        self._check_open()
+        pull, handle = self._subscribe_latest(key_expr)
+        return Latest(pull, model, self.counters, self._keep(handle))
+
+    def declare_token(self) -> Handle:
+        """Declare this endpoint alive at ``mm/<robot>/alive/<name>``."""
+        return self._keep(self._declare_token(self.key("alive", self.name)))
+
+    def watch_tokens(self, callback: Callable[[str, bool], None]) -> Handle:
+        """``callback(agent, alive)`` for every liveliness token of this robot."""
+        prefix = self.key("alive") + "/"
+        return self._keep(self._watch_tokens(prefix + "*", lambda key, alive: callback(key[len(prefix):], alive)))
+
+    # -- conversations ---------------------------------------------------------------------
+
+    def open_inbox(self, on_message: Callable[[Envelope], None]) -> None:
+        """Receive on ``mm/<robot>/<name>/inbox``: replies resolve pending asks, everything
+        else valid goes to ``on_message`` (called on a transport thread: keep it short)."""
+        self._check_open()
+        self._on_message = on_message
+        if self._inbox is None:
+            self._inbox = self._keep(self._subscribe(self.inbox_key, self._receive))
+
+    def send(
+        self,
+        receiver: str,
+        content: Content,
+        performative: Performative = Performative.INFORM,
+        conversation_id: str | None = None,
+        in_reply_to: str | None = None,
+        reply_by: int | None = None,
+    ) -> Envelope:
+        """Put one envelope into ``receiver``'s inbox; returns it."""
+        self._check_open()
+        envelope = Envelope(
+            performative=performative,
+            sender=self.name,
+            receiver=receiver,
+            conversation_id=conversation_id or uuid.uuid4().hex,
+            in_reply_to=in_reply_to,
+            reply_by=reply_by,
+            stamp=self.now(),
+            seq=next(self._seq),
+            content=content,
+        )
+        self._put(f"{self.prefix}/{receiver}/inbox", envelope.to_json())
+        self.counters.bump("sent")
+        return envelope
+
+    def tell(self, receiver: str, content: Content, conversation_id: str | None = None) -> Envelope:
+        """Inform ``receiver``; no reply expected."""
+        return self.send(receiver, content, Performative.INFORM, conversation_id)
+
+    def reply(self, request: Envelope, content: Content, performative: Performative = Performative.INFORM) -> Envelope:
+        """Answer ``request`` in its conversation."""
+        return self.send(request.sender, content, performative, request.conversation_id, request.id)
+
+    def ask_async(self, receiver: str, content: Content, timeout: float,
+                  conversation_id: str | None = None) -> Future[Envelope]:
+        """Send a request; the future gets the reply, or NoReply once :meth:`expire` sees its
+        deadline (``timeout`` [s] on this bus's clock) pass."""
+        future: Future[Envelope] = Future()
+        deadline = self.now() + int(timeout * 1e9)
+        request_id = uuid.uuid4().hex
+        with self._lock:
+            self._pending[request_id] = (future, deadline)
+        try:
+            envelope = Envelope(
+                id=request_id, performative=Performative.REQUEST, sender=self.name, receiver=receiver,
+                conversation_id=conversation_id or uuid.uuid4().hex, reply_by=deadline,
+                stamp=self.now(), seq=next(self._seq), content=content,
+            )
+            self._check_open()
+            if self._inbox is None:
+                self._inbox = self._keep(self._subscribe(self.inbox_key, self._receive))
+            self._put(f"{self.prefix}/{receiver}/inbox", envelope.to_json())
+            self.counters.bump("sent")
+        except Exception:
+            with self._lock:
+                self._pending.pop(request_id, None)
+            raise
+        return future
+
+    def ask(self, receiver: str, content: Content, timeout: float) -> Envelope:
+        """Send a request and wait for the reply (wall time); NoReply after ``timeout`` [s]."""
+        future = self.ask_async(receiver, content, timeout)
+        try:
+            return future.result(timeout)
+        except TimeoutError:
+            self._fail_pending(future, receiver, content, timeout)
+            raise NoReply(f"{receiver} did not answer {content.kind} within {timeout} s") from None
+
+    def expire(self, now: int | None = None) -> int:
+        """Fail every pending request whose deadline has passed; returns how many."""
+        now = self.now() if now is None else now
+        with self._lock:
+            late = [(rid, fut) for rid, (fut, deadline) in self._pending.items()
+                    if deadline is not None and deadline <= now]
+            for rid, _ in late:
+                del self._pending[rid]
+        for rid, future in late:
+            future.set_exception(NoReply(f"request {rid} got no answer before its deadline"))
+        return len(late)
+
+    @property
+    def pending(self) -> int:
+        """Requests sent and not yet answered or expired."""
+        return len(self._pending)
+
+    # -- inbound ---------------------------------------------------------------------------
+
+    def _receive(self, key: str, payload: bytes) -> None:
+        try:
+            envelope = Envelope.from_json(payload)
+        except ValidationError as exc:
+            self._reject(payload, describe_error(exc), "invalid")
+            return
+        if envelope.receiver != self.name:
+            self._reject(payload, f"misaddressed: receiver {envelope.receiver!r} on {self.name}'s inbox",
+                         "misaddressed", envelope)
+            return
+        self.counters.bump("received")
+        if envelope.in_reply_to is not None:
+            with self._lock:
+                entry = self._pending.pop(envelope.in_reply_to, None)
+            if entry is not None:
+                entry[0].set_result(envelope)
+                return
+        if self._on_message is not None:
+            self._on_message(envelope)
+
+    def _reject(self, payload: bytes, reason: str, error: str, envelope: Envelope | None = None) -> None:
+        """Count a bad message and answer ``failure`` to its sender, where one is known."""
+        self.counters.bump("rejected")
+        self.counters.last_rejection = reason
+        sender, request_id, performative = self._salvage(payload) if envelope is None else (
+            envelope.sender, envelope.id, envelope.performative.value)
+        if sender is None or sender == self.name or performative == Performative.FAILURE.value:
+            return  # nobody to tell, or a failure about a failure
+        try:
+            self.send(sender, Failure(reason=reason[:500], error=error), Performative.FAILURE,
+                      in_reply_to=request_id)
+        except Exception:  # noqa: BLE001 - the rejection path must not raise
+            pass
+
+    @staticmethod
+    def _salvage(payload: bytes) -> tuple[str | None, str | None, str | None]:
+        """Sender, id and performative of a message that did not validate, if readable."""
+        try:
+            data = json.loads(payload)
+        except (ValueError, UnicodeDecodeError, RecursionError):
+            return None, None, None
+        if not isinstance(data, dict):
+            return None, None, None
+        sender = data.get("sender")
+        request_id = data.get("id") if isinstance(data.get("id"), str) and len(data["id"]) <= 64 else None
+        performative = data.get("performative") if isinstance(data.get("performative"), str) else None
+        if not isinstance(sender, str) or not NAME.match(sender):
+            return None, None, None
+        return sender, request_id, performative
+
+    def _fail_pending(self, future: Future[Envelope], receiver: str, content: Content, timeout: float) -> None:
+        with self._lock:
+            for rid, (fut, _) in list(self._pending.items()):
+                if fut is future:
+                    del self._pending[rid]
+
+    # -- lifecycle -------------------------------------------------------------------------
+
+    def _keep(self, handle: Handle) -> Handle:
+        self._handles.append(handle)
+        return handle
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise BusClosedError(f"the bus of {self.name} is closed")
+
+    def close(self) -> None:
+        """Undeclare everything and release the transport (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        for handle in reversed(self._handles):
+            try:
+                handle.close()
+            except Exception:  # noqa: BLE001 - best effort on the way out
+                pass
+        self._handles.clear()
+        with self._lock:
+            pending, self._pending = list(self._pending.values()), {}
+        for future, _ in pending:
+            future.set_exception(NoReply("the bus was closed"))
+        self._close_transport()
+
+    def __enter__(self) -> Bus:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+# -- in memory ---------------------------------------------------------------------------------
+
+
+class LocalHub:
+    """The shared medium of :class:`LocalBus` endpoints (one per test): synchronous delivery."""
+
+    def __init__(self) -> None:
+        self._subscribers: dict[int, tuple[str, Callable[[str, bytes], None]]] = {}
+        self._tokens: dict[int, str] = {}
+        self._watchers: dict[int, tuple[str, Callable[[str, bool], None]]] = {}
+        self._ids = itertools.count()
+        self._lock = threading.RLock()
+
+    def put(self, key: str, payload: bytes) -> None:
+        """Deliver to every matching subscriber, in the caller's thread."""
+        with self._lock:
+            targets = [cb for expr, cb in self._subscribers.values() if key_matches(expr, key)]
+        for callback in targets:
+            callback(key, payload)
+
+    def subscribe(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
+        """Register a subscriber."""
+        with self._lock:
+            ident = next(self._ids)
+            self._subscribers[ident] = (key_expr, callback)
+        return _Release(lambda: self._subscribers.pop(ident, None))
+
+    def declare_token(self, key: str) -> Handle:
+        """Register a liveliness token and tell the watchers."""
+        with self._lock:
+            ident = next(self._ids)
+            self._tokens[ident] = key
+            watchers = [cb for expr, cb in self._watchers.values() if key_matches(expr, key)]
+        for callback in watchers:
+            callback(key, True)
+
+        def release() -> None:
+            with self._lock:
+                gone = self._tokens.pop(ident, None)
+                watchers = [cb for expr, cb in self._watchers.values() if gone and key_matches(expr, gone)]
+            for callback in watchers:
+                callback(key, False)
+
+        return _Release(release)
+
+    def watch(self, key_expr: str, callback: Callable[[str, bool], None]) -> Handle:
+        """Register a liveliness watcher; it hears the current tokens first."""
+        with self._lock:
+            ident = next(self._ids)
+            self._watchers[ident] = (key_expr, callback)
+            current = [key for key in self._tokens.values() if key_matches(key_expr, key)]
+        for key in current:
+            callback(key, True)
+        return _Release(lambda: self._watchers.pop(ident, None))
+
+
+class _Release:
+    def __init__(self, release: Callable[[], object]) -> None:
+        self._release = release
+
+    def close(self) -> None:
+        self._release()
+
+
+class LocalBus(Bus):
+    """In-memory bus for unit tests of agent logic: endpoints sharing one :class:`LocalHub`."""
+
+    def __init__(self, hub: LocalHub, robot: str, name: str, now: Callable[[], int] = time.time_ns) -> None:
+        """Args: hub: the shared medium; robot, name, now: as :class:`Bus`."""
+        super().__init__(robot, name, now)
+        self.hub = hub
+
+    def _put(self, key: str, payload: bytes) -> None:
+        self.hub.put(key, payload)
+
+    def _subscribe(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
+        return self.hub.subscribe(key_expr, callback)
+
+    def _subscribe_latest(self, key_expr: str) -> tuple[Callable[[], bytes | None], Handle]:
+        slot: list[bytes | None] = [None]
+
+        def keep(_key: str, payload: bytes) -> None:
+            slot[0] = payload
+
+        def pull() -> bytes | None:
+            value, slot[0] = slot[0], None
+            return value
+
+        return pull, self.hub.subscribe(key_expr, keep)
+
+    def _declare_token(self, key: str) -> Handle:
+        return self.hub.declare_token(key)
+
+    def _watch_tokens(self, key_expr: str, callback: Callable[[str, bool], None]) -> Handle:
+        return self.hub.watch(key_expr, callback)
+
+    def _close_transport(self) -> None:
+        pass
+
+
+# -- zenoh ------------------------------------------------------------------------------------
+
+import zenoh  # noqa: E402  (kept next to the only code that uses it)
+
+
+def zenoh_config(profile: str = "local", connect: list[str] | None = None,
+                 listen: list[str] | None = None) -> zenoh.Config:
+    """A Zenoh config from ``configs/zenoh/<profile>.json5`` with endpoints overridden."""
+    path = Path(profile) if profile.endswith(".json5") else PROFILES / f"{profile}.json5"
+    if not path.exists():
+        known = sorted(p.stem for p in PROFILES.glob("*.json5"))
+        raise ValueError(f"unknown Zenoh profile {profile!r}: no {path}; known: {known}")
+    config = zenoh.Config.from_file(str(path))
+    if connect is not None:
+        config.insert_json5("connect/endpoints", json.dumps(connect))
+    if listen is not None:
+        config.insert_json5("listen/endpoints", json.dumps(listen))
+    return config
+
+
+class _Undeclare:
+    def __init__(self, entity: Any) -> None:
+        self._entity = entity
+
+    def close(self) -> None:
+        self._entity.undeclare()
+
+
+class ZenohBus(Bus):
+    """A bus on a Zenoh session (peer, client or router mode, from a profile)."""
+
+    def __init__(self, robot: str, name: str, *, profile: str = "local", connect: list[str] | None = None,
+                 listen: list[str] | None = None, now: Callable[[], int] = time.time_ns,
+                 session: zenoh.Session | None = None) -> None:
+        """Open a session (or share ``session``).
+
+        Args:
+            robot, name, now: as :class:`Bus`.
+            profile: ``local``, ``client``, ``router`` or a path to a .json5 file.
+            connect, listen: endpoints overriding the profile's (e.g. ``tcp/127.0.0.1:7447``).
+            session: an open session to use instead (not closed by :meth:`close`).
+        """
+        super().__init__(robot, name, now)
+        self._own_session = session is None
+        self.session = session if session is not None else zenoh.open(zenoh_config(profile, connect, listen))
+        self._publishers: dict[str, zenoh.Publisher] = {}
+
+    def _put(self, key: str, payload: bytes) -> None:
+        publisher = self._publishers.get(key)
+        if publisher is None:
+            publisher = self.session.declare_publisher(
+                key, congestion_control=zenoh.CongestionControl.BLOCK, reliability=zenoh.Reliability.RELIABLE
+            )
+            if len(self._publishers) < 1024:
+                self._publishers[key] = publisher
+        publisher.put(payload)
+
+    def _subscribe(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
+        def on_sample(sample: zenoh.Sample) -> None:
+            try:
+                callback(str(sample.key_expr), sample.payload.to_bytes())
+            except Exception as exc:  # noqa: BLE001 - zenoh would print and swallow it
+                self.counters.bump("callback_errors")
+                self.counters.last_rejection = f"callback error on {sample.key_expr}: {exc!r}"
+
+        return _Undeclare(self.session.declare_subscriber(key_expr, on_sample))
+
+    def _subscribe_latest(self, key_expr: str) -> tuple[Callable[[], bytes | None], Handle]:
+        subscriber = self.session.declare_subscriber(key_expr, zenoh.handlers.RingChannel(1))
+
+        def pull() -> bytes | None:
+            sample = subscriber.try_recv()
+            return None if sample is None else sample.payload.to_bytes()
+
+        return pull, _Undeclare(subscriber)
+
+    def _declare_token(self, key: str) -> Handle:
+        return _Undeclare(self.session.liveliness().declare_token(key))
+
+    def _watch_tokens(self, key_expr: str, callback: Callable[[str, bool], None]) -> Handle:
+        def on_sample(sample: zenoh.Sample) -> None:
+            try:
+                callback(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
+            except Exception:  # noqa: BLE001
+                self.counters.bump("callback_errors")
+
+        return _Undeclare(self.session.liveliness().declare_subscriber(key_expr, on_sample, history=True))
+
+    def _close_transport(self) -> None:
+        for publisher in self._publishers.values():
+            try:
+                publisher.undeclare()
+            except Exception:  # noqa: BLE001
+                pass
+        self._publishers.clear()
+        if self._own_session:
+            self.session.close()
+
+
+def open_router(listen: list[str], profile: str = "router") -> zenoh.Session:
+    """A Zenoh session in router mode listening on ``listen`` (no zenohd binary needed)."""
+    return zenoh.open(zenoh_config(profile, connect=[], listen=listen))
+
+
+def open_hub(listen: list[str], profile: str = "local") -> zenoh.Session:
+    """A peer session that other peers of the same profile rendezvous on (the launcher's)."""
+    return zenoh.open(zenoh_config(profile, connect=[], listen=listen))

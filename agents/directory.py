@@ -1,0 +1,137 @@
+"""Who is alive: liveliness tokens plus heartbeats, with join and leave events.
+
+A process killed outright loses its token at once (the socket closes); a process that hangs
+keeps its token (the Zenoh session lives in its own threads) but stops beating, and is
+declared lost after ``missed_beats`` heartbeat periods. Runs on wall time: liveness is about
+real processes, whatever the simulation clock does.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+from .bus import Bus
+from .messages import Heartbeat
+
+
+@dataclass
+class Member:
+    """What the directory knows of one agent."""
+
+    name: str
+    token: bool = False
+    last_beat: float = 0.0  # time.monotonic() of the last heartbeat
+    state: str = ""
+    alive: bool = False
+
+
+Event = Callable[[str, str], None]  # (agent, reason)
+
+
+class Directory:
+    """Tracks the agents of one robot on a bus."""
+
+    def __init__(self, bus: Bus, period: float = 0.05, missed_beats: int = 10) -> None:
+        """Args: bus: where to watch; period: heartbeat period [s]; missed_beats: beats of
+        silence after which a tokened agent is lost."""
+        self.bus, self.period, self.missed_beats = bus, period, missed_beats
+        self._members: dict[str, Member] = {}
+        self._lock = threading.Lock()
+        self._on_join: list[Event] = []
+        self._on_leave: list[Event] = []
+        self._changed = threading.Condition(self._lock)
+        self._stop = threading.Event()
+        self._watcher: threading.Thread | None = None
+
+    def start(self) -> Directory:
+        """Subscribe to tokens and heartbeats and start the silence check."""
+        self.bus.watch_tokens(self._token)
+        self.bus.subscribe(self.bus.key("*", "status"), Heartbeat, self._beat)
+        self._watcher = threading.Thread(target=self._watch, name="directory", daemon=True)
+        self._watcher.start()
+        return self
+
+    def on_join(self, callback: Event) -> None:
+        """Call ``callback(agent, reason)`` when an agent becomes alive."""
+        self._on_join.append(callback)
+
+    def on_leave(self, callback: Event) -> None:
+        """Call ``callback(agent, reason)`` when an agent is lost (token gone or silent)."""
+        self._on_leave.append(callback)
+
+    def alive(self) -> set[str]:
+        """Names of the agents alive now."""
+        with self._lock:
+            return {m.name for m in self._members.values() if m.alive}
+
+    def member(self, name: str) -> Member | None:
+        """The record of ``name``, if ever seen."""
+        with self._lock:
+            return self._members.get(name)
+
+    def wait_for(self, names: Iterable[str], timeout: float, alive: bool = True) -> bool:
+        """Block until all ``names`` are alive (or all gone, ``alive=False``); False on timeout."""
+        wanted = set(names)
+        deadline = time.monotonic() + timeout
+        with self._changed:
+            while True:
+                current = {m.name for m in self._members.values() if m.alive}
+                if (wanted <= current) if alive else not (wanted & current):
+                    return True
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self._changed.wait(min(left, self.period))
+
+    def close(self) -> None:
+        """Stop the silence check (the bus owns the subscriptions)."""
+        self._stop.set()
+
+    # -- inputs ------------------------------------------------------------------------------
+
+    def _token(self, name: str, present: bool) -> None:
+        with self._lock:
+            member = self._members.setdefault(name, Member(name))
+            member.token = present
+            if present:
+                member.last_beat = time.monotonic()  # grace until its first beat
+                member.state = ""
+        self._update(name, "token gone" if not present else "token")
+
+    def _beat(self, _key: str, beat: Heartbeat) -> None:
+        with self._lock:
+            member = self._members.setdefault(beat.agent, Member(beat.agent))
+            member.last_beat = time.monotonic()
+            member.state = beat.state
+        self._update(beat.agent, "heartbeat")
+
+    def _watch(self) -> None:
+        while not self._stop.wait(self.period / 2):
+            with self._lock:
+                names = [m.name for m in self._members.values() if m.alive]
+            for name in names:
+                self._update(name, "silent")
+
+    def _update(self, name: str, cause: str) -> None:
+        now = time.monotonic()
+        with self._lock:
+            member = self._members[name]
+            silent = now - member.last_beat > self.missed_beats * self.period
+            alive = member.token and not silent and member.state != "stopped"
+            changed = alive != member.alive
+            member.alive = alive
+            if changed:
+                self._changed.notify_all()
+        if not changed:
+            return
+        if alive:
+            for callback in self._on_join:
+                callback(name, cause)
+        else:
+            reason = cause if cause in ("token gone",) else (
+                f"silent for {now - member.last_beat:.2f} s" if silent else f"state {member.state}")
+            for callback in self._on_leave:
+                callback(name, reason)

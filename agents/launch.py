@@ -1,0 +1,233 @@
+"""Start a swarm of agents, one process each; wait until all are alive; stop them all.
+
+A swarm spec (YAML, pydantic-validated) names the robot, the Zenoh profile and the agents
+(name, kind, settings). :class:`Swarm` starts each agent as ``mobman agent NAME --config SPEC``
+in its own process, with the launcher's own peer session as the rendezvous the agents connect
+to, watches them through a :class:`~agents.directory.Directory`, forwards SIGINT/SIGTERM, and
+stops everything within ``stop_timeout`` (SIGTERM, then SIGKILL), leaving no orphans: each
+child also asks the kernel to kill it if the launcher dies (PR_SET_PDEATHSIG).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from kinematics.config import load_yaml
+
+from .agent import Agent
+from .bus import ZenohBus, open_hub
+from .clock import SimClock, WallClock
+from .directory import Directory
+from .messages import NAME
+
+KINDS: dict[str, str] = {
+    "echo": "agents.examples:EchoAgent",
+    "idle": "agents.examples:IdleAgent",
+}
+
+
+def agent_class(kind: str) -> type[Agent]:
+    """The class registered for an agent kind (or a ``module:Class`` path)."""
+    path = KINDS.get(kind, kind)
+    module, _, name = path.partition(":")
+    if not name:
+        raise ValueError(f"unknown agent kind {kind!r}; known: {sorted(KINDS)} or module:Class")
+    cls = getattr(importlib.import_module(module), name)
+    if not (isinstance(cls, type) and issubclass(cls, Agent)):
+        raise ValueError(f"{path} is not an Agent subclass")
+    return cls
+
+
+class AgentSpec(BaseModel):
+    """One agent of a swarm."""
+
+    model_config = ConfigDict(extra="forbid")
+    name: str
+    kind: str
+    settings: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, value: str) -> str:
+        if not NAME.match(value):
+            raise ValueError(f"{value!r} is not an agent name ([a-z][a-z0-9_]*)")
+        return value
+
+
+class SwarmSpec(BaseModel):
+    """A swarm file: robot, transport, clock, agents."""
+
+    model_config = ConfigDict(extra="forbid")
+    robot: str = "robot"
+    profile: str = "local"
+    connect: list[str] = Field(default_factory=list, description="endpoints (default: the launcher)")
+    clock: Literal["wall", "sim"] = "wall"
+    agents: list[AgentSpec] = Field(min_length=1)
+
+    @field_validator("agents")
+    @classmethod
+    def _unique(cls, agents: list[AgentSpec]) -> list[AgentSpec]:
+        names = [a.name for a in agents]
+        if len(set(names)) != len(names):
+            raise ValueError(f"agent names repeat: {names}")
+        return agents
+
+    def agent(self, name: str) -> AgentSpec:
+        """The spec of ``name``; KeyError lists the known ones."""
+        for spec in self.agents:
+            if spec.name == name:
+                return spec
+        raise KeyError(f"no agent {name!r} in the swarm; known: {[a.name for a in self.agents]}")
+
+
+def free_port() -> int:
+    """A TCP port on loopback that nothing listens on right now."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def _die_with_parent() -> None:
+    """Linux: SIGTERM this process when its parent dies (no orphans)."""
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+def run_agent(spec: SwarmSpec, name: str, connect: list[str] | None = None) -> int:
+    """Body of ``mobman agent NAME``: configure, setup, run until a signal, shut down."""
+    if os.environ.get("MOBMAN_LAUNCHED") == "1":
+        _die_with_parent()
+    entry = spec.agent(name)
+    clock = SimClock() if spec.clock == "sim" else WallClock()
+    agent = agent_class(entry.kind)(name, spec.robot, entry.settings, clock)
+    endpoints = connect if connect is not None else (spec.connect or None)
+    bus = ZenohBus(spec.robot, name, profile=spec.profile, connect=endpoints, now=clock.now)
+    if isinstance(clock, SimClock):
+        clock.attach(bus)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: agent.stop())
+    try:
+        agent.setup(bus)
+        agent.run()
+    finally:
+        agent.shutdown()
+    return 0
+
+
+@dataclass
+class LaunchSummary:
+    """What happened to a swarm."""
+
+    agents: list[str]
+    alive_after: float | None = None  # [s] from the first start until all alive
+    stopped_after: float | None = None  # [s] from the stop request until all exited
+    exit_codes: dict[str, int | None] = field(default_factory=dict)
+    killed: list[str] = field(default_factory=list)  # needed SIGKILL
+    lost: list[tuple[str, str]] = field(default_factory=list)  # (agent, reason) while running
+
+
+class Swarm:
+    """A running swarm (use as a context manager, or call :meth:`start` and :meth:`stop`)."""
+
+    def __init__(self, spec: SwarmSpec, spec_path: Path, *, stop_timeout: float = 2.0,
+                 log_dir: Path | None = None) -> None:
+        """Args: spec and the file it came from (the children read it); stop_timeout [s]."""
+        self.spec, self.spec_path, self.stop_timeout = spec, spec_path, stop_timeout
+        self.log_dir = log_dir
+        self.processes: dict[str, subprocess.Popen[bytes]] = {}
+        self.summary = LaunchSummary([a.name for a in spec.agents])
+        self.endpoint = spec.connect or [f"tcp/127.0.0.1:{free_port()}"]
+        self._hub: Any = None
+        self.bus: ZenohBus | None = None
+        self.directory: Directory | None = None
+        self._stopped = threading.Event()
+
+    def start(self, timeout: float = 10.0) -> LaunchSummary:
+        """Start every agent and wait until the directory sees them all (``timeout`` [s])."""
+        if not self.spec.connect:
+            self._hub = open_hub(self.endpoint, self.spec.profile)
+            self.bus = ZenohBus(self.spec.robot, "launcher", session=self._hub)
+        else:
+            self.bus = ZenohBus(self.spec.robot, "launcher", profile=self.spec.profile, connect=self.endpoint)
+        self.directory = Directory(self.bus).start()
+        self.directory.on_leave(
+            lambda name, reason: None if self._stopped.is_set() else self.summary.lost.append((name, reason))
+        )
+        started = time.monotonic()
+        env = dict(os.environ, MOBMAN_LAUNCHED="1", PYTHONUNBUFFERED="1")
+        for entry in self.spec.agents:
+            command = [sys.executable, "-m", "agents.cli", "agent", entry.name, "--config", str(self.spec_path)]
+            for endpoint in self.endpoint:
+                command += ["--connect", endpoint]
+            out = subprocess.DEVNULL if self.log_dir is None else open(self.log_dir / f"{entry.name}.log", "wb")  # noqa: SIM115
+            self.processes[entry.name] = subprocess.Popen(command, env=env, stdout=out, stderr=subprocess.STDOUT)
+        if self.directory.wait_for(self.summary.agents, timeout):
+            self.summary.alive_after = time.monotonic() - started
+        return self.summary
+
+    def alive(self) -> set[str]:
+        """The agents the directory sees alive."""
+        return set() if self.directory is None else self.directory.alive()
+
+    def wait(self) -> None:
+        """Block until :meth:`stop` is called or every agent process has exited."""
+        while not self._stopped.is_set() and any(p.poll() is None for p in self.processes.values()):
+            self._stopped.wait(0.1)
+
+    def stop(self) -> LaunchSummary:
+        """SIGTERM every agent, SIGKILL what is left after ``stop_timeout``, reap all."""
+        self._stopped.set()
+        begun = time.monotonic()
+        for process in self.processes.values():
+            if process.poll() is None:
+                process.send_signal(signal.SIGTERM)
+        deadline = begun + self.stop_timeout
+        for name, process in self.processes.items():
+            try:
+                process.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+                self.summary.killed.append(name)
+            self.summary.exit_codes[name] = process.returncode
+        self.summary.stopped_after = time.monotonic() - begun
+        if self.directory is not None:
+            self.directory.close()
+        if self.bus is not None:
+            self.bus.close()
+        if self._hub is not None:
+            self._hub.close()
+            self._hub = None
+        return self.summary
+
+    def forward_signals(self) -> None:
+        """Stop the swarm on SIGINT/SIGTERM to this process (main thread only)."""
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: self._stopped.set())
+
+    def __enter__(self) -> Swarm:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+
+def load_swarm(path: str | Path) -> SwarmSpec:
+    """Read and validate a swarm file (errors name file, line and field)."""
+    return load_yaml(path, SwarmSpec)
