@@ -65,9 +65,14 @@ class Perception:
         self.agent = agent
         self.values: dict[str, Any] = {}
 
-    def follow(self, key_expr: str, model: type[M], callback: Callable[[str, M], None] | None = None) -> Handle:
-        """Keep the last message of each key under ``key_expr``; ``callback`` runs on the
-        agent's thread."""
+    def follow(
+        self, key_expr: str, model: type[M], callback: Callable[[str, M], None] | None = None
+    ) -> Handle:
+        """Keep the last message of each key under ``key_expr``.
+
+        ``callback(key, message)``, if given, runs on the agent's thread.
+        """
+
         def deliver(key: str, message: M) -> None:
             self.agent.communication.queue.put(("stream", key, message, callback))
 
@@ -94,9 +99,14 @@ class Decision:
         if handler is None:
             agent.supervision.count("unhandled")
             if request:
-                agent.action.reply(envelope, Failure(reason=f"{agent.name} does not handle "
-                                                     f"{envelope.content.kind}", error="refused"),
-                                   Performative.REFUSE)
+                agent.action.reply(
+                    envelope,
+                    Failure(
+                        reason=f"{agent.name} does not handle {envelope.content.kind}",
+                        error="refused",
+                    ),
+                    Performative.REFUSE,
+                )
             return
         try:
             answer = handler(envelope)
@@ -104,8 +114,11 @@ class Decision:
             agent.supervision.count("handler_errors")
             log.exception("%s: handler for %s failed", agent.name, envelope.content.kind)
             if request:
-                agent.action.reply(envelope, Failure(reason=f"{type(exc).__name__}: {exc}"[:500]),
-                                   Performative.FAILURE)
+                agent.action.reply(
+                    envelope,
+                    Failure(reason=f"{type(exc).__name__}: {exc}"[:500]),
+                    Performative.FAILURE,
+                )
             return
         if answer is not None and request:
             agent.action.reply(envelope, answer)
@@ -121,10 +134,15 @@ class Action:
         """Inform ``receiver``."""
         return self.agent.bus.tell(receiver, content, conversation_id)
 
-    def ask(self, receiver: str, content: Content, timeout: float,
-            on_reply: Callable[[Envelope], None] | None = None,
-            on_failure: Callable[[Exception], None] | None = None,
-            conversation_id: str | None = None) -> Future[Envelope]:
+    def ask(
+        self,
+        receiver: str,
+        content: Content,
+        timeout: float,
+        on_reply: Callable[[Envelope], None] | None = None,
+        on_failure: Callable[[Exception], None] | None = None,
+        conversation_id: str | None = None,
+    ) -> Future[Envelope]:
         """Request without blocking; ``on_reply``/``on_failure`` run on the agent's thread.
 
         The deadline is ``timeout`` [s] on the agent's clock; past it the request fails with
@@ -139,8 +157,9 @@ class Action:
         future.add_done_callback(done)
         return future
 
-    def reply(self, request: Envelope, content: Content,
-              performative: Performative = Performative.INFORM) -> Envelope:
+    def reply(
+        self, request: Envelope, content: Content, performative: Performative = Performative.INFORM
+    ) -> Envelope:
         """Answer ``request`` (and close it for the conversation tracker)."""
         self.agent.supervision.answered(request.id)
         return self.agent.bus.reply(request, content, performative)
@@ -176,20 +195,36 @@ class Supervision:
         """Answer ``failure`` to requests left open past their deadline; expire own asks."""
         agent = self.agent
         now = agent.clock.now()
-        for request in [r for r in self.open_requests.values() if r.reply_by is not None and r.reply_by <= now]:
+        for request in [
+            r for r in self.open_requests.values() if r.reply_by is not None and r.reply_by <= now
+        ]:
             self.count("deadline_failures")
-            agent.action.reply(request, Failure(reason=f"{agent.name} did not finish "
-                                                f"{request.content.kind} before its deadline",
-                                                error="deadline"), Performative.FAILURE)
+            agent.action.reply(
+                request,
+                Failure(
+                    reason=f"{agent.name} did not finish "
+                    f"{request.content.kind} before its deadline",
+                    error="deadline",
+                ),
+                Performative.FAILURE,
+            )
         agent.bus.expire(now)
 
     def heartbeat(self) -> None:
         """Publish a :class:`Heartbeat` with the counters."""
         agent = self.agent
         counters = agent.bus.counters
-        agent.action.publish("status", Heartbeat(
-            agent=agent.name, state=agent.state, beat=self.beat, received=counters.received,
-            sent=counters.sent, rejected=counters.rejected))
+        agent.action.publish(
+            "status",
+            Heartbeat(
+                agent=agent.name,
+                state=agent.state,
+                beat=self.beat,
+                received=counters.received,
+                sent=counters.sent,
+                rejected=counters.rejected,
+            ),
+        )
         self.beat += 1
 
 
@@ -213,8 +248,13 @@ class Agent:
     kind: ClassVar[str] = "agent"
     heartbeat_hz: ClassVar[float] = 20.0
 
-    def __init__(self, name: str, robot: str = "robot", settings: dict[str, Any] | None = None,
-                 clock: Clock | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        robot: str = "robot",
+        settings: dict[str, Any] | None = None,
+        clock: Clock | None = None,
+    ) -> None:
         """Configure only: no I/O here."""
         self.name, self.robot = name, robot
         self.settings = dict(settings or {})
@@ -259,7 +299,9 @@ class Agent:
         """Run ``callback`` every ``period`` [s] on the agent's clock (``wall``: wall time)."""
         period_ns = max(1, int(period * 1e9))
         now = time.monotonic_ns() if wall else self.clock.now()
-        heapq.heappush(self._timers, _Timer(now + period_ns, next(self._order), period_ns, callback, wall))
+        heapq.heappush(
+            self._timers, _Timer(now + period_ns, next(self._order), period_ns, callback, wall)
+        )
 
     def stop(self) -> None:
         """Ask :meth:`run` to return (thread- and signal-safe)."""
@@ -274,12 +316,17 @@ class Agent:
             self.step(self._wait())
 
     def step(self, timeout: float = 0.0) -> int:
-        """Handle what is queued (waiting at most ``timeout`` [s] for the first item) and the
-        due timers; returns the number of items handled."""
+        """Handle what is queued, then the due timers; returns the number of items handled.
+
+        Waits at most ``timeout`` [s] for the first item.
+        """
         handled = 0
         try:
-            item = self.communication.queue.get(timeout=timeout) if timeout > 0 else \
-                self.communication.queue.get_nowait()
+            item = (
+                self.communication.queue.get(timeout=timeout)
+                if timeout > 0
+                else self.communication.queue.get_nowait()
+            )
             while True:
                 if item is not None:
                     self._handle(item)

@@ -50,6 +50,7 @@ def check_key(key: str) -> str:
 
 def key_matches(expr: str, key: str) -> bool:
     """Zenoh key-expression matching for ``*`` (one chunk) and ``**`` (any chunks)."""
+
     def match(e: list[str], k: list[str]) -> bool:
         if not e:
             return not k
@@ -82,8 +83,9 @@ class Counters:
 class Latest:
     """The newest value on a key: a slow consumer never acts on a stale command."""
 
-    def __init__(self, pull: Callable[[], bytes | None], model: type[M], counters: Counters,
-                 handle: Handle) -> None:
+    def __init__(
+        self, pull: Callable[[], bytes | None], model: type[M], counters: Counters, handle: Handle
+    ) -> None:
         self._pull, self._model, self._counters, self._handle = pull, model, counters, handle
         self._value: Any = None
 
@@ -164,7 +166,9 @@ class Bus(ABC):
         self._put(key, message.model_dump_json(serialize_as_any=True).encode())
         self.counters.bump("published")
 
-    def subscribe(self, key_expr: str, model: type[M], callback: Callable[[str, M], None]) -> Handle:
+    def subscribe(
+        self, key_expr: str, model: type[M], callback: Callable[[str, M], None]
+    ) -> Handle:
         """Call ``callback(key, message)`` for each valid message on ``key_expr``.
 
         Payloads that do not validate are counted (``stream_rejected``) and dropped;
@@ -199,13 +203,18 @@ class Bus(ABC):
     def watch_tokens(self, callback: Callable[[str, bool], None]) -> Handle:
         """``callback(agent, alive)`` for every liveliness token of this robot."""
         prefix = self.key("alive") + "/"
-        return self._keep(self._watch_tokens(prefix + "*", lambda key, alive: callback(key[len(prefix):], alive)))
+        return self._keep(
+            self._watch_tokens(prefix + "*", lambda key, alive: callback(key[len(prefix) :], alive))
+        )
 
     # -- conversations ---------------------------------------------------------------------
 
     def open_inbox(self, on_message: Callable[[Envelope], None]) -> None:
-        """Receive on ``mm/<robot>/<name>/inbox``: replies resolve pending asks, everything
-        else valid goes to ``on_message`` (called on a transport thread: keep it short)."""
+        """Receive on ``mm/<robot>/<name>/inbox``.
+
+        Replies resolve pending asks; everything else valid goes to ``on_message``, called on
+        a transport thread (keep it short).
+        """
         self._check_open()
         self._on_message = on_message
         if self._inbox is None:
@@ -241,14 +250,20 @@ class Bus(ABC):
         """Inform ``receiver``; no reply expected."""
         return self.send(receiver, content, Performative.INFORM, conversation_id)
 
-    def reply(self, request: Envelope, content: Content, performative: Performative = Performative.INFORM) -> Envelope:
+    def reply(
+        self, request: Envelope, content: Content, performative: Performative = Performative.INFORM
+    ) -> Envelope:
         """Answer ``request`` in its conversation."""
         return self.send(request.sender, content, performative, request.conversation_id, request.id)
 
-    def ask_async(self, receiver: str, content: Content, timeout: float,
-                  conversation_id: str | None = None) -> Future[Envelope]:
-        """Send a request; the future gets the reply, or NoReply once :meth:`expire` sees its
-        deadline (``timeout`` [s] on this bus's clock) pass."""
+    def ask_async(
+        self, receiver: str, content: Content, timeout: float, conversation_id: str | None = None
+    ) -> Future[Envelope]:
+        """Send a request; the future gets the reply.
+
+        Or NoReply, once :meth:`expire` sees its deadline (``timeout`` [s] on this bus's
+        clock) pass.
+        """
         future: Future[Envelope] = Future()
         deadline = self.now() + int(timeout * 1e9)
         request_id = uuid.uuid4().hex
@@ -256,9 +271,15 @@ class Bus(ABC):
             self._pending[request_id] = (future, deadline)
         try:
             envelope = Envelope(
-                id=request_id, performative=Performative.REQUEST, sender=self.name, receiver=receiver,
-                conversation_id=conversation_id or uuid.uuid4().hex, reply_by=deadline,
-                stamp=self.now(), seq=next(self._seq), content=content,
+                id=request_id,
+                performative=Performative.REQUEST,
+                sender=self.name,
+                receiver=receiver,
+                conversation_id=conversation_id or uuid.uuid4().hex,
+                reply_by=deadline,
+                stamp=self.now(),
+                seq=next(self._seq),
+                content=content,
             )
             self._check_open()
             if self._inbox is None:
@@ -284,8 +305,11 @@ class Bus(ABC):
         """Fail every pending request whose deadline has passed; returns how many."""
         now = self.now() if now is None else now
         with self._lock:
-            late = [(rid, fut) for rid, (fut, deadline) in self._pending.items()
-                    if deadline is not None and deadline <= now]
+            late = [
+                (rid, fut)
+                for rid, (fut, deadline) in self._pending.items()
+                if deadline is not None and deadline <= now
+            ]
             for rid, _ in late:
                 del self._pending[rid]
         for rid, future in late:
@@ -306,8 +330,12 @@ class Bus(ABC):
             self._reject(payload, describe_error(exc), "invalid")
             return
         if envelope.receiver != self.name:
-            self._reject(payload, f"misaddressed: receiver {envelope.receiver!r} on {self.name}'s inbox",
-                         "misaddressed", envelope)
+            self._reject(
+                payload,
+                f"misaddressed: receiver {envelope.receiver!r} on {self.name}'s inbox",
+                "misaddressed",
+                envelope,
+            )
             return
         self.counters.bump("received")
         if envelope.in_reply_to is not None:
@@ -319,17 +347,26 @@ class Bus(ABC):
         if self._on_message is not None:
             self._on_message(envelope)
 
-    def _reject(self, payload: bytes, reason: str, error: str, envelope: Envelope | None = None) -> None:
+    def _reject(
+        self, payload: bytes, reason: str, error: str, envelope: Envelope | None = None
+    ) -> None:
         """Count a bad message and answer ``failure`` to its sender, where one is known."""
         self.counters.bump("rejected")
         self.counters.last_rejection = reason
-        sender, request_id, performative = self._salvage(payload) if envelope is None else (
-            envelope.sender, envelope.id, envelope.performative.value)
+        sender, request_id, performative = (
+            self._salvage(payload)
+            if envelope is None
+            else (envelope.sender, envelope.id, envelope.performative.value)
+        )
         if sender is None or sender == self.name or performative == Performative.FAILURE.value:
             return  # nobody to tell, or a failure about a failure
         try:
-            self.send(sender, Failure(reason=reason[:500], error=error), Performative.FAILURE,
-                      in_reply_to=request_id)
+            self.send(
+                sender,
+                Failure(reason=reason[:500], error=error),
+                Performative.FAILURE,
+                in_reply_to=request_id,
+            )
         except Exception:  # noqa: BLE001 - the rejection path must not raise
             pass
 
@@ -343,13 +380,19 @@ class Bus(ABC):
         if not isinstance(data, dict):
             return None, None, None
         sender = data.get("sender")
-        request_id = data.get("id") if isinstance(data.get("id"), str) and len(data["id"]) <= 64 else None
-        performative = data.get("performative") if isinstance(data.get("performative"), str) else None
+        request_id = (
+            data.get("id") if isinstance(data.get("id"), str) and len(data["id"]) <= 64 else None
+        )
+        performative = (
+            data.get("performative") if isinstance(data.get("performative"), str) else None
+        )
         if not isinstance(sender, str) or not NAME.match(sender):
             return None, None, None
         return sender, request_id, performative
 
-    def _fail_pending(self, future: Future[Envelope], receiver: str, content: Content, timeout: float) -> None:
+    def _fail_pending(
+        self, future: Future[Envelope], receiver: str, content: Content, timeout: float
+    ) -> None:
         with self._lock:
             for rid, (fut, _) in list(self._pending.items()):
                 if fut is future:
@@ -428,7 +471,9 @@ class LocalHub:
         def release() -> None:
             with self._lock:
                 gone = self._tokens.pop(ident, None)
-                watchers = [cb for expr, cb in self._watchers.values() if gone and key_matches(expr, gone)]
+                watchers = [
+                    cb for expr, cb in self._watchers.values() if gone and key_matches(expr, gone)
+                ]
             for callback in watchers:
                 callback(key, False)
 
@@ -456,7 +501,9 @@ class _Release:
 class LocalBus(Bus):
     """In-memory bus for unit tests of agent logic: endpoints sharing one :class:`LocalHub`."""
 
-    def __init__(self, hub: LocalHub, robot: str, name: str, now: Callable[[], int] = time.time_ns) -> None:
+    def __init__(
+        self, hub: LocalHub, robot: str, name: str, now: Callable[[], int] = time.time_ns
+    ) -> None:
         """Args: hub: the shared medium; robot, name, now: as :class:`Bus`."""
         super().__init__(robot, name, now)
         self.hub = hub
@@ -494,8 +541,9 @@ class LocalBus(Bus):
 import zenoh  # noqa: E402  (kept next to the only code that uses it)
 
 
-def zenoh_config(profile: str = "local", connect: list[str] | None = None,
-                 listen: list[str] | None = None) -> zenoh.Config:
+def zenoh_config(
+    profile: str = "local", connect: list[str] | None = None, listen: list[str] | None = None
+) -> zenoh.Config:
     """A Zenoh config from ``configs/zenoh/<profile>.json5`` with endpoints overridden."""
     path = Path(profile) if profile.endswith(".json5") else PROFILES / f"{profile}.json5"
     if not path.exists():
@@ -520,27 +568,42 @@ class _Undeclare:
 class ZenohBus(Bus):
     """A bus on a Zenoh session (peer, client or router mode, from a profile)."""
 
-    def __init__(self, robot: str, name: str, *, profile: str = "local", connect: list[str] | None = None,
-                 listen: list[str] | None = None, now: Callable[[], int] = time.time_ns,
-                 session: zenoh.Session | None = None) -> None:
+    def __init__(
+        self,
+        robot: str,
+        name: str,
+        *,
+        profile: str = "local",
+        connect: list[str] | None = None,
+        listen: list[str] | None = None,
+        now: Callable[[], int] = time.time_ns,
+        session: zenoh.Session | None = None,
+    ) -> None:
         """Open a session (or share ``session``).
 
         Args:
-            robot, name, now: as :class:`Bus`.
+            robot: the robot's name.
+            name: this endpoint's name.
+            now: the clock stamping envelopes [ns].
             profile: ``local``, ``client``, ``router`` or a path to a .json5 file.
-            connect, listen: endpoints overriding the profile's (e.g. ``tcp/127.0.0.1:7447``).
+            connect: endpoints overriding the profile's (e.g. ``tcp/127.0.0.1:7447``).
+            listen: endpoints to listen on, overriding the profile's.
             session: an open session to use instead (not closed by :meth:`close`).
         """
         super().__init__(robot, name, now)
         self._own_session = session is None
-        self.session = session if session is not None else zenoh.open(zenoh_config(profile, connect, listen))
+        self.session = (
+            session if session is not None else zenoh.open(zenoh_config(profile, connect, listen))
+        )
         self._publishers: dict[str, zenoh.Publisher] = {}
 
     def _put(self, key: str, payload: bytes) -> None:
         publisher = self._publishers.get(key)
         if publisher is None:
             publisher = self.session.declare_publisher(
-                key, congestion_control=zenoh.CongestionControl.BLOCK, reliability=zenoh.Reliability.RELIABLE
+                key,
+                congestion_control=zenoh.CongestionControl.BLOCK,
+                reliability=zenoh.Reliability.RELIABLE,
             )
             if len(self._publishers) < 1024:
                 self._publishers[key] = publisher
@@ -575,7 +638,9 @@ class ZenohBus(Bus):
             except Exception:  # noqa: BLE001
                 self.counters.bump("callback_errors")
 
-        return _Undeclare(self.session.liveliness().declare_subscriber(key_expr, on_sample, history=True))
+        return _Undeclare(
+            self.session.liveliness().declare_subscriber(key_expr, on_sample, history=True)
+        )
 
     def _close_transport(self) -> None:
         for publisher in self._publishers.values():

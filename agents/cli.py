@@ -188,8 +188,12 @@ def workspace_command(
 def agent_command(
     name: Annotated[str, typer.Argument(help="The agent's name in the swarm file.")],
     config: Annotated[Path, typer.Option("--config", "-c", help="Swarm file naming the agent.")],
-    profile: Annotated[str | None, typer.Option(help="Zenoh profile: local, client, router or a .json5.")] = None,
-    connect: Annotated[list[str] | None, typer.Option(help="Endpoint to connect to (repeatable).")] = None,
+    profile: Annotated[
+        str | None, typer.Option(help="Zenoh profile: local, client, router or a .json5.")
+    ] = None,
+    connect: Annotated[
+        list[str] | None, typer.Option(help="Endpoint to connect to (repeatable).")
+    ] = None,
 ) -> None:
     """Run one agent in this process until Ctrl-C or SIGTERM (for multi-machine setups)."""
     from agents.launch import load_swarm, run_agent
@@ -221,15 +225,28 @@ def swarm_command(
     swarm.forward_signals()
     summary = swarm.start(timeout)
     if summary.alive_after is None:
-        console.print(f"[red]not all agents came up within {timeout} s:[/red] alive {sorted(swarm.alive())}")
+        console.print(
+            f"[red]not all agents came up within {timeout} s:[/red] alive {sorted(swarm.alive())}"
+        )
     else:
-        console.print(f"{len(spec.agents)} agents alive after {summary.alive_after:.2f} s; Ctrl-C stops them")
+        console.print(
+            f"{len(spec.agents)} agents alive after {summary.alive_after:.2f} s; Ctrl-C stops them"
+        )
         swarm.wait()
     summary = swarm.stop()
     if json_out:
-        print(json.dumps({"agents": summary.agents, "alive_after": summary.alive_after,
-                          "stopped_after": summary.stopped_after, "exit_codes": summary.exit_codes,
-                          "killed": summary.killed, "lost": summary.lost}))
+        print(
+            json.dumps(
+                {
+                    "agents": summary.agents,
+                    "alive_after": summary.alive_after,
+                    "stopped_after": summary.stopped_after,
+                    "exit_codes": summary.exit_codes,
+                    "killed": summary.killed,
+                    "lost": summary.lost,
+                }
+            )
+        )
     else:
         console.print(f"stopped in {summary.stopped_after:.2f} s; exit codes {summary.exit_codes}")
     raise typer.Exit(0 if summary.alive_after is not None else 4)
@@ -237,7 +254,9 @@ def swarm_command(
 
 @app.command("router")
 def router_command(
-    listen: Annotated[list[str] | None, typer.Option(help="Endpoint to listen on (repeatable).")] = None,
+    listen: Annotated[
+        list[str] | None, typer.Option(help="Endpoint to listen on (repeatable).")
+    ] = None,
 ) -> None:
     """Run a Zenoh router (no zenohd binary needed) until Ctrl-C or SIGTERM."""
     import signal
@@ -270,7 +289,9 @@ def schema_command(
             raise _fail(exc) from None
         return
     schemas = {"Envelope": Envelope.model_json_schema()}
-    schemas.update({name: model.model_json_schema() for name, model in sorted(Content.registry.items())})
+    schemas.update(
+        {name: model.model_json_schema() for name, model in sorted(Content.registry.items())}
+    )
     print(json.dumps(schemas, indent=2))
 
 

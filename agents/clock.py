@@ -50,7 +50,9 @@ class SimClock(Clock):
 
     def attach(self, bus: Bus) -> SimClock:
         """Subscribe to the robot's clock on ``bus``."""
-        self._handle = bus.subscribe(bus.key("clock"), ClockTick, lambda _key, tick: self.advance(tick.time))
+        self._handle = bus.subscribe(
+            bus.key("clock"), ClockTick, lambda _key, tick: self.advance(tick.time)
+        )
         return self
 
     def advance(self, time_ns: int) -> None:

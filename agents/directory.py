@@ -35,8 +35,13 @@ class Directory:
     """Tracks the agents of one robot on a bus."""
 
     def __init__(self, bus: Bus, period: float = 0.05, missed_beats: int = 10) -> None:
-        """Args: bus: where to watch; period: heartbeat period [s]; missed_beats: beats of
-        silence after which a tokened agent is lost."""
+        """Watch a robot.
+
+        Args:
+            bus: where to watch.
+            period: heartbeat period [s].
+            missed_beats: beats of silence after which an agent with a token is lost.
+        """
         self.bus, self.period, self.missed_beats = bus, period, missed_beats
         self._members: dict[str, Member] = {}
         self._lock = threading.Lock()
@@ -131,7 +136,14 @@ class Directory:
             for callback in self._on_join:
                 callback(name, cause)
         else:
-            reason = cause if cause in ("token gone",) else (
-                f"silent for {now - member.last_beat:.2f} s" if silent else f"state {member.state}")
+            reason = (
+                cause
+                if cause in ("token gone",)
+                else (
+                    f"silent for {now - member.last_beat:.2f} s"
+                    if silent
+                    else f"state {member.state}"
+                )
+            )
             for callback in self._on_leave:
                 callback(name, reason)

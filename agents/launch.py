@@ -73,7 +73,9 @@ class SwarmSpec(BaseModel):
     model_config = ConfigDict(extra="forbid")
     robot: str = "robot"
     profile: str = "local"
-    connect: list[str] = Field(default_factory=list, description="endpoints (default: the launcher)")
+    connect: list[str] = Field(
+        default_factory=list, description="endpoints (default: the launcher)"
+    )
     clock: Literal["wall", "sim"] = "wall"
     agents: list[AgentSpec] = Field(min_length=1)
 
@@ -144,8 +146,14 @@ class LaunchSummary:
 class Swarm:
     """A running swarm (use as a context manager, or call :meth:`start` and :meth:`stop`)."""
 
-    def __init__(self, spec: SwarmSpec, spec_path: Path, *, stop_timeout: float = 2.0,
-                 log_dir: Path | None = None) -> None:
+    def __init__(
+        self,
+        spec: SwarmSpec,
+        spec_path: Path,
+        *,
+        stop_timeout: float = 2.0,
+        log_dir: Path | None = None,
+    ) -> None:
         """Args: spec and the file it came from (the children read it); stop_timeout [s]."""
         self.spec, self.spec_path, self.stop_timeout = spec, spec_path, stop_timeout
         self.log_dir = log_dir
@@ -163,19 +171,37 @@ class Swarm:
             self._hub = open_hub(self.endpoint, self.spec.profile)
             self.bus = ZenohBus(self.spec.robot, "launcher", session=self._hub)
         else:
-            self.bus = ZenohBus(self.spec.robot, "launcher", profile=self.spec.profile, connect=self.endpoint)
+            self.bus = ZenohBus(
+                self.spec.robot, "launcher", profile=self.spec.profile, connect=self.endpoint
+            )
         self.directory = Directory(self.bus).start()
         self.directory.on_leave(
-            lambda name, reason: None if self._stopped.is_set() else self.summary.lost.append((name, reason))
+            lambda name, reason: (
+                None if self._stopped.is_set() else self.summary.lost.append((name, reason))
+            )
         )
         started = time.monotonic()
         env = dict(os.environ, MOBMAN_LAUNCHED="1", PYTHONUNBUFFERED="1")
         for entry in self.spec.agents:
-            command = [sys.executable, "-m", "agents.cli", "agent", entry.name, "--config", str(self.spec_path)]
+            command = [
+                sys.executable,
+                "-m",
+                "agents.cli",
+                "agent",
+                entry.name,
+                "--config",
+                str(self.spec_path),
+            ]
             for endpoint in self.endpoint:
                 command += ["--connect", endpoint]
-            out = subprocess.DEVNULL if self.log_dir is None else open(self.log_dir / f"{entry.name}.log", "wb")  # noqa: SIM115
-            self.processes[entry.name] = subprocess.Popen(command, env=env, stdout=out, stderr=subprocess.STDOUT)
+            out = (
+                subprocess.DEVNULL
+                if self.log_dir is None
+                else open(self.log_dir / f"{entry.name}.log", "wb")
+            )  # noqa: SIM115
+            self.processes[entry.name] = subprocess.Popen(
+                command, env=env, stdout=out, stderr=subprocess.STDOUT
+            )
         if self.directory.wait_for(self.summary.agents, timeout):
             self.summary.alive_after = time.monotonic() - started
         return self.summary

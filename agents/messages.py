@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 NAME = re.compile(r"^[a-z][a-z0-9_]{0,31}$")  # agent and robot names: safe in key expressions
 
 
-class Performative(str, enum.Enum):
+class Performative(enum.StrEnum):
     """FIPA-style communicative acts."""
 
     REQUEST = "request"
@@ -56,7 +56,9 @@ def content_class(kind: str) -> type[Content]:
     try:
         return Content.registry[kind]
     except KeyError:
-        raise KeyError(f"unknown content kind {kind!r}; known: {sorted(Content.registry)}") from None
+        raise KeyError(
+            f"unknown content kind {kind!r}; known: {sorted(Content.registry)}"
+        ) from None
 
 
 class Envelope(BaseModel):
