@@ -34,7 +34,18 @@ from pydantic import BaseModel
 from .bus import Bus, Handle
 from .clock import Clock, WallClock
 from .errors import NoReply
-from .messages import Content, Envelope, Failure, Heartbeat, Performative, Ping, Pong, Shutdown
+from .messages import (
+    Content,
+    Envelope,
+    Failure,
+    Heartbeat,
+    Performative,
+    Ping,
+    Pong,
+    Shutdown,
+    Status,
+    StatusRequest,
+)
 
 C = TypeVar("C", bound=Content)
 M = TypeVar("M", bound=BaseModel)
@@ -271,6 +282,7 @@ class Agent:
         self._bus: Bus | None = None
         self.decision.on(Ping, lambda envelope: Pong(payload=envelope.content.payload))  # type: ignore[attr-defined]
         self.decision.on(Shutdown, self._on_shutdown)
+        self.decision.on(StatusRequest, lambda _envelope: self.status())
 
     @property
     def bus(self) -> Bus:
@@ -397,6 +409,20 @@ class Agent:
         if timer.wall:
             return max(0.0, min(0.05, (timer.due - time.monotonic_ns()) * 1e-9))
         return min(0.05, self.clock.wall_seconds_until(timer.due))
+
+    def status(self) -> Status:
+        """State and counters: the bus's and the supervision's."""
+        c = self.bus.counters
+        counters = {
+            "received": c.received,
+            "sent": c.sent,
+            "published": c.published,
+            "rejected": c.rejected,
+            "stream_rejected": c.stream_rejected,
+            "callback_errors": c.callback_errors,
+            **self.supervision.counts,
+        }
+        return Status(agent=self.name, state=self.state, counters=counters)
 
     def _on_shutdown(self, envelope: Envelope) -> Content | None:
         self.stop()

@@ -5,16 +5,17 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
 
-from kinematics import KinematicsError, MDHArm, euler_to_matrix, matrix_to_euler
-from kinematics.frames import homogeneous
-from kinematics.workspace import ArmWorkspace
+from kinematics.errors import KinematicsError
+
+if TYPE_CHECKING:
+    from kinematics import MDHArm
 
 DEFAULT_ROBOT = Path("configs/robuter_ulm.yaml")
 
@@ -30,6 +31,8 @@ JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object 
 
 
 def _load_arm(config: Path) -> MDHArm:
+    from kinematics import MDHArm  # Pinocchio: loaded only by the commands that need it
+
     try:
         return MDHArm.from_config(config)
     except KinematicsError as exc:
@@ -43,6 +46,8 @@ def _fail(exc: Exception) -> typer.Exit:
 
 
 def _pose_table(title: str, armMee: np.ndarray, seq: str, deg: bool) -> Table:  # noqa: N803
+    from kinematics import matrix_to_euler
+
     table = Table(title=title)
     table.add_column("x [m]")
     table.add_column("y [m]")
@@ -63,6 +68,8 @@ def fk_command(
     json_out: JsonOption = False,
 ) -> None:
     """Forward kinematics: the pose armMee of the end effector in the arm frame R_M."""
+    from kinematics import matrix_to_euler
+
     arm = _load_arm(config)
     scale = math.pi / 180 if deg else 1.0
     try:
@@ -104,6 +111,9 @@ def ik_command(
     json_out: JsonOption = False,
 ) -> None:
     """Inverse kinematics of the pose (x, y, z [m]; Euler SEQ A B C) in the arm frame R_M."""
+    from kinematics import euler_to_matrix
+    from kinematics.frames import homogeneous
+
     arm = _load_arm(config)
     seq, *angles = euler
     try:
@@ -159,6 +169,8 @@ def workspace_command(
     json_out: JsonOption = False,
 ) -> None:
     """Sample the reachable workspace: height range, reach, radial reach per height band."""
+    from kinematics.workspace import ArmWorkspace
+
     if samples < 1:
         raise _fail(ValueError("--samples must be >= 1"))
     workspace = ArmWorkspace.sample(_load_arm(config), samples=samples)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Literal
 
 from .agent import Agent
-from .messages import Content, Envelope
+from .messages import Content, Envelope, Failure, Performative
 
 
 class Echo(Content):
@@ -23,8 +23,24 @@ class Slow(Content):
     delay: float = 0.0
 
 
+class Note(Content):
+    """A one-way message (tell); the echo agent counts them."""
+
+    kind: Literal["Note"] = "Note"
+    text: str = ""
+
+
+class Relay(Content):
+    """Ask ``target`` to echo ``text`` and answer with what it said."""
+
+    kind: Literal["Relay"] = "Relay"
+    target: str
+    text: str = ""
+    note: bool = False  # also tell the target a Note
+
+
 class EchoAgent(Agent):
-    """Answers :class:`Echo` with the same content; :class:`Slow` late or never."""
+    """Answers :class:`Echo` with the same content, :class:`Slow` late or never, relays."""
 
     kind = "echo"
 
@@ -32,6 +48,26 @@ class EchoAgent(Agent):
         """Register the handlers."""
         self.decision.on(Echo, lambda envelope: envelope.content)
         self.decision.on(Slow, self._slow)
+        self.decision.on(Note, self._note)
+        self.decision.on(Relay, self._relay)
+
+    def _note(self, envelope: Envelope) -> None:
+        self.supervision.count("notes")
+
+    def _relay(self, request: Envelope) -> None:
+        relay: Relay = request.content  # type: ignore[assignment]
+        if relay.note:
+            self.action.tell(relay.target, Note(text=relay.text))
+
+        def forward(reply: Envelope) -> None:
+            self.action.reply(request, reply.content, reply.performative)
+
+        def failed(error: Exception) -> None:
+            self.action.reply(
+                request, Failure(reason=str(error), error="deadline"), Performative.FAILURE
+            )
+
+        self.action.ask(relay.target, Echo(text=relay.text), 1.0, forward, failed)
 
     def _slow(self, request: Envelope) -> Content | None:
         delay = request.content.delay  # type: ignore[attr-defined]

@@ -183,15 +183,7 @@ class Swarm:
         started = time.monotonic()
         env = dict(os.environ, MOBMAN_LAUNCHED="1", PYTHONUNBUFFERED="1")
         for entry in self.spec.agents:
-            command = [
-                sys.executable,
-                "-m",
-                "agents.cli",
-                "agent",
-                entry.name,
-                "--config",
-                str(self.spec_path),
-            ]
+            command = [sys.executable, "-m", "agents.launch", entry.name, str(self.spec_path)]
             for endpoint in self.endpoint:
                 command += ["--connect", endpoint]
             out = (
@@ -257,3 +249,20 @@ class Swarm:
 def load_swarm(path: str | Path) -> SwarmSpec:
     """Read and validate a swarm file (errors name file, line and field)."""
     return load_yaml(path, SwarmSpec)
+
+
+def main(argv: list[str]) -> int:
+    """``python -m agents.launch NAME SPEC [--connect ENDPOINT ...]``: the launcher's child.
+
+    The same as ``mobman agent``, without loading the command line's dependencies.
+    """
+    if len(argv) < 2:
+        print("usage: python -m agents.launch NAME SPEC [--connect ENDPOINT ...]", file=sys.stderr)
+        return 2
+    name, spec_path, rest = argv[0], argv[1], argv[2:]
+    connect = [rest[i + 1] for i in range(0, len(rest) - 1, 2) if rest[i] == "--connect"]
+    return run_agent(load_swarm(spec_path), name, connect or None)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -161,6 +161,21 @@ class ClockTick(Content):
     time: int = Field(ge=0)
 
 
+class StatusRequest(Content):
+    """Ask an agent for its :class:`Status`."""
+
+    kind: Literal["StatusRequest"] = "StatusRequest"
+
+
+class Status(Content):
+    """An agent's state and counters."""
+
+    kind: Literal["Status"] = "Status"
+    agent: str
+    state: str
+    counters: dict[str, int]
+
+
 class Shutdown(Content):
     """Ask an agent to stop (the launcher's polite path before a signal)."""
 

@@ -1,0 +1,73 @@
+"""Helpers for tests with real agent processes and real Zenoh sessions."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import yaml
+
+from agents.bus import ZenohBus, open_hub
+from agents.launch import free_port
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def write_swarm(path: Path, robot: str, agents: dict[str, str], **extra: object) -> Path:
+    """A swarm file with ``agents`` {name: kind}."""
+    spec = {"robot": robot, "agents": [{"name": n, "kind": k} for n, k in agents.items()], **extra}
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+@contextmanager
+def hub(robot: str, name: str = "tester") -> Iterator[tuple[ZenohBus, str]]:
+    """A rendezvous peer session in this process, and a bus on it."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    session = open_hub([endpoint])
+    bus = ZenohBus(robot, name, session=session)
+    try:
+        yield bus, endpoint
+    finally:
+        bus.close()
+        session.close()
+
+
+def spawn(
+    spec: Path, name: str, endpoint: str, *prefix: str, profile: str | None = None
+) -> subprocess.Popen[bytes]:
+    """Start ``mobman agent NAME`` as a child process (dies with this one)."""
+    command = [
+        *prefix,
+        sys.executable,
+        "-m",
+        "agents.cli",
+        "agent",
+        name,
+        "--config",
+        str(spec),
+        "--connect",
+        endpoint,
+    ]
+    if profile is not None:
+        command += ["--profile", profile]
+    env = dict(os.environ, MOBMAN_LAUNCHED="1", PYTHONPATH=str(ROOT))
+    return subprocess.Popen(
+        command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT
+    )
+
+
+def stop(process: subprocess.Popen[bytes], timeout: float = 3.0) -> int:
+    """SIGTERM, then SIGKILL; the exit code."""
+    if process.poll() is None:
+        process.terminate()
+        try:
+            process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    return process.returncode

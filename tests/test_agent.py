@@ -1,0 +1,142 @@
+from typing import Literal
+
+import pytest
+
+from agents.agent import Agent
+from agents.bus import LocalBus, LocalHub
+from agents.clock import SimClock
+from agents.directory import Directory
+from agents.examples import Echo, EchoAgent, Note, Relay, Slow
+from agents.messages import (
+    ClockTick,
+    Content,
+    Envelope,
+    Heartbeat,
+    Performative,
+    Ping,
+    Pong,
+    StatusRequest,
+)
+
+
+class Boom(Content):
+    kind: Literal["TestBoom"] = "TestBoom"
+
+
+class Unhandled(Content):
+    kind: Literal["TestUnhandled"] = "TestUnhandled"
+
+
+class Fragile(Agent):
+    def on_setup(self):
+        self.decision.on(Boom, self._boom)
+
+    def _boom(self, envelope):
+        raise RuntimeError("kaboom")
+
+
+@pytest.fixture
+def world():
+    hub = LocalHub()
+    clock = SimClock()
+    client = LocalBus(hub, "r", "client", now=clock.now)
+    replies: list[Envelope] = []
+    client.open_inbox(replies.append)
+    return hub, clock, client, replies
+
+
+def start(hub, clock, agent_cls, name):
+    agent = agent_cls(name, "r", clock=clock)
+    bus = LocalBus(hub, "r", name, now=clock.now)
+    clock.attach(bus)
+    agent.setup(bus)
+    return agent
+
+
+def test_lifecycle_states_and_ping(world):
+    hub, clock, client, replies = world
+    agent = EchoAgent("echo", "r", clock=clock)
+    assert agent.state == "configured"
+    agent.setup(LocalBus(hub, "r", "echo", now=clock.now))
+    assert agent.state == "ready"
+    request = client.send("echo", Ping(payload="p"), Performative.REQUEST)
+    agent.step()
+    assert replies[-1].content == Pong(payload="p") and replies[-1].in_reply_to == request.id
+    agent.shutdown()
+    assert agent.state == "stopped"
+
+
+def test_handler_error_is_a_failure_and_unhandled_is_refused(world):
+    hub, clock, client, replies = world
+    agent = start(hub, clock, Fragile, "fragile")
+    client.send("fragile", Boom(), Performative.REQUEST)
+    client.send("fragile", Unhandled(), Performative.REQUEST)
+    client.send("fragile", Unhandled(), Performative.INFORM)  # nothing to refuse
+    agent.step()
+    assert [r.performative for r in replies] == [Performative.FAILURE, Performative.REFUSE]
+    assert "RuntimeError: kaboom" in replies[0].content.reason
+    assert (
+        agent.supervision.counts["handler_errors"] == 1
+        and agent.supervision.counts["unhandled"] == 2
+    )
+
+
+def test_open_request_gets_a_failure_at_its_deadline_on_sim_time(world):
+    hub, clock, client, replies = world
+    agent = start(hub, clock, EchoAgent, "echo")
+    future = client.ask_async("echo", Slow(delay=-1), timeout=1.0)  # the handler never answers
+    agent.step()
+    clock.advance(int(0.9e9))
+    agent.supervision.check_deadlines()
+    assert not future.done()
+    clock.advance(int(1.0e9))
+    agent.supervision.check_deadlines()
+    reply = future.result(0)
+    assert reply.performative == Performative.FAILURE and reply.content.error == "deadline"
+    assert agent.supervision.counts["deadline_failures"] == 1
+
+
+def test_late_answer_follows_the_sim_clock(world):
+    hub, clock, client, replies = world
+    agent = start(hub, clock, EchoAgent, "echo")
+    future = client.ask_async("echo", Slow(delay=0.5), timeout=5.0)
+    agent.step()
+    for t in range(1, 10):  # ticks of 0.1 s of simulation time
+        hub.put("mm/r/clock", ClockTick(time=int(t * 1e8)).model_dump_json().encode())
+        agent.step()
+        if future.done():
+            break
+    assert future.result(0).content == Echo(text="late") and clock.now() == int(5e8)
+
+
+def test_relay_between_two_agents_and_tell(world):
+    hub, clock, client, replies = world
+    relay, echo = start(hub, clock, EchoAgent, "relay"), start(hub, clock, EchoAgent, "echo")
+    future = client.ask_async("relay", Relay(target="echo", text="hello", note=True), timeout=5.0)
+    for _ in range(3):
+        relay.step()
+        echo.step()
+    assert future.result(0).content == Echo(text="hello")
+    assert echo.supervision.counts["notes"] == 1
+    client.tell("echo", Note(text="again"))
+    echo.step()
+    status = client.ask_async("echo", StatusRequest(), 1.0)
+    echo.step()
+    assert status.result(0).content.counters["notes"] == 2
+
+
+def test_heartbeats_and_directory(world):
+    hub, clock, client, replies = world
+    directory = Directory(LocalBus(hub, "r", "watcher"), period=0.05, missed_beats=10).start()
+    events = []
+    directory.on_join(lambda name, reason: events.append(("join", name)))
+    directory.on_leave(lambda name, reason: events.append(("leave", name, reason)))
+    beats = []
+    client.subscribe("mm/r/echo/status", Heartbeat, lambda key, beat: beats.append(beat))
+    agent = start(hub, clock, EchoAgent, "echo")
+    agent.supervision.heartbeat()
+    assert directory.alive() == {"echo"} and beats[-1].agent == "echo"
+    agent.shutdown()  # last heartbeat says stopped, then the token goes
+    assert ("join", "echo") in events and events[-1][:2] == ("leave", "echo")
+    assert directory.alive() == set()
+    directory.close()
