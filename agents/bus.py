@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import queue
 import threading
 import time
 import uuid
@@ -79,6 +80,49 @@ class Counters:
         with self.lock:
             setattr(self, name, getattr(self, name) + by)
 
+    def snapshot(self) -> dict[str, int]:
+        """The counts, consistent with each other."""
+        with self.lock:
+            return {
+                name: getattr(self, name)
+                for name in (
+                    "received",
+                    "sent",
+                    "published",
+                    "rejected",
+                    "stream_rejected",
+                    "callback_errors",
+                )
+            }
+
+
+class _Waiter(Protocol):
+    """Where a reply goes: a Future (ask_async) or a _Slot (ask)."""
+
+    def set_result(self, result: Envelope) -> None: ...
+
+    def set_exception(self, exception: BaseException) -> None: ...
+
+
+class _Slot:
+    """A one-reply mailbox for a blocking ask: a C-level queue wakes faster than a Future."""
+
+    def __init__(self) -> None:
+        self._queue: queue.SimpleQueue[tuple[bool, Any]] = queue.SimpleQueue()
+
+    def set_result(self, result: Envelope) -> None:
+        self._queue.put((True, result))
+
+    def set_exception(self, exception: BaseException) -> None:
+        self._queue.put((False, exception))
+
+    def wait(self, timeout: float) -> Envelope:
+        """The reply; raises what :meth:`set_exception` was given, or queue.Empty."""
+        ok, value = self._queue.get(timeout=timeout)
+        if not ok:
+            raise value
+        return value
+
 
 class Latest:
     """The newest value on a key: a slow consumer never acts on a stale command."""
@@ -117,7 +161,10 @@ class Bus(ABC):
         self.inbox_key = f"{self.prefix}/{name}/inbox"
         self.counters = Counters()
         self._seq = itertools.count()
-        self._pending: dict[str, tuple[Future[Envelope], int | None]] = {}
+        self._id_prefix = f"{name}-{uuid.uuid4().hex[:12]}-"  # ids: unique per bus, then a count
+        self._ids = itertools.count()
+        self._checked_keys: set[str] = set()
+        self._pending: dict[str, tuple[_Waiter, int | None]] = {}
         self._lock = threading.Lock()
         self._handles: list[Handle] = []
         self._inbox: Handle | None = None
@@ -161,10 +208,14 @@ class Bus(ABC):
     def publish(self, key: str, message: BaseModel) -> None:
         """Publish a model as JSON on a concrete key of this robot."""
         self._check_open()
-        if not check_key(key).startswith(self.prefix + "/"):
-            raise KeyGuardError(f"refusing to publish on {key!r}: outside {self.prefix}/")
-        self._put(key, message.model_dump_json(serialize_as_any=True).encode())
-        self.counters.bump("published")
+        if key not in self._checked_keys:
+            if not check_key(key).startswith(self.prefix + "/"):
+                raise KeyGuardError(f"refusing to publish on {key!r}: outside {self.prefix}/")
+            if len(self._checked_keys) < 4096:
+                self._checked_keys.add(key)
+        self._put(key, message.__pydantic_serializer__.to_json(message))
+        with self.counters.lock:
+            self.counters.published += 1
 
     def subscribe(
         self, key_expr: str, model: type[M], callback: Callable[[str, M], None]
@@ -231,20 +282,41 @@ class Bus(ABC):
     ) -> Envelope:
         """Put one envelope into ``receiver``'s inbox; returns it."""
         self._check_open()
-        envelope = Envelope(
-            performative=performative,
+        envelope = self._envelope(
+            receiver, content, performative, conversation_id, in_reply_to, reply_by
+        )
+        self._put(f"{self.prefix}/{receiver}/inbox", envelope.to_json())
+        with self.counters.lock:
+            self.counters.sent += 1
+        return envelope
+
+    def _envelope(
+        self,
+        receiver: str,
+        content: Content,
+        performative: Performative,
+        conversation_id: str | None,
+        in_reply_to: str | None,
+        reply_by: int | None,
+        envelope_id: str | None = None,
+    ) -> Envelope:
+        """An envelope from this bus: the parts are checked here, so no full validation."""
+        if not NAME.match(receiver):
+            raise ValueError(f"receiver {receiver!r} is not an agent name ([a-z][a-z0-9_]*)")
+        if not isinstance(content, Content):
+            raise TypeError(f"content must be a Content model, got {type(content).__name__}")
+        return Envelope.model_construct(
+            id=envelope_id or self._id_prefix + str(next(self._ids)),
+            performative=Performative(performative),
             sender=self.name,
             receiver=receiver,
-            conversation_id=conversation_id or uuid.uuid4().hex,
+            conversation_id=conversation_id or self._id_prefix + str(next(self._ids)),
             in_reply_to=in_reply_to,
             reply_by=reply_by,
             stamp=self.now(),
             seq=next(self._seq),
             content=content,
         )
-        self._put(f"{self.prefix}/{receiver}/inbox", envelope.to_json())
-        self.counters.bump("sent")
-        return envelope
 
     def tell(self, receiver: str, content: Content, conversation_id: str | None = None) -> Envelope:
         """Inform ``receiver``; no reply expected."""
@@ -265,40 +337,47 @@ class Bus(ABC):
         clock) pass.
         """
         future: Future[Envelope] = Future()
+        self._request(receiver, content, timeout, future, conversation_id)
+        return future
+
+    def _request(
+        self,
+        receiver: str,
+        content: Content,
+        timeout: float,
+        waiter: _Waiter,
+        conversation_id: str | None = None,
+    ) -> str:
+        """Register ``waiter`` for the reply and send the request; returns its id."""
         deadline = self.now() + int(timeout * 1e9)
-        request_id = uuid.uuid4().hex
+        request_id = self._id_prefix + str(next(self._ids))
         with self._lock:
-            self._pending[request_id] = (future, deadline)
+            self._pending[request_id] = (waiter, deadline)
         try:
-            envelope = Envelope(
-                id=request_id,
-                performative=Performative.REQUEST,
-                sender=self.name,
-                receiver=receiver,
-                conversation_id=conversation_id or uuid.uuid4().hex,
-                reply_by=deadline,
-                stamp=self.now(),
-                seq=next(self._seq),
-                content=content,
-            )
             self._check_open()
+            envelope = self._envelope(
+                receiver, content, Performative.REQUEST, conversation_id, None, deadline, request_id
+            )
             if self._inbox is None:
                 self._inbox = self._keep(self._subscribe(self.inbox_key, self._receive))
             self._put(f"{self.prefix}/{receiver}/inbox", envelope.to_json())
-            self.counters.bump("sent")
+            with self.counters.lock:
+                self.counters.sent += 1
         except Exception:
             with self._lock:
                 self._pending.pop(request_id, None)
             raise
-        return future
+        return request_id
 
     def ask(self, receiver: str, content: Content, timeout: float) -> Envelope:
         """Send a request and wait for the reply (wall time); NoReply after ``timeout`` [s]."""
-        future = self.ask_async(receiver, content, timeout)
+        slot = _Slot()
+        request_id = self._request(receiver, content, timeout, slot)
         try:
-            return future.result(timeout)
-        except TimeoutError:
-            self._fail_pending(future, receiver, content, timeout)
+            return slot.wait(timeout)
+        except queue.Empty:
+            with self._lock:
+                self._pending.pop(request_id, None)
             raise NoReply(f"{receiver} did not answer {content.kind} within {timeout} s") from None
 
     def expire(self, now: int | None = None) -> int:
@@ -337,7 +416,8 @@ class Bus(ABC):
                 envelope,
             )
             return
-        self.counters.bump("received")
+        with self.counters.lock:
+            self.counters.received += 1
         if envelope.in_reply_to is not None:
             with self._lock:
                 entry = self._pending.pop(envelope.in_reply_to, None)
@@ -389,14 +469,6 @@ class Bus(ABC):
         if not isinstance(sender, str) or not NAME.match(sender):
             return None, None, None
         return sender, request_id, performative
-
-    def _fail_pending(
-        self, future: Future[Envelope], receiver: str, content: Content, timeout: float
-    ) -> None:
-        with self._lock:
-            for rid, (fut, _) in list(self._pending.items()):
-                if fut is future:
-                    del self._pending[rid]
 
     # -- lifecycle -------------------------------------------------------------------------
 

@@ -13,7 +13,7 @@ import re
 import uuid
 from typing import Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, SerializeAsAny, ValidationError, field_validator
 
 NAME = re.compile(r"^[a-z][a-z0-9_]{0,31}$")  # agent and robot names: safe in key expressions
 
@@ -75,7 +75,7 @@ class Envelope(BaseModel):
     reply_by: int | None = Field(default=None, description="deadline [ns] on the sender's clock")
     stamp: int = Field(description="send time [ns] on the sender's clock")
     seq: int = Field(ge=0, description="per-sender sequence number")
-    content: Content
+    content: SerializeAsAny[Content]
 
     @field_validator("sender", "receiver")
     @classmethod
@@ -99,7 +99,7 @@ class Envelope(BaseModel):
 
     def to_json(self) -> bytes:
         """Encode (pydantic-core), content included with all its fields."""
-        return self.model_dump_json(serialize_as_any=True).encode()
+        return self.__pydantic_serializer__.to_json(self)
 
     @classmethod
     def from_json(cls, data: bytes | str) -> Envelope:
