@@ -1,0 +1,39 @@
+"""Everything shipped is validated: every config and swarm file loads with its schema."""
+
+import pytest
+
+from agents.bus import zenoh_config
+from agents.launch import load_swarm
+from kinematics import MobileManipulatorConfig, SEADeltaAMRConfig, load_yaml
+from tests.conftest import ROOT
+
+ROBOTS = {"robuter_ulm.yaml": MobileManipulatorConfig, "sea_delta_amr.yaml": SEADeltaAMRConfig}
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_robot_configs(name):
+    load_yaml(ROOT / "configs" / name, ROBOTS[name])
+
+
+def test_every_robot_config_has_a_schema():
+    assert {p.name for p in (ROOT / "configs").glob("*.yaml")} == set(ROBOTS)
+
+
+@pytest.mark.parametrize(
+    "path", sorted((ROOT / "configs" / "swarms").glob("*.yaml")), ids=lambda p: p.name
+)
+def test_swarm_files(path):
+    spec = load_swarm(path)
+    assert spec.agents
+
+
+@pytest.mark.parametrize("profile", ["local", "router", "client"])
+def test_zenoh_profiles(profile):
+    assert zenoh_config(profile).get_json("mode").strip('"') == {"local": "peer"}.get(
+        profile, profile
+    )
+
+
+def test_unknown_profile_names_the_known_ones():
+    with pytest.raises(ValueError, match=r"known: \['client', 'local', 'router'\]"):
+        zenoh_config("nope")
