@@ -25,6 +25,9 @@ import zenoh
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(1, str(ROOT / "bench"))
+
+from _report import report  # noqa: E402
 
 from agents.agent import Agent  # noqa: E402
 from agents.bus import ZenohBus, open_hub  # noqa: E402
@@ -228,10 +231,7 @@ def main() -> None:
             "quick": options.quick,
         }
     )
-    for key, value in figures.items():
-        if key != "goals":
-            print(f"{key:24s} {value}")
-    print(json.dumps(figures))
+    report(figures)
 
 
 if __name__ == "__main__":

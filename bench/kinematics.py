@@ -15,7 +15,6 @@ the closed-loop Pinocchio model against the analytic FK, as a ratio.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import statistics
 import sys
@@ -27,6 +26,9 @@ import pinocchio as pin
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(1, str(ROOT / "bench"))
+
+from _report import report  # noqa: E402
 
 from kinematics import (  # noqa: E402
     Circle,
@@ -200,10 +202,7 @@ def main() -> None:
         },
         "quick": options.quick,
     }
-    for key, value in figures.items():
-        if key != "goals":
-            print(f"{key:28s} {value}")
-    print(json.dumps(figures))
+    report(figures)
 
 
 if __name__ == "__main__":

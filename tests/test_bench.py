@@ -1,20 +1,15 @@
+"""Every bench script runs, briefly, and ends with one JSON object of its figures."""
+
 import json
 import subprocess
 import sys
 
+import pytest
+
 from tests.conftest import ROOT
 
-
-def test_kinematics_bench_runs_quick():
-    done = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "kinematics.py"), "--quick"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=True,
-    )
-    figures = json.loads(done.stdout.strip().splitlines()[-1])
-    for key in (
+KEYS = {
+    "kinematics.py": (
         "fk_us",
         "jacobian_us",
         "ik_cold_median_us",
@@ -22,6 +17,38 @@ def test_kinematics_bench_runs_quick():
         "place_base_median_ms",
         "fk_over_bare_pinocchio",
         "numpy_mdh_over_fk",
-    ):
+        "delta_fk_us",
+        "delta_ik_us",
+        "delta_jacobian_us",
+        "sea_force_us",
+        "odometry_update_us",
+        "delta_fk_batch_per_s",
+        "delta_ik_batch_per_s",
+        "closed_loop_over_analytic_fk",
+    ),
+    "bus.py": ("ask_p50_us", "raw_get_p50_us", "ask_ratio", "pubsub_ratio", "throughput_ratio"),
+}
+
+
+def test_every_bench_script_is_covered():
+    assert {p.name for p in (ROOT / "bench").glob("[!_]*.py")} == set(KEYS)
+
+
+@pytest.mark.parametrize("script", sorted(KEYS))
+def test_bench_runs_quick(script):
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / script), "--quick"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+        cwd=ROOT,
+    )
+    figures = json.loads(done.stdout.strip().splitlines()[-1])
+    for key in KEYS[script]:
         assert figures[key] > 0, key
-    assert figures["ik_cold_success_rate"] >= 0.9 and figures["quick"] is True
+    assert figures["quick"] is True
+    if script == "kinematics.py":
+        assert figures["ik_cold_success_rate"] >= 0.9
+    if script == "bus.py":
+        assert figures["lost"] == 0
