@@ -33,7 +33,6 @@ from pydantic import BaseModel
 
 from .bus import Bus, Handle
 from .clock import Clock, WallClock
-from .errors import NoReply
 from .messages import (
     Content,
     Envelope,
@@ -429,4 +428,4 @@ class Agent:
         return None
 
 
-__all__ = ["Action", "Agent", "Communication", "Decision", "NoReply", "Perception", "Supervision"]
+__all__ = ["Action", "Agent", "Communication", "Decision", "Perception", "Supervision"]

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol, TypeVar
 
+import zenoh
 from pydantic import BaseModel, ValidationError
 
 from .errors import BusClosedError, KeyGuardError, NoReply
@@ -609,8 +610,6 @@ class LocalBus(Bus):
 
 
 # -- zenoh ------------------------------------------------------------------------------------
-
-import zenoh  # noqa: E402  (kept next to the only code that uses it)
 
 
 def zenoh_config(

@@ -135,15 +135,12 @@ class Directory:
         if alive:
             for callback in self._on_join:
                 callback(name, cause)
+            return
+        if not member.token:
+            reason = "token gone"
+        elif silent:
+            reason = f"silent for {now - member.last_beat:.2f} s"
         else:
-            reason = (
-                cause
-                if cause in ("token gone",)
-                else (
-                    f"silent for {now - member.last_beat:.2f} s"
-                    if silent
-                    else f"state {member.state}"
-                )
-            )
-            for callback in self._on_leave:
-                callback(name, reason)
+            reason = f"state {member.state}"
+        for callback in self._on_leave:
+            callback(name, reason)
