@@ -320,3 +320,28 @@ def test_agents_in_two_network_namespaces_talk_through_the_router(tmp_path):
         for ns, _, outer, _ in spaces:
             subprocess.run(["ip", "link", "del", outer], capture_output=True)
             subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+
+
+def test_latest_value_on_zenoh_keeps_only_the_newest_command():
+    from agents.bus import ZenohBus
+    from agents.messages import Heartbeat
+
+    with hub("ring", "producer") as (producer, endpoint):
+        consumer = ZenohBus("ring", "consumer", connect=[endpoint])
+        try:
+            latest = consumer.latest("mm/ring/producer/cmd", Heartbeat)
+            time.sleep(0.5)  # let the subscription reach the producer
+            for beat in range(200):
+                producer.publish(
+                    "mm/ring/producer/cmd", Heartbeat(agent="producer", state="go", beat=beat)
+                )
+            deadline = time.monotonic() + 3
+            seen = []
+            while time.monotonic() < deadline and (not seen or seen[-1] != 199):
+                value = latest.get()
+                if value is not None and (not seen or value.beat != seen[-1]):
+                    seen.append(value.beat)
+                time.sleep(0.05)
+            assert seen[-1] == 199 and len(seen) <= 3, seen  # a slow reader skips to the newest
+        finally:
+            consumer.close()
