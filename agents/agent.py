@@ -31,7 +31,7 @@ from typing import Any, ClassVar, TypeVar
 
 from pydantic import BaseModel
 
-from .bus import Bus, Handle
+from .bus import Bus, Handle, in_handler
 from .clock import Clock, WallClock
 from .messages import (
     Content,
@@ -53,15 +53,39 @@ log = logging.getLogger("mobman.agent")
 
 
 class Communication:
-    """Inbox to agent thread: the transport callback only queues."""
+    """Inbox to agent: one item at a time, in arrival order, never two at once.
+
+    While the agent runs, a message that finds it idle (nothing queued, its turn free) is
+    handled at once on the transport thread that brought it, which saves a hand-over between
+    threads (40-80 us on these machines, about a third of a request's round trip); otherwise
+    it is queued for the agent's own thread. The turn lock serialises handlers and timers, so
+    handlers need no locks of their own, but they must not block: a handler that needs an
+    answer uses ``action.ask`` with callbacks (a blocking ``bus.ask`` from a handler raises).
+    """
 
     def __init__(self, agent: Agent) -> None:
         self.agent = agent
         self.queue: queue.SimpleQueue[Any] = queue.SimpleQueue()
+        self.turn = threading.Lock()
 
     def open(self, bus: Bus) -> None:
         """Start receiving on the agent's inbox."""
-        bus.open_inbox(self.queue.put)
+        bus.open_inbox(self.deliver)
+
+    def deliver(self, item: Any) -> None:
+        """Handle ``item`` now if the agent is idle, else queue it."""
+        if (
+            self.agent.state == "running"
+            and self.queue.empty()
+            and self.turn.acquire(blocking=False)
+        ):
+            try:
+                with in_handler():
+                    self.agent._handle(item)  # noqa: SLF001 - the agent's own module
+            finally:
+                self.turn.release()
+            return
+        self.queue.put(item)
 
     def wake(self) -> None:
         """Make the agent's loop look at its timers now."""
@@ -340,12 +364,14 @@ class Agent:
             )
             while True:
                 if item is not None:
-                    self._handle(item)
+                    with self.communication.turn, in_handler():
+                        self._handle(item)
                     handled += 1
                 item = self.communication.queue.get_nowait()
         except queue.Empty:
             pass
-        self._run_timers()
+        with self.communication.turn, in_handler():
+            self._run_timers()
         return handled
 
     def shutdown(self) -> None:

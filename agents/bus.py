@@ -19,8 +19,9 @@ import threading
 import time
 import uuid
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import Future
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol, TypeVar
@@ -28,12 +29,26 @@ from typing import Any, Protocol, TypeVar
 import zenoh
 from pydantic import BaseModel, ValidationError
 
-from .errors import BusClosedError, KeyGuardError, NoReply
+from .errors import AgentError, BusClosedError, KeyGuardError, NoReply
 from .messages import NAME, Content, Envelope, Failure, Performative, describe_error
 
 M = TypeVar("M", bound=BaseModel)
 PROFILES = Path(__file__).resolve().parents[1] / "configs" / "zenoh"
 _FORBIDDEN = set("*$?#")
+
+
+_context = threading.local()
+
+
+@contextmanager
+def in_handler() -> Iterator[None]:
+    """Mark this thread as running an agent's handler: blocking asks are refused in it."""
+    previous = getattr(_context, "handler", False)
+    _context.handler = True
+    try:
+        yield
+    finally:
+        _context.handler = previous
 
 
 class Handle(Protocol):
@@ -371,7 +386,16 @@ class Bus(ABC):
         return request_id
 
     def ask(self, receiver: str, content: Content, timeout: float) -> Envelope:
-        """Send a request and wait for the reply (wall time); NoReply after ``timeout`` [s]."""
+        """Send a request and wait for the reply (wall time); NoReply after ``timeout`` [s].
+
+        Not from an agent's handler or behaviour, which must not block: use
+        ``agent.action.ask`` with callbacks there.
+        """
+        if getattr(_context, "handler", False):
+            raise AgentError(
+                f"{self.name}: a blocking ask from a handler would stall the agent; "
+                "use agent.action.ask(..., on_reply=...) instead"
+            )
         slot = _Slot()
         request_id = self._request(receiver, content, timeout, slot)
         try:

@@ -140,3 +140,20 @@ def test_heartbeats_and_directory(world):
     assert ("join", "echo") in events and events[-1][:2] == ("leave", "echo")
     assert directory.alive() == set()
     directory.close()
+
+
+class Impatient(Agent):
+    def on_setup(self):
+        self.decision.on(Boom, lambda envelope: self.bus.ask("anyone", Ping(), 1.0))
+
+
+def test_a_blocking_ask_from_a_handler_is_refused(world):
+    hub, clock, client, replies = world
+    agent = start(hub, clock, Impatient, "impatient")
+    future = client.ask_async("impatient", Boom(), 1.0)
+    agent.step()
+    reply = future.result(0)
+    assert (
+        reply.performative == Performative.FAILURE
+        and "blocking ask from a handler" in reply.content.reason
+    )
