@@ -1,0 +1,1 @@
+"""The virtual robot: the default embedded backend behind the driver interfaces."""

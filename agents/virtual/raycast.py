@@ -1,0 +1,149 @@
+"""Ray casting against planar obstacles: the virtual ultrasonic rangers and laser scanner.
+
+All rays of a scan are cast at once: (R,) origins and unit directions against every circle
+(a quadratic per ray) and every polygon edge (a 2x2 solve per ray and edge), vectorised.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinematics import Circle, Polygon, Pose2D
+
+
+@dataclass(frozen=True)
+class Scene2D:
+    """Obstacles flattened for casting: circle centres and radii, polygon edges."""
+
+    centres: np.ndarray  # (C, 2) [m]
+    radii: np.ndarray  # (C,) [m]
+    starts: np.ndarray  # (E, 2) edge start points [m]
+    ends: np.ndarray  # (E, 2) edge end points [m]
+
+    @classmethod
+    def of(cls, obstacles: Sequence[Circle | Polygon]) -> Scene2D:
+        """Flatten a list of obstacles."""
+        circles = [o for o in obstacles if isinstance(o, Circle)]
+        polygons = [o.array for o in obstacles if isinstance(o, Polygon)]
+        starts = np.vstack(polygons) if polygons else np.zeros((0, 2))
+        ends = (
+            np.vstack([np.roll(p, -1, axis=0) for p in polygons]) if polygons else np.zeros((0, 2))
+        )
+        return cls(
+            np.array([(c.x, c.y) for c in circles]).reshape(-1, 2),
+            np.array([c.radius for c in circles], dtype=float),
+            starts,
+            ends,
+        )
+
+    def cast(self, origins: np.ndarray, directions: np.ndarray, max_range: float) -> np.ndarray:
+        """Distance (R,) along each ray to the first obstacle, ``max_range`` [m] if none nearer.
+
+        Args:
+            origins: (R, 2) ray starts [m].
+            directions: (R, 2) unit vectors.
+            max_range: the reading when nothing is nearer [m].
+        """
+        best = np.full(len(origins), float(max_range))
+        if len(self.radii):
+            # |o + t d - c|^2 = r^2, t = -b -+ sqrt(b^2 - k), b = d.(o - c), k = |o - c|^2 - r^2
+            rel = origins[:, None, :] - self.centres[None, :, :]  # (R, C, 2)
+            b = np.einsum("rk,rck->rc", directions, rel)
+            k = np.einsum("rck,rck->rc", rel, rel) - self.radii[None, :] ** 2
+            disc = b * b - k
+            with np.errstate(invalid="ignore"):
+                root = np.sqrt(disc)
+            near, far = -b - root, -b + root
+            t = np.where(near >= 0, near, np.where(far >= 0, 0.0, np.inf))  # inside: distance 0
+            t = np.where(disc >= 0, t, np.inf)
+            best = np.minimum(best, t.min(axis=1))
+        if len(self.starts):
+            edge = self.ends - self.starts  # (E, 2)
+            rel = self.starts[None, :, :] - origins[:, None, :]  # (R, E, 2)
+            denom = (
+                directions[:, None, 0] * edge[None, :, 1]
+                - directions[:, None, 1] * edge[None, :, 0]
+            )
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (rel[..., 0] * edge[None, :, 1] - rel[..., 1] * edge[None, :, 0]) / denom
+                u = (
+                    rel[..., 0] * directions[:, None, 1] - rel[..., 1] * directions[:, None, 0]
+                ) / denom
+            hit = (np.abs(denom) > 1e-12) & (t >= 0) & (u >= 0) & (u <= 1)
+            best = np.minimum(best, np.where(hit, t, np.inf).min(axis=1))
+        return np.minimum(best, max_range)
+
+
+@dataclass(frozen=True)
+class RangeSensorRing:
+    """Rangers at fixed poses on the base, each a cone of ``rays`` rays over ``beam_width``.
+
+    A ranger reads the nearest return in its cone (an ultrasonic echo); with ``rays = 1`` and no
+    width it is one beam of a laser scanner.
+    """
+
+    mounts: tuple[Pose2D, ...]  # sensor poses in the base frame
+    max_range: float  # [m]
+    beam_width: float = 0.0  # [rad] full cone
+    rays: int = 1
+    min_range: float = 0.0  # [m] readings below are reported as min_range
+
+    @classmethod
+    def ultrasonic_ring(
+        cls,
+        count: int,
+        footprint: tuple[tuple[float, float], tuple[float, float]],
+        max_range: float = 3.0,
+        beam_width: float = math.radians(25),
+        rays: int = 5,
+    ) -> RangeSensorRing:
+        """``count`` rangers evenly spaced in bearing around a rectangular footprint.
+
+        Each sits on the footprint's border and points outward (RobuTER: 24 around the base).
+        """
+        (x0, x1), (y0, y1) = footprint
+        mounts = []
+        for i in range(count):
+            bearing = 2 * math.pi * i / count
+            c, s = math.cos(bearing), math.sin(bearing)
+            scale = min(
+                x1 / c if c > 0 else x0 / c if c < 0 else math.inf,
+                y1 / s if s > 0 else y0 / s if s < 0 else math.inf,
+            )
+            mounts.append(Pose2D(scale * c, scale * s, bearing))
+        return cls(tuple(mounts), max_range, beam_width, rays, 0.02)
+
+    @classmethod
+    def laser(
+        cls,
+        mount: Pose2D,
+        fov: float = math.pi,
+        step: float = math.radians(1),
+        max_range: float = 8.0,
+    ) -> RangeSensorRing:
+        """A scanner at ``mount``: beams from -fov/2 to +fov/2 every ``step`` (LMS200: 181)."""
+        count = int(round(fov / step)) + 1
+        beams = tuple(mount @ Pose2D(0.0, 0.0, -fov / 2 + i * step) for i in range(count))
+        return cls(beams, max_range)
+
+    def read(self, scene: Scene2D, base: Pose2D) -> np.ndarray:
+        """Ranges (S,) [m] of every sensor with the base at ``base`` in the world."""
+        offsets = (
+            np.linspace(-self.beam_width / 2, self.beam_width / 2, self.rays)
+            if self.rays > 1
+            else np.zeros(1)
+        )
+        origins, directions = [], []
+        for mount in self.mounts:
+            pose = base @ mount
+            for offset in offsets:
+                origins.append((pose.x, pose.y))
+                directions.append((math.cos(pose.theta + offset), math.sin(pose.theta + offset)))
+        ranges = scene.cast(np.array(origins), np.array(directions), self.max_range)
+        return np.maximum(
+            ranges.reshape(len(self.mounts), len(offsets)).min(axis=1), self.min_range
+        )
