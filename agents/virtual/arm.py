@@ -1,0 +1,95 @@
+"""The virtual arm (joint position servos with speed limits) and two-finger gripper."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class VirtualArm:
+    """Joint servos: each joint moves toward its target at no more than its speed limit."""
+
+    lower: np.ndarray  # (n,) [rad]
+    upper: np.ndarray  # (n,) [rad]
+    max_velocity: np.ndarray  # (n,) [rad/s]
+    start: np.ndarray | None = None  # (n,) [rad]; default: zero clipped to the limits
+
+    def __post_init__(self) -> None:
+        zero = np.zeros(len(self.lower))
+        self.q = np.clip(
+            zero if self.start is None else np.asarray(self.start, dtype=float),
+            self.lower,
+            self.upper,
+        )
+        self.target = self.q.copy()
+        self.velocity = np.zeros_like(self.q)
+
+    def command_positions(self, q: np.ndarray) -> bool:
+        """Set a target (n,) [rad]; refused (False) if non-finite or out of limits."""
+        q = np.asarray(q, dtype=float)
+        if (
+            q.shape != self.q.shape
+            or not np.isfinite(q).all()
+            or (q < self.lower).any()
+            or (q > self.upper).any()
+        ):
+            return False
+        self.target = q.copy()
+        return True
+
+    def positions(self) -> np.ndarray:
+        """Joint angles (n,) [rad]."""
+        return self.q.copy()
+
+    def step(self, dt: float) -> None:
+        """Advance ``dt`` [s] toward the target at the speed limits."""
+        error = self.target - self.q
+        move = np.clip(error, -self.max_velocity * dt, self.max_velocity * dt)
+        self.velocity = move / dt if dt > 0 else np.zeros_like(move)
+        self.q = np.clip(self.q + move, self.lower, self.upper)
+
+    @property
+    def moving(self) -> bool:
+        """True until every joint is on its target."""
+        return bool(np.abs(self.target - self.q).max() > 1e-12)
+
+
+@dataclass
+class VirtualGripper:
+    """Two fingers closing at a constant speed; they stop on an object between them."""
+
+    stroke: float  # [m] full opening
+    stroke_time: float  # [s] open to closed
+    opening: float = 0.0  # [m] 0 = closed
+    target: float = 0.0
+    held: str | None = None  # the object between the closed fingers
+    _block: float = 0.0  # width of the object the fingers are closing on [m]
+
+    def open(self) -> None:
+        """Open fully (releases what it holds)."""
+        self.target, self.held, self._block = self.stroke, None, 0.0
+
+    def close(self, object_name: str | None = None, width: float = 0.0) -> None:
+        """Close; with an object of ``width`` [m] between the fingers, stop on it and hold it."""
+        self.target = 0.0
+        if object_name is not None and 0.0 < width < self.opening:
+            self.held, self._block = object_name, width
+
+    def step(self, dt: float) -> None:
+        """Advance ``dt`` [s]."""
+        speed = self.stroke / self.stroke_time
+        goal = max(self.target, self._block)
+        delta = np.clip(goal - self.opening, -speed * dt, speed * dt)
+        self.opening = float(self.opening + delta)
+
+    @property
+    def moving(self) -> bool:
+        """True while the fingers travel."""
+        return abs(max(self.target, self._block) - self.opening) > 1e-9
+
+    @property
+    def is_open(self) -> bool:
+        """Fully open."""
+        return self.target == self.stroke and not self.moving

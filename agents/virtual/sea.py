@@ -1,0 +1,81 @@
+"""The virtual series-elastic delta: yoke servos, springs, damped proximal links, encoders.
+
+An external force on the end effector stands for the person.
+
+Per joint i:  I th_p'' = k (th_y - th_p) - c th_p' + tau_ext_i,  tau_ext = J(th_p)^T F_ext
+(virtual work: the force on the platform seen at the proximal joints). The yoke is a position
+servo (speed-limited). Integrated semi-implicitly at the simulator's step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinematics import DeltaKinematics, Encoder, UnreachableError
+
+
+@dataclass
+class VirtualSEADelta:
+    """The delta with its springs, stepped by the simulator."""
+
+    delta: DeltaKinematics
+    inertia: float = 0.004  # [kg m^2] proximal link about its joint (with its share of the forearm)
+    damping: float = 0.08  # [N m s/rad]
+    yoke_speed: float = 3.0  # [rad/s] yoke servo speed limit
+    encoder_counts: int = 16384
+    neutral: float = math.radians(30)
+    yoke: np.ndarray | None = None  # (3,) start [rad]; default: the neutral pose
+
+    def __post_init__(self) -> None:
+        self.yoke = (
+            np.full(3, self.neutral) if self.yoke is None else np.asarray(self.yoke, dtype=float)
+        )
+        self.yoke_target = self.yoke.copy()
+        self.proximal = self.yoke.copy()
+        self.rate = np.zeros(3)
+        self.force = np.zeros(3)  # external force on the platform [N], world-aligned
+        self._encoder = Encoder(self.encoder_counts)
+
+    def apply_force(self, force: np.ndarray) -> None:
+        """The force a person applies to the end effector (3,) [N] (non-finite: none)."""
+        force = np.asarray(force, dtype=float)
+        self.force = (
+            force.copy() if force.shape == (3,) and np.isfinite(force).all() else np.zeros(3)
+        )
+
+    def command_yoke(self, theta: np.ndarray) -> bool:
+        """Yoke targets (3,) [rad]; refused if non-finite or outside the joint limits."""
+        theta = np.asarray(theta, dtype=float)
+        if (
+            theta.shape != (3,)
+            or not np.isfinite(theta).all()
+            or not self.delta.within_limits(theta)
+        ):
+            return False
+        self.yoke_target = theta.copy()
+        return True
+
+    def step(self, dt: float) -> None:
+        """Advance ``dt`` [s]."""
+        self.yoke = self.yoke + np.clip(
+            self.yoke_target - self.yoke, -self.yoke_speed * dt, self.yoke_speed * dt
+        )
+        try:
+            external = self.delta.jacobian(self.proximal).T @ self.force
+        except UnreachableError:
+            external = np.zeros(3)
+        torque = (
+            self.delta.stiffness * (self.yoke - self.proximal) - self.damping * self.rate + external
+        )
+        self.rate = self.rate + torque / self.inertia * dt
+        self.proximal = np.clip(self.proximal + self.rate * dt, self.delta.lower, self.delta.upper)
+
+    def encoders(self) -> tuple[np.ndarray, np.ndarray]:
+        """Yoke and proximal readings (3,), (3,) [rad], quantised by the encoders."""
+        return (
+            self._encoder.angle(self._encoder.counts(self.yoke)),
+            self._encoder.angle(self._encoder.counts(self.proximal)),
+        )

@@ -1,0 +1,74 @@
+"""The world of the virtual robot: floor obstacles and objects (a mission's ``world``)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from kinematics import Circle, Polygon, euler_to_matrix
+from kinematics.frames import homogeneous
+
+
+class _Spec(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class CircleSpec(_Spec):
+    """A round obstacle [m]."""
+
+    type: Literal["circle"] = "circle"
+    center: tuple[float, float]
+    radius: float = Field(gt=0)
+
+    def obstacle(self) -> Circle:
+        """As a kinematics obstacle."""
+        return Circle(self.center[0], self.center[1], self.radius)
+
+
+class PolygonSpec(_Spec):
+    """A polygonal obstacle: vertices in order [m]."""
+
+    type: Literal["polygon"] = "polygon"
+    vertices: list[tuple[float, float]] = Field(min_length=3)
+
+    def obstacle(self) -> Polygon:
+        """As a kinematics obstacle."""
+        return Polygon(self.vertices)
+
+
+ObstacleSpec = Annotated[CircleSpec | PolygonSpec, Field(discriminator="type")]
+
+
+class EulerSpec(_Spec):
+    """Orientation as Euler angles with their sequence named (never an unnamed triple)."""
+
+    seq: str = "ZYX"
+    deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+class ObjectSpec(_Spec):
+    """An object: a box of ``size`` [m] at ``position`` [m] with an orientation, and a colour."""
+
+    name: str
+    position: tuple[float, float, float]
+    euler: EulerSpec = EulerSpec()
+    size: tuple[float, float, float] = Field(description="[m] along the object's x, y, z")
+    color: tuple[int, int, int] = (220, 40, 40)  # RGB
+
+    def pose(self) -> np.ndarray:
+        """worldMobject (4, 4)."""
+        rotation = euler_to_matrix(self.euler.seq, self.euler.deg, degrees=True)
+        return homogeneous(rotation, self.position)
+
+
+class WorldSpec(_Spec):
+    """Floor obstacles and objects."""
+
+    obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    objects: list[ObjectSpec] = Field(default_factory=list)
+
+    def obstacle_list(self) -> list[Circle | Polygon]:
+        """The obstacles as kinematics shapes."""
+        return [o.obstacle() for o in self.obstacles]
