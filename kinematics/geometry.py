@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -132,3 +133,25 @@ def rectangle(x: tuple[float, float], y: tuple[float, float], margin: float = 0.
     """Corners (4, 2), counter-clockwise, of [x0, x1] x [y0, y1] grown by ``margin`` [m]."""
     x0, x1, y0, y1 = x[0] - margin, x[1] + margin, y[0] - margin, y[1] + margin
     return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+
+
+def footprint_clearance(
+    polygon: np.ndarray, obstacles: list[Obstacle] | tuple[Obstacle, ...]
+) -> float:
+    """Smallest distance [m] between a closed polygon (N, 2) and any obstacle.
+
+    0 if one touches or overlaps it, ``inf`` with no obstacles.
+    """
+    best = math.inf
+    for obstacle in obstacles:
+        if obstacle.intersects(polygon):
+            return 0.0
+        if isinstance(obstacle, Circle):
+            centre = np.array([obstacle.x, obstacle.y])
+            best = min(best, float(_segment_distances(centre, polygon).min()) - obstacle.radius)
+        else:
+            mine = obstacle.array
+            gaps = [float(_segment_distances(p, polygon).min()) for p in mine]
+            gaps += [float(_segment_distances(p, mine).min()) for p in polygon]
+            best = min(best, *gaps)
+    return best

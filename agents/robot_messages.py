@@ -1,0 +1,129 @@
+"""Messages of the robot's parts: commands and telemetry streams, and the low-level requests.
+
+Streams (published on ``mm/<robot>/<agent>/<stream>``) carry the time of the reading
+``stamp`` [ns] on the robot's clock. Requests follow the grasp mission's names (DESIGN.md).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from .messages import Content
+
+# -- commands to the robot's parts (virtual or physical) --------------------------------------
+
+
+class WheelCommand(Content):
+    """Wheel rate targets [rad/s], from LMRA to the base."""
+
+    kind: Literal["WheelCommand"] = "WheelCommand"
+    stamp: int
+    rates: list[float]
+
+
+class JointCommand(Content):
+    """Joint position targets [rad], from LARA to the arm."""
+
+    kind: Literal["JointCommand"] = "JointCommand"
+    stamp: int
+    q: list[float]
+
+
+class GripperCommand(Content):
+    """Open or close the gripper."""
+
+    kind: Literal["GripperCommand"] = "GripperCommand"
+    stamp: int
+    action: Literal["open", "close"]
+
+
+class YokeCommand(Content):
+    """Yoke servo targets of the SEA delta [rad]."""
+
+    kind: Literal["YokeCommand"] = "YokeCommand"
+    stamp: int
+    theta: list[float] = Field(min_length=3, max_length=3)
+
+
+class HumanForce(Content):
+    """The force a (scripted) person applies to the delta's end effector [N]."""
+
+    kind: Literal["HumanForce"] = "HumanForce"
+    stamp: int
+    force: tuple[float, float, float]
+
+
+# -- readings ---------------------------------------------------------------------------------
+
+
+class EncoderReading(Content):
+    """Cumulative wheel encoder counts."""
+
+    kind: Literal["EncoderReading"] = "EncoderReading"
+    stamp: int
+    counts: list[int]
+
+
+class RangeScan(Content):
+    """Ranges [m]: the ``ultrasonic`` ring around the base, or the ``laser`` (right to left)."""
+
+    kind: Literal["RangeScan"] = "RangeScan"
+    stamp: int
+    sensor: Literal["ultrasonic", "laser"]
+    ranges: list[float]
+
+
+class JointState(Content):
+    """Joint positions [rad] and velocities [rad/s]."""
+
+    kind: Literal["JointState"] = "JointState"
+    stamp: int
+    q: list[float]
+    v: list[float]
+
+
+class GripperState(Content):
+    """Finger opening [m] and the object held, if any."""
+
+    kind: Literal["GripperState"] = "GripperState"
+    stamp: int
+    opening: float
+    moving: bool
+    held: str | None = None
+
+
+class SEAReading(Content):
+    """The SEA delta's encoders [rad], and what the kinematics makes of them [m], [N]."""
+
+    kind: Literal["SEAReading"] = "SEAReading"
+    stamp: int
+    yoke: list[float]
+    proximal: list[float]
+    displacement: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+class GroundTruth(Content):
+    """The simulator's true base pose: for tests and logs, never for the agents' control."""
+
+    kind: Literal["GroundTruth"] = "GroundTruth"
+    stamp: int
+    x: float
+    y: float
+    theta: float
+    speed: float
+
+
+class OdometryReading(Content):
+    """The base pose estimated by LMRA from its encoders [m, rad], and its twist."""
+
+    kind: Literal["OdometryReading"] = "OdometryReading"
+    stamp: int
+    x: float
+    y: float
+    theta: float
+    vx: float = 0.0
+    vy: float = 0.0
+    wz: float = 0.0

@@ -1,0 +1,137 @@
+"""The virtual robot: every part, stepped together at a fixed time step."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kinematics import (
+    DeltaKinematics,
+    MDHArm,
+    MobileManipulator,
+    Pose2D,
+    drive_from_config,
+    load_yaml,
+)
+from kinematics.config import MobileManipulatorConfig, SEADeltaAMRConfig
+from kinematics.geometry import footprint_clearance
+
+from .arm import VirtualArm, VirtualGripper
+from .base import VirtualBase, WheelModel
+from .raycast import RangeSensorRing, Scene2D
+from .sea import VirtualSEADelta
+from .world import WorldSpec
+
+
+@dataclass
+class VirtualRobot:
+    """A base with range sensors, and an arm with a gripper or the SEA delta, in a world."""
+
+    base: VirtualBase
+    world: WorldSpec
+    footprint: tuple[tuple[float, float], tuple[float, float]]
+    ultrasonic: RangeSensorRing
+    laser: RangeSensorRing
+    arm: VirtualArm | None = None
+    gripper: VirtualGripper | None = None
+    manipulator: MobileManipulator | None = None
+    sea: VirtualSEADelta | None = None
+    time: int = 0  # [ns] simulation time
+    _scene: Scene2D = field(init=False)
+
+    def __post_init__(self) -> None:
+        self._scene = Scene2D.of(self.world.obstacle_list())
+
+    @classmethod
+    def from_config(
+        cls,
+        path: str,
+        world: WorldSpec | None = None,
+        start: Pose2D | None = None,
+        wheels: WheelModel | None = None,
+    ) -> VirtualRobot:
+        """A RobuTER/ULM-like (``configs/robuter_ulm.yaml``) or SEA-delta AMR robot."""
+        world = world or WorldSpec()
+        text = open(path, encoding="utf-8").read()
+        if "sea:" in text:
+            amr = load_yaml(path, SEADeltaAMRConfig)
+            base_config = amr.base
+            delta = DeltaKinematics.from_schema(amr.delta, amr.sea.stiffness)
+            sea = VirtualSEADelta(
+                delta,
+                encoder_counts=amr.sea.encoder_counts_proximal,
+                neutral=math.radians(amr.delta.neutral)
+                if amr.delta.angle_unit == "deg"
+                else amr.delta.neutral,
+            )
+            arm = gripper = manipulator = None
+        else:
+            config = load_yaml(path, MobileManipulatorConfig)
+            base_config = config.base
+            arm_model = MDHArm.from_schema(config)
+            arm = VirtualArm(arm_model.lower, arm_model.upper, arm_model.max_velocity)
+            stroke = (
+                config.gripper.stroke
+                * {"m": 1.0, "cm": 0.01, "mm": 0.001}[config.gripper.length_unit]
+            )
+            gripper = VirtualGripper(stroke, config.gripper.stroke_time)
+            manipulator = MobileManipulator.from_config(path)
+            sea = None
+        drive = drive_from_config(base_config)
+        model = wheels or WheelModel(counts_per_rev=base_config.encoder_counts)
+        footprint_spec = base_config.footprint
+        footprint = (
+            ((-0.3, 0.3), (-0.3, 0.3))
+            if footprint_spec is None
+            else (
+                (base_config.si(footprint_spec.x[0]), base_config.si(footprint_spec.x[1])),
+                (base_config.si(footprint_spec.y[0]), base_config.si(footprint_spec.y[1])),
+            )
+        )
+        front = footprint[0][1]
+        return cls(
+            base=VirtualBase(drive, model, start or Pose2D()),
+            world=world,
+            footprint=footprint,
+            ultrasonic=RangeSensorRing.ultrasonic_ring(24, footprint),
+            laser=RangeSensorRing.laser(Pose2D(front, 0.0, 0.0)),
+            arm=arm,
+            gripper=gripper,
+            manipulator=manipulator,
+            sea=sea,
+        )
+
+    def step(self, dt: float) -> None:
+        """Advance every part by ``dt`` [s]."""
+        self.base.step(dt)
+        if self.arm is not None:
+            self.arm.step(dt)
+        if self.gripper is not None:
+            self.gripper.step(dt)
+        if self.sea is not None:
+            self.sea.step(dt)
+        self.time += int(round(dt * 1e9))
+
+    def read_ultrasonic(self) -> np.ndarray:
+        """The ring's ranges [m] at the true pose."""
+        return self.ultrasonic.read(self._scene, self.base.pose)
+
+    def read_laser(self) -> np.ndarray:
+        """The laser's ranges [m] at the true pose."""
+        return self.laser.read(self._scene, self.base.pose)
+
+    def clearance(self) -> float:
+        """Smallest distance from the true footprint to any obstacle [m] (negative: inside)."""
+        corners = self.base.pose.transform_point(
+            np.array(
+                [
+                    [self.footprint[0][0], self.footprint[1][0]],
+                    [self.footprint[0][1], self.footprint[1][0]],
+                    [self.footprint[0][1], self.footprint[1][1]],
+                    [self.footprint[0][0], self.footprint[1][1]],
+                ]
+            )
+        )
+        return footprint_clearance(corners, self.world.obstacle_list())
