@@ -1,0 +1,259 @@
+"""Local planning for the base: a dynamic window over (v, w), scored on the sensed obstacles.
+
+Pure: given the pose, the current velocity, the goal and obstacle points (from the laser and
+the ultrasonic ring, in the base frame), it returns the next (v, w) command. Every candidate
+arc is simulated over the horizon with the base's footprint (a circle of the footprint's
+circumscribed radius plus a margin); arcs that would touch a point are discarded.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinematics import Pose2D
+from kinematics.frames import wrap_angle
+
+
+@dataclass(frozen=True)
+class WindowLimits:
+    """What the base can do [m/s, rad/s, m/s^2, rad/s^2]."""
+
+    max_speed: float = 0.5
+    max_reverse: float = 0.1
+    max_turn: float = 1.0
+    max_acceleration: float = 0.5
+    max_angular_acceleration: float = 2.0
+
+
+@dataclass(frozen=True)
+class DynamicWindow:
+    """The planner's settings."""
+
+    limits: WindowLimits = WindowLimits()
+    radius: float = 0.6  # [m] footprint circle
+    margin: float = 0.05  # [m] kept free around it
+    horizon: float = 2.0  # [s] simulated ahead
+    period: float = 0.1  # [s] between commands (the window's width in time)
+    speed_samples: int = 9
+    turn_samples: int = 21
+    distance_weight: float = 1.0  # progress toward the goal over the horizon, in [-1, 1]
+    heading_weight: float = 0.5  # facing the goal at the end of the arc, in [0, 1]
+    clearance_weight: float = 0.3  # free space along the arc, capped at clearance_cap
+    clearance_cap: float = 0.5  # [m] more room than this earns nothing more
+    speed_weight: float = 0.1
+
+    def plan(
+        self, pose: Pose2D, velocity: tuple[float, float], goal: Pose2D, obstacles: np.ndarray
+    ) -> tuple[float, float, float]:
+        """The best (v, w) and the clearance [m] along its arc; (0, 0, -1) if every arc collides.
+
+        Args:
+            pose: the base in the world (odometry).
+            velocity: current (v, w).
+            goal: where to go (its heading is ignored here).
+            obstacles: (N, 2) points in the base frame [m].
+        """
+        lim = self.limits
+        v0, w0 = velocity
+        dv, dw = lim.max_acceleration * self.period, lim.max_angular_acceleration * self.period
+        speeds = np.linspace(
+            max(-lim.max_reverse, v0 - dv), min(lim.max_speed, v0 + dv), self.speed_samples
+        )
+        turns = np.linspace(
+            max(-lim.max_turn, w0 - dw), min(lim.max_turn, w0 + dw), self.turn_samples
+        )
+        v, w = (grid.ravel() for grid in np.meshgrid(speeds, turns))
+        steps = np.linspace(self.period, self.horizon, int(round(self.horizon / self.period)))
+        # arcs in the base frame, (K candidates, S steps)
+        t = steps[None, :]
+        theta = w[:, None] * t
+        with np.errstate(divide="ignore", invalid="ignore"):
+            straight = np.abs(w[:, None]) < 1e-6
+            x = np.where(straight, v[:, None] * t, v[:, None] / w[:, None] * np.sin(theta))
+            y = np.where(straight, 0.0, v[:, None] / w[:, None] * (1 - np.cos(theta)))
+        if len(obstacles):
+            gaps = np.linalg.norm(
+                np.stack([x, y], -1)[:, :, None, :] - obstacles[None, None, :, :], axis=-1
+            )
+            clearance = gaps.min(axis=(1, 2)) - self.radius
+        else:
+            clearance = np.full(len(v), 10.0)
+        # also braking distance: the arc must stop before an obstacle
+        safe = clearance > self.margin
+        if not safe.any():
+            return 0.0, 0.0, -1.0
+        goal_in_base = pose.inverse() @ goal
+        end_x, end_y, end_theta = x[:, -1], y[:, -1], theta[:, -1]
+        to_goal = np.hypot(goal_in_base.x - end_x, goal_in_base.y - end_y)
+        bearing = np.arctan2(goal_in_base.y - end_y, goal_in_base.x - end_x) - end_theta
+        heading = (
+            1.0 - np.abs((bearing + math.pi) % (2 * math.pi) - math.pi) / math.pi
+        )  # 1: facing it
+        progress = (math.hypot(goal_in_base.x, goal_in_base.y) - to_goal) / (
+            lim.max_speed * self.horizon
+        )
+        score = (
+            self.distance_weight * progress
+            + self.heading_weight * heading
+            + self.clearance_weight * np.minimum(clearance, self.clearance_cap) / self.clearance_cap
+            + self.speed_weight * v / lim.max_speed
+        )
+        score[~safe] = -np.inf
+        best = int(np.argmax(score))
+        return float(v[best]), float(w[best]), float(clearance[best])
+
+
+def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: float) -> np.ndarray:
+    """Obstacle points (M, 2) in the base frame from sensor ranges.
+
+    Readings at the maximum range mean nothing seen and are dropped.
+    """
+    points = [
+        (m.x + r * math.cos(m.theta), m.y + r * math.sin(m.theta))
+        for r, m in zip(ranges, mounts, strict=True)
+        if r < max_range - 1e-6
+    ]
+    return np.array(points).reshape(-1, 2)
+
+
+@dataclass
+class GoalProgress:
+    """Watches the distance to a goal: stuck after ``patience`` [s] without ``min_gain`` [m]."""
+
+    patience: float = 8.0
+    min_gain: float = 0.05
+    _best: float = math.inf
+    _since: float = 0.0
+
+    def stuck(self, distance: float, now: float) -> bool:
+        """Feed the current distance [m] at time ``now`` [s]; True once progress has stalled."""
+        if distance < self._best - self.min_gain or self._best == math.inf:
+            self._best, self._since = distance, now
+            return False
+        return now - self._since > self.patience
+
+
+def free_distance(points: np.ndarray, bearings: np.ndarray, half_width: float) -> np.ndarray:
+    """How far (B,) [m] a corridor of ``half_width`` from the base origin along each bearing
+    runs before it meets one of the ``points`` (M, 2) (base frame); ``inf`` if none.
+    """
+    if not len(points):
+        return np.full(len(bearings), np.inf)
+    c, s = np.cos(bearings)[:, None], np.sin(bearings)[:, None]
+    along = c * points[None, :, 0] + s * points[None, :, 1]  # (B, M)
+    across = np.abs(-s * points[None, :, 0] + c * points[None, :, 1])
+    inside = (across < half_width) & (along > -half_width)
+    reach = along - np.sqrt(np.maximum(half_width**2 - across**2, 0.0))
+    return np.where(inside, np.maximum(reach, 0.0), np.inf).min(axis=1)
+
+
+def heading_error(pose: Pose2D, goal: Pose2D) -> float:
+    """Signed goal heading minus pose heading [rad], wrapped."""
+    return wrap_angle(goal.theta - pose.theta)
+
+
+@dataclass
+class Navigator:
+    """Drives a base to a goal pose: the dynamic window far away, a direct approach close in,
+    a turn in place at the end; reports ``reached`` or ``failed`` with a reason.
+    """
+
+    window: DynamicWindow = DynamicWindow()
+    position_tolerance: float = 0.02  # [m]
+    heading_tolerance: float = math.radians(2)  # [rad]
+    approach: float = 0.4  # [m] below this distance, drive straight at the goal
+    gain: float = 1.5  # [1/s] of the approach and the final turn
+    progress_patience: float = 8.0  # [s]
+    lookahead: float = 1.5  # [m] how far along a free corridor a detour aims
+    goal: Pose2D | None = None
+    status: str = "idle"  # idle, moving, turning, reached, failed
+    reason: str = ""
+    _progress: GoalProgress | None = None
+
+    def start(self, goal: Pose2D, now: float) -> None:
+        """Head for ``goal``; ``now`` [s] starts the progress watch."""
+        self.goal, self.status, self.reason = goal, "moving", ""
+        self._progress = GoalProgress(self.progress_patience)
+        self._progress.stuck(math.inf, now)
+
+    def cancel(self) -> None:
+        """Stop heading anywhere."""
+        self.goal, self.status = None, "idle"
+
+    def step(
+        self, pose: Pose2D, velocity: tuple[float, float], obstacles: np.ndarray, now: float
+    ) -> tuple[float, float]:
+        """The (v, w) command for this period; updates ``status``."""
+        if self.goal is None or self.status in ("reached", "failed", "idle"):
+            return 0.0, 0.0
+        goal_in_base = pose.inverse() @ self.goal
+        distance = math.hypot(goal_in_base.x, goal_in_base.y)
+        assert self._progress is not None
+        if distance > self.position_tolerance and self._progress.stuck(distance, now):
+            return self._fail(
+                f"no progress toward the goal for {self.progress_patience:.0f} s "
+                f"({distance:.2f} m away): blocked"
+            )
+        lim = self.window.limits
+        if distance <= self.position_tolerance or (
+            self.status == "turning" and distance < 2 * self.position_tolerance
+        ):
+            self.status = "turning"
+            error = heading_error(pose, self.goal)
+            if abs(error) <= self.heading_tolerance:
+                self.status = "reached"
+                return 0.0, 0.0
+            return 0.0, float(np.clip(self.gain * error, -lim.max_turn, lim.max_turn))
+        bearing = math.atan2(goal_in_base.y, goal_in_base.x)
+        if distance < self.approach:
+            if self._blocked(obstacles, distance):
+                return 0.0, 0.0
+            if abs(bearing) > math.radians(30):
+                return 0.0, float(np.clip(self.gain * bearing, -lim.max_turn, lim.max_turn))
+            speed = min(lim.max_speed, self.gain * distance)
+            return speed * math.cos(bearing), float(
+                np.clip(self.gain * 2 * bearing, -lim.max_turn, lim.max_turn)
+            )
+        target = self._subgoal(pose, goal_in_base, distance, obstacles)
+        v, w, clearance = self.window.plan(pose, velocity, target, obstacles)
+        if clearance < 0:
+            return 0.0, float(
+                np.clip(self.gain * bearing, -lim.max_turn, lim.max_turn)
+            )  # look around
+        return v, w
+
+    def _subgoal(
+        self, pose: Pose2D, goal_in_base: Pose2D, distance: float, obstacles: np.ndarray
+    ) -> Pose2D:
+        """The goal if the corridor to it is free, else a point ``lookahead`` away along the free
+        corridor whose bearing is nearest the goal's (the dynamic window alone stalls in front
+        of an obstacle between it and the goal).
+        """
+        bearing = math.atan2(goal_in_base.y, goal_in_base.x)
+        needed = min(distance, self.lookahead)
+        bearings = bearing + np.radians(np.arange(-180, 180, 5))
+        free = free_distance(obstacles, bearings, self.window.radius + self.window.margin)
+        open_ = free >= needed
+        if not open_.any() or open_[36]:  # index 36: the goal's own bearing
+            return self.goal  # type: ignore[return-value]
+        choice = bearings[int(np.argmin(np.where(open_, np.abs(bearings - bearing), np.inf)))]
+        reach = min(needed, float(free[int(np.argmin(np.abs(bearings - choice)))]))
+        return pose @ Pose2D(reach * math.cos(choice), reach * math.sin(choice), 0.0)
+
+    def _blocked(self, obstacles: np.ndarray, distance: float) -> bool:
+        """An obstacle within the footprint's reach ahead on the last stretch."""
+        if not len(obstacles):
+            return False
+        ahead = obstacles[(obstacles[:, 0] > 0) & (obstacles[:, 0] < distance + self.window.radius)]
+        return bool(
+            len(ahead)
+            and (np.abs(ahead[:, 1]) < self.window.radius).any()
+            and np.hypot(ahead[:, 0], ahead[:, 1]).min() < self.window.radius + self.window.margin
+        )
+
+    def _fail(self, reason: str) -> tuple[float, float]:
+        self.status, self.reason = "failed", reason
+        return 0.0, 0.0
