@@ -36,6 +36,8 @@ from .messages import NAME
 KINDS: dict[str, str] = {
     "echo": "agents.examples:EchoAgent",
     "idle": "agents.examples:IdleAgent",
+    "sim": "agents.virtual.sim:SimAgent",
+    "lmra": "agents.lmra:LMRA",
 }
 
 

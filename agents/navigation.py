@@ -137,8 +137,9 @@ class GoalProgress:
 
 
 def free_distance(points: np.ndarray, bearings: np.ndarray, half_width: float) -> np.ndarray:
-    """How far (B,) [m] a corridor of ``half_width`` from the base origin along each bearing
-    runs before it meets one of the ``points`` (M, 2) (base frame); ``inf`` if none.
+    """How far (B,) [m] a corridor of ``half_width`` runs along each bearing before a point.
+
+    From the base origin, among ``points`` (M, 2) in the base frame; ``inf`` if none.
     """
     if not len(points):
         return np.full(len(bearings), np.inf)
@@ -157,8 +158,9 @@ def heading_error(pose: Pose2D, goal: Pose2D) -> float:
 
 @dataclass
 class Navigator:
-    """Drives a base to a goal pose: the dynamic window far away, a direct approach close in,
-    a turn in place at the end; reports ``reached`` or ``failed`` with a reason.
+    """Drives a base to a goal pose and reports ``reached`` or ``failed`` with a reason.
+
+    The dynamic window far away, a direct approach close in, a turn in place at the end.
     """
 
     window: DynamicWindow = DynamicWindow()
@@ -228,9 +230,10 @@ class Navigator:
     def _subgoal(
         self, pose: Pose2D, goal_in_base: Pose2D, distance: float, obstacles: np.ndarray
     ) -> Pose2D:
-        """The goal if the corridor to it is free, else a point ``lookahead`` away along the free
-        corridor whose bearing is nearest the goal's (the dynamic window alone stalls in front
-        of an obstacle between it and the goal).
+        """The goal if the corridor to it is free, else a point along the nearest free corridor.
+
+        The point is ``lookahead`` away along the free corridor whose bearing is nearest the
+        goal's: the dynamic window alone stalls in front of an obstacle between it and the goal.
         """
         bearing = math.atan2(goal_in_base.y, goal_in_base.x)
         needed = min(distance, self.lookahead)

@@ -127,3 +127,44 @@ class OdometryReading(Content):
     vx: float = 0.0
     vy: float = 0.0
     wz: float = 0.0
+
+
+class VelocityCommand(Content):
+    """A body twist for LMRA's velocity mode (teleoperation, HRI) [m/s, rad/s]."""
+
+    kind: Literal["VelocityCommand"] = "VelocityCommand"
+    stamp: int
+    vx: float
+    vy: float = 0.0
+    wz: float = 0.0
+
+
+# -- low-level requests (Fig. 6) ----------------------------------------------------------------
+
+
+class MoveTo(Content):
+    """M3, HMRA to LMRA: drive the base to (x, y, theta) in the world [m, rad]."""
+
+    kind: Literal["MoveTo"] = "MoveTo"
+    x: float
+    y: float
+    theta: float
+    position_tolerance: float = Field(default=0.02, gt=0)
+    heading_tolerance: float = Field(default=0.0349, gt=0)
+
+
+class PositionReached(Content):
+    """M4, LMRA to HMRA: the base is at the goal (odometry), with the residual errors."""
+
+    kind: Literal["PositionReached"] = "PositionReached"
+    x: float
+    y: float
+    theta: float
+    position_error: float
+    heading_error: float
+
+
+class CancelMove(Content):
+    """Stop the current MoveTo (it then fails with reason 'cancelled')."""
+
+    kind: Literal["CancelMove"] = "CancelMove"

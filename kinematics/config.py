@@ -350,3 +350,15 @@ def load_yaml(path: str | Path, schema: type[M]) -> M:
         elif "input" in first and first["type"] not in ("value_error",):
             message = f"{message} (got {first['input']!r})"
         raise ConfigError(str(path), _node_line(node, loc), _field(loc), message + more) from None
+
+
+def load_robot(path: str | Path) -> MobileManipulatorConfig | SEADeltaAMRConfig:
+    """Either kind of robot file: an SEA-delta AMR (it has ``delta``) or an arm on a base."""
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError):
+        data = None  # load_yaml reports it with file and line
+    schema: type[MobileManipulatorConfig] | type[SEADeltaAMRConfig] = (
+        SEADeltaAMRConfig if isinstance(data, dict) and "delta" in data else MobileManipulatorConfig
+    )
+    return load_yaml(path, schema)

@@ -7,15 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kinematics import (
-    DeltaKinematics,
-    MDHArm,
-    MobileManipulator,
-    Pose2D,
-    drive_from_config,
-    load_yaml,
-)
-from kinematics.config import MobileManipulatorConfig, SEADeltaAMRConfig
+from kinematics import DeltaKinematics, MDHArm, MobileManipulator, Pose2D, drive_from_config
+from kinematics.config import SEADeltaAMRConfig, load_robot
 from kinematics.geometry import footprint_clearance
 
 from .arm import VirtualArm, VirtualGripper
@@ -54,9 +47,9 @@ class VirtualRobot:
     ) -> VirtualRobot:
         """A RobuTER/ULM-like (``configs/robuter_ulm.yaml``) or SEA-delta AMR robot."""
         world = world or WorldSpec()
-        text = open(path, encoding="utf-8").read()
-        if "sea:" in text:
-            amr = load_yaml(path, SEADeltaAMRConfig)
+        config = load_robot(path)
+        if isinstance(config, SEADeltaAMRConfig):
+            amr = config
             base_config = amr.base
             delta = DeltaKinematics.from_schema(amr.delta, amr.sea.stiffness)
             sea = VirtualSEADelta(
@@ -68,7 +61,6 @@ class VirtualRobot:
             )
             arm = gripper = manipulator = None
         else:
-            config = load_yaml(path, MobileManipulatorConfig)
             base_config = config.base
             arm_model = MDHArm.from_schema(config)
             arm = VirtualArm(arm_model.lower, arm_model.upper, arm_model.max_velocity)

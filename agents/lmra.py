@@ -1,0 +1,224 @@
+"""LMRA, the Low Mobile Robot Agent: wheels, odometry, obstacle avoidance, command watchdog.
+
+It reads the base through its encoders and range sensors (streams of the robot's driver, the
+virtual robot by default: ``mm/<robot>/sim/*``) and commands wheel rates on
+``mm/<robot>/lmra/wheel_cmd``. Requests: :class:`MoveTo` (answered :class:`PositionReached`
+or ``failure`` with a reason), :class:`CancelMove`. Streams in: :class:`VelocityCommand` on
+``mm/<robot>/*/cmd_vel`` (velocity mode). Streams out: :class:`OdometryReading` on
+``mm/<robot>/lmra/odom``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from kinematics import Odometry, Pose2D, drive_from_config
+from kinematics.config import load_robot
+
+from .agent import Agent
+from .clock import Clock
+from .limits import TwistLimiter
+from .messages import Content, Envelope, Failure, Performative
+from .navigation import DynamicWindow, Navigator, WindowLimits, points_from_ranges
+from .robot_messages import (
+    CancelMove,
+    EncoderReading,
+    MoveTo,
+    OdometryReading,
+    PositionReached,
+    RangeScan,
+    VelocityCommand,
+    WheelCommand,
+)
+from .virtual.raycast import RangeSensorRing
+
+
+class LMRA(Agent):
+    """The low mobile agent.
+
+    Settings: ``robot_config`` (path); ``watchdog`` [s] (0.2); ``control_rate`` [Hz] (20);
+    ``odom_rate`` [Hz] (50); ``max_speed`` [m/s] (0.5); ``max_turn`` [rad/s] (1.0);
+    ``max_acceleration`` [m/s^2] (0.5); ``driver`` (the stream prefix of the base, ``sim``).
+    """
+
+    kind = "lmra"
+
+    def __init__(
+        self,
+        name: str,
+        robot: str = "robot",
+        settings: dict[str, Any] | None = None,
+        clock: Clock | None = None,
+    ) -> None:
+        """Configure only."""
+        super().__init__(name, robot, settings, clock)
+        s = self.settings
+        self.watchdog = int(float(s.get("watchdog", 0.2)) * 1e9)
+        self.control_period = 1.0 / float(s.get("control_rate", 20.0))
+        self.odom_period = 1.0 / float(s.get("odom_rate", 50.0))
+        self.limiter = TwistLimiter(
+            float(s.get("max_speed", 0.5)),
+            float(s.get("max_turn", 1.0)),
+            float(s.get("max_acceleration", 0.5)),
+            float(s.get("max_angular_acceleration", 2.0)),
+        )
+        self.driver = str(s.get("driver", "sim"))
+        self.goal_request: Envelope | None = None
+        self.twist = np.zeros(3)
+
+    def on_setup(self) -> None:
+        """Load the base's geometry; subscribe; register handlers and loops."""
+        base = load_robot(self.settings["robot_config"]).base
+        self.drive = drive_from_config(base)
+        self.odometry = Odometry(self.drive, counts_per_rev=base.encoder_counts)
+        footprint = base.footprint
+        fp = (
+            ((-0.3, 0.3), (-0.3, 0.3))
+            if footprint is None
+            else (
+                (base.si(footprint.x[0]), base.si(footprint.x[1])),
+                (base.si(footprint.y[0]), base.si(footprint.y[1])),
+            )
+        )
+        radius = max(math.hypot(x, y) for x in fp[0] for y in fp[1])
+        self.ultrasonic_ring = RangeSensorRing.ultrasonic_ring(24, fp)
+        self.laser_ring = RangeSensorRing.laser(Pose2D(fp[0][1], 0.0, 0.0))
+        limits = WindowLimits(
+            self.limiter.max_speed,
+            0.1,
+            self.limiter.max_turn,
+            self.limiter.max_acceleration,
+            self.limiter.max_angular_acceleration,
+        )
+        self.navigator = Navigator(
+            DynamicWindow(limits, radius=radius + 0.02, period=self.control_period)
+        )
+        bus = self.bus
+        self._encoders = bus.latest(bus.key(self.driver, "encoders"), EncoderReading)
+        self._laser = bus.latest(bus.key(self.driver, "laser"), RangeScan)
+        self._ultrasonic = bus.latest(bus.key(self.driver, "ultrasonic"), RangeScan)
+        self._cmd_vel = bus.latest(bus.key("*", "cmd_vel"), VelocityCommand)
+        self._counts: np.ndarray | None = None
+        self._scans: dict[str, RangeScan] = {}
+        self._velocity: VelocityCommand | None = None
+        self.decision.on(MoveTo, self._move_to)
+        self.decision.on(CancelMove, self._cancel)
+        self.every(self.odom_period, self._odometry)
+        self.every(self.control_period, self._control)
+
+    # -- perception ------------------------------------------------------------------------
+
+    def _odometry(self) -> None:
+        reading = self._encoders.get()
+        if reading is not None:
+            counts = np.array(reading.counts, dtype=np.int64)
+            if self._counts is not None:
+                self.odometry.update_counts(counts - self._counts)
+            self._counts = counts
+        pose = self.odometry.pose
+        vx, vy, wz = self.twist.tolist()
+        self.action.publish(
+            "odom",
+            OdometryReading(
+                stamp=self.clock.now(), x=pose.x, y=pose.y, theta=pose.theta, vx=vx, vy=vy, wz=wz
+            ),
+        )
+
+    def _obstacles(self) -> np.ndarray:
+        for name, latest in (("laser", self._laser), ("ultrasonic", self._ultrasonic)):
+            scan = latest.get()
+            if scan is not None:
+                self._scans[name] = scan
+        parts = []
+        if "laser" in self._scans:
+            parts.append(
+                points_from_ranges(
+                    np.array(self._scans["laser"].ranges),
+                    list(self.laser_ring.mounts),
+                    self.laser_ring.max_range,
+                )
+            )
+        if "ultrasonic" in self._scans:
+            parts.append(
+                points_from_ranges(
+                    np.array(self._scans["ultrasonic"].ranges),
+                    list(self.ultrasonic_ring.mounts),
+                    self.ultrasonic_ring.max_range,
+                )
+            )
+        return np.vstack(parts) if parts else np.zeros((0, 2))
+
+    # -- decision --------------------------------------------------------------------------
+
+    def _move_to(self, request: Envelope) -> Content | None:
+        goal: MoveTo = request.content  # type: ignore[assignment]
+        if self.goal_request is not None:
+            self.action.reply(
+                self.goal_request,
+                Failure(reason="replaced by a new MoveTo", error="cancelled"),
+                Performative.FAILURE,
+            )
+        self.navigator.position_tolerance = goal.position_tolerance
+        self.navigator.heading_tolerance = goal.heading_tolerance
+        self.navigator.start(Pose2D(goal.x, goal.y, goal.theta), self.clock.now() * 1e-9)
+        self.goal_request = request
+        return None  # answered when the base arrives or gives up
+
+    def _cancel(self, request: Envelope) -> Content | None:
+        if self.goal_request is not None:
+            self.action.reply(
+                self.goal_request,
+                Failure(reason="cancelled", error="cancelled"),
+                Performative.FAILURE,
+            )
+            self.goal_request = None
+        self.navigator.cancel()
+        return CancelMove()
+
+    # -- action ----------------------------------------------------------------------------
+
+    def _control(self) -> None:
+        now = self.clock.now()
+        velocity = self._cmd_vel.get()
+        wanted = np.zeros(3)
+        if self.goal_request is not None:
+            v, w = self.navigator.step(
+                self.odometry.pose, (self.twist[0], self.twist[2]), self._obstacles(), now * 1e-9
+            )
+            wanted = np.array([v, 0.0, w])
+            if self.navigator.status in ("reached", "failed"):
+                self._finish()
+                wanted = np.zeros(3)
+        elif velocity is not None and now - velocity.stamp <= self.watchdog:
+            wanted = np.array(
+                [velocity.vx, velocity.vy if self.drive.holonomic else 0.0, velocity.wz]
+            )
+        self.twist = self.limiter(wanted, self.control_period)
+        rates = self.drive.inverse(self.twist)
+        self.action.publish("wheel_cmd", WheelCommand(stamp=now, rates=rates.tolist()))
+
+    def _finish(self) -> None:
+        request, self.goal_request = self.goal_request, None
+        assert request is not None
+        if self.navigator.status == "reached":
+            pose, goal = self.odometry.pose, self.navigator.goal
+            assert goal is not None
+            self.action.reply(
+                request,
+                PositionReached(
+                    x=pose.x,
+                    y=pose.y,
+                    theta=pose.theta,
+                    position_error=pose.distance(goal),
+                    heading_error=abs(math.remainder(goal.theta - pose.theta, math.tau)),
+                ),
+            )
+        else:
+            self.action.reply(
+                request,
+                Failure(reason=self.navigator.reason, error="blocked"),
+                Performative.FAILURE,
+            )

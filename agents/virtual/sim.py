@@ -1,0 +1,172 @@
+"""The simulator as an agent (``kind: sim``): the virtual robot, its clock and its streams.
+
+It steps the robot, owns the clock, applies the latest commands and publishes the readings
+on ``mm/<robot>/sim/<stream>``.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+import numpy as np
+
+from agents.agent import Agent
+from agents.clock import Clock, SimClock
+from agents.messages import ClockTick
+from agents.robot_messages import (
+    EncoderReading,
+    GripperCommand,
+    GripperState,
+    GroundTruth,
+    HumanForce,
+    JointCommand,
+    JointState,
+    RangeScan,
+    SEAReading,
+    WheelCommand,
+    YokeCommand,
+)
+from kinematics import Pose2D
+
+from .robot import VirtualRobot
+from .world import WorldSpec
+
+STREAM_RATES = {
+    "encoders": 100.0,
+    "laser": 10.0,
+    "ultrasonic": 10.0,
+    "joints": 50.0,
+    "truth": 50.0,
+    "sea": 500.0,
+    "gripper": 20.0,
+}  # [Hz] of simulation time
+
+
+class SimAgent(Agent):
+    """The virtual robot's process.
+
+    Settings: ``robot_config`` (path), ``world`` (a WorldSpec mapping), ``start`` [x, y, theta],
+    ``dt`` [s] (0.002), ``speed`` (1: real time; N: N times faster; 0: as fast as it can),
+    ``command_timeout`` [s] (0.5: wheels stop without fresh commands, like a motor driver's own
+    watchdog), ``rates`` {stream: Hz} overriding :data:`STREAM_RATES`.
+    """
+
+    kind = "sim"
+
+    def __init__(
+        self,
+        name: str,
+        robot: str = "robot",
+        settings: dict[str, Any] | None = None,
+        clock: Clock | None = None,
+    ) -> None:
+        """Configure; the simulator owns its clock whatever it is given."""
+        super().__init__(name, robot, settings, SimClock())
+        s = self.settings
+        self.dt = float(s.get("dt", 0.002))
+        self.speed = float(s.get("speed", 1.0))
+        self.command_timeout = int(float(s.get("command_timeout", 0.5)) * 1e9)
+        self.rates = {**STREAM_RATES, **s.get("rates", {})}
+        self.sim: VirtualRobot | None = None
+
+    def on_setup(self) -> None:
+        """Build the robot and subscribe to the command streams."""
+        s = self.settings
+        start = Pose2D(*s.get("start", (0.0, 0.0, 0.0)))
+        self.sim = VirtualRobot.from_config(
+            s["robot_config"], WorldSpec.model_validate(s.get("world", {})), start
+        )
+        bus = self.bus
+        self._wheels = bus.latest(bus.key("*", "wheel_cmd"), WheelCommand)
+        self._joints = bus.latest(bus.key("*", "joint_cmd"), JointCommand)
+        self._gripper = bus.latest(bus.key("*", "gripper_cmd"), GripperCommand)
+        self._yoke = bus.latest(bus.key("*", "yoke_cmd"), YokeCommand)
+        self._force = bus.latest(bus.key("*", "human_force"), HumanForce)
+        self._last_wheels: WheelCommand | None = None
+        self._every = {
+            name: max(1, int(round(1.0 / (rate * self.dt)))) for name, rate in self.rates.items()
+        }
+
+    def run(self, stop: threading.Event | None = None) -> None:
+        """Step, publish, pace to ``speed`` times real time, until stopped."""
+        assert self.sim is not None
+        self.state = "running"
+        flags = [self._stop] + ([stop] if stop is not None else [])
+        wall0, sim0, k = time.monotonic(), self.sim.time, 0
+        while not any(flag.is_set() for flag in flags):
+            self.step(0.0)
+            self.advance()
+            k += 1
+            if self.speed > 0:
+                lag = wall0 + (self.sim.time - sim0) * 1e-9 / self.speed - time.monotonic()
+                if lag > 0:
+                    time.sleep(lag)
+            elif k % 50 == 0:
+                time.sleep(0)  # let the agents' threads in
+
+    def advance(self) -> None:
+        """One step: commands in, physics, clock and readings out."""
+        sim = self.sim
+        assert sim is not None
+        self._apply_commands()
+        sim.step(self.dt)
+        now = sim.time
+        self.clock.advance(now)  # type: ignore[attr-defined]
+        self.bus.publish(self.bus.key("clock"), ClockTick(time=now))
+        step = now // int(round(self.dt * 1e9))
+        due = {name for name, every in self._every.items() if step % every == 0}
+        publish = self.action.publish
+        if "encoders" in due:
+            publish(
+                "encoders", EncoderReading(stamp=now, counts=sim.base.encoder_counts().tolist())
+            )
+        if "truth" in due:
+            pose = sim.base.pose
+            publish(
+                "truth",
+                GroundTruth(stamp=now, x=pose.x, y=pose.y, theta=pose.theta, speed=sim.base.speed),
+            )
+        if "laser" in due:
+            publish("laser", RangeScan(stamp=now, sensor="laser", ranges=sim.read_laser().tolist()))
+        if "ultrasonic" in due:
+            publish(
+                "ultrasonic",
+                RangeScan(stamp=now, sensor="ultrasonic", ranges=sim.read_ultrasonic().tolist()),
+            )
+        if sim.arm is not None and "joints" in due:
+            publish(
+                "joints", JointState(stamp=now, q=sim.arm.q.tolist(), v=sim.arm.velocity.tolist())
+            )
+        if sim.gripper is not None and "gripper" in due:
+            g = sim.gripper
+            publish(
+                "gripper", GripperState(stamp=now, opening=g.opening, moving=g.moving, held=g.held)
+            )
+        if sim.sea is not None and "sea" in due:
+            yoke, proximal = sim.sea.encoders()
+            publish("sea", SEAReading(stamp=now, yoke=yoke.tolist(), proximal=proximal.tolist()))
+
+    def _apply_commands(self) -> None:
+        sim = self.sim
+        assert sim is not None
+        now = sim.time
+        wheels = self._wheels.get()
+        if wheels is not None and wheels is not self._last_wheels:
+            self._last_wheels = wheels
+            sim.base.command_wheel_rates(np.array(wheels.rates))
+        if self._last_wheels is None or now - self._last_wheels.stamp > self.command_timeout:
+            sim.base.stop()
+        if sim.arm is not None and (joints := self._joints.get()) is not None:
+            sim.arm.command_positions(np.array(joints.q))
+        if sim.gripper is not None and (grip := self._gripper.get()) is not None:
+            if grip.action == "open":
+                sim.gripper.open()
+            else:
+                sim.gripper.close()
+        if sim.sea is not None:
+            if (yoke := self._yoke.get()) is not None:
+                sim.sea.command_yoke(np.array(yoke.theta))
+            if (force := self._force.get()) is not None:
+                sim.sea.apply_force(np.array(force.force))
