@@ -299,7 +299,8 @@ class Agent:
         self.decision = Decision(self)
         self.action = Action(self)
         self.supervision = Supervision(self)
-        self._timers: list[_Timer] = []
+        # two heaps: deadlines on the wall clock and on the agent's clock are not comparable
+        self._timers: dict[bool, list[_Timer]] = {True: [], False: []}
         self._order = itertools.count()
         self._stop = threading.Event()
         self._bus: Bus | None = None
@@ -335,7 +336,8 @@ class Agent:
         period_ns = max(1, int(period * 1e9))
         now = time.monotonic_ns() if wall else self.clock.now()
         heapq.heappush(
-            self._timers, _Timer(now + period_ns, next(self._order), period_ns, callback, wall)
+            self._timers[wall],
+            _Timer(now + period_ns, next(self._order), period_ns, callback, wall),
         )
 
     def stop(self) -> None:
@@ -417,23 +419,21 @@ class Agent:
             log.exception("%s: callback failed", self.name)
 
     def _run_timers(self) -> None:
-        while self._timers:
-            timer = self._timers[0]
-            now = time.monotonic_ns() if timer.wall else self.clock.now()
-            if timer.due > now:
-                return
-            heapq.heappop(self._timers)
-            timer.due = max(timer.due + timer.period, now)  # no burst after a stall
-            heapq.heappush(self._timers, timer)
-            self._guard(timer.callback)
+        for wall, timers in self._timers.items():
+            now = time.monotonic_ns() if wall else self.clock.now()
+            while timers and timers[0].due <= now:
+                timer = heapq.heappop(timers)
+                timer.due = max(timer.due + timer.period, now)  # no burst after a stall
+                heapq.heappush(timers, timer)
+                self._guard(timer.callback)
 
     def _wait(self) -> float:
-        if not self._timers:
-            return 0.05
-        timer = self._timers[0]
-        if timer.wall:
-            return max(0.0, min(0.05, (timer.due - time.monotonic_ns()) * 1e-9))
-        return min(0.05, self.clock.wall_seconds_until(timer.due))
+        wait = 0.05
+        if self._timers[True]:
+            wait = min(wait, max(0.0, (self._timers[True][0].due - time.monotonic_ns()) * 1e-9))
+        if self._timers[False]:
+            wait = min(wait, self.clock.wall_seconds_until(self._timers[False][0].due))
+        return wait
 
     def status(self) -> Status:
         """State and counters: the bus's and the supervision's."""
