@@ -196,6 +196,9 @@ class LMRA(Agent):
             wanted = np.array(
                 [velocity.vx, velocity.vy if self.drive.holonomic else 0.0, velocity.wz]
             )
+        elif self.twist.any():  # the watchdog: no fresh command, a protective stop (full braking)
+            self.supervision.count("watchdog_stops")
+            self.limiter.reset()
         self.twist = self.limiter(wanted, self.control_period)
         rates = self.drive.inverse(self.twist)
         self.action.publish("wheel_cmd", WheelCommand(stamp=now, rates=rates.tolist()))

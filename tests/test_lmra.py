@@ -1,0 +1,140 @@
+"""LMRA against the virtual robot, both as real processes over Zenoh, on simulation time."""
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from agents.clock import SimClock
+from agents.launch import Swarm, load_swarm
+from agents.messages import Performative
+from agents.robot_messages import GroundTruth, MoveTo, OdometryReading, VelocityCommand
+from kinematics import Pose2D
+from kinematics.geometry import footprint_clearance, rectangle
+from tests.conftest import ROBOT
+
+FIG8 = [  # obstacles between the start (0, 0) and the goal (6, 0), after Fig. 8
+    {"type": "circle", "center": [2.0, 0.1], "radius": 0.35},
+    {"type": "polygon", "vertices": [[3.2, -1.6], [3.8, -1.6], [3.8, -0.4], [3.2, -0.4]]},
+    {"type": "circle", "center": [4.2, 1.0], "radius": 0.3},
+]
+
+
+@pytest.fixture(scope="module")
+def swarm(tmp_path_factory):
+    path = Path(tmp_path_factory.mktemp("lmra")) / "swarm.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "robot": "fig8",
+                "clock": "sim",
+                "agents": [
+                    {
+                        "name": "sim",
+                        "kind": "sim",
+                        "settings": {
+                            "robot_config": str(ROBOT),
+                            "speed": 5,
+                            "dt": 0.005,
+                            "world": {"obstacles": FIG8},
+                        },
+                    },
+                    {"name": "lmra", "kind": "lmra", "settings": {"robot_config": str(ROBOT)}},
+                ],
+            }
+        )
+    )
+    swarm = Swarm(load_swarm(path), path)
+    assert swarm.start(20).alive_after is not None
+    truth: list[GroundTruth] = []
+    odom: list[OdometryReading] = []
+    swarm.bus.subscribe("mm/fig8/sim/truth", GroundTruth, lambda key, m: truth.append(m))
+    swarm.bus.subscribe("mm/fig8/lmra/odom", OdometryReading, lambda key, m: odom.append(m))
+    clock = SimClock().attach(swarm.bus)
+    yield swarm, truth, odom, clock
+    swarm.stop()
+
+
+def clearance(samples):
+    obstacles = [
+        o.obstacle()
+        for o in __import__("agents.virtual.world", fromlist=["WorldSpec"])
+        .WorldSpec.model_validate({"obstacles": FIG8})
+        .obstacles
+    ]
+    corners = rectangle((-0.5, 0.5), (-0.34, 0.34))
+    return min(
+        footprint_clearance(Pose2D(t.x, t.y, t.theta).transform_point(corners), obstacles)
+        for t in samples
+    )
+
+
+def test_move_to_a_goal_6_m_away_past_obstacles(swarm):
+    swarm, truth, odom, clock = swarm
+    start = len(truth)
+    reply = swarm.bus.ask("lmra", MoveTo(x=6.0, y=0.0, theta=0.0), timeout=90.0)
+    assert reply.performative == Performative.INFORM, reply.content
+    assert reply.content.position_error <= 0.02 and reply.content.heading_error <= math.radians(2)
+    time.sleep(0.3)
+    final = truth[-1]
+    assert math.hypot(final.x - 6.0, final.y) <= 0.03  # ground truth, odometry error included
+    assert clearance(truth[start:]) > 0.0  # the footprint never touched an obstacle
+    # odometry against ground truth with noise and slip off: at rest, same stamp
+    last_odom = odom[-1]
+    matching = min(truth, key=lambda t: abs(t.stamp - last_odom.stamp))
+    assert math.hypot(matching.x - last_odom.x, matching.y - last_odom.y) <= 1e-3
+
+
+def test_a_goal_inside_an_obstacle_fails_in_bounded_time(swarm):
+    swarm, truth, odom, clock = swarm
+    begun = clock.now()
+    reply = swarm.bus.ask(
+        "lmra", MoveTo(x=2.0, y=0.1, theta=0.0), timeout=90.0
+    )  # the circle's centre
+    assert reply.performative == Performative.FAILURE and "blocked" in reply.content.reason
+    assert (clock.now() - begun) * 1e-9 < 60.0
+
+
+def test_watchdog_stops_the_base_when_commands_stop(swarm):
+    swarm, truth, odom, clock = swarm
+    for _ in range(40):  # 2 s of sim time at 20 Hz, stamped on the robot's clock
+        swarm.bus.publish(
+            "mm/fig8/tester/cmd_vel", VelocityCommand(stamp=clock.now(), vx=0.2, wz=0.3)
+        )
+        time.sleep(0.05 / 5)
+    moving = [t for t in truth if t.stamp > clock.now() - int(2e8)]
+    assert max(t.speed for t in moving) > 0.1
+    stopped_at = clock.now()
+    time.sleep(1.0 / 5 + 0.3)
+    after = [t for t in truth if t.stamp >= stopped_at + int(0.5e9)]
+    assert after and all(t.speed < 1e-3 for t in after)
+
+
+def test_bad_commands_move_nothing(swarm):
+    swarm, truth, odom, clock = swarm
+    time.sleep(0.5)
+    before = truth[-1]
+    raw = (
+        VelocityCommand(stamp=clock.now(), vx=0.2).model_dump_json().replace("0.2", "NaN").encode()
+    )
+    for _ in range(20):
+        swarm.bus._put("mm/fig8/tester/cmd_vel", raw)
+    reply = swarm.bus.ask(
+        "lmra",
+        MoveTo.model_construct(
+            kind="MoveTo",
+            x=math.inf,
+            y=0.0,
+            theta=0.0,
+            position_tolerance=0.02,
+            heading_tolerance=0.03,
+        ),
+        5.0,
+    )
+    assert reply.performative == Performative.FAILURE
+    time.sleep(0.5)
+    after = truth[-1]
+    assert math.hypot(after.x - before.x, after.y - before.y) < 1e-6 and np.isfinite(after.x)
