@@ -19,8 +19,8 @@ class BaseDriver(ABC):
         """Set the wheel rate targets (n,) [rad/s] (the driver applies its own limits)."""
 
     @abstractmethod
-    def encoder_counts(self) -> np.ndarray:
-        """Cumulative wheel encoder counts (n,), int64."""
+    def encoder_counts(self) -> np.ndarray | None:
+        """Cumulative wheel encoder counts (n,), int64 (None before the first reading)."""
 
     @abstractmethod
     def stop(self) -> None:
@@ -37,3 +37,39 @@ class RangeDriver(ABC):
     @abstractmethod
     def laser(self) -> np.ndarray:
         """Latest scan (B,) [m], beams from right to left."""
+
+
+class ArmDriver(ABC):
+    """The arm's joint position servos."""
+
+    @abstractmethod
+    def command_positions(self, q: np.ndarray) -> None:
+        """Joint targets (n,) [rad] (checked by the caller against the limits)."""
+
+    @abstractmethod
+    def positions(self) -> np.ndarray | None:
+        """Latest joint angles (n,) [rad], None before the first reading."""
+
+
+class GripperDriver(ABC):
+    """The two-finger gripper."""
+
+    @abstractmethod
+    def command(self, action: str) -> None:
+        """``open`` or ``close``."""
+
+    @abstractmethod
+    def state(self) -> tuple[float, bool, str | None] | None:
+        """Latest (opening [m], moving, held object), None before the first reading."""
+
+
+class SEADriver(ABC):
+    """The SEA delta's encoders (yoke and proximal) and yoke servos."""
+
+    @abstractmethod
+    def angles(self) -> tuple[np.ndarray, np.ndarray, int] | None:
+        """Latest (yoke (3,), proximal (3,) [rad], stamp [ns]), None before the first reading."""
+
+    @abstractmethod
+    def command_yoke(self, theta: np.ndarray) -> None:
+        """Yoke targets (3,) [rad]."""

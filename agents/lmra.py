@@ -19,19 +19,17 @@ from kinematics import Odometry, Pose2D, drive_from_config
 from kinematics.config import load_robot
 
 from .agent import Agent
+from .bus_drivers import BusBaseDriver, BusRangeDriver
 from .clock import Clock
 from .limits import TwistLimiter
 from .messages import Content, Envelope, Failure, Performative
 from .navigation import DynamicWindow, Navigator, WindowLimits, points_from_ranges
 from .robot_messages import (
     CancelMove,
-    EncoderReading,
     MoveTo,
     OdometryReading,
     PositionReached,
-    RangeScan,
     VelocityCommand,
-    WheelCommand,
 )
 from .virtual.raycast import RangeSensorRing
 
@@ -97,13 +95,10 @@ class LMRA(Agent):
             DynamicWindow(limits, radius=radius + 0.02, period=self.control_period)
         )
         bus = self.bus
-        self._encoders = bus.latest(bus.key(self.driver, "encoders"), EncoderReading)
-        self._laser = bus.latest(bus.key(self.driver, "laser"), RangeScan)
-        self._ultrasonic = bus.latest(bus.key(self.driver, "ultrasonic"), RangeScan)
+        self.base = BusBaseDriver(self, self.driver)
+        self.ranges = BusRangeDriver(self, self.driver)
         self._cmd_vel = bus.latest(bus.key("*", "cmd_vel"), VelocityCommand)
         self._counts: np.ndarray | None = None
-        self._scans: dict[str, RangeScan] = {}
-        self._velocity: VelocityCommand | None = None
         self.decision.on(MoveTo, self._move_to)
         self.decision.on(CancelMove, self._cancel)
         self.every(self.odom_period, self._odometry)
@@ -112,9 +107,8 @@ class LMRA(Agent):
     # -- perception ------------------------------------------------------------------------
 
     def _odometry(self) -> None:
-        reading = self._encoders.get()
-        if reading is not None:
-            counts = np.array(reading.counts, dtype=np.int64)
+        counts = self.base.encoder_counts()
+        if counts is not None:
             if self._counts is not None:
                 self.odometry.update_counts(counts - self._counts)
             self._counts = counts
@@ -128,27 +122,13 @@ class LMRA(Agent):
         )
 
     def _obstacles(self) -> np.ndarray:
-        for name, latest in (("laser", self._laser), ("ultrasonic", self._ultrasonic)):
-            scan = latest.get()
-            if scan is not None:
-                self._scans[name] = scan
         parts = []
-        if "laser" in self._scans:
-            parts.append(
-                points_from_ranges(
-                    np.array(self._scans["laser"].ranges),
-                    list(self.laser_ring.mounts),
-                    self.laser_ring.max_range,
-                )
-            )
-        if "ultrasonic" in self._scans:
-            parts.append(
-                points_from_ranges(
-                    np.array(self._scans["ultrasonic"].ranges),
-                    list(self.ultrasonic_ring.mounts),
-                    self.ultrasonic_ring.max_range,
-                )
-            )
+        for ranges, ring in (
+            (self.ranges.laser(), self.laser_ring),
+            (self.ranges.ultrasonic(), self.ultrasonic_ring),
+        ):
+            if len(ranges) == len(ring.mounts):
+                parts.append(points_from_ranges(ranges, list(ring.mounts), ring.max_range))
         return np.vstack(parts) if parts else np.zeros((0, 2))
 
     # -- decision --------------------------------------------------------------------------
@@ -200,8 +180,7 @@ class LMRA(Agent):
             self.supervision.count("watchdog_stops")
             self.limiter.reset()
         self.twist = self.limiter(wanted, self.control_period)
-        rates = self.drive.inverse(self.twist)
-        self.action.publish("wheel_cmd", WheelCommand(stamp=now, rates=rates.tolist()))
+        self.base.command_wheel_rates(self.drive.inverse(self.twist))
 
     def _finish(self) -> None:
         request, self.goal_request = self.goal_request, None

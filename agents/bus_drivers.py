@@ -1,0 +1,151 @@
+"""Drivers that reach a robot's parts through the bus.
+
+Commands go on the agent's own streams, readings come from the robot process's streams (the
+virtual robot's ``mm/<robot>/sim/*`` by default). A physical robot either publishes the same
+streams or gives in-process drivers of the same interfaces (:mod:`agents.drivers`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .agent import Agent
+from .drivers import ArmDriver, BaseDriver, GripperDriver, RangeDriver, SEADriver
+from .robot_messages import (
+    EncoderReading,
+    GripperCommand,
+    GripperState,
+    JointCommand,
+    JointState,
+    RangeScan,
+    SEAReading,
+    WheelCommand,
+    YokeCommand,
+)
+
+
+class _BusPart:
+    def __init__(self, agent: Agent, source: str) -> None:
+        self.agent, self.source = agent, source
+
+    def _latest(self, stream: str, model: type) -> object:
+        return self.agent.bus.latest(self.agent.bus.key(self.source, stream), model)
+
+
+class BusBaseDriver(_BusPart, BaseDriver):
+    """Wheel commands on ``<agent>/wheel_cmd``, encoders from ``<source>/encoders``."""
+
+    def __init__(self, agent: Agent, source: str = "sim") -> None:
+        super().__init__(agent, source)
+        self._encoders = self._latest("encoders", EncoderReading)
+        self._counts: np.ndarray | None = None
+
+    def command_wheel_rates(self, rates: np.ndarray) -> None:
+        """Publish the targets, stamped on the agent's clock."""
+        self.agent.action.publish(
+            "wheel_cmd", WheelCommand(stamp=self.agent.clock.now(), rates=list(map(float, rates)))
+        )
+
+    def encoder_counts(self) -> np.ndarray | None:
+        """The newest counts (None before the first reading)."""
+        reading = self._encoders.get()  # type: ignore[attr-defined]
+        if reading is not None:
+            self._counts = np.array(reading.counts, dtype=np.int64)
+        return self._counts
+
+    def stop(self) -> None:
+        """Command zero rates."""
+        self.command_wheel_rates(np.zeros(len(self._counts) if self._counts is not None else 0))
+
+
+class BusRangeDriver(_BusPart, RangeDriver):
+    """Ranges from ``<source>/ultrasonic`` and ``<source>/laser``."""
+
+    def __init__(self, agent: Agent, source: str = "sim") -> None:
+        super().__init__(agent, source)
+        self._streams = {
+            "ultrasonic": self._latest("ultrasonic", RangeScan),
+            "laser": self._latest("laser", RangeScan),
+        }
+        self._last: dict[str, np.ndarray] = {}
+
+    def _read(self, name: str) -> np.ndarray:
+        scan = self._streams[name].get()  # type: ignore[attr-defined]
+        if scan is not None:
+            self._last[name] = np.array(scan.ranges)
+        return self._last.get(name, np.zeros(0))
+
+    def ultrasonic(self) -> np.ndarray:
+        """Latest ring ranges [m] (empty before the first)."""
+        return self._read("ultrasonic")
+
+    def laser(self) -> np.ndarray:
+        """Latest scan [m] (empty before the first)."""
+        return self._read("laser")
+
+
+class BusArmDriver(_BusPart, ArmDriver):
+    """Joint targets on ``<agent>/joint_cmd``, states from ``<source>/joints``."""
+
+    def __init__(self, agent: Agent, source: str = "sim") -> None:
+        super().__init__(agent, source)
+        self._joints = self._latest("joints", JointState)
+        self._q: np.ndarray | None = None
+
+    def command_positions(self, q: np.ndarray) -> None:
+        """Publish the targets."""
+        self.agent.action.publish(
+            "joint_cmd", JointCommand(stamp=self.agent.clock.now(), q=list(map(float, q)))
+        )
+
+    def positions(self) -> np.ndarray | None:
+        """The newest joint angles."""
+        state = self._joints.get()  # type: ignore[attr-defined]
+        if state is not None:
+            self._q = np.array(state.q)
+        return self._q
+
+
+class BusGripperDriver(_BusPart, GripperDriver):
+    """Commands on ``<agent>/gripper_cmd``, state from ``<source>/gripper``."""
+
+    def __init__(self, agent: Agent, source: str = "sim") -> None:
+        super().__init__(agent, source)
+        self._state_stream = self._latest("gripper", GripperState)
+        self._state: tuple[float, bool, str | None] | None = None
+
+    def command(self, action: str) -> None:
+        """Publish ``open`` or ``close``."""
+        if action not in ("open", "close"):
+            raise ValueError(f"gripper action must be open or close, not {action!r}")
+        command = GripperCommand.model_validate({"stamp": self.agent.clock.now(), "action": action})
+        self.agent.action.publish("gripper_cmd", command)
+
+    def state(self) -> tuple[float, bool, str | None] | None:
+        """The newest (opening, moving, held)."""
+        reading = self._state_stream.get()  # type: ignore[attr-defined]
+        if reading is not None:
+            self._state = (reading.opening, reading.moving, reading.held)
+        return self._state
+
+
+class BusSEADriver(_BusPart, SEADriver):
+    """Encoders from ``<source>/sea``, yoke targets on ``<agent>/yoke_cmd``."""
+
+    def __init__(self, agent: Agent, source: str = "sim") -> None:
+        super().__init__(agent, source)
+        self._sea = self._latest("sea", SEAReading)
+        self._angles: tuple[np.ndarray, np.ndarray, int] | None = None
+
+    def angles(self) -> tuple[np.ndarray, np.ndarray, int] | None:
+        """The newest (yoke, proximal, stamp)."""
+        reading = self._sea.get()  # type: ignore[attr-defined]
+        if reading is not None:
+            self._angles = (np.array(reading.yoke), np.array(reading.proximal), reading.stamp)
+        return self._angles
+
+    def command_yoke(self, theta: np.ndarray) -> None:
+        """Publish the targets."""
+        self.agent.action.publish(
+            "yoke_cmd", YokeCommand(stamp=self.agent.clock.now(), theta=list(map(float, theta)))
+        )
