@@ -38,6 +38,7 @@ KINDS: dict[str, str] = {
     "idle": "agents.examples:IdleAgent",
     "sim": "agents.virtual.sim:SimAgent",
     "lmra": "agents.lmra:LMRA",
+    "lara": "agents.lara:LARA",
 }
 
 

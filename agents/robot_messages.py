@@ -168,3 +168,46 @@ class CancelMove(Content):
     """Stop the current MoveTo (it then fails with reason 'cancelled')."""
 
     kind: Literal["CancelMove"] = "CancelMove"
+
+
+class MoveArm(Content):
+    """M5, HARA to LARA: move the arm to joint angles q [rad]."""
+
+    kind: Literal["MoveArm"] = "MoveArm"
+    q: list[float]
+    tolerance: float = Field(default=0.005, gt=0, description="[rad] per joint")
+
+
+class ArmInPosition(Content):
+    """M6, LARA to HARA: the arm is at q [rad] within tolerance."""
+
+    kind: Literal["ArmInPosition"] = "ArmInPosition"
+    q: list[float]
+    error: float  # [rad] largest joint error
+
+
+class OpenGripper(Content):
+    """M5, HARA to LARA."""
+
+    kind: Literal["OpenGripper"] = "OpenGripper"
+
+
+class GripperOpened(Content):
+    """M6, LARA to HARA."""
+
+    kind: Literal["GripperOpened"] = "GripperOpened"
+    opening: float  # [m]
+
+
+class CloseGripper(Content):
+    """M7, HARA to LARA."""
+
+    kind: Literal["CloseGripper"] = "CloseGripper"
+
+
+class GripperClosed(Content):
+    """M8, LARA to HARA: closed, and on what."""
+
+    kind: Literal["GripperClosed"] = "GripperClosed"
+    opening: float  # [m]
+    held: str | None = None

@@ -36,6 +36,8 @@ class VirtualRobot:
 
     def __post_init__(self) -> None:
         self._scene = Scene2D.of(self.world.obstacle_list())
+        self._grasps: dict[str, np.ndarray] = {}  # eeMobject of held objects
+        self._held_poses: dict[str, np.ndarray] = {}  # objects put down somewhere new
 
     @classmethod
     def from_config(
@@ -105,6 +107,50 @@ class VirtualRobot:
         if self.sea is not None:
             self.sea.step(dt)
         self.time += int(round(dt * 1e9))
+
+    GRASP_REACH = 0.03  # [m] an object's centre this close to the tool point is between the fingers
+
+    def world_M_ee(self) -> np.ndarray | None:
+        """The end effector's true pose in the world (4, 4), for a robot with an arm."""
+        if self.manipulator is None or self.arm is None:
+            return None
+        return self.manipulator.ee_pose(self.base.pose, self.arm.q)
+
+    def object_poses(self) -> dict[str, np.ndarray]:
+        """worldMobject of every object; a held one rides with the end effector."""
+        poses = {
+            spec.name: self._held_poses.get(spec.name, spec.pose()) for spec in self.world.objects
+        }
+        ee = self.world_M_ee()
+        if ee is not None and self.gripper is not None and self.gripper.held in self._grasps:
+            poses[self.gripper.held] = ee @ self._grasps[self.gripper.held]
+        return poses
+
+    def close_gripper(self) -> None:
+        """Close; an object whose centre is at the tool point is caught between the fingers.
+
+        Its width across them, along the end effector's x axis, stops them.
+        """
+        assert self.gripper is not None
+        ee = self.world_M_ee()
+        if ee is not None:
+            for name, pose in self.object_poses().items():
+                if np.linalg.norm(pose[:3, 3] - ee[:3, 3]) <= self.GRASP_REACH:
+                    spec = next(s for s in self.world.objects if s.name == name)
+                    across = float(np.abs(pose[:3, :3].T @ ee[:3, 0]) @ np.asarray(spec.size))
+                    if across < self.gripper.opening:
+                        self._grasps[name] = np.linalg.inv(ee) @ pose
+                        self.gripper.close(name, across)
+                        return
+        self.gripper.close()
+
+    def open_gripper(self) -> None:
+        """Open; a held object stays where it is."""
+        assert self.gripper is not None
+        if self.gripper.held is not None:
+            self._held_poses[self.gripper.held] = self.object_poses()[self.gripper.held]
+            self._grasps.pop(self.gripper.held, None)
+        self.gripper.open()
 
     def read_ultrasonic(self) -> np.ndarray:
         """The ring's ranges [m] at the true pose."""

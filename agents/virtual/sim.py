@@ -162,9 +162,9 @@ class SimAgent(Agent):
             sim.arm.command_positions(np.array(joints.q))
         if sim.gripper is not None and (grip := self._gripper.get()) is not None:
             if grip.action == "open":
-                sim.gripper.open()
+                sim.open_gripper()
             else:
-                sim.gripper.close()
+                sim.close_gripper()
         if sim.sea is not None:
             if (yoke := self._yoke.get()) is not None:
                 sim.sea.command_yoke(np.array(yoke.theta))

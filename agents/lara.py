@@ -1,0 +1,166 @@
+"""LARA, the Low Manipulator Robot Agent: joints within limits, the gripper, the SEA encoders.
+
+Requests: :class:`MoveArm` (answered :class:`ArmInPosition`, or ``failure`` naming the joint
+out of limits), :class:`OpenGripper`, :class:`CloseGripper` (answered when the fingers stop).
+Streams out on ``mm/<robot>/lara/``: ``joints`` (:class:`JointState`), and on the SEA-delta
+AMR ``sea`` (:class:`SEAReading`: both encoders, the displacement and the spring force from
+:class:`~kinematics.DeltaKinematics`). The HRI loop of the collaborative mode lives here too
+(a later issue).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from kinematics import DeltaKinematics, JointLimitError, MDHArm, UnreachableError
+from kinematics.config import SEADeltaAMRConfig, load_robot
+
+from .agent import Agent
+from .bus_drivers import BusArmDriver, BusGripperDriver, BusSEADriver
+from .clock import Clock
+from .messages import Content, Envelope, Failure, Performative
+from .robot_messages import (
+    ArmInPosition,
+    CloseGripper,
+    GripperClosed,
+    GripperOpened,
+    JointState,
+    MoveArm,
+    OpenGripper,
+    SEAReading,
+)
+
+
+class LARA(Agent):
+    """The low manipulator agent.
+
+    Settings: ``robot_config`` (path); ``driver`` (the robot's stream prefix, ``sim``);
+    ``rate`` [Hz] (50) of the joint watch and stream; ``sea_rate`` [Hz] (100).
+    """
+
+    kind = "lara"
+
+    def __init__(
+        self,
+        name: str,
+        robot: str = "robot",
+        settings: dict[str, Any] | None = None,
+        clock: Clock | None = None,
+    ) -> None:
+        """Configure only."""
+        super().__init__(name, robot, settings, clock)
+        self.period = 1.0 / float(self.settings.get("rate", 50.0))
+        self.sea_period = 1.0 / float(self.settings.get("sea_rate", 100.0))
+        self.driver = str(self.settings.get("driver", "sim"))
+        self._arm_request: tuple[Envelope, np.ndarray, float] | None = None
+        self._gripper_request: tuple[Envelope, str, int] | None = (
+            None  # (request, action, since [ns])
+        )
+
+    def on_setup(self) -> None:
+        """Load the robot; drivers; handlers; loops."""
+        config = load_robot(self.settings["robot_config"])
+        self.arm: MDHArm | None = None
+        self.delta: DeltaKinematics | None = None
+        if isinstance(config, SEADeltaAMRConfig):
+            self.delta = DeltaKinematics.from_schema(config.delta, config.sea.stiffness)
+            self.sea = BusSEADriver(self, self.driver)
+            self.every(self.sea_period, self._publish_sea)
+        else:
+            self.arm = MDHArm.from_schema(config)
+            self.joints = BusArmDriver(self, self.driver)
+            self.gripper = BusGripperDriver(self, self.driver)
+            self.decision.on(MoveArm, self._move_arm)
+            self.decision.on(OpenGripper, self._open)
+            self.decision.on(CloseGripper, self._close)
+            self.every(self.period, self._watch)
+
+    # -- arm ----------------------------------------------------------------------------------
+
+    def _move_arm(self, request: Envelope) -> Content | None:
+        move: MoveArm = request.content  # type: ignore[assignment]
+        assert self.arm is not None
+        if len(move.q) != self.arm.nq:
+            self._refuse(request, f"MoveArm needs {self.arm.nq} joint angles, got {len(move.q)}")
+            return None
+        try:
+            q = self.arm.check_limits(np.array(move.q))
+        except JointLimitError as exc:
+            self._refuse(request, str(exc))
+            return None
+        if self._arm_request is not None:
+            self.action.reply(
+                self._arm_request[0],
+                Failure(reason="replaced by a new MoveArm", error="cancelled"),
+                Performative.FAILURE,
+            )
+        self.joints.command_positions(q)
+        self._arm_request = (request, q, move.tolerance)
+        return None
+
+    def _open(self, request: Envelope) -> Content | None:
+        self.gripper.command("open")
+        self._gripper_request = (request, "open", self.clock.now())
+        return None
+
+    def _close(self, request: Envelope) -> Content | None:
+        self.gripper.command("close")
+        self._gripper_request = (request, "close", self.clock.now())
+        return None
+
+    def _watch(self) -> None:
+        q = self.joints.positions()
+        state = self.gripper.state()
+        now = self.clock.now()
+        if q is not None:
+            self.action.publish("joints", JointState(stamp=now, q=q.tolist(), v=[0.0] * len(q)))
+            if self._arm_request is not None:
+                request, target, tolerance = self._arm_request
+                error = float(np.abs(q - target).max())
+                if error <= tolerance:
+                    self._arm_request = None
+                    self.action.reply(request, ArmInPosition(q=q.tolist(), error=error))
+        if state is not None and self._gripper_request is not None:
+            opening, moving, held = state
+            request, action, since = self._gripper_request
+            if not moving and now - since > 2 * int(self.period * 1e9):  # the command has arrived
+                if action == "open" and opening > 0:
+                    self._gripper_request = None
+                    self.action.reply(request, GripperOpened(opening=opening))
+                elif action == "close":
+                    self._gripper_request = None
+                    self.action.reply(request, GripperClosed(opening=opening, held=held))
+
+    def _refuse(self, request: Envelope, reason: str) -> None:
+        self.supervision.count("refused_targets")
+        self.action.reply(request, Failure(reason=reason, error="refused"), Performative.FAILURE)
+
+    # -- SEA ----------------------------------------------------------------------------------
+
+    def _publish_sea(self) -> None:
+        reading = self.sea.angles()
+        if reading is None or self.delta is None:
+            return
+        yoke, proximal, stamp = reading
+        try:
+            displacement = self.delta.displacement(yoke, proximal)
+            force = self.delta.sea_force(yoke, proximal)
+        except UnreachableError:
+            self.supervision.count("sea_unreachable")
+            return
+        self.action.publish(
+            "sea",
+            SEAReading(
+                stamp=stamp,
+                yoke=yoke.tolist(),
+                proximal=proximal.tolist(),
+                displacement=(
+                    float(displacement[0]),
+                    float(displacement[1]),
+                    float(displacement[2]),
+                ),
+                force=(float(force[0]), float(force[1]), float(force[2])),
+            ),
+        )
