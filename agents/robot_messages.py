@@ -211,3 +211,20 @@ class GripperClosed(Content):
     kind: Literal["GripperClosed"] = "GripperClosed"
     opening: float  # [m]
     held: str | None = None
+
+
+class CameraImage(Content):
+    """A camera frame: PNG bytes in base64, with the camera's pose and intrinsics."""
+
+    kind: Literal["CameraImage"] = "CameraImage"
+    stamp: int
+    width: int
+    height: int
+    png_base64: str
+    world_M_camera: list[float] = Field(
+        min_length=16, max_length=16, description="row-major (4, 4)"
+    )
+    fx: float
+    fy: float
+    cx: float
+    cy: float

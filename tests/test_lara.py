@@ -111,3 +111,32 @@ def test_sea_readings_match_the_kinematics_at_equilibrium(tmp_path):
         assert last.displacement[0] > 0.003 and last.displacement[1] < -0.001
     finally:
         swarm.stop()
+
+
+def test_the_gripper_camera_sees_the_held_cube(arm_swarm):
+    import base64
+
+    import cv2
+
+    from agents.robot_messages import CameraImage
+
+    swarm, joints = arm_swarm
+    assert swarm.bus.ask("lara", MoveArm(q=GRASP_Q), timeout=30.0).content.kind == "ArmInPosition"
+    frames: list[CameraImage] = []
+    swarm.bus.subscribe("mm/ulm/sim/camera", CameraImage, lambda key, m: frames.append(m))
+    deadline = time.monotonic() + 5
+    while not frames and time.monotonic() < deadline:
+        time.sleep(0.05)
+    frame = frames[-1]
+    image = cv2.imdecode(
+        np.frombuffer(base64.b64decode(frame.png_base64), np.uint8), cv2.IMREAD_COLOR
+    )[..., ::-1]
+    assert image.shape == (frame.height, frame.width, 3)
+    world_M_camera = np.array(frame.world_M_camera).reshape(4, 4)
+    robot = MobileManipulator.from_config(ROBOT)
+    cube_centre = robot.ee_pose(Pose2D(), np.array(GRASP_Q))[:3, 3]  # held at the tool point
+    camera_point = np.linalg.inv(world_M_camera) @ np.r_[cube_centre, 1.0]
+    u = frame.fx * camera_point[0] / camera_point[2] + frame.cx
+    v = frame.fy * camera_point[1] / camera_point[2] + frame.cy
+    red = image[int(v), int(u)]
+    assert red[0] > 150 and red[1] < 100, (u, v, red)

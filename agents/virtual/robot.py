@@ -9,6 +9,7 @@ import numpy as np
 
 from kinematics import DeltaKinematics, MDHArm, MobileManipulator, Pose2D, drive_from_config
 from kinematics.config import SEADeltaAMRConfig, load_robot
+from kinematics.frames import homogeneous
 from kinematics.geometry import footprint_clearance
 
 from .arm import VirtualArm, VirtualGripper
@@ -107,6 +108,22 @@ class VirtualRobot:
         if self.sea is not None:
             self.sea.step(dt)
         self.time += int(round(dt * 1e9))
+
+    def camera_pose(self) -> np.ndarray:
+        """worldMcamera (4, 4), the camera looking along its z axis.
+
+        On the gripper, looking along the tool's approach (z) axis; on a robot without an arm,
+        on the base's front at 1 m, looking ahead.
+        """
+        ee = self.world_M_ee()
+        if ee is not None:
+            return ee @ self.ee_M_camera
+        look_ahead = np.column_stack([[0, -1, 0], [0, 0, -1], [1, 0, 0]])  # camera z = base x
+        return self.base.pose.homogeneous(1.0) @ homogeneous(
+            look_ahead, (self.footprint[0][1], 0.0, 0.0)
+        )
+
+    ee_M_camera = homogeneous(None, (0.0, -0.05, -0.15))  # behind and beside the fingers
 
     GRASP_REACH = 0.03  # [m] an object's centre this close to the tool point is between the fingers
 

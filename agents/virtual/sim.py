@@ -6,16 +6,19 @@ on ``mm/<robot>/sim/<stream>``.
 
 from __future__ import annotations
 
+import base64
 import threading
 import time
 from typing import Any
 
+import cv2
 import numpy as np
 
 from agents.agent import Agent
 from agents.clock import Clock, SimClock
 from agents.messages import ClockTick
 from agents.robot_messages import (
+    CameraImage,
     EncoderReading,
     GripperCommand,
     GripperState,
@@ -30,10 +33,12 @@ from agents.robot_messages import (
 )
 from kinematics import Pose2D
 
+from .camera import CameraRenderer
 from .robot import VirtualRobot
 from .world import WorldSpec
 
 STREAM_RATES = {
+    "camera": 2.0,
     "encoders": 100.0,
     "laser": 10.0,
     "ultrasonic": 10.0,
@@ -85,6 +90,7 @@ class SimAgent(Agent):
         self._yoke = bus.latest(bus.key("*", "yoke_cmd"), YokeCommand)
         self._force = bus.latest(bus.key("*", "human_force"), HumanForce)
         self._last_wheels: WheelCommand | None = None
+        self.renderer = CameraRenderer(seed=int(s.get("seed", 0)))
         self._every = {
             name: max(1, int(round(1.0 / (rate * self.dt)))) for name, rate in self.rates.items()
         }
@@ -144,9 +150,30 @@ class SimAgent(Agent):
             publish(
                 "gripper", GripperState(stamp=now, opening=g.opening, moving=g.moving, held=g.held)
             )
+        if "camera" in due:
+            publish("camera", self._frame(now))
         if sim.sea is not None and "sea" in due:
             yoke, proximal = sim.sea.encoders()
             publish("sea", SEAReading(stamp=now, yoke=yoke.tolist(), proximal=proximal.tolist()))
+
+    def _frame(self, now: int) -> CameraImage:
+        sim = self.sim
+        assert sim is not None
+        pose = sim.camera_pose()
+        image = self.renderer.render(pose, sim.world.objects, sim.object_poses())
+        ok, png = cv2.imencode(".png", image[..., ::-1])  # RGB to OpenCV's BGR
+        cam = self.renderer.camera
+        return CameraImage(
+            stamp=now,
+            width=cam.width,
+            height=cam.height,
+            png_base64=base64.b64encode(png.tobytes()).decode(),
+            world_M_camera=pose.ravel().tolist(),
+            fx=cam.fx,
+            fy=cam.fy,
+            cx=cam.cx,
+            cy=cam.cy,
+        )
 
     def _apply_commands(self) -> None:
         sim = self.sim
