@@ -24,6 +24,7 @@ import logging
 import queue
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass, field
@@ -211,6 +212,14 @@ class Supervision:
     counts: dict[str, int] = field(default_factory=dict)
     open_requests: dict[str, Envelope] = field(default_factory=dict)
     beat: int = 0
+    lateness: deque[int] = field(default_factory=lambda: deque(maxlen=4096))  # [ns] of clock timers
+
+    def late_percentile(self, q: float) -> int:
+        """The q-th percentile [0, 100] of the periodic behaviours' lateness [us]."""
+        if not self.lateness:
+            return 0
+        ordered = sorted(self.lateness)
+        return int(ordered[min(len(ordered) - 1, int(q / 100 * len(ordered)))] / 1000)
 
     def count(self, name: str, by: int = 1) -> None:
         """Add to a counter."""
@@ -423,6 +432,8 @@ class Agent:
             now = time.monotonic_ns() if wall else self.clock.now()
             while timers and timers[0].due <= now:
                 timer = heapq.heappop(timers)
+                if not wall:
+                    self.supervision.lateness.append(now - timer.due)
                 timer.due = max(timer.due + timer.period, now)  # no burst after a stall
                 heapq.heappush(timers, timer)
                 self._guard(timer.callback)
@@ -445,6 +456,8 @@ class Agent:
             "rejected": c.rejected,
             "stream_rejected": c.stream_rejected,
             "callback_errors": c.callback_errors,
+            "late_p50_us": self.supervision.late_percentile(50),
+            "late_p99_us": self.supervision.late_percentile(99),
             **self.supervision.counts,
         }
         return Status(agent=self.name, state=self.state, counters=counters)

@@ -39,6 +39,7 @@ class DynamicWindow:
     period: float = 0.1  # [s] between commands (the window's width in time)
     speed_samples: int = 9
     turn_samples: int = 21
+    time_samples: int = 10  # points along each arc
     distance_weight: float = 1.0  # progress toward the goal over the horizon, in [-1, 1]
     heading_weight: float = 0.5  # facing the goal at the end of the arc, in [0, 1]
     clearance_weight: float = 0.3  # free space along the arc, capped at clearance_cap
@@ -66,7 +67,7 @@ class DynamicWindow:
             max(-lim.max_turn, w0 - dw), min(lim.max_turn, w0 + dw), self.turn_samples
         )
         v, w = (grid.ravel() for grid in np.meshgrid(speeds, turns))
-        steps = np.linspace(self.period, self.horizon, int(round(self.horizon / self.period)))
+        steps = np.linspace(self.horizon / self.time_samples, self.horizon, self.time_samples)
         # arcs in the base frame, (K candidates, S steps)
         t = steps[None, :]
         theta = w[:, None] * t
@@ -74,6 +75,12 @@ class DynamicWindow:
             straight = np.abs(w[:, None]) < 1e-6
             x = np.where(straight, v[:, None] * t, v[:, None] / w[:, None] * np.sin(theta))
             y = np.where(straight, 0.0, v[:, None] / w[:, None] * (1 - np.cos(theta)))
+        reach = lim.max_speed * self.horizon + self.radius + self.clearance_cap
+        obstacles = (
+            obstacles[np.hypot(obstacles[:, 0], obstacles[:, 1]) <= reach]
+            if len(obstacles)
+            else obstacles
+        )
         if len(obstacles):
             gaps = np.linalg.norm(
                 np.stack([x, y], -1)[:, :, None, :] - obstacles[None, None, :, :], axis=-1

@@ -27,6 +27,7 @@ KEYS = {
         "closed_loop_over_analytic_fk",
     ),
     "bus.py": ("ask_p50_us", "raw_get_p50_us", "ask_ratio", "pubsub_ratio", "throughput_ratio"),
+    "sim.py": ("realtime_factor", "lmra_late_p99_us", "lara_late_p99_us"),
 }
 
 

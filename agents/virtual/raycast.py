@@ -137,13 +137,22 @@ class RangeSensorRing:
             if self.rays > 1
             else np.zeros(1)
         )
-        origins, directions = [], []
-        for mount in self.mounts:
-            pose = base @ mount
-            for offset in offsets:
-                origins.append((pose.x, pose.y))
-                directions.append((math.cos(pose.theta + offset), math.sin(pose.theta + offset)))
-        ranges = scene.cast(np.array(origins), np.array(directions), self.max_range)
+        mounts = self._mount_array  # (S, 3) x, y, theta in the base frame
+        c, s = math.cos(base.theta), math.sin(base.theta)
+        x = base.x + c * mounts[:, 0] - s * mounts[:, 1]
+        y = base.y + s * mounts[:, 0] + c * mounts[:, 1]
+        angles = (base.theta + mounts[:, 2])[:, None] + offsets[None, :]  # (S, rays)
+        origins = np.repeat(np.stack([x, y], axis=1), len(offsets), axis=0)
+        directions = np.stack([np.cos(angles).ravel(), np.sin(angles).ravel()], axis=1)
+        ranges = scene.cast(origins, directions, self.max_range)
         return np.maximum(
             ranges.reshape(len(self.mounts), len(offsets)).min(axis=1), self.min_range
         )
+
+    @property
+    def _mount_array(self) -> np.ndarray:
+        cached = self.__dict__.get("_mounts_xyt")
+        if cached is None:
+            cached = np.array([m.as_tuple() for m in self.mounts])
+            object.__setattr__(self, "_mounts_xyt", cached)
+        return cached

@@ -63,10 +63,12 @@ class VirtualSEADelta:
         self.yoke = self.yoke + np.clip(
             self.yoke_target - self.yoke, -self.yoke_speed * dt, self.yoke_speed * dt
         )
-        try:
-            external = self.delta.jacobian(self.proximal).T @ self.force
-        except UnreachableError:
-            external = np.zeros(3)
+        external = np.zeros(3)
+        if self.force.any():
+            try:
+                external = self.delta.jacobian(self.proximal).T @ self.force
+            except UnreachableError:
+                pass  # a pose the legs cannot take: no force gets through
         torque = (
             self.delta.stiffness * (self.yoke - self.proximal) - self.damping * self.rate + external
         )
