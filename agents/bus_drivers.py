@@ -112,7 +112,7 @@ class BusGripperDriver(_BusPart, GripperDriver):
     def __init__(self, agent: Agent, source: str = "sim") -> None:
         super().__init__(agent, source)
         self._state_stream = self._latest("gripper", GripperState)
-        self._state: tuple[float, bool, str | None] | None = None
+        self._state: tuple[float, bool, str | None, bool] | None = None
 
     def command(self, action: str) -> None:
         """Publish ``open`` or ``close``."""
@@ -121,11 +121,11 @@ class BusGripperDriver(_BusPart, GripperDriver):
         command = GripperCommand.model_validate({"stamp": self.agent.clock.now(), "action": action})
         self.agent.action.publish("gripper_cmd", command)
 
-    def state(self) -> tuple[float, bool, str | None] | None:
-        """The newest (opening, moving, held)."""
+    def state(self) -> tuple[float, bool, str | None, bool] | None:
+        """The newest (opening, moving, held, opening commanded)."""
         reading = self._state_stream.get()  # type: ignore[attr-defined]
         if reading is not None:
-            self._state = (reading.opening, reading.moving, reading.held)
+            self._state = (reading.opening, reading.moving, reading.held, reading.opening_commanded)
         return self._state
 
 

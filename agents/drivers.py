@@ -59,8 +59,8 @@ class GripperDriver(ABC):
         """``open`` or ``close``."""
 
     @abstractmethod
-    def state(self) -> tuple[float, bool, str | None] | None:
-        """Latest (opening [m], moving, held object), None before the first reading."""
+    def state(self) -> tuple[float, bool, str | None, bool] | None:
+        """Latest (opening [m], moving, held object, last command was open), or None."""
 
 
 class SEADriver(ABC):

@@ -123,9 +123,9 @@ class LARA(Agent):
                     self._arm_request = None
                     self.action.reply(request, ArmInPosition(q=q.tolist(), error=error))
         if state is not None and self._gripper_request is not None:
-            opening, moving, held = state
-            request, action, since = self._gripper_request
-            if not moving and now - since > 2 * int(self.period * 1e9):  # the command has arrived
+            opening, moving, held, opening_commanded = state
+            request, action, _since = self._gripper_request
+            if not moving and opening_commanded == (action == "open"):  # it took our command
                 if action == "open" and opening > 0:
                     self._gripper_request = None
                     self.action.reply(request, GripperOpened(opening=opening))

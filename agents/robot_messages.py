@@ -92,6 +92,7 @@ class GripperState(Content):
     opening: float
     moving: bool
     held: str | None = None
+    opening_commanded: bool = False  # the last command the gripper took: open (True) or close
 
 
 class SEAReading(Content):

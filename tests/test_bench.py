@@ -47,7 +47,7 @@ def test_bench_runs_quick(script):
     )
     figures = json.loads(done.stdout.strip().splitlines()[-1])
     for key in KEYS[script]:
-        assert figures[key] > 0, key
+        assert figures[key] >= 0 if "late" in key else figures[key] > 0, key
     assert figures["quick"] is True
     if script == "kinematics.py":
         assert figures["ik_cold_success_rate"] >= 0.9

@@ -148,7 +148,14 @@ class SimAgent(Agent):
         if sim.gripper is not None and "gripper" in due:
             g = sim.gripper
             publish(
-                "gripper", GripperState(stamp=now, opening=g.opening, moving=g.moving, held=g.held)
+                "gripper",
+                GripperState(
+                    stamp=now,
+                    opening=g.opening,
+                    moving=g.moving,
+                    held=g.held,
+                    opening_commanded=g.target > 0,
+                ),
             )
         if "camera" in due:
             publish("camera", self._frame(now))
