@@ -138,3 +138,16 @@ def test_bad_commands_move_nothing(swarm):
     time.sleep(0.5)
     after = truth[-1]
     assert math.hypot(after.x - before.x, after.y - before.y) < 1e-6 and np.isfinite(after.x)
+
+
+def test_cancel_stops_a_move(swarm):
+    from agents.robot_messages import CancelMove
+
+    swarm, truth, odom, clock = swarm
+    pending = swarm.bus.ask_async("lmra", MoveTo(x=0.0, y=-3.0, theta=0.0), timeout=60.0)
+    time.sleep(1.0)
+    assert swarm.bus.ask("lmra", CancelMove(), timeout=5.0).performative == Performative.INFORM
+    reply = pending.result(5.0)
+    assert reply.performative == Performative.FAILURE and reply.content.reason == "cancelled"
+    time.sleep(1.5 / 5 + 0.5)
+    assert truth[-1].speed < 1e-3

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -46,7 +47,7 @@ class VirtualRobot:
         path: str,
         world: WorldSpec | None = None,
         start: Pose2D | None = None,
-        wheels: WheelModel | None = None,
+        wheels: dict[str, Any] | None = None,
     ) -> VirtualRobot:
         """A RobuTER/ULM-like (``configs/robuter_ulm.yaml``) or SEA-delta AMR robot."""
         world = world or WorldSpec()
@@ -75,7 +76,7 @@ class VirtualRobot:
             manipulator = MobileManipulator.from_config(path)
             sea = None
         drive = drive_from_config(base_config)
-        model = wheels or WheelModel(counts_per_rev=base_config.encoder_counts)
+        model = WheelModel(**{"counts_per_rev": base_config.encoder_counts, **(wheels or {})})
         footprint_spec = base_config.footprint
         footprint = (
             ((-0.3, 0.3), (-0.3, 0.3))

@@ -55,7 +55,9 @@ class SimAgent(Agent):
     Settings: ``robot_config`` (path), ``world`` (a WorldSpec mapping), ``start`` [x, y, theta],
     ``dt`` [s] (0.002), ``speed`` (1: real time; N: N times faster; 0: as fast as it can),
     ``command_timeout`` [s] (0.5: wheels stop without fresh commands, like a motor driver's own
-    watchdog), ``rates`` {stream: Hz} overriding :data:`STREAM_RATES`.
+    watchdog), ``rates`` {stream: Hz} overriding :data:`STREAM_RATES`, ``wheels`` (fields of
+    :class:`~agents.virtual.base.WheelModel`: lag, limits, noise, slip; the encoder resolution
+    comes from the robot config).
     """
 
     kind = "sim"
@@ -80,8 +82,12 @@ class SimAgent(Agent):
         """Build the robot and subscribe to the command streams."""
         s = self.settings
         start = Pose2D(*s.get("start", (0.0, 0.0, 0.0)))
+        wheels = s.get("wheels")  # e.g. {noise: 0.5, slip: 0.02}: encoder noise [counts], slip
         self.sim = VirtualRobot.from_config(
-            s["robot_config"], WorldSpec.model_validate(s.get("world", {})), start
+            s["robot_config"],
+            WorldSpec.model_validate(s.get("world", {})),
+            start,
+            wheels,
         )
         bus = self.bus
         self._wheels = bus.latest(bus.key("*", "wheel_cmd"), WheelCommand)
