@@ -30,10 +30,10 @@ from concurrent.futures import Future
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar
 
-from pydantic import BaseModel
+from pydantic import BaseModel, ConfigDict
 
 from .bus import Bus, Handle, in_handler
-from .clock import Clock, WallClock
+from .clock import Clock, SimClock, WallClock
 from .messages import (
     Content,
     Envelope,
@@ -288,7 +288,13 @@ class Agent:
         robot: the robot it belongs to. state: configured, ready, running, stopping, stopped.
     """
 
+    class Settings(BaseModel):
+        """An agent's settings (the ``settings`` of its swarm-file entry); subclasses extend it."""
+
+        model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
     kind: ClassVar[str] = "agent"
+    clock_owner: ClassVar[bool] = False  # the simulator advances its own clock
     heartbeat_hz: ClassVar[float] = 20.0
 
     def __init__(
@@ -301,7 +307,8 @@ class Agent:
         """Configure only: no I/O here."""
         self.name, self.robot = name, robot
         self.settings = dict(settings or {})
-        self.clock = clock or WallClock()
+        self.config = self.Settings.model_validate(self.settings)  # ValidationError names the field
+        self.clock = SimClock() if self.clock_owner else (clock or WallClock())
         self.state = "configured"
         self.communication = Communication(self)
         self.perception = Perception(self)

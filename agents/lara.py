@@ -10,16 +10,17 @@ AMR ``sea`` (:class:`SEAReading`: both encoders, the displacement and the spring
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
 from kinematics import DeltaKinematics, JointLimitError, MDHArm, UnreachableError
 from kinematics.config import SEADeltaAMRConfig, load_robot
 
 from .agent import Agent
 from .bus_drivers import BusArmDriver, BusGripperDriver, BusSEADriver
-from .clock import Clock
 from .messages import Content, Envelope, Failure, Performative
 from .robot_messages import (
     ArmInPosition,
@@ -42,18 +43,22 @@ class LARA(Agent):
 
     kind = "lara"
 
-    def __init__(
-        self,
-        name: str,
-        robot: str = "robot",
-        settings: dict[str, Any] | None = None,
-        clock: Clock | None = None,
-    ) -> None:
+    class Settings(Agent.Settings):
+        """LARA's settings."""
+
+        robot_config: Path
+        driver: str = Field(default="sim", description="the robot process whose streams it reads")
+        rate: float = Field(default=50.0, gt=0, description="[Hz] joint watch and stream")
+        sea_rate: float = Field(default=100.0, gt=0, description="[Hz] SEA readings")
+
+    config: Settings
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
         """Configure only."""
-        super().__init__(name, robot, settings, clock)
-        self.period = 1.0 / float(self.settings.get("rate", 50.0))
-        self.sea_period = 1.0 / float(self.settings.get("sea_rate", 100.0))
-        self.driver = str(self.settings.get("driver", "sim"))
+        super().__init__(*args, **kwargs)
+        self.period = 1.0 / self.config.rate
+        self.sea_period = 1.0 / self.config.sea_rate
+        self.driver = self.config.driver
         self._arm_request: tuple[Envelope, np.ndarray, float] | None = None
         self._gripper_request: tuple[Envelope, str, int] | None = (
             None  # (request, action, since [ns])
@@ -61,7 +66,7 @@ class LARA(Agent):
 
     def on_setup(self) -> None:
         """Load the robot; drivers; handlers; loops."""
-        config = load_robot(self.settings["robot_config"])
+        config = load_robot(self.config.robot_config)
         self.arm: MDHArm | None = None
         self.delta: DeltaKinematics | None = None
         if isinstance(config, SEADeltaAMRConfig):

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from kinematics.config import load_yaml
 
@@ -68,6 +68,21 @@ class AgentSpec(BaseModel):
         if not NAME.match(value):
             raise ValueError(f"{value!r} is not an agent name ([a-z][a-z0-9_]*)")
         return value
+
+    @model_validator(mode="after")
+    def _settings(self) -> AgentSpec:
+        """The kind exists and its settings validate (so a bad file fails before any start)."""
+        try:
+            cls = agent_class(self.kind)
+        except (ValueError, ImportError, AttributeError) as exc:
+            raise ValueError(str(exc)) from None
+        try:
+            cls.Settings.model_validate(self.settings)
+        except ValidationError as exc:
+            first = exc.errors(include_url=False)[0]
+            where = ".".join(str(part) for part in first["loc"])
+            raise ValueError(f"settings.{where}: {first['msg']}") from None
+        return self
 
 
 class SwarmSpec(BaseModel):

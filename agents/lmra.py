@@ -11,16 +11,17 @@ or ``failure`` with a reason), :class:`CancelMove`. Streams in: :class:`Velocity
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
 from kinematics import Odometry, Pose2D, drive_from_config
 from kinematics.config import load_robot
 
 from .agent import Agent
 from .bus_drivers import BusBaseDriver, BusRangeDriver
-from .clock import Clock
 from .limits import TwistLimiter
 from .messages import Content, Envelope, Failure, Performative
 from .navigation import DynamicWindow, Navigator, WindowLimits, points_from_ranges
@@ -44,43 +45,43 @@ class LMRA(Agent):
 
     kind = "lmra"
 
-    def __init__(
-        self,
-        name: str,
-        robot: str = "robot",
-        settings: dict[str, Any] | None = None,
-        clock: Clock | None = None,
-    ) -> None:
-        """Configure only."""
-        super().__init__(name, robot, settings, clock)
-        s = self.settings
-        self.watchdog = int(float(s.get("watchdog", 0.2)) * 1e9)
-        self.control_period = 1.0 / float(s.get("control_rate", 20.0))
-        self.odom_period = 1.0 / float(s.get("odom_rate", 50.0))
-        self.limiter = TwistLimiter(
-            float(s.get("max_speed", 0.5)),
-            float(s.get("max_turn", 1.0)),
-            float(s.get("max_acceleration", 0.5)),
-            float(s.get("max_angular_acceleration", 2.0)),
+    class Settings(Agent.Settings):
+        """LMRA's settings."""
+
+        robot_config: Path
+        watchdog: float = Field(
+            default=0.2, gt=0, description="[s] without a fresh velocity command"
         )
-        self.driver = str(s.get("driver", "sim"))
+        control_rate: float = Field(default=20.0, gt=0, description="[Hz]")
+        odom_rate: float = Field(default=50.0, gt=0, description="[Hz]")
+        max_speed: float = Field(default=0.5, gt=0, description="[m/s]")
+        max_turn: float = Field(default=1.0, gt=0, description="[rad/s]")
+        max_acceleration: float = Field(default=0.5, gt=0, description="[m/s^2]")
+        max_angular_acceleration: float = Field(default=2.0, gt=0, description="[rad/s^2]")
+        driver: str = Field(default="sim", description="the robot process whose streams it reads")
+
+    config: Settings
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        """Configure only."""
+        super().__init__(*args, **kwargs)
+        c = self.config
+        self.watchdog = int(c.watchdog * 1e9)
+        self.control_period = 1.0 / c.control_rate
+        self.odom_period = 1.0 / c.odom_rate
+        self.limiter = TwistLimiter(
+            c.max_speed, c.max_turn, c.max_acceleration, c.max_angular_acceleration
+        )
+        self.driver = c.driver
         self.goal_request: Envelope | None = None
         self.twist = np.zeros(3)
 
     def on_setup(self) -> None:
         """Load the base's geometry; subscribe; register handlers and loops."""
-        base = load_robot(self.settings["robot_config"]).base
+        base = load_robot(self.config.robot_config).base
         self.drive = drive_from_config(base)
         self.odometry = Odometry(self.drive, counts_per_rev=base.encoder_counts)
-        footprint = base.footprint
-        fp = (
-            ((-0.3, 0.3), (-0.3, 0.3))
-            if footprint is None
-            else (
-                (base.si(footprint.x[0]), base.si(footprint.x[1])),
-                (base.si(footprint.y[0]), base.si(footprint.y[1])),
-            )
-        )
+        fp = base.footprint_m()
         radius = max(math.hypot(x, y) for x in fp[0] for y in fp[1])
         self.ultrasonic_ring = RangeSensorRing.ultrasonic_ring(24, fp)
         self.laser_ring = RangeSensorRing.laser(Pose2D(fp[0][1], 0.0, 0.0))

@@ -167,6 +167,13 @@ class BaseConfig(Schema):
         """Convert a length of this section to metres."""
         return value * LENGTH_SCALE[self.length_unit]
 
+    def footprint_m(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """((x_min, x_max), (y_min, y_max)) [m] of the footprint (0.6 m square if none given)."""
+        if self.footprint is None:
+            return ((-0.3, 0.3), (-0.3, 0.3))
+        fp = self.footprint
+        return ((self.si(fp.x[0]), self.si(fp.x[1])), (self.si(fp.y[0]), self.si(fp.y[1])))
+
 
 class DifferentialBaseConfig(BaseConfig):
     """A differential-drive base (RobuTER): two driving wheels on one axle through O_B."""

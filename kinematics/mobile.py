@@ -77,10 +77,7 @@ class MobileManipulator:
             MDHArm.from_schema(config),
             config.mount.homogeneous(),
             base.si(base.height),
-            (
-                (base.si(base.footprint.x[0]), base.si(base.footprint.x[1])),
-                (base.si(base.footprint.y[0]), base.si(base.footprint.y[1])),
-            ),
+            base.footprint_m(),
         )
 
     @cached_property

@@ -347,3 +347,19 @@ def test_latest_value_on_zenoh_keeps_only_the_newest_command():
             assert seen[-1] == 199 and len(seen) <= 3, seen  # a slow reader skips to the newest
         finally:
             consumer.close()
+
+
+def test_a_bad_swarm_file_names_the_agent_and_the_setting(tmp_path):
+    from kinematics import ConfigError
+
+    path = tmp_path / "bad.yaml"
+    entry = "{name: lmra, kind: lmra, settings: {robot_config: x.yaml, watchdog: -1}}"
+    path.write_text(f"robot: r\nagents:\n  - {entry}\n")
+    with pytest.raises(
+        ConfigError,
+        match=r"bad.yaml:3: agents\[0\]: settings.watchdog: Input should be greater than 0",
+    ):
+        load_swarm(path)
+    path.write_text("robot: r\nagents:\n  - {name: a, kind: nosuch}\n")
+    with pytest.raises(ConfigError, match="unknown agent kind 'nosuch'"):
+        load_swarm(path)

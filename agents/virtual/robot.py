@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -44,7 +45,7 @@ class VirtualRobot:
     @classmethod
     def from_config(
         cls,
-        path: str,
+        path: str | Path,
         world: WorldSpec | None = None,
         start: Pose2D | None = None,
         wheels: dict[str, Any] | None = None,
@@ -77,15 +78,7 @@ class VirtualRobot:
             sea = None
         drive = drive_from_config(base_config)
         model = WheelModel(**{"counts_per_rev": base_config.encoder_counts, **(wheels or {})})
-        footprint_spec = base_config.footprint
-        footprint = (
-            ((-0.3, 0.3), (-0.3, 0.3))
-            if footprint_spec is None
-            else (
-                (base_config.si(footprint_spec.x[0]), base_config.si(footprint_spec.x[1])),
-                (base_config.si(footprint_spec.y[0]), base_config.si(footprint_spec.y[1])),
-            )
-        )
+        footprint = base_config.footprint_m()
         front = footprint[0][1]
         return cls(
             base=VirtualBase(drive, model, start or Pose2D()),

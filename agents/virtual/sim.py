@@ -9,13 +9,14 @@ from __future__ import annotations
 import base64
 import threading
 import time
+from pathlib import Path
 from typing import Any
 
 import cv2
 import numpy as np
+from pydantic import Field
 
 from agents.agent import Agent
-from agents.clock import Clock, SimClock
 from agents.messages import ClockTick
 from agents.robot_messages import (
     CameraImage,
@@ -62,33 +63,38 @@ class SimAgent(Agent):
 
     kind = "sim"
 
-    def __init__(
-        self,
-        name: str,
-        robot: str = "robot",
-        settings: dict[str, Any] | None = None,
-        clock: Clock | None = None,
-    ) -> None:
+    clock_owner = True
+
+    class Settings(Agent.Settings):
+        """The simulator's settings."""
+
+        robot_config: Path
+        world: WorldSpec = WorldSpec()
+        start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m, m, rad]
+        dt: float = Field(default=0.002, gt=0, le=0.05, description="[s] physics step")
+        speed: float = Field(default=1.0, ge=0, description="x real time; 0: as fast as it can")
+        command_timeout: float = Field(
+            default=0.5, gt=0, description="[s] wheels stop without commands"
+        )
+        rates: dict[str, float] = Field(default_factory=dict, description="[Hz] per stream")
+        wheels: dict[str, float] | None = None  # WheelModel fields: lag, limits, noise, slip
+        seed: int = 0
+
+    config: Settings
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
         """Configure; the simulator owns its clock whatever it is given."""
-        super().__init__(name, robot, settings, SimClock())
-        s = self.settings
-        self.dt = float(s.get("dt", 0.002))
-        self.speed = float(s.get("speed", 1.0))
-        self.command_timeout = int(float(s.get("command_timeout", 0.5)) * 1e9)
-        self.rates = {**STREAM_RATES, **s.get("rates", {})}
+        super().__init__(*args, **kwargs)
+        c = self.config
+        self.dt, self.speed = c.dt, c.speed
+        self.command_timeout = int(c.command_timeout * 1e9)
+        self.rates = {**STREAM_RATES, **c.rates}
         self.sim: VirtualRobot | None = None
 
     def on_setup(self) -> None:
         """Build the robot and subscribe to the command streams."""
-        s = self.settings
-        start = Pose2D(*s.get("start", (0.0, 0.0, 0.0)))
-        wheels = s.get("wheels")  # e.g. {noise: 0.5, slip: 0.02}: encoder noise [counts], slip
-        self.sim = VirtualRobot.from_config(
-            s["robot_config"],
-            WorldSpec.model_validate(s.get("world", {})),
-            start,
-            wheels,
-        )
+        c = self.config
+        self.sim = VirtualRobot.from_config(c.robot_config, c.world, Pose2D(*c.start), c.wheels)
         bus = self.bus
         self._wheels = bus.latest(bus.key("*", "wheel_cmd"), WheelCommand)
         self._joints = bus.latest(bus.key("*", "joint_cmd"), JointCommand)
@@ -96,7 +102,7 @@ class SimAgent(Agent):
         self._yoke = bus.latest(bus.key("*", "yoke_cmd"), YokeCommand)
         self._force = bus.latest(bus.key("*", "human_force"), HumanForce)
         self._last_wheels: WheelCommand | None = None
-        self.renderer = CameraRenderer(seed=int(s.get("seed", 0)))
+        self.renderer = CameraRenderer(seed=c.seed)
         self._every = {
             name: max(1, int(round(1.0 / (rate * self.dt)))) for name, rate in self.rates.items()
         }
