@@ -78,12 +78,10 @@ def test_blocked_goals_fail_in_bounded_time_without_touching(obstacles, goal):
 
 def test_free_distance_along_a_corridor():
     points = np.array([[2.0, 0.0], [1.0, 1.0]])
-    free = free_distance(points, np.array([0.0, math.pi / 2, math.pi]), half_width=0.5)
-    assert (
-        math.isclose(free[0], 1.5)
-        and math.isclose(free[1], 1.0 - math.sqrt(0.25 - 0.0))
-        and free[2] == math.inf
-    )
+    free = free_distance(points, np.array([0.0, math.pi / 4, math.pi]), half_width=0.5)
+    assert math.isclose(free[0], 1.5)  # the point dead ahead, less the corridor's half width
+    assert math.isclose(free[1], math.sqrt(2) - 0.5)
+    assert free[2] == math.inf
 
 
 def test_twist_limiter_never_exceeds_its_limits():
