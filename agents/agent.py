@@ -35,6 +35,7 @@ from pydantic import BaseModel, ConfigDict
 from .bus import Bus, Handle, in_handler
 from .clock import Clock, SimClock, WallClock
 from .messages import (
+    ClockAck,
     Content,
     Envelope,
     Failure,
@@ -365,8 +366,13 @@ class Agent:
         """Process messages and timers until :meth:`stop` (or ``stop`` is set)."""
         self.state = "running"
         stop_flags = [self._stop] + ([stop] if stop is not None else [])
+        lockstep = isinstance(self.clock, SimClock) and self.clock.lockstep and not self.clock_owner
+        acked = -1
         while not any(flag.is_set() for flag in stop_flags):
             self.step(self._wait())
+            if lockstep and self.clock.now() > acked:  # tell the simulator this tick is done
+                acked = self.clock.now()
+                self.action.publish("clock_ack", ClockAck(agent=self.name, time=acked))
 
     def step(self, timeout: float = 0.0) -> int:
         """Handle what is queued, then the due timers; returns the number of items handled.

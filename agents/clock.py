@@ -41,8 +41,15 @@ class SimClock(Clock):
     ``--speed N`` runs an agent N times faster than real time and lock-step (N = 0) works.
     """
 
-    def __init__(self, start: int = 0) -> None:
-        """Args: start: time before the first tick [ns]."""
+    def __init__(self, start: int = 0, lockstep: bool = False) -> None:
+        """Follow the simulation.
+
+        Args:
+            start: time before the first tick [ns].
+            lockstep: the agent acknowledges every tick it has handled (``ClockAck``), and the
+                simulator waits for it.
+        """
+        self.lockstep = lockstep
         self._now = start
         self._lock = threading.Lock()
         self._callbacks: list[Callable[[int], None]] = []

@@ -94,7 +94,9 @@ class SwarmSpec(BaseModel):
     connect: list[str] = Field(
         default_factory=list, description="endpoints (default: the launcher)"
     )
-    clock: Literal["wall", "sim"] = "wall"
+    clock: Literal["wall", "sim", "lockstep"] = (
+        "wall"  # lockstep: the simulator waits for the agents
+    )
     agents: list[AgentSpec] = Field(min_length=1)
 
     @field_validator("agents")
@@ -133,8 +135,10 @@ def run_agent(spec: SwarmSpec, name: str, connect: list[str] | None = None) -> i
     if os.environ.get("MOBMAN_LAUNCHED") == "1":
         _die_with_parent()
     entry = spec.agent(name)
-    clock = SimClock() if spec.clock == "sim" else WallClock()
+    clock = WallClock() if spec.clock == "wall" else SimClock(lockstep=spec.clock == "lockstep")
     agent = agent_class(entry.kind)(name, spec.robot, entry.settings, clock)
+    if agent.clock_owner and spec.clock == "lockstep":
+        agent.followers = [a.name for a in spec.agents if a.name != name]  # type: ignore[attr-defined]
     endpoints = connect if connect is not None else (spec.connect or None)
     bus = ZenohBus(spec.robot, name, profile=spec.profile, connect=endpoints, now=clock.now)
     if isinstance(clock, SimClock):

@@ -176,6 +176,14 @@ class Status(Content):
     counters: dict[str, int]
 
 
+class ClockAck(Content):
+    """Lock-step: an agent has handled everything up to ``time`` [ns] of simulation time."""
+
+    kind: Literal["ClockAck"] = "ClockAck"
+    agent: str
+    time: int = Field(ge=0)
+
+
 class Shutdown(Content):
     """Ask an agent to stop (the launcher's polite path before a signal)."""
 

@@ -100,17 +100,21 @@ def test_a_goal_inside_an_obstacle_fails_in_bounded_time(swarm):
 
 def test_watchdog_stops_the_base_when_commands_stop(swarm):
     swarm, truth, odom, clock = swarm
-    for _ in range(40):  # 2 s of sim time at 20 Hz, stamped on the robot's clock
+    deadline, last_stamp, sent = time.monotonic() + 10.0, 0, 0
+    while time.monotonic() < deadline:  # command until the base really moves
+        last_stamp = clock.now()
         swarm.bus.publish(
-            "mm/fig8/tester/cmd_vel", VelocityCommand(stamp=clock.now(), vx=0.2, wz=0.3)
+            "mm/fig8/tester/cmd_vel", VelocityCommand(stamp=last_stamp, vx=0.2, wz=0.3)
         )
-        time.sleep(0.05 / 5)
-    moving = [t for t in truth if t.stamp > clock.now() - int(2e8)]
-    assert max(t.speed for t in moving) > 0.1
-    stopped_at = clock.now()
-    time.sleep(1.0 / 5 + 0.3)
-    after = [t for t in truth if t.stamp >= stopped_at + int(0.5e9)]
-    assert after and all(t.speed < 1e-3 for t in after)
+        sent += 1
+        time.sleep(0.01)
+        if sent > 50 and truth and truth[-1].speed > 0.1:
+            break
+    assert truth[-1].speed > 0.1, "the base never moved"
+    time.sleep(1.0 / 5 + 0.5)
+    # the watchdog counts from the last command's stamp, on the robot's clock
+    after = [t for t in truth if t.stamp >= last_stamp + int(0.5e9)]
+    assert after and all(t.speed < 1e-3 for t in after), [t.speed for t in after[:5]]
 
 
 def test_bad_commands_move_nothing(swarm):
@@ -151,3 +155,45 @@ def test_cancel_stops_a_move(swarm):
     assert reply.performative == Performative.FAILURE and reply.content.reason == "cancelled"
     time.sleep(1.5 / 5 + 0.5)
     assert truth[-1].speed < 1e-3
+
+
+def test_lockstep_runs_the_mission_with_no_late_loop(tmp_path):
+    from agents.messages import StatusRequest
+
+    path = tmp_path / "lockstep.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "robot": "lock",
+                "clock": "lockstep",
+                "agents": [
+                    {
+                        "name": "sim",
+                        "kind": "sim",
+                        "settings": {
+                            "robot_config": str(ROBOT),
+                            "speed": 0,
+                            "world": {"obstacles": FIG8},
+                        },
+                    },
+                    {"name": "lmra", "kind": "lmra", "settings": {"robot_config": str(ROBOT)}},
+                ],
+            }
+        )
+    )
+    swarm = Swarm(load_swarm(path), path)
+    try:
+        assert swarm.start(20).alive_after is not None
+        begun = time.monotonic()
+        reply = swarm.bus.ask("lmra", MoveTo(x=6.0, y=0.0, theta=0.0), timeout=120.0)
+        wall = time.monotonic() - begun
+        assert reply.performative == Performative.INFORM, reply.content
+        counters = swarm.bus.ask("lmra", StatusRequest(), timeout=5.0).content.counters
+        assert (
+            counters["late_p99_us"] <= 2000
+        )  # at most one 2 ms tick late: the world waited for it
+        sim_counters = swarm.bus.ask("sim", StatusRequest(), timeout=5.0).content.counters
+        assert sim_counters.get("lockstep_timeouts", 0) == 0
+        assert wall < 100
+    finally:
+        swarm.stop()

@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import Field
 
 from agents.agent import Agent
-from agents.messages import ClockTick
+from agents.messages import ClockAck, ClockTick
 from agents.robot_messages import (
     CameraImage,
     EncoderReading,
@@ -90,6 +90,9 @@ class SimAgent(Agent):
         self.command_timeout = int(c.command_timeout * 1e9)
         self.rates = {**STREAM_RATES, **c.rates}
         self.sim: VirtualRobot | None = None
+        self.followers: list[str] = []  # lock-step: agents whose acknowledgements it waits for
+        self._acks: dict[str, int] = {}
+        self._acked = threading.Condition()
 
     def on_setup(self) -> None:
         """Build the robot and subscribe to the command streams."""
@@ -102,6 +105,7 @@ class SimAgent(Agent):
         self._yoke = bus.latest(bus.key("*", "yoke_cmd"), YokeCommand)
         self._force = bus.latest(bus.key("*", "human_force"), HumanForce)
         self._last_wheels: WheelCommand | None = None
+        bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
         self.renderer = CameraRenderer(seed=c.seed)
         self._every = {
             name: max(1, int(round(1.0 / (rate * self.dt)))) for name, rate in self.rates.items()
@@ -117,12 +121,34 @@ class SimAgent(Agent):
             self.step(0.0)
             self.advance()
             k += 1
+            if self.followers:
+                self._wait_for_followers(self.sim.time)
             if self.speed > 0:
                 lag = wall0 + (self.sim.time - sim0) * 1e-9 / self.speed - time.monotonic()
                 if lag > 0:
                     time.sleep(lag)
             elif k % 50 == 0:
                 time.sleep(0)  # let the agents' threads in
+
+    def _ack(self, _key: str, ack: ClockAck) -> None:
+        with self._acked:
+            self._acks[ack.agent] = max(ack.time, self._acks.get(ack.agent, -1))
+            self._acked.notify_all()
+
+    def _wait_for_followers(self, now: int, timeout: float = 1.0) -> None:
+        """Lock-step: hold the clock until every follower has handled ``now``.
+
+        Only followers that have acknowledged a tick at least once are waited for, and no
+        longer than ``timeout`` [s] of wall time: a stalled agent does not freeze the world.
+        """
+        deadline = time.monotonic() + timeout
+        with self._acked:
+            while any(0 <= self._acks.get(name, -1) < now for name in self.followers):
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    self.supervision.count("lockstep_timeouts")
+                    return
+                self._acked.wait(left)
 
     def advance(self) -> None:
         """One step: commands in, physics, clock and readings out."""
