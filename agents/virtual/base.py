@@ -65,13 +65,19 @@ class VirtualBase(BaseDriver):
     # -- physics ---------------------------------------------------------------------------
 
     def step(self, dt: float) -> None:
-        """Advance ``dt`` [s]: rates toward targets (lag, acceleration limit), then move."""
+        """Advance ``dt`` [s]: rates toward targets (lag, acceleration limit), then move.
+
+        A wheel commanded to stop brakes at its acceleration limit (a motor driver's braking),
+        so it comes to rest in finite time instead of along the lag's exponential tail.
+        """
         m = self.model
         wanted = (
             (self.target - self.rates) * min(1.0, dt / m.time_constant)
             if m.time_constant > 0
             else (self.target - self.rates)
         )
+        braking = self.target == 0.0  # a stopping wheel brakes at full deceleration, no lag tail
+        wanted = np.where(braking, -self.rates, wanted)
         limit = m.max_acceleration * dt
         previous = self.rates
         self.rates = previous + np.clip(wanted, -limit, limit)
