@@ -48,7 +48,6 @@ from .messages import (
     StatusRequest,
 )
 
-C = TypeVar("C", bound=Content)
 M = TypeVar("M", bound=BaseModel)
 Handler = Callable[[Envelope], Content | None]
 log = logging.getLogger("mobman.agent")
@@ -461,14 +460,8 @@ class Agent:
 
     def status(self) -> Status:
         """State and counters: the bus's and the supervision's."""
-        c = self.bus.counters
         counters = {
-            "received": c.received,
-            "sent": c.sent,
-            "published": c.published,
-            "rejected": c.rejected,
-            "stream_rejected": c.stream_rejected,
-            "callback_errors": c.callback_errors,
+            **self.bus.counters.snapshot(),
             "late_p50_us": self.supervision.late_percentile(50),
             "late_p99_us": self.supervision.late_percentile(99),
             **self.supervision.counts,

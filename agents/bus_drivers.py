@@ -90,7 +90,7 @@ class BusArmDriver(_BusPart, ArmDriver):
     def __init__(self, agent: Agent, source: str = "sim") -> None:
         super().__init__(agent, source)
         self._joints = self._latest("joints", JointState)
-        self._q: np.ndarray | None = None
+        self._state: JointState | None = None
 
     def command_positions(self, q: np.ndarray) -> None:
         """Publish the targets."""
@@ -102,8 +102,12 @@ class BusArmDriver(_BusPart, ArmDriver):
         """The newest joint angles."""
         state = self._joints.get()  # type: ignore[attr-defined]
         if state is not None:
-            self._q = np.array(state.q)
-        return self._q
+            self._state = state
+        return None if self._state is None else np.array(self._state.q)
+
+    def velocities(self) -> np.ndarray | None:
+        """The joint velocities of the reading :meth:`positions` last returned."""
+        return None if self._state is None else np.array(self._state.v)
 
 
 class BusGripperDriver(_BusPart, GripperDriver):

@@ -50,6 +50,10 @@ class ArmDriver(ABC):
     def positions(self) -> np.ndarray | None:
         """Latest joint angles (n,) [rad], None before the first reading."""
 
+    @abstractmethod
+    def velocities(self) -> np.ndarray | None:
+        """Joint velocities (n,) [rad/s] of the latest reading, None before the first."""
+
 
 class GripperDriver(ABC):
     """The two-finger gripper."""

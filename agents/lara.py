@@ -120,7 +120,9 @@ class LARA(Agent):
         state = self.gripper.state()
         now = self.clock.now()
         if q is not None:
-            self.action.publish("joints", JointState(stamp=now, q=q.tolist(), v=[0.0] * len(q)))
+            v = self.joints.velocities()
+            assert v is not None  # read together with q
+            self.action.publish("joints", JointState(stamp=now, q=q.tolist(), v=v.tolist()))
             if self._arm_request is not None:
                 request, target, tolerance = self._arm_request
                 error = float(np.abs(q - target).max())

@@ -32,7 +32,7 @@ from .robot_messages import (
     PositionReached,
     VelocityCommand,
 )
-from .virtual.raycast import RangeSensorRing
+from .virtual.raycast import sensor_rings
 
 
 class LMRA(Agent):
@@ -83,8 +83,7 @@ class LMRA(Agent):
         self.odometry = Odometry(self.drive, counts_per_rev=base.encoder_counts)
         fp = base.footprint_m()
         radius = max(math.hypot(x, y) for x in fp[0] for y in fp[1])
-        self.ultrasonic_ring = RangeSensorRing.ultrasonic_ring(24, fp)
-        self.laser_ring = RangeSensorRing.laser(Pose2D(fp[0][1], 0.0, 0.0))
+        self.ultrasonic_ring, self.laser_ring = sensor_rings(fp)
         limits = WindowLimits(
             self.limiter.max_speed,
             0.1,

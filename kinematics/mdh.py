@@ -288,11 +288,6 @@ class MDHArm:
             self.model, self.data, self._q(q), self._ee, _REFERENCE[reference]
         )
 
-    def manipulability(self, q: object) -> float:
-        """Yoshikawa's measure sqrt(det(J J^T)) of the (6, n) Jacobian."""
-        jac = self.jacobian(q)
-        return float(math.sqrt(max(0.0, np.linalg.det(jac @ jac.T))))
-
     def limit_margin(self, q: object) -> float:
         """Smallest distance of any joint to its nearer limit, as a fraction of its range."""
         q = self._q(q)

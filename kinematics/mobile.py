@@ -70,7 +70,11 @@ class MobileManipulator:
     @classmethod
     def from_config(cls, path: str | Path) -> MobileManipulator:
         """From a config file such as ``configs/robuter_ulm.yaml``."""
-        config = load_yaml(path, MobileManipulatorConfig)
+        return cls.from_schema(load_yaml(path, MobileManipulatorConfig))
+
+    @classmethod
+    def from_schema(cls, config: MobileManipulatorConfig) -> MobileManipulator:
+        """From a validated config."""
         base = config.base
         assert base.footprint is not None  # required by the schema
         return cls(

@@ -87,16 +87,6 @@ class ArmWorkspace:
             return None
         return max(0.0, float(np.nanmin(rmin)) - margin), float(np.nanmax(rmax)) + margin
 
-    def nearest(self, armMtarget: np.ndarray) -> tuple[np.ndarray, float]:  # noqa: N803
-        """The sampled q whose end-effector pose is nearest ``armMtarget`` (4, 4).
-
-        Returns:
-            q (n,) and the feature distance (position [m] plus ROTATION_WEIGHT-weighted x
-            and z axes).
-        """
-        distance, index = self.tree.query(_features(armMtarget[None])[0])
-        return self.q[index], float(distance)
-
     def nearest_batch(self, armMtargets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # noqa: N803
         """:meth:`nearest` for (N, 4, 4) targets: seeds (N, n) and distances (N,)."""
         distance, index = self.tree.query(_features(armMtargets), eps=0.5)  # within 1.5x

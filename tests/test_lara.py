@@ -86,6 +86,7 @@ def test_move_open_and_grasp(arm_swarm):
     reply = swarm.bus.ask("lara", MoveArm(q=GRASP_Q), timeout=30.0)
     assert reply.performative == Performative.INFORM and reply.content.kind == "ArmInPosition"
     assert np.abs(np.array(reply.content.q) - GRASP_Q).max() <= 0.005
+    assert max(np.abs(j.v).max() for j in joints) > 0.1  # LARA streams the servos' real speed
     closed = swarm.bus.ask("lara", CloseGripper(), timeout=10.0).content
     assert (
         closed.kind == "GripperClosed"

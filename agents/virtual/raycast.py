@@ -156,3 +156,15 @@ class RangeSensorRing:
             cached = np.array([m.as_tuple() for m in self.mounts])
             object.__setattr__(self, "_mounts_xyt", cached)
         return cached
+
+
+def sensor_rings(
+    footprint: tuple[tuple[float, float], tuple[float, float]],
+) -> tuple[RangeSensorRing, RangeSensorRing]:
+    """The range sensors of a base with this footprint (RobuTER's layout).
+
+    24 ultrasonic rangers on its border and a laser at the middle of its front edge.
+    """
+    return RangeSensorRing.ultrasonic_ring(24, footprint), RangeSensorRing.laser(
+        Pose2D(footprint[0][1], 0.0, 0.0)
+    )

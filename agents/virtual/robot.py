@@ -2,21 +2,20 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from kinematics import DeltaKinematics, MDHArm, MobileManipulator, Pose2D, drive_from_config
-from kinematics.config import SEADeltaAMRConfig, load_robot
+from kinematics import DeltaKinematics, MobileManipulator, Pose2D, drive_from_config
+from kinematics.config import ANGLE_SCALE, LENGTH_SCALE, SEADeltaAMRConfig, load_robot
 from kinematics.frames import homogeneous
 from kinematics.geometry import footprint_clearance
 
 from .arm import VirtualArm, VirtualGripper
 from .base import VirtualBase, WheelModel
-from .raycast import RangeSensorRing, Scene2D
+from .raycast import RangeSensorRing, Scene2D, sensor_rings
 from .sea import VirtualSEADelta
 from .world import WorldSpec
 
@@ -60,32 +59,27 @@ class VirtualRobot:
             sea = VirtualSEADelta(
                 delta,
                 encoder_counts=amr.sea.encoder_counts_proximal,
-                neutral=math.radians(amr.delta.neutral)
-                if amr.delta.angle_unit == "deg"
-                else amr.delta.neutral,
+                neutral=amr.delta.neutral * ANGLE_SCALE[amr.delta.angle_unit],
             )
             arm = gripper = manipulator = None
         else:
             base_config = config.base
-            arm_model = MDHArm.from_schema(config)
+            manipulator = MobileManipulator.from_schema(config)
+            arm_model = manipulator.arm
             arm = VirtualArm(arm_model.lower, arm_model.upper, arm_model.max_velocity)
-            stroke = (
-                config.gripper.stroke
-                * {"m": 1.0, "cm": 0.01, "mm": 0.001}[config.gripper.length_unit]
-            )
+            stroke = config.gripper.stroke * LENGTH_SCALE[config.gripper.length_unit]
             gripper = VirtualGripper(stroke, config.gripper.stroke_time)
-            manipulator = MobileManipulator.from_config(path)
             sea = None
         drive = drive_from_config(base_config)
         model = WheelModel(**{"counts_per_rev": base_config.encoder_counts, **(wheels or {})})
         footprint = base_config.footprint_m()
-        front = footprint[0][1]
+        ultrasonic, laser = sensor_rings(footprint)
         return cls(
             base=VirtualBase(drive, model, start or Pose2D()),
             world=world,
             footprint=footprint,
-            ultrasonic=RangeSensorRing.ultrasonic_ring(24, footprint),
-            laser=RangeSensorRing.laser(Pose2D(front, 0.0, 0.0)),
+            ultrasonic=ultrasonic,
+            laser=laser,
             arm=arm,
             gripper=gripper,
             manipulator=manipulator,
