@@ -10,6 +10,7 @@ child also asks the kernel to kill it if the launcher dies (PR_SET_PDEATHSIG).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import importlib
 import os
@@ -208,14 +209,15 @@ class Swarm:
             command = [sys.executable, "-m", "agents.launch", entry.name, str(self.spec_path)]
             for endpoint in self.endpoint:
                 command += ["--connect", endpoint]
-            out = (
-                subprocess.DEVNULL
+            log = (
+                contextlib.nullcontext(subprocess.DEVNULL)
                 if self.log_dir is None
-                else open(self.log_dir / f"{entry.name}.log", "wb")
-            )  # noqa: SIM115
-            self.processes[entry.name] = subprocess.Popen(
-                command, env=env, stdout=out, stderr=subprocess.STDOUT
+                else open(self.log_dir / f"{entry.name}.log", "wb")  # the child keeps its own copy
             )
+            with log as out:
+                self.processes[entry.name] = subprocess.Popen(
+                    command, env=env, stdout=out, stderr=subprocess.STDOUT
+                )
         if self.directory.wait_for(self.summary.agents, timeout):
             self.summary.alive_after = time.monotonic() - started
         return self.summary
