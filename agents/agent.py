@@ -34,6 +34,7 @@ from pydantic import BaseModel, ConfigDict
 
 from .bus import Bus, Handle, in_handler
 from .clock import Clock, SimClock, WallClock
+from .directory import Directory
 from .messages import (
     ClockAck,
     Content,
@@ -263,6 +264,7 @@ class Supervision:
                 agent=agent.name,
                 state=agent.state,
                 beat=self.beat,
+                activity=agent.activity,
                 received=counters.received,
                 sent=counters.sent,
                 rejected=counters.rejected,
@@ -310,6 +312,7 @@ class Agent:
         self.config = self.Settings.model_validate(self.settings)  # ValidationError names the field
         self.clock = SimClock() if self.clock_owner else (clock or WallClock())
         self.state = "configured"
+        self.activity = ""  # shown in the heartbeat: what the agent is doing
         self.communication = Communication(self)
         self.perception = Perception(self)
         self.decision = Decision(self)
@@ -320,6 +323,7 @@ class Agent:
         self._order = itertools.count()
         self._stop = threading.Event()
         self._bus: Bus | None = None
+        self._directory: Directory | None = None
         self.decision.on(Ping, lambda envelope: Pong(payload=envelope.content.payload))  # type: ignore[attr-defined]
         self.decision.on(Shutdown, self._on_shutdown)
         self.decision.on(StatusRequest, lambda _envelope: self.status())
@@ -355,6 +359,15 @@ class Agent:
             self._timers[wall],
             _Timer(now + period_ns, next(self._order), period_ns, callback, wall),
         )
+
+    def watch_peers(self, on_lost: Callable[[str, str], None]) -> Directory:
+        """Follow who is alive; ``on_lost(agent, reason)`` runs on the agent's thread."""
+        if self._directory is None:
+            self._directory = Directory(self.bus).start()
+        self._directory.on_leave(
+            lambda name, reason: self.communication.queue.put(("call", on_lost, (name, reason)))
+        )
+        return self._directory
 
     def stop(self) -> None:
         """Ask :meth:`run` to return (thread- and signal-safe)."""
@@ -400,6 +413,8 @@ class Agent:
     def shutdown(self) -> None:
         """Say goodbye (a last heartbeat, state stopped) and release the bus."""
         self.state = "stopped"
+        if self._directory is not None:
+            self._directory.close()
         if self._bus is not None:
             try:
                 self.supervision.heartbeat()
@@ -424,6 +439,9 @@ class Agent:
             self.perception.values[key] = message
             if callback is not None:
                 self._guard(callback, key, message)
+        elif item[0] == "call":
+            _, callback, args = item
+            self._guard(callback, *args)
         elif item[0] == "done":
             _, future, on_reply, on_failure = item
             error = future.exception()

@@ -257,6 +257,22 @@ class Bus(ABC):
 
         return self._keep(self._subscribe(key_expr, deliver))
 
+    def subscribe_raw(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
+        """``callback(key, payload)`` for every payload on ``key_expr``, undecoded (monitors).
+
+        Exceptions in ``callback`` are caught and counted (``callback_errors``).
+        """
+        self._check_open()
+
+        def deliver(key: str, payload: bytes) -> None:
+            try:
+                callback(key, payload)
+            except Exception as exc:  # noqa: BLE001 - a callback must never kill the transport
+                self.counters.bump("callback_errors")
+                self.counters.last_rejection = f"callback error on {key}: {exc!r}"
+
+        return self._keep(self._subscribe(key_expr, deliver))
+
     def latest(self, key_expr: str, model: type[M]) -> Latest:
         """A latest-value subscription (one-slot ring) for command streams."""
         self._check_open()

@@ -286,12 +286,120 @@ def router_command(
     session.close()
 
 
+@app.command("launch")
+def launch_command(
+    mission: Annotated[Path, typer.Argument(help="Mission file (missions/*.yaml).")],
+    speed: Annotated[
+        float | None, typer.Option(help="x real time (0: as fast as it can); default: the file's.")
+    ] = None,
+    profile: Annotated[str, typer.Option(help="Zenoh profile: local, client, router.")] = "local",
+    log: Annotated[
+        Path | None, typer.Option(help="Write every envelope into an inbox, one JSON a line.")
+    ] = None,
+    run_dir: Annotated[
+        Path | None, typer.Option(help="Where the agents' logs go (default: runs/<time>-<name>).")
+    ] = None,
+    json_out: JsonOption = False,
+) -> None:
+    """Run a mission: the virtual robot and the six agents, live progress, the outcome.
+
+    Exit codes: 0 accomplished, 3 impossible, 4 failed or aborted, 2 bad input.
+    """
+    import signal
+    import time
+
+    from agents.mission import MessageRecord, MissionRun, load_mission
+
+    out = Console(stderr=True) if json_out else console
+    try:
+        loaded = load_mission(mission)
+    except KinematicsError as exc:
+        out.print(f"[red]error:[/red] {exc}", highlight=False)
+        raise typer.Exit(2) from None
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    directory = run_dir or Path("runs") / f"{stamp}-{loaded.file.name}"
+
+    def message(record: MessageRecord) -> None:
+        label = f"[bold cyan]{record.label:>3}[/bold cyan]" if record.label else "   "
+        style = "red" if record.performative in ("failure", "refuse") else "white"
+        out.print(
+            f"{record.stamp * 1e-9:8.2f} s {label} {record.sender:>8} -> {record.receiver:<8} "
+            f"[{style}]{record.kind}[/{style}] ({record.performative})",
+            highlight=False,
+        )
+
+    def event(agent: str, text: str) -> None:
+        out.print(f"           [dim]{agent}: {text}[/dim]", highlight=False)
+
+    try:
+        run = MissionRun(
+            loaded,
+            directory,
+            speed=speed,
+            profile=profile,
+            log=log,
+            on_message=message,
+            on_event=event,
+        )
+    except KinematicsError as exc:
+        out.print(f"[red]error:[/red] {exc}", highlight=False)
+        raise typer.Exit(2) from None
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: run.stop_requested.set())
+    out.print(
+        f"mission [bold]{loaded.file.name}[/bold]: {loaded.file.description} "
+        f"(speed {run.speed}x; logs in {directory})",
+        highlight=False,
+    )
+    report = run.run()
+    colour = {"accomplished": "green", "impossible": "yellow"}.get(report.outcome, "red")
+    out.print(
+        f"[{colour}]{report.outcome}[/{colour}]: {report.reason} "
+        f"({report.duration_s.get('sim', 0):.1f} s robot time, "
+        f"{report.duration_s.get('wall', 0):.1f} s wall; object grasped: {report.object_grasped})",
+        highlight=False,
+    )
+    if json_out:
+        print(report.to_json())
+    raise typer.Exit(report.exit_code)
+
+
+@app.command("validate")
+def validate_command(
+    files: Annotated[list[Path], typer.Argument(help="Mission, swarm or robot files.")],
+) -> None:
+    """Validate files against their schemas; errors name the file, the line and the field."""
+    import yaml
+
+    from agents.launch import load_swarm
+    from agents.mission import load_mission
+    from kinematics.config import load_robot
+
+    failed = 0
+    for path in files:
+        try:
+            data = yaml.safe_load(path.read_text(encoding="utf-8")) if path.is_file() else None
+            if isinstance(data, dict) and "mission" in data:
+                load_mission(path)
+            elif isinstance(data, dict) and "agents" in data:
+                load_swarm(path)
+            else:
+                load_robot(path)
+            console.print(f"[green]ok[/green] {path}", highlight=False)
+        except (KinematicsError, yaml.YAMLError) as exc:
+            failed += 1
+            console.print(f"[red]error:[/red] {exc}", highlight=False)
+    raise typer.Exit(2 if failed else 0)
+
+
 @app.command("schema")
 def schema_command(
     kind: Annotated[str | None, typer.Argument(help="One content kind (default: all).")] = None,
 ) -> None:
     """Print the JSON schemas of the envelope and of every content kind."""
     import agents.examples  # noqa: F401 - registers its contents
+    import agents.mission_messages  # noqa: F401
+    import agents.robot_messages  # noqa: F401
     from agents.messages import Content, Envelope, content_class
 
     if kind is not None:

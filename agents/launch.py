@@ -30,7 +30,7 @@ from kinematics.config import load_yaml
 
 from .agent import Agent
 from .bus import ZenohBus, open_hub
-from .clock import SimClock, WallClock
+from .clock import Clock, SimClock, WallClock
 from .directory import Directory
 from .messages import NAME
 
@@ -40,6 +40,10 @@ KINDS: dict[str, str] = {
     "sim": "agents.virtual.sim:SimAgent",
     "lmra": "agents.lmra:LMRA",
     "lara": "agents.lara:LARA",
+    "sa": "agents.sa:SA",
+    "hmra": "agents.hmra:HMRA",
+    "hara": "agents.hara:HARA",
+    "vsa": "agents.vsa:VSA",
 }
 
 
@@ -176,8 +180,12 @@ class Swarm:
         *,
         stop_timeout: float = 2.0,
         log_dir: Path | None = None,
+        clock: Clock | None = None,
     ) -> None:
-        """Args: spec and the file it came from (the children read it); stop_timeout [s]."""
+        """Args: spec and the file it came from (the children read it); stop_timeout [s].
+
+        ``clock`` stamps the launcher's own messages (default: wall time).
+        """
         self.spec, self.spec_path, self.stop_timeout = spec, spec_path, stop_timeout
         self.log_dir = log_dir
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
@@ -187,15 +195,20 @@ class Swarm:
         self.bus: ZenohBus | None = None
         self.directory: Directory | None = None
         self._stopped = threading.Event()
+        self._now = (clock or WallClock()).now
 
     def start(self, timeout: float = 10.0) -> LaunchSummary:
         """Start every agent and wait until the directory sees them all (``timeout`` [s])."""
         if not self.spec.connect:
             self._hub = open_hub(self.endpoint, self.spec.profile)
-            self.bus = ZenohBus(self.spec.robot, "launcher", session=self._hub)
+            self.bus = ZenohBus(self.spec.robot, "launcher", session=self._hub, now=self._now)
         else:
             self.bus = ZenohBus(
-                self.spec.robot, "launcher", profile=self.spec.profile, connect=self.endpoint
+                self.spec.robot,
+                "launcher",
+                profile=self.spec.profile,
+                connect=self.endpoint,
+                now=self._now,
             )
         self.directory = Directory(self.bus).start()
         self.directory.on_leave(

@@ -5,7 +5,8 @@ virtual robot by default: ``mm/<robot>/sim/*``) and commands wheel rates on
 ``mm/<robot>/lmra/wheel_cmd``. Requests: :class:`MoveTo` (answered :class:`PositionReached`
 or ``failure`` with a reason), :class:`CancelMove`. Streams in: :class:`VelocityCommand` on
 ``mm/<robot>/*/cmd_vel`` (velocity mode). Streams out: :class:`OdometryReading` on
-``mm/<robot>/lmra/odom``.
+``mm/<robot>/lmra/odom``, :class:`ObstaclePoints` (what the range sensors see) on
+``mm/<robot>/lmra/obstacles``.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from .agent import Agent
 from .bus_drivers import BusBaseDriver, BusRangeDriver
 from .limits import TwistLimiter
 from .messages import Content, Envelope, Failure, Performative
+from .mission_messages import ObstaclePoints
 from .navigation import DynamicWindow, Navigator, WindowLimits, points_from_ranges
 from .robot_messages import (
     CancelMove,
@@ -59,6 +61,8 @@ class LMRA(Agent):
         max_acceleration: float = Field(default=0.5, gt=0, description="[m/s^2]")
         max_angular_acceleration: float = Field(default=2.0, gt=0, description="[rad/s^2]")
         driver: str = Field(default="sim", description="the robot process whose streams it reads")
+        obstacle_rate: float = Field(default=5.0, gt=0, description="[Hz] obstacle points out")
+        start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m, m, rad] odometry's first pose
 
     config: Settings
 
@@ -78,9 +82,10 @@ class LMRA(Agent):
 
     def on_setup(self) -> None:
         """Load the base's geometry; subscribe; register handlers and loops."""
+        c = self.config
         base = load_robot(self.config.robot_config).base
         self.drive = drive_from_config(base)
-        self.odometry = Odometry(self.drive, counts_per_rev=base.encoder_counts)
+        self.odometry = Odometry(self.drive, Pose2D(*c.start), counts_per_rev=base.encoder_counts)
         fp = base.footprint_m()
         radius = max(math.hypot(x, y) for x in fp[0] for y in fp[1])
         self.ultrasonic_ring, self.laser_ring = sensor_rings(fp)
@@ -102,6 +107,7 @@ class LMRA(Agent):
         self.decision.on(MoveTo, self._move_to)
         self.decision.on(CancelMove, self._cancel)
         self.every(self.odom_period, self._odometry)
+        self.every(1.0 / c.obstacle_rate, self._publish_obstacles)
         self.every(self.control_period, self._control)
 
     # -- perception ------------------------------------------------------------------------
@@ -130,6 +136,19 @@ class LMRA(Agent):
             if len(ranges) == len(ring.mounts):
                 parts.append(points_from_ranges(ranges, list(ring.mounts), ring.max_range))
         return np.vstack(parts) if parts else np.zeros((0, 2))
+
+    def _publish_obstacles(self) -> None:
+        """What the range sensors see, for HMRA's world model."""
+        pose = self.odometry.pose
+        points = self._obstacles()
+        self.action.publish(
+            "obstacles",
+            ObstaclePoints(
+                stamp=self.clock.now(),
+                pose=(pose.x, pose.y, pose.theta),
+                points=[(float(x), float(y)) for x, y in points],
+            ),
+        )
 
     # -- decision --------------------------------------------------------------------------
 

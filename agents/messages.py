@@ -149,6 +149,7 @@ class Heartbeat(Content):
     agent: str
     state: str
     beat: int = Field(ge=0)
+    activity: str = ""  # what the agent is doing, in its own words (e.g. a mission phase)
     received: int = 0
     sent: int = 0
     rejected: int = 0

@@ -56,3 +56,16 @@ gripper:
   length_unit: mm
   stroke: 80          # full opening between the fingers
   stroke_time: 1.0    # [s] open to closed
+
+camera:
+  # The CCD camera on the gripper (Section II); the paper gives no numbers. Its pose in the
+  # end-effector frame R_E: 15 cm behind the tool point and 5 cm to the side, looking along
+  # the approach axis z_E (OpenCV axes: z forward, x right, y down).
+  mount: {length_unit: m, angle_unit: deg, xyz: [0.0, -0.05, -0.15], rpy: [0, 0, 0]}
+  width: 320
+  height: 240
+  fx: 300.0
+  fy: 300.0
+  cx: 160.0
+  cy: 120.0
+  rate: 5.0   # [Hz] frames

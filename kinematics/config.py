@@ -211,6 +211,22 @@ class GripperConfig(Schema):
     stroke_time: float = Field(gt=0, description="[s] from open to closed")
 
 
+class CameraConfig(Schema):
+    """The camera on the gripper: its pose in the end-effector frame, pinhole intrinsics.
+
+    Camera frame as OpenCV's: z along the optical axis, x right, y down (pixels).
+    """
+
+    mount: Mount = Mount(length_unit="m", angle_unit="deg", xyz=(0.0, -0.05, -0.15))
+    width: int = Field(default=320, gt=0, description="[px]")
+    height: int = Field(default=240, gt=0, description="[px]")
+    fx: float = Field(default=300.0, gt=0, description="[px]")
+    fy: float = Field(default=300.0, gt=0, description="[px]")
+    cx: float = Field(default=160.0, description="[px]")
+    cy: float = Field(default=120.0, description="[px]")
+    rate: float = Field(default=2.0, gt=0, description="[Hz] frames")
+
+
 class MobileManipulatorConfig(Schema):
     """A mobile manipulator file such as ``configs/robuter_ulm.yaml``."""
 
@@ -219,6 +235,7 @@ class MobileManipulatorConfig(Schema):
     mount: Mount
     base: DifferentialBaseConfig
     gripper: GripperConfig
+    camera: CameraConfig = CameraConfig()
 
     @model_validator(mode="after")
     def _footprint(self) -> Self:
@@ -319,6 +336,20 @@ def _field(loc: tuple[int | str, ...]) -> str:
     for key in loc:
         out += f"[{key}]" if isinstance(key, int) else (f".{key}" if out else str(key))
     return out or "(top level)"
+
+
+def line_of(path: str | Path, loc: tuple[int | str, ...]) -> int | None:
+    """The 1-based line of the entry at ``loc`` (keys and indices) in a YAML file."""
+    try:
+        node = yaml.compose(Path(path).read_text(encoding="utf-8"), Loader=yaml.SafeLoader)
+    except (OSError, yaml.YAMLError):
+        return None
+    return _node_line(node, loc)
+
+
+def field_error(path: str | Path, loc: tuple[int | str, ...], message: str) -> ConfigError:
+    """A ConfigError for the entry at ``loc`` of a file already read (line looked up)."""
+    return ConfigError(str(path), line_of(path, loc), _field(loc), message)
 
 
 def load_yaml(path: str | Path, schema: type[M]) -> M:

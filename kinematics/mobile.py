@@ -230,6 +230,7 @@ class MobileManipulator:
         solutions: int = 3,
         reach_weight: float = 10.0,
         prune_distance: float = 0.3,
+        approach: float = 0.0,
     ) -> BasePlacement:
         """Find a base pose from which the arm reaches ``worldMtarget`` (4, 4).
 
@@ -241,9 +242,13 @@ class MobileManipulator:
         by ``clearance`` [m], hits an obstacle. IK, seeded with the nearest sample, is
         solved on the rest until ``solutions`` succeed or ``max_ik`` have been tried.
         The winner minimises cost - margin_weight * joint-limit margin (a fraction of the
-        joint range, so poses away from the limits win ties). Deterministic.
+        joint range, so poses away from the limits win ties). With ``approach`` [m] > 0, a
+        base pose counts only if the pre-grasp pose, the target backed off by ``approach``
+        along its z (approach) axis, is reachable from it too. Deterministic.
         """
         target = check_homogeneous("worldMtarget", worldMtarget)
+        pregrasp = target.copy()
+        pregrasp[:3, 3] -= approach * target[:3, 2]
         current = current_base if current_base is not None else Pose2D()
         obstacles = tuple(obstacles)
         candidates = self.base_candidates(target)
@@ -282,7 +287,12 @@ class MobileManipulator:
             pose = poses[i]
             tried += 1
             result = self.arm.ik(arm_targets[i], seeds[i], restarts=0, max_iterations=25)
-            if result.success:
+            if result.success and (
+                approach <= 0
+                or self.arm.ik(
+                    self.arm_target(pregrasp, pose), result.q, restarts=0, max_iterations=40
+                ).success
+            ):
                 score = cost[i] - margin_weight * self.arm.limit_margin(result.q)
                 found.append((score, pose, result))
                 if len(found) >= solutions:

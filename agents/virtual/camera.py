@@ -11,40 +11,12 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from agents.vision import BOX_CORNERS, PinholeCamera
 from kinematics.frames import inverse
 
 from .world import ObjectSpec
 
-_CORNERS = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
 _FACES = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
-
-
-@dataclass(frozen=True)
-class PinholeCamera:
-    """Intrinsics: resolution [px] and focal lengths / principal point [px]."""
-
-    width: int = 320
-    height: int = 240
-    fx: float = 300.0
-    fy: float = 300.0
-    cx: float = 160.0
-    cy: float = 120.0
-
-    @property
-    def matrix(self) -> np.ndarray:
-        """K (3, 3)."""
-        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
-
-    def project(self, worldMcamera: np.ndarray, points: np.ndarray) -> np.ndarray:  # noqa: N803
-        """Pixel coordinates (N, 2) of world points (N, 3); NaN for points behind the camera."""
-        camera = (inverse(worldMcamera) @ np.c_[points, np.ones(len(points))].T)[:3].T
-        with np.errstate(divide="ignore", invalid="ignore"):
-            uv = np.c_[
-                self.fx * camera[:, 0] / camera[:, 2] + self.cx,
-                self.fy * camera[:, 1] / camera[:, 2] + self.cy,
-            ]
-        uv[camera[:, 2] <= 1e-6] = np.nan
-        return uv
 
 
 @dataclass
@@ -82,7 +54,7 @@ class CameraRenderer:
         faces = []
         for spec in objects:
             pose = (poses or {}).get(spec.name, spec.pose())
-            corners = (pose[:3, :3] @ (_CORNERS * spec.size).T).T + pose[:3, 3]  # (8, 3) world
+            corners = (pose[:3, :3] @ (BOX_CORNERS * spec.size).T).T + pose[:3, 3]  # (8, 3) world
             in_camera = (cameraMworld @ np.c_[corners, np.ones(8)].T)[:3].T
             if (in_camera[:, 2] <= 0.01).any():
                 continue  # (partly) behind the camera: not drawn

@@ -33,6 +33,7 @@ class VirtualRobot:
     gripper: VirtualGripper | None = None
     manipulator: MobileManipulator | None = None
     sea: VirtualSEADelta | None = None
+    ee_M_camera: np.ndarray = field(default_factory=lambda: np.eye(4))  # the camera on the gripper
     time: int = 0  # [ns] simulation time
     _scene: Scene2D = field(init=False)
 
@@ -48,6 +49,7 @@ class VirtualRobot:
         world: WorldSpec | None = None,
         start: Pose2D | None = None,
         wheels: dict[str, Any] | None = None,
+        arm_start: np.ndarray | None = None,
     ) -> VirtualRobot:
         """A RobuTER/ULM-like (``configs/robuter_ulm.yaml``) or SEA-delta AMR robot."""
         world = world or WorldSpec()
@@ -62,11 +64,13 @@ class VirtualRobot:
                 neutral=amr.delta.neutral * ANGLE_SCALE[amr.delta.angle_unit],
             )
             arm = gripper = manipulator = None
+            ee_M_camera = np.eye(4)
         else:
             base_config = config.base
             manipulator = MobileManipulator.from_schema(config)
             arm_model = manipulator.arm
-            arm = VirtualArm(arm_model.lower, arm_model.upper, arm_model.max_velocity)
+            arm = VirtualArm(arm_model.lower, arm_model.upper, arm_model.max_velocity, arm_start)
+            ee_M_camera = config.camera.mount.homogeneous()
             stroke = config.gripper.stroke * LENGTH_SCALE[config.gripper.length_unit]
             gripper = VirtualGripper(stroke, config.gripper.stroke_time)
             sea = None
@@ -84,6 +88,7 @@ class VirtualRobot:
             gripper=gripper,
             manipulator=manipulator,
             sea=sea,
+            ee_M_camera=ee_M_camera,
         )
 
     def step(self, dt: float) -> None:
@@ -100,8 +105,8 @@ class VirtualRobot:
     def camera_pose(self) -> np.ndarray:
         """worldMcamera (4, 4), the camera looking along its z axis.
 
-        On the gripper, looking along the tool's approach (z) axis; on a robot without an arm,
-        on the base's front at 1 m, looking ahead.
+        On the gripper at the config's ``camera.mount``; on a robot without an arm, on the
+        base's front at 1 m, looking ahead.
         """
         ee = self.world_M_ee()
         if ee is not None:
@@ -110,8 +115,6 @@ class VirtualRobot:
         return self.base.pose.homogeneous(1.0) @ homogeneous(
             look_ahead, (self.footprint[0][1], 0.0, 0.0)
         )
-
-    ee_M_camera = homogeneous(None, (0.0, -0.05, -0.15))  # behind and beside the fingers
 
     GRASP_REACH = 0.03  # [m] an object's centre this close to the tool point is between the fingers
 

@@ -32,7 +32,9 @@ from agents.robot_messages import (
     WheelCommand,
     YokeCommand,
 )
+from agents.vision import PinholeCamera
 from kinematics import Pose2D
+from kinematics.config import MobileManipulatorConfig, load_robot
 
 from .camera import CameraRenderer
 from .robot import VirtualRobot
@@ -54,9 +56,10 @@ class SimAgent(Agent):
     """The virtual robot's process.
 
     Settings: ``robot_config`` (path), ``world`` (a WorldSpec mapping), ``start`` [x, y, theta],
-    ``dt`` [s] (0.002), ``speed`` (1: real time; N: N times faster; 0: as fast as it can),
-    ``command_timeout`` [s] (0.5: wheels stop without fresh commands, like a motor driver's own
-    watchdog), ``rates`` {stream: Hz} overriding :data:`STREAM_RATES`, ``wheels`` (fields of
+    ``arm_start`` [rad] (the arm's initial joints), ``dt`` [s] (0.002), ``speed`` (1: real
+    time; N: N times faster; 0: as fast as it can), ``command_timeout`` [s] (0.5: wheels stop
+    without fresh commands, like a motor driver's own watchdog), ``rates`` {stream: Hz}
+    overriding :data:`STREAM_RATES` (the camera's from the robot file), ``wheels`` (fields of
     :class:`~agents.virtual.base.WheelModel`: lag, limits, noise, slip; the encoder resolution
     comes from the robot config).
     """
@@ -78,6 +81,7 @@ class SimAgent(Agent):
         )
         rates: dict[str, float] = Field(default_factory=dict, description="[Hz] per stream")
         wheels: dict[str, float] | None = None  # WheelModel fields: lag, limits, noise, slip
+        arm_start: list[float] | None = Field(default=None, description="[rad] initial joints")
         seed: int = 0
 
     config: Settings
@@ -97,7 +101,14 @@ class SimAgent(Agent):
     def on_setup(self) -> None:
         """Build the robot and subscribe to the command streams."""
         c = self.config
-        self.sim = VirtualRobot.from_config(c.robot_config, c.world, Pose2D(*c.start), c.wheels)
+        arm_start = None if c.arm_start is None else np.array(c.arm_start)
+        self.sim = VirtualRobot.from_config(
+            c.robot_config, c.world, Pose2D(*c.start), c.wheels, arm_start
+        )
+        config = load_robot(c.robot_config)
+        camera = config.camera if isinstance(config, MobileManipulatorConfig) else None
+        if camera is not None and "camera" not in c.rates:
+            self.rates["camera"] = camera.rate
         bus = self.bus
         self._wheels = bus.latest(bus.key("*", "wheel_cmd"), WheelCommand)
         self._joints = bus.latest(bus.key("*", "joint_cmd"), JointCommand)
@@ -106,7 +117,9 @@ class SimAgent(Agent):
         self._force = bus.latest(bus.key("*", "human_force"), HumanForce)
         self._last_wheels: WheelCommand | None = None
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
-        self.renderer = CameraRenderer(seed=c.seed)
+        self.renderer = CameraRenderer(
+            PinholeCamera() if camera is None else PinholeCamera.from_config(camera), seed=c.seed
+        )
         self._every = {
             name: max(1, int(round(1.0 / (rate * self.dt)))) for name, rate in self.rates.items()
         }

@@ -1,0 +1,160 @@
+"""HMRA, the High Mobile Robot Agent: the base's New Position, LMRA's orders, the world model.
+
+Requests: :class:`MoveBase` (M2, from HARA): it places the base (``place_base`` on the known
+map plus what LMRA's sensors have seen), sends :class:`MoveTo` (M3) to LMRA and relays its
+:class:`PositionReached` (M4), or answers ``failure`` with the reason; :class:`CancelMove`
+and :class:`AbortMission` stop the base. Streams in: ``lmra/odom``, ``lmra/obstacles``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import Field
+
+from kinematics import MobileManipulator, Pose2D
+from kinematics.config import MobileManipulatorConfig, load_yaml
+
+from .agent import Agent
+from .messages import Content, Envelope, Failure, Performative
+from .mission_messages import AbortMission, MoveBase, ObstaclePoints
+from .robot_messages import CancelMove, MoveTo, OdometryReading, PositionReached
+from .virtual.world import ObstacleSpec
+from .world_model import ObstacleMap
+
+
+class HMRA(Agent):
+    """The high mobile agent.
+
+    Settings: ``robot_config``; ``obstacles`` (the known map, as in a mission's world);
+    ``clearance`` [m] (0.05) around the footprint; ``move_timeout`` [s] (300, robot's clock);
+    ``sensed_radius`` [m] (2.0) of sensed obstacles considered around a target.
+    """
+
+    kind = "hmra"
+
+    class Settings(Agent.Settings):
+        """HMRA's settings."""
+
+        robot_config: Path
+        obstacles: list[ObstacleSpec] = Field(default_factory=list)
+        clearance: float = Field(default=0.05, ge=0, description="[m]")
+        move_timeout: float = Field(default=300.0, gt=0, description="[s]")
+        sensed_radius: float = Field(default=2.0, ge=0, description="[m]")
+        position_tolerance: float = Field(default=0.02, gt=0, description="[m]")
+        heading_tolerance: float = Field(default=0.035, gt=0, description="[rad]")
+
+    config: Settings
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        """Configure only."""
+        super().__init__(*args, **kwargs)
+        self.world = ObstacleMap([o.obstacle() for o in self.config.obstacles])
+        self.request: Envelope | None = None  # the MoveBase being served
+        self.odometry: OdometryReading | None = None
+
+    def on_setup(self) -> None:
+        """Load the robot; follow LMRA; handlers."""
+        config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
+        self.manipulator = MobileManipulator.from_schema(config)
+        self.perception.follow(self.bus.key("lmra", "odom"), OdometryReading, self._odom)
+        self.perception.follow(self.bus.key("lmra", "obstacles"), ObstaclePoints, self._points)
+        self.decision.on(MoveBase, self._move_base)
+        self.decision.on(CancelMove, self._cancel)
+        self.decision.on(AbortMission, self._abort)
+        self.watch_peers(self._lost)
+
+    # -- perception ------------------------------------------------------------------------
+
+    def _odom(self, _key: str, reading: OdometryReading) -> None:
+        self.odometry = reading
+
+    def _points(self, _key: str, reading: ObstaclePoints) -> None:
+        self.world.add_points(Pose2D(*reading.pose), np.array(reading.points).reshape(-1, 2))
+
+    def base_pose(self) -> Pose2D | None:
+        """The base's pose from LMRA's odometry (None before the first reading)."""
+        o = self.odometry
+        return None if o is None else Pose2D(o.x, o.y, o.theta)
+
+    # -- decision --------------------------------------------------------------------------
+
+    def _move_base(self, request: Envelope) -> Content | None:
+        move: MoveBase = request.content  # type: ignore[assignment]
+        current = self.base_pose()
+        if current is None:
+            self._fail(request, "no odometry from lmra yet", "no_odometry")
+            return None
+        if self.request is not None:
+            self._fail(request, "busy: already moving the base", "busy")
+            return None
+        target = move.target.matrix()
+        obstacles = self.world.obstacles(
+            (float(target[0, 3]), float(target[1, 3])), self.config.sensed_radius
+        )
+        placement = self.manipulator.place_base(
+            target, obstacles, current, clearance=self.config.clearance, approach=move.approach
+        )
+        self.supervision.count("placements")
+        if not placement.success or placement.base_pose is None:
+            self._fail(request, f"no New Position: {placement.reason}", "unreachable")
+            return None
+        goal = placement.base_pose
+        self.request = request
+        self.action.ask(
+            "lmra",
+            MoveTo(
+                x=goal.x,
+                y=goal.y,
+                theta=goal.theta,
+                position_tolerance=self.config.position_tolerance,
+                heading_tolerance=self.config.heading_tolerance,
+            ),
+            self.config.move_timeout,
+            on_reply=self._reached,
+            on_failure=lambda exc: self._moved_failed(f"lmra did not answer: {exc}"),
+            conversation_id=request.conversation_id,
+        )
+        return None
+
+    def _reached(self, reply: Envelope) -> None:
+        request, self.request = self.request, None
+        if request is None:
+            return
+        if isinstance(reply.content, PositionReached):
+            self.action.reply(request, reply.content)  # M4, relayed to HARA
+            return
+        reason = getattr(reply.content, "reason", reply.content.kind)
+        self.action.reply(
+            request, Failure(reason=f"lmra: {reason}", error="move_failed"), Performative.FAILURE
+        )
+
+    def _moved_failed(self, reason: str) -> None:
+        request, self.request = self.request, None
+        if request is not None:
+            self._fail(request, reason, "move_failed")
+
+    def _fail(self, request: Envelope, reason: str, error: str) -> None:
+        self.supervision.count("failures")
+        self.action.reply(request, Failure(reason=reason, error=error), Performative.FAILURE)
+
+    def _stop_base(self, reason: str) -> None:
+        self.bus.tell("lmra", CancelMove())
+        self._moved_failed(reason)
+
+    def _cancel(self, request: Envelope) -> Content | None:
+        self._stop_base("cancelled")
+        return CancelMove()
+
+    def _abort(self, request: Envelope) -> Content | None:
+        reason: str = request.content.reason  # type: ignore[attr-defined]
+        self._stop_base(f"aborted: {reason}")
+        return None
+
+    def _lost(self, name: str, reason: str) -> None:
+        """The agent that asked for the move is gone: stop the base rather than drive blind."""
+        if self.request is not None and name in (self.request.sender, "sa"):
+            self.supervision.count("peer_lost_stops")
+            self._stop_base(f"{name} lost ({reason})")

@@ -1,0 +1,538 @@
+"""Mission files and their runs: the virtual robot and the six agents, one process each.
+
+A mission file (YAML, :class:`MissionFile`) names the robot file, the world (floor obstacles,
+objects), the initial state (base pose, arm joints or an arm pose solved by IK), the task and
+its timing. :func:`load_mission` validates it (errors name the file, the line and the field);
+:func:`swarm_for` turns it into a swarm spec; :class:`MissionRun` starts the swarm, hands the
+mission to SA, watches every message into an inbox and the simulator's ground truth, and
+returns a :class:`MissionReport`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import Future
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from kinematics import MDHArm, euler_to_matrix
+from kinematics.config import (
+    ANGLE_SCALE,
+    LENGTH_SCALE,
+    AngleUnit,
+    LengthUnit,
+    MobileManipulatorConfig,
+    field_error,
+    load_robot,
+    load_yaml,
+)
+from kinematics.errors import ConfigError
+from kinematics.frames import homogeneous
+
+from .bus import NoReply
+from .clock import SimClock
+from .launch import Swarm, SwarmSpec
+from .messages import Envelope
+from .mission_messages import FIG6, GraspMission, MissionAccomplished, MissionImpossible, Pose3D
+from .robot_messages import GripperState, GroundTruth, JointState, OdometryReading
+from .virtual.world import EulerSpec, WorldSpec
+
+EXIT_CODES = {"accomplished": 0, "bad_input": 2, "impossible": 3, "failed": 4, "aborted": 4}
+
+
+class _Schema(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class PoseSpec(_Schema):
+    """A pose: position (in ``length_unit``) and an orientation with its sequence named."""
+
+    position: tuple[float, float, float]
+    length_unit: LengthUnit = "m"
+    euler: EulerSpec | None = None
+    quaternion: tuple[float, float, float, float] | None = None  # (x, y, z, w)
+
+    @model_validator(mode="after")
+    def _one_orientation(self) -> PoseSpec:
+        if self.euler is not None and self.quaternion is not None:
+            raise ValueError("give euler or quaternion, not both")
+        return self
+
+    def matrix(self) -> np.ndarray:
+        """(4, 4) in SI units."""
+        position = np.asarray(self.position) * LENGTH_SCALE[self.length_unit]
+        if self.quaternion is not None:
+            from scipy.spatial.transform import Rotation
+
+            return homogeneous(Rotation.from_quat(self.quaternion).as_matrix(), position)
+        euler = self.euler or EulerSpec()
+        return homogeneous(euler_to_matrix(euler.seq, euler.deg, degrees=True), position)
+
+
+class BaseStart(_Schema):
+    """The base's initial pose in the world."""
+
+    x: float = 0.0  # [m]
+    y: float = 0.0  # [m]
+    theta: float = 0.0
+    angle_unit: AngleUnit = "deg"
+
+    def pose(self) -> tuple[float, float, float]:
+        """(x, y, theta) [m, m, rad]."""
+        return (self.x, self.y, self.theta * ANGLE_SCALE[self.angle_unit])
+
+
+class ArmStart(_Schema):
+    """The arm's initial state: joint angles, or an end-effector pose in the arm frame R_M."""
+
+    q: list[float] | None = None
+    angle_unit: AngleUnit = "deg"
+    pose: PoseSpec | None = None
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> ArmStart:
+        if (self.q is None) == (self.pose is None):
+            raise ValueError("give exactly one of q (joint angles) or pose (in the arm frame)")
+        return self
+
+
+class Start(_Schema):
+    """The initial state."""
+
+    base: BaseStart = BaseStart()
+    arm: ArmStart | None = None  # default: all joints at zero (clipped to the limits)
+
+
+class GraspTask(_Schema):
+    """Grasp ``object`` with the end effector at ``target`` (world frame).
+
+    ``search``: the target's position is a guess, the camera must find the object.
+    """
+
+    type: Literal["grasp"]
+    object: str
+    target: PoseSpec
+    search: bool = False
+
+
+class MissionFile(_Schema):
+    """A mission file: robot, world, initial state, task, timing."""
+
+    name: str
+    description: str = ""
+    robot: Path = Field(description="robot file, relative to the mission file")
+    world: WorldSpec = WorldSpec()
+    start: Start = Start()
+    mission: GraspTask
+    speed: float = Field(default=5.0, ge=0, description="x real time (0: as fast as it can)")
+    timeout: float = Field(default=600.0, gt=0, description="[s] on the robot's clock")
+    agents: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="settings per agent, over the defaults"
+    )
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A validated mission file, resolved: paths absolute, angles in radians."""
+
+    file: MissionFile
+    path: Path
+    robot_path: Path
+    robot_name: str
+    arm_start: list[float] | None  # [rad]
+    target: np.ndarray  # worldMee (4, 4)
+    object_size: tuple[float, float, float]
+    object_quaternion: tuple[float, float, float, float]
+
+    def grasp(self) -> GraspMission:
+        """The request for SA."""
+        return GraspMission(
+            object=self.file.mission.object,
+            target=Pose3D.from_matrix(self.target),
+            size=self.object_size,
+            object_quaternion=self.object_quaternion,
+            search=self.file.mission.search,
+        )
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Read, validate and resolve a mission file.
+
+    Raises:
+        ConfigError: naming the file, the line and the field.
+    """
+    path = Path(path)
+    spec = load_yaml(path, MissionFile)
+    robot_path = (path.parent / spec.robot).resolve()
+    if not robot_path.is_file():
+        raise field_error(path, ("robot",), f"no robot file at {robot_path}")
+    config = load_robot(robot_path)
+    if not isinstance(config, MobileManipulatorConfig):
+        raise field_error(path, ("robot",), "a grasp mission needs an arm on a base")
+    names = [o.name for o in spec.world.objects]
+    task = spec.mission
+    if task.object not in names:
+        raise field_error(
+            path, ("mission", "object"), f"no object {task.object!r} in world.objects {names}"
+        )
+    obj = spec.world.objects[names.index(task.object)]
+    arm_start = None
+    if spec.start.arm is not None:
+        arm = MDHArm.from_schema(config)
+        if spec.start.arm.q is not None:
+            q = np.asarray(spec.start.arm.q) * ANGLE_SCALE[spec.start.arm.angle_unit]
+            if len(q) != arm.nq:
+                raise field_error(
+                    path, ("start", "arm", "q"), f"needs {arm.nq} joint angles, got {len(q)}"
+                )
+        else:
+            assert spec.start.arm.pose is not None
+            result = arm.ik(spec.start.arm.pose.matrix())
+            if not result.success:
+                raise field_error(
+                    path,
+                    ("start", "arm", "pose"),
+                    f"the arm cannot reach this pose (IK residual {result.position_error:.3g} m)",
+                )
+            q = result.q
+        try:
+            arm.check_limits(q)
+        except ValueError as exc:
+            raise field_error(path, ("start", "arm"), str(exc)) from None
+        arm_start = [float(v) for v in q]
+    from scipy.spatial.transform import Rotation
+
+    object_quaternion = tuple(Rotation.from_matrix(obj.pose()[:3, :3]).as_quat().tolist())
+    return Mission(
+        spec,
+        path,
+        robot_path,
+        config.name,
+        arm_start,
+        task.target.matrix(),
+        obj.size,
+        object_quaternion,
+    )
+
+
+def swarm_for(mission: Mission, speed: float | None = None, profile: str = "local") -> SwarmSpec:
+    """The swarm of a mission: the simulator and the six agents on the robot's clock."""
+    spec = mission.file
+    robot = str(mission.robot_path)
+    obstacles = [o.model_dump() for o in spec.world.obstacles]
+    start = spec.start.base.pose()
+    defaults: dict[str, tuple[str, dict[str, Any]]] = {
+        "sim": (
+            "sim",
+            {
+                "robot_config": robot,
+                "world": spec.world.model_dump(),
+                "start": start,
+                "arm_start": mission.arm_start,
+                "speed": spec.speed if speed is None else speed,
+                "command_timeout": 0.2,
+            },
+        ),
+        "lmra": ("lmra", {"robot_config": robot, "start": start}),
+        "lara": ("lara", {"robot_config": robot}),
+        "hmra": ("hmra", {"robot_config": robot, "obstacles": obstacles}),
+        "hara": ("hara", {"robot_config": robot}),
+        "vsa": ("vsa", {"robot_config": robot}),
+        "sa": ("sa", {"robot_config": robot, "obstacles": obstacles}),
+    }
+    unknown = sorted(set(spec.agents) - set(defaults))
+    if unknown:
+        raise field_error(
+            mission.path, ("agents", unknown[0]), f"no such agent; known: {sorted(defaults)}"
+        )
+    agents = [
+        {"name": name, "kind": kind, "settings": {**settings, **spec.agents.get(name, {})}}
+        for name, (kind, settings) in defaults.items()
+    ]
+    try:
+        return SwarmSpec.model_validate(
+            {"robot": mission.robot_name, "profile": profile, "clock": "sim", "agents": agents}
+        )
+    except ValidationError as exc:
+        first = exc.errors(include_url=False)[0]
+        index = first["loc"][1] if len(first["loc"]) > 1 else 0
+        name = agents[int(index)]["name"] if isinstance(index, int) else "?"
+        raise field_error(
+            mission.path, ("agents", str(name)), first["msg"].removeprefix("Value error, ")
+        ) from None
+
+
+# -- running ------------------------------------------------------------------------------
+
+
+@dataclass
+class MessageRecord:
+    """One message into an inbox, as the launcher saw it."""
+
+    label: str  # M1..M9 for the messages of Fig. 6, "" for the others
+    kind: str
+    performative: str
+    sender: str
+    receiver: str
+    stamp: int  # [ns] on the sender's clock (the robot's)
+    conversation_id: str
+
+
+@dataclass
+class MissionReport:
+    """What happened (the ``--json`` summary)."""
+
+    mission: str
+    outcome: str  # accomplished, impossible, failed, aborted
+    reason: str
+    messages: list[MessageRecord] = field(default_factory=list)
+    duration_s: dict[str, float] = field(default_factory=dict)  # sim and wall
+    final_base_pose: dict[str, float] = field(default_factory=dict)  # ground truth [m, rad]
+    object_grasped: bool = False  # ground truth: the object is between the fingers
+    held: str | None = None
+    base_travel_m: float = 0.0  # ground truth path length
+    arm_travel_rad: float = 0.0  # sum over joints of the ground-truth joint travel
+    alive_after_s: float | None = None
+    lost: list[tuple[str, str]] = field(default_factory=list)
+
+    @property
+    def exit_code(self) -> int:
+        """0 accomplished, 3 impossible, 4 failed or aborted."""
+        return EXIT_CODES[self.outcome]
+
+    def to_json(self) -> str:
+        """One line of JSON."""
+        return json.dumps(asdict(self), separators=(",", ":"))
+
+
+class _Truth:
+    """Ground truth from the simulator's streams, for the report (never for control)."""
+
+    def __init__(self) -> None:
+        self.pose: GroundTruth | None = None
+        self.travel = 0.0
+        self.q: np.ndarray | None = None
+        self.arm_travel = 0.0
+        self.gripper: GripperState | None = None
+        self.lock = threading.Lock()
+
+    def on_pose(self, _key: str, truth: GroundTruth) -> None:
+        with self.lock:
+            if self.pose is not None:
+                self.travel += math.hypot(truth.x - self.pose.x, truth.y - self.pose.y)
+            self.pose = truth
+
+    def on_joints(self, _key: str, joints: JointState) -> None:
+        q = np.array(joints.q)
+        with self.lock:
+            if self.q is not None and len(q) == len(self.q):
+                self.arm_travel += float(np.abs(q - self.q).sum())
+            self.q = q
+
+    def on_gripper(self, _key: str, state: GripperState) -> None:
+        self.gripper = state
+
+
+class MissionRun:
+    """One run of a mission: start, hand over, watch, report, stop.
+
+    ``on_message(record)`` and ``on_event(agent, text)`` (join, loss, activity) are called
+    from transport threads as things happen, for live progress.
+    """
+
+    def __init__(
+        self,
+        mission: Mission,
+        run_dir: Path,
+        *,
+        speed: float | None = None,
+        profile: str = "local",
+        log: Path | None = None,
+        on_message: Callable[[MessageRecord], None] | None = None,
+        on_event: Callable[[str, str], None] | None = None,
+    ) -> None:
+        """Configure: nothing starts before :meth:`run`."""
+        self.mission, self.run_dir = mission, run_dir
+        self.spec = swarm_for(mission, speed, profile)
+        self.speed = self.spec.agent("sim").settings["speed"]
+        self.log_path = log
+        self.on_message, self.on_event = on_message, on_event
+        self.clock = SimClock()
+        self.truth = _Truth()
+        self.records: list[MessageRecord] = []
+        self._activity: dict[str, str] = {}
+        self._lock = threading.Lock()
+        self._log_file: Any = None
+        self.swarm: Swarm | None = None
+        self.stop_requested = threading.Event()
+        self.mission_started = threading.Event()
+        self.conversation_id = ""  # the mission's, once handed over
+        self.running = False  # events are reported while True
+
+    def _spec_path(self) -> Path:
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        path = self.run_dir / "swarm.yaml"
+        path.write_text(self.spec.model_dump_json(indent=2), encoding="utf-8")  # JSON is YAML
+        return path
+
+    def _inbox(self, key: str, payload: bytes) -> None:
+        try:
+            envelope = Envelope.from_json(payload)
+        except ValidationError:
+            return  # the receiver answers and counts it
+        kind = envelope.content.kind
+        in_mission = envelope.conversation_id == self.conversation_id
+        record = MessageRecord(
+            FIG6.get(kind, "") if in_mission else "",
+            kind,
+            envelope.performative.value,
+            envelope.sender,
+            envelope.receiver,
+            envelope.stamp,
+            envelope.conversation_id,
+        )
+        with self._lock:
+            self.records.append(record)
+            if self._log_file is not None:
+                self._log_file.write(payload.decode("utf-8", "replace") + "\n")
+        if self.on_message is not None:
+            self.on_message(record)
+
+    def _event(self, agent: str, text: str) -> None:
+        if self.running and self.on_event is not None:
+            self.on_event(agent, text)
+
+    def _beat(self, _key: str, beat: Any) -> None:
+        if beat.activity and self._activity.get(beat.agent) != beat.activity:
+            self._activity[beat.agent] = beat.activity
+            self._event(beat.agent, beat.activity)
+
+    def start(self) -> None:
+        """Start the swarm and wait until every agent is alive and the streams flow."""
+        from .messages import Heartbeat
+
+        swarm = self.swarm = Swarm(
+            self.spec, self._spec_path(), log_dir=self.run_dir, clock=self.clock
+        )
+        if self.log_path is not None:
+            self.log_path.parent.mkdir(parents=True, exist_ok=True)
+            self._log_file = open(self.log_path, "w", encoding="utf-8")  # noqa: SIM115
+        summary = swarm.start(timeout=20.0)
+        bus = swarm.bus
+        assert bus is not None and swarm.directory is not None
+        swarm.directory.on_leave(lambda name, why: self._event(name, f"lost ({why})"))
+        if summary.alive_after is None:
+            missing = sorted(set(summary.agents) - swarm.alive())
+            raise RuntimeError(f"agents did not come alive within 20 s: {missing}")
+        self.clock.attach(bus)
+        bus.subscribe(bus.key("sim", "truth"), GroundTruth, self.truth.on_pose)
+        bus.subscribe(bus.key("sim", "joints"), JointState, self.truth.on_joints)
+        bus.subscribe(bus.key("sim", "gripper"), GripperState, self.truth.on_gripper)
+        bus.subscribe(bus.key("*", "status"), Heartbeat, self._beat)
+        odom = threading.Event()
+        bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda *_: odom.set())
+        bus.subscribe_raw(bus.key("*", "inbox"), self._inbox)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and not (
+            odom.is_set() and self.truth.q is not None and self.truth.pose is not None
+        ):
+            time.sleep(0.02)
+
+    def run(self) -> MissionReport:
+        """Start, run the mission to its outcome, stop; the report."""
+        wall0 = time.monotonic()
+        report = MissionReport(self.mission.file.name, "failed", "")
+        try:
+            self.start()
+            assert self.swarm is not None
+            report.alive_after_s = self.swarm.summary.alive_after
+            sim0, wall_mission = self.clock.now(), time.monotonic()
+            try:
+                outcome, reason = self._hand_over()
+            finally:
+                self.running = False
+            report.outcome, report.reason = outcome, reason
+            report.duration_s = {
+                "sim": (self.clock.now() - sim0) * 1e-9,
+                "wall": time.monotonic() - wall_mission,
+                "wall_total": time.monotonic() - wall0,
+            }
+            time.sleep(0.2)  # the last ground-truth readings
+        finally:
+            self.stop()
+        with self.truth.lock:
+            pose = self.truth.pose
+            if pose is not None:
+                report.final_base_pose = {"x": pose.x, "y": pose.y, "theta": pose.theta}
+            report.base_travel_m = self.truth.travel
+            report.arm_travel_rad = self.truth.arm_travel
+        held = None if self.truth.gripper is None else self.truth.gripper.held
+        report.held = held
+        report.object_grasped = held == self.mission.file.mission.object
+        with self._lock:
+            report.messages = [
+                r for r in self.records if r.kind not in ("StatusRequest", "Status", "Shutdown")
+            ]
+        if self.swarm is not None:
+            report.lost = list(self.swarm.summary.lost)
+        return report
+
+    def _hand_over(self) -> tuple[str, str]:
+        swarm = self.swarm
+        assert swarm is not None and swarm.bus is not None
+        bus = swarm.bus
+        lost_sa = threading.Event()
+        assert swarm.directory is not None
+        swarm.directory.on_leave(lambda name, _why: lost_sa.set() if name == "sa" else None)
+        self.conversation_id = f"{self.mission.file.name}-{time.time_ns()}"
+        self.running = True
+        future: Future[Envelope] = bus.ask_async(
+            "sa", self.mission.grasp(), self.mission.file.timeout, self.conversation_id
+        )
+        self.mission_started.set()
+        while not future.done():
+            if self.stop_requested.is_set():
+                return "aborted", "stopped by the user"
+            if lost_sa.is_set():
+                return "aborted", "sa lost: the mission has no supervisor"
+            bus.expire(self.clock.now())
+            time.sleep(0.01)
+        try:
+            reply = future.result()
+        except NoReply as exc:
+            return "failed", f"no outcome within the timeout: {exc}"
+        content = reply.content
+        if isinstance(content, MissionAccomplished):
+            return "accomplished", "Mission accomplished"
+        if isinstance(content, MissionImpossible):
+            return "impossible", content.reason
+        return "failed", str(getattr(content, "reason", content.kind))
+
+    def stop(self) -> None:
+        """Stop every process; close the log."""
+        if self.swarm is not None:
+            self.swarm.stop()
+        with self._lock:
+            if self._log_file is not None:
+                self._log_file.close()
+                self._log_file = None
+
+
+__all__ = [
+    "EXIT_CODES",
+    "ConfigError",
+    "Mission",
+    "MissionFile",
+    "MissionReport",
+    "MissionRun",
+    "load_mission",
+    "swarm_for",
+]

@@ -1,0 +1,160 @@
+"""Messages of the grasp mission (Hentout et al., Fig. 6) between SA, HARA, HMRA and VSA.
+
+The low-level requests (``MoveTo``, ``MoveArm``, the gripper) live in
+:mod:`agents.robot_messages`; ``PositionReached`` (M4) is relayed by HMRA as it came.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from kinematics.frames import homogeneous
+
+from .messages import Content
+
+
+class Pose3D(BaseModel):
+    """A pose in the world: position [m] and unit quaternion (x, y, z, w)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    position: tuple[float, float, float]
+    quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+
+    @field_validator("quaternion")
+    @classmethod
+    def _unit(cls, q: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+        norm = float(np.linalg.norm(q))
+        if not 0.5 < norm < 1.5:
+            raise ValueError(f"quaternion norm {norm:.3g} is far from 1")
+        return (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
+
+    @classmethod
+    def from_matrix(cls, worldMx: np.ndarray) -> Pose3D:  # noqa: N803
+        """From a (4, 4) homogeneous matrix."""
+        from scipy.spatial.transform import Rotation
+
+        x, y, z, w = Rotation.from_matrix(worldMx[:3, :3]).as_quat()
+        p = worldMx[:3, 3]
+        return cls(position=(float(p[0]), float(p[1]), float(p[2])), quaternion=(x, y, z, w))
+
+    def matrix(self) -> np.ndarray:
+        """worldMx (4, 4)."""
+        from scipy.spatial.transform import Rotation
+
+        return homogeneous(Rotation.from_quat(self.quaternion).as_matrix(), self.position)
+
+
+class GraspMission(Content):
+    """A mission for SA: grasp ``object`` with the end effector at ``target`` (world frame).
+
+    ``search``: the target's position is only approximate, the camera must find the object.
+    """
+
+    kind: Literal["GraspMission"] = "GraspMission"
+    object: str
+    target: Pose3D
+    size: tuple[float, float, float] = Field(description="[m] the object's box along its axes")
+    object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    search: bool = False
+
+
+class MissionAccomplished(Content):
+    """SA's answer: done; where the base and the arm ended."""
+
+    kind: Literal["MissionAccomplished"] = "MissionAccomplished"
+    object: str
+    base: tuple[float, float, float]  # [m, m, rad] odometry
+    q: list[float]  # [rad]
+
+
+class MissionImpossible(Content):
+    """SA's refusal before anything moves, with the reason."""
+
+    kind: Literal["MissionImpossible"] = "MissionImpossible"
+    reason: str
+
+
+class GraspObject(Content):
+    """M1, SA to HARA: grasp the object at ``target`` (with its size and orientation)."""
+
+    kind: Literal["GraspObject"] = "GraspObject"
+    object: str
+    target: Pose3D
+    size: tuple[float, float, float]
+    object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    search: bool = False
+
+
+class MoveBase(Content):
+    """M2, HARA to HMRA: bring the base where the arm reaches ``target`` (and its approach)."""
+
+    kind: Literal["MoveBase"] = "MoveBase"
+    target: Pose3D
+    approach: float = Field(default=0.0, ge=0, description="[m] pre-grasp back-off")
+
+
+class LocateObject(Content):
+    """HARA to VSA: find the box of ``size`` whose centre lies near ``prior`` on z = prior[2]."""
+
+    kind: Literal["LocateObject"] = "LocateObject"
+    object: str
+    prior: tuple[float, float, float]  # [m] world
+    size: tuple[float, float, float]
+    object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+
+
+class ObjectLocated(Content):
+    """VSA's answer: the object's centre in the world, 1-sigma uncertainty, the 2D blob."""
+
+    kind: Literal["ObjectLocated"] = "ObjectLocated"
+    object: str
+    position: tuple[float, float, float]  # [m]
+    uncertainty: float  # [m]
+    centroid: tuple[float, float]  # [px]
+    bbox: tuple[int, int, int, int]  # [px] x, y, width, height
+    area: int  # [px]
+    image_stamp: int  # [ns]
+
+
+class ObjectGrasped(Content):
+    """M9, HARA to SA: the object is between the fingers."""
+
+    kind: Literal["ObjectGrasped"] = "ObjectGrasped"
+    object: str
+    base: tuple[float, float, float]  # [m, m, rad]
+    q: list[float]  # [rad]
+    correction: float = 0.0  # [m] how far vision moved the target
+
+
+class AbortMission(Content):
+    """SA to the intermediate agents: stop what you do for the mission, bring the robot to rest."""
+
+    kind: Literal["AbortMission"] = "AbortMission"
+    reason: str
+
+
+class ObstaclePoints(Content):
+    """LMRA's range readings as points in the base frame [m], with the odometry pose."""
+
+    kind: Literal["ObstaclePoints"] = "ObstaclePoints"
+    stamp: int
+    pose: tuple[float, float, float]  # [m, m, rad] odometry at the reading
+    points: list[tuple[float, float]]
+
+
+FIG6 = {
+    "GraspObject": "M1",
+    "MoveBase": "M2",
+    "MoveTo": "M3",
+    "PositionReached": "M4",
+    "MoveArm": "M5",
+    "OpenGripper": "M5",
+    "ArmInPosition": "M6",
+    "GripperOpened": "M6",
+    "CloseGripper": "M7",
+    "GripperClosed": "M8",
+    "ObjectGrasped": "M9",
+}  # content kind -> its arrow in Fig. 6

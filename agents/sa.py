@@ -1,0 +1,194 @@
+"""SA, the Supervisory Agent: feasibility, the plan, its tracking, the outcome.
+
+On :class:`GraspMission` it decides feasibility before anything moves: the target must be in
+the arm's workspace from the base's current pose, or some collision-free base placement must
+reach it (``MobileManipulator.place_base`` on the known map). A mission it cannot do is
+refused with :class:`MissionImpossible` and the reason. Otherwise the plan is one operation,
+:class:`GraspObject` (M1) to HARA, tracked until :class:`ObjectGrasped` (M9), and answered
+:class:`MissionAccomplished`. A mission agent lost on the way aborts the mission: the base is
+stopped (``CancelMove`` to LMRA), the intermediate agents are told (:class:`AbortMission`) and
+the mission fails with the reason.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from pydantic import Field
+
+from kinematics import MobileManipulator, Pose2D
+from kinematics.config import MobileManipulatorConfig, load_yaml
+
+from .agent import Agent
+from .messages import Content, Envelope, Failure, Performative
+from .mission_messages import (
+    AbortMission,
+    GraspMission,
+    GraspObject,
+    MissionAccomplished,
+    MissionImpossible,
+    ObjectGrasped,
+)
+from .robot_messages import CancelMove, OdometryReading
+from .virtual.world import ObstacleSpec
+
+MISSION_AGENTS = ("hmra", "hara", "vsa", "lmra", "lara")
+
+
+class SA(Agent):
+    """The supervisory agent.
+
+    Settings: ``robot_config``; ``obstacles`` (the known map); ``clearance`` [m] (0.05);
+    ``approach`` [m] (0.10, the pre-grasp back-off HARA will need); ``mission_timeout`` [s]
+    (600, robot's clock); ``watch`` (the agents whose loss aborts a mission).
+    """
+
+    kind = "sa"
+
+    class Settings(Agent.Settings):
+        """SA's settings."""
+
+        robot_config: Path
+        obstacles: list[ObstacleSpec] = Field(default_factory=list)
+        clearance: float = Field(default=0.05, ge=0, description="[m]")
+        approach: float = Field(default=0.10, ge=0, description="[m]")
+        mission_timeout: float = Field(default=600.0, gt=0, description="[s]")
+        watch: list[str] = Field(default_factory=lambda: list(MISSION_AGENTS))
+
+    config: Settings
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        """Configure only."""
+        super().__init__(*args, **kwargs)
+        self.obstacles = [o.obstacle() for o in self.config.obstacles]
+        self.mission: Envelope | None = None
+        self.odometry: OdometryReading | None = None
+
+    def on_setup(self) -> None:
+        """Load the robot; follow the odometry; handlers; watch the mission agents."""
+        config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
+        self.manipulator = MobileManipulator.from_schema(config)
+        self.perception.follow(self.bus.key("lmra", "odom"), OdometryReading, self._odom)
+        self.decision.on(GraspMission, self._grasp_mission)
+        self.decision.on(AbortMission, self._abort_request)
+        self.watch_peers(self._lost)
+        self.activity = "idle"
+
+    def _odom(self, _key: str, reading: OdometryReading) -> None:
+        self.odometry = reading
+
+    # -- decision --------------------------------------------------------------------------
+
+    def feasibility(self, mission: GraspMission) -> str | None:
+        """None if the robot can reach the target, else the reason it cannot."""
+        if self.odometry is None:
+            return "no odometry from lmra: the base's pose is unknown"
+        o = self.odometry
+        current = Pose2D(o.x, o.y, o.theta)
+        target = mission.target.matrix()
+        if self.manipulator.reachable(target, current).success:
+            return None
+        placement = self.manipulator.place_base(
+            target,
+            self.obstacles,
+            current,
+            clearance=self.config.clearance,
+            approach=self.config.approach,
+        )
+        return None if placement.success else placement.reason
+
+    def _grasp_mission(self, request: Envelope) -> Content | None:
+        mission: GraspMission = request.content  # type: ignore[assignment]
+        if self.mission is not None:
+            self.action.reply(
+                request,
+                Failure(reason="busy: a mission is running", error="busy"),
+                Performative.REFUSE,
+            )
+            return None
+        missing = sorted(set(self.config.watch) - self._alive())
+        if missing:
+            self.action.reply(
+                request,
+                MissionImpossible(reason=f"agents not alive: {', '.join(missing)}"),
+                Performative.REFUSE,
+            )
+            return None
+        self.activity = "feasibility"
+        reason = self.feasibility(mission)
+        if reason is not None:
+            self.supervision.count("impossible")
+            self.activity = "idle"
+            self.action.reply(
+                request,
+                MissionImpossible(reason=f"Mission impossible: {reason}"),
+                Performative.REFUSE,
+            )
+            return None
+        self.mission = request
+        self.activity = f"grasping {mission.object}"
+        self.action.ask(
+            "hara",
+            GraspObject(
+                object=mission.object,
+                target=mission.target,
+                size=mission.size,
+                object_quaternion=mission.object_quaternion,
+                search=mission.search,
+            ),
+            self.config.mission_timeout,
+            on_reply=lambda reply: self._grasped(request, reply),
+            on_failure=lambda exc: self._end(request, f"hara did not answer: {exc}"),
+            conversation_id=request.conversation_id,
+        )
+        return None
+
+    def _grasped(self, request: Envelope, reply: Envelope) -> None:
+        if self.mission is not request:
+            return  # already aborted
+        content = reply.content
+        if isinstance(content, ObjectGrasped):
+            self.mission = None
+            self.activity = "idle"
+            self.supervision.count("accomplished")
+            self.action.reply(
+                request,
+                MissionAccomplished(object=content.object, base=content.base, q=content.q),
+            )
+            return
+        self._end(request, f"hara: {getattr(content, 'reason', content.kind)}")
+
+    def _end(self, request: Envelope, reason: str) -> None:
+        if self.mission is not request:
+            return
+        self.mission = None
+        self.activity = "idle"
+        self.supervision.count("failed")
+        self.action.reply(
+            request, Failure(reason=reason, error="mission_failed"), Performative.FAILURE
+        )
+
+    # -- supervision -----------------------------------------------------------------------
+
+    def _alive(self) -> set[str]:
+        return set() if self._directory is None else self._directory.alive()
+
+    def abort(self, reason: str) -> None:
+        """Safe stop: the base stops, the intermediate agents drop the mission, it fails."""
+        request = self.mission
+        if request is None:
+            return
+        self.supervision.count("aborts")
+        self.bus.tell("lmra", CancelMove())
+        for name in ("hara", "hmra"):
+            self.bus.tell(name, AbortMission(reason=reason))
+        self._end(request, f"aborted: {reason}")
+
+    def _abort_request(self, request: Envelope) -> Content | None:
+        self.abort(f"requested by {request.sender}: {request.content.reason}")  # type: ignore[attr-defined]
+        return None
+
+    def _lost(self, name: str, reason: str) -> None:
+        if name in self.config.watch:
+            self.abort(f"{name} lost ({reason})")

@@ -1,0 +1,144 @@
+"""VSA, the Vision System Agent: camera frames to the 2D and 3D coordinates of an object.
+
+On :class:`LocateObject` it takes the first camera frame stamped after the request (the arm
+is at rest by then), and runs :mod:`agents.vision`: filter, binarise, segment, the blob nearest
+the object's predicted image, its centroid and box, and the object's centre in the world. The
+camera's pose is the robot's own estimate, worldMbase (LMRA's odometry) . baseMarm .
+armMee (LARA's joints) . eeMcamera (the robot file), not the simulator's truth, so an
+odometry error cancels when HARA turns the answer back into the arm's frame.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import Field
+from scipy.spatial.transform import Rotation
+
+from kinematics import MobileManipulator, Pose2D
+from kinematics.config import MobileManipulatorConfig, load_yaml
+
+from .agent import Agent
+from .messages import Content, Envelope, Failure, Performative
+from .mission_messages import LocateObject, ObjectLocated
+from .robot_messages import CameraImage, JointState, OdometryReading
+from .vision import (
+    PinholeCamera,
+    VisionError,
+    binarise,
+    decode_png,
+    locate_box,
+    nearest_blob,
+    segment,
+)
+
+
+class VSA(Agent):
+    """The vision agent.
+
+    Settings: ``robot_config``; ``driver`` (the camera's stream prefix, ``sim``);
+    ``min_area`` [px] (20) of a blob; ``pixel_sigma`` [px] (0.5) of a centroid.
+    """
+
+    kind = "vsa"
+
+    class Settings(Agent.Settings):
+        """VSA's settings."""
+
+        robot_config: Path
+        driver: str = "sim"
+        min_area: int = Field(default=20, gt=0, description="[px]")
+        pixel_sigma: float = Field(default=0.5, gt=0, description="[px]")
+
+    config: Settings
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        """Configure only."""
+        super().__init__(*args, **kwargs)
+        self.pending: list[tuple[Envelope, int]] = []  # (request, received at [ns])
+        self.odometry: OdometryReading | None = None
+        self.joints: JointState | None = None
+
+    def on_setup(self) -> None:
+        """Load the robot and camera; follow the camera, odometry and joints."""
+        config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
+        self.manipulator = MobileManipulator.from_schema(config)
+        self.camera = PinholeCamera.from_config(config.camera)
+        self.ee_M_camera = config.camera.mount.homogeneous()
+        follow = self.perception.follow
+        follow(self.bus.key(self.config.driver, "camera"), CameraImage, self._frame)
+        follow(self.bus.key("lmra", "odom"), OdometryReading, self._odom)
+        follow(self.bus.key("lara", "joints"), JointState, self._joints)
+        self.decision.on(LocateObject, self._locate)
+
+    def _odom(self, _key: str, reading: OdometryReading) -> None:
+        self.odometry = reading
+
+    def _joints(self, _key: str, reading: JointState) -> None:
+        self.joints = reading
+
+    def _locate(self, request: Envelope) -> Content | None:
+        self.pending.append((request, self.clock.now()))
+        self.activity = "waiting for a frame"
+        return None  # answered with the next frame
+
+    def world_M_camera(self) -> np.ndarray | None:
+        """The camera's pose (4, 4) from odometry and joints (None before both are known)."""
+        if self.odometry is None or self.joints is None:
+            return None
+        o = self.odometry
+        base = Pose2D(o.x, o.y, o.theta)
+        return self.manipulator.ee_pose(base, np.array(self.joints.q)) @ self.ee_M_camera
+
+    def _frame(self, _key: str, image: CameraImage) -> None:
+        if not self.pending:
+            return
+        due = [(r, t) for r, t in self.pending if image.stamp > t]
+        if not due:
+            return
+        self.pending = [(r, t) for r, t in self.pending if image.stamp <= t]
+        self.activity = "processing"
+        for request, _ in due:
+            try:
+                answer = self.locate(request.content, image)  # type: ignore[arg-type]
+            except VisionError as exc:
+                self.supervision.count("not_found")
+                self.action.reply(
+                    request, Failure(reason=str(exc), error="not_found"), Performative.FAILURE
+                )
+                continue
+            self.supervision.count("located")
+            self.action.reply(request, answer)
+        self.activity = ""
+
+    def locate(self, query: LocateObject, image: CameraImage) -> ObjectLocated:
+        """Run the pipeline on one frame; VisionError when the object is not seen."""
+        world_M_camera = self.world_M_camera()
+        if world_M_camera is None:
+            raise VisionError("no odometry or joint state yet: the camera's pose is unknown")
+        rgb = decode_png(image.png_base64)
+        blobs = segment(binarise(rgb), self.config.min_area)
+        predicted = self.camera.project(world_M_camera, np.array([query.prior]))[0]
+        blob = nearest_blob(blobs, predicted)
+        rotation = Rotation.from_quat(query.object_quaternion).as_matrix()
+        found = locate_box(
+            blob,
+            self.camera,
+            world_M_camera,
+            query.prior[2],
+            np.array(query.size),
+            rotation,
+            self.config.pixel_sigma,
+        )
+        p = found.position
+        return ObjectLocated(
+            object=query.object,
+            position=(float(p[0]), float(p[1]), float(p[2])),
+            uncertainty=found.uncertainty,
+            centroid=blob.centroid,
+            bbox=blob.bbox,
+            area=blob.area,
+            image_stamp=image.stamp,
+        )
