@@ -26,7 +26,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from concurrent.futures import Future
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar
 
@@ -324,6 +324,7 @@ class Agent:
         self._stop = threading.Event()
         self._bus: Bus | None = None
         self._directory: Directory | None = None
+        self._worker: ThreadPoolExecutor | None = None
         self.decision.on(Ping, lambda envelope: Pong(payload=envelope.content.payload))  # type: ignore[attr-defined]
         self.decision.on(Shutdown, self._on_shutdown)
         self.decision.on(StatusRequest, lambda _envelope: self.status())
@@ -359,6 +360,36 @@ class Agent:
             self._timers[wall],
             _Timer(now + period_ns, next(self._order), period_ns, callback, wall),
         )
+
+    def background(
+        self,
+        work: Callable[[], Any],
+        on_done: Callable[[Any], None],
+        on_error: Callable[[Exception], None] | None = None,
+    ) -> Future[Any]:
+        """Run ``work()`` on the agent's worker thread; ``on_done(result)`` on the agent's thread.
+
+        For computations that would hold the agent's loop too long (IK searches, base
+        placement): the loop goes on handling messages and beating its heartbeat meanwhile.
+        Work items run one at a time, in order. ``on_error(exc)`` gets an exception (default:
+        counted and logged).
+        """
+        if self._worker is None:
+            self._worker = ThreadPoolExecutor(1, thread_name_prefix=f"{self.name}-work")
+        future = self._worker.submit(work)
+
+        def done(f: Future[Any]) -> None:
+            error = f.exception()
+            if error is None:
+                self.communication.queue.put(("call", on_done, (f.result(),)))
+            elif on_error is not None:
+                self.communication.queue.put(("call", on_error, (error,)))
+            else:
+                self.supervision.count("background_errors")
+                log.error("%s: background work failed: %r", self.name, error)
+
+        future.add_done_callback(done)
+        return future
 
     def watch_peers(self, on_lost: Callable[[str, str], None]) -> Directory:
         """Follow who is alive; ``on_lost(agent, reason)`` runs on the agent's thread."""
@@ -415,6 +446,8 @@ class Agent:
         self.state = "stopped"
         if self._directory is not None:
             self._directory.close()
+        if self._worker is not None:
+            self._worker.shutdown(wait=False, cancel_futures=True)
         if self._bus is not None:
             try:
                 self.supervision.heartbeat()

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from kinematics import MobileManipulator, Pose2D
+from kinematics import IKResult, MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
 
 from .agent import Agent
@@ -136,20 +136,36 @@ class HARA(Agent):
         return np.array(self.joints.q)
 
     def _plan(self, pose: Pose2D) -> None:
-        """Workspace test from ``pose``: look and grasp from here, or ask for a new base pose."""
+        """Workspace test from ``pose`` (on the worker thread), then :meth:`_planned`."""
         g = self.grasp
         assert g is not None
         self.activity = "workspace test"
         look = self.config.vision and not g.located
-        reach = self.manipulator.reachable(g.target, pose, self._q())
+        target, q = g.target.copy(), self._q()
+
+        def test() -> tuple[IKResult, IKResult | None]:
+            reach = self.manipulator.reachable(target, pose, q)
+            if not (reach.success and look):
+                return reach, None
+            return reach, self.manipulator.reachable(self.pregrasp(target), pose, reach.q)
+
+        self.background(
+            test,
+            self._guarded(g, lambda results: self._planned(pose, *results)),
+            self._guarded(g, lambda exc: self._fail(f"workspace test failed: {exc!r}")),
+        )
+
+    def _planned(self, pose: Pose2D, reach: IKResult, pre: IKResult | None) -> None:
+        """Look and grasp from here, or ask HMRA for a new base pose."""
+        g = self.grasp
+        assert g is not None
+        look = self.config.vision and not g.located
         if reach.success and not look:
             self._close_in(pose, reach.q)
             return
-        if reach.success:
-            pre = self.manipulator.reachable(self.pregrasp(g.target), pose, reach.q)
-            if pre.success:
-                self._look(pose, pre.q)
-                return
+        if reach.success and pre is not None and pre.success:
+            self._look(pose, pre.q)
+            return
         if g.base_moves >= self.config.base_moves:
             self._fail(f"the target is out of the arm's workspace after {g.base_moves} base moves")
             return

@@ -16,6 +16,7 @@ from pydantic import Field
 
 from kinematics import MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
+from kinematics.mobile import BasePlacement
 
 from .agent import Agent
 from .messages import Content, Envelope, Failure, Performative
@@ -65,6 +66,7 @@ class HMRA(Agent):
         self.decision.on(CancelMove, self._cancel)
         self.decision.on(AbortMission, self._abort)
         self.watch_peers(self._lost)
+        self.background(lambda: self.manipulator.workspace, lambda _workspace: None)  # warm up
 
     # -- perception ------------------------------------------------------------------------
 
@@ -94,15 +96,29 @@ class HMRA(Agent):
         obstacles = self.world.obstacles(
             (float(target[0, 3]), float(target[1, 3])), self.config.sensed_radius
         )
-        placement = self.manipulator.place_base(
-            target, obstacles, current, clearance=self.config.clearance, approach=move.approach
+        self.request = request
+        self.activity = "New Position"
+        self.background(
+            lambda: self.manipulator.place_base(
+                target, obstacles, current, clearance=self.config.clearance, approach=move.approach
+            ),
+            lambda placement: self._placed(request, placement),
+            lambda exc: self._moved_failed(f"base placement failed: {exc!r}"),
         )
+        return None
+
+    def _placed(self, request: Envelope, placement: BasePlacement) -> None:
+        """M3: the New Position to LMRA (or the reason there is none)."""
+        if self.request is not request:
+            return  # cancelled meanwhile
         self.supervision.count("placements")
         if not placement.success or placement.base_pose is None:
+            self.request = None
+            self.activity = ""
             self._fail(request, f"no New Position: {placement.reason}", "unreachable")
-            return None
+            return
         goal = placement.base_pose
-        self.request = request
+        self.activity = f"moving to ({goal.x:.2f}, {goal.y:.2f}, {goal.theta:.2f})"
         self.action.ask(
             "lmra",
             MoveTo(
@@ -117,10 +133,10 @@ class HMRA(Agent):
             on_failure=lambda exc: self._moved_failed(f"lmra did not answer: {exc}"),
             conversation_id=request.conversation_id,
         )
-        return None
 
     def _reached(self, reply: Envelope) -> None:
         request, self.request = self.request, None
+        self.activity = ""
         if request is None:
             return
         if isinstance(reply.content, PositionReached):
@@ -133,6 +149,7 @@ class HMRA(Agent):
 
     def _moved_failed(self, reason: str) -> None:
         request, self.request = self.request, None
+        self.activity = ""
         if request is not None:
             self._fail(request, reason, "move_failed")
 

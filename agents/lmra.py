@@ -97,7 +97,7 @@ class LMRA(Agent):
             self.limiter.max_angular_acceleration,
         )
         self.navigator = Navigator(
-            DynamicWindow(limits, radius=radius + 0.02, period=self.control_period)
+            DynamicWindow(limits, radius=radius + 0.02, footprint=fp, period=self.control_period)
         )
         bus = self.bus
         self.base = BusBaseDriver(self, self.driver)
@@ -175,6 +175,11 @@ class LMRA(Agent):
             )
             self.goal_request = None
         self.navigator.cancel()
+        if self.twist.any():  # a protective stop: full braking, not the comfortable ramp
+            self.supervision.count("cancel_stops")
+            self.limiter.reset()
+            self.twist = np.zeros(3)
+            self.base.command_wheel_rates(self.drive.inverse(self.twist))
         return CancelMove()
 
     # -- action ----------------------------------------------------------------------------

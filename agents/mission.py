@@ -300,6 +300,8 @@ class MissionReport:
     held: str | None = None
     base_travel_m: float = 0.0  # ground truth path length
     arm_travel_rad: float = 0.0  # sum over joints of the ground-truth joint travel
+    vision_correction_m: float | None = None  # how far the camera moved the target
+    final_q: list[float] | None = None  # [rad] the grasp's joints
     alive_after_s: float | None = None
     lost: list[tuple[str, str]] = field(default_factory=list)
 
@@ -322,6 +324,7 @@ class _Truth:
         self.q: np.ndarray | None = None
         self.arm_travel = 0.0
         self.gripper: GripperState | None = None
+        self.speeds: list[tuple[int, float]] = []  # (stamp [ns], speed [m/s])
         self.lock = threading.Lock()
 
     def on_pose(self, _key: str, truth: GroundTruth) -> None:
@@ -329,6 +332,7 @@ class _Truth:
             if self.pose is not None:
                 self.travel += math.hypot(truth.x - self.pose.x, truth.y - self.pose.y)
             self.pose = truth
+            self.speeds.append((truth.stamp, truth.speed))
 
     def on_joints(self, _key: str, joints: JointState) -> None:
         q = np.array(joints.q)
@@ -375,6 +379,8 @@ class MissionRun:
         self.stop_requested = threading.Event()
         self.mission_started = threading.Event()
         self.conversation_id = ""  # the mission's, once handed over
+        self.ended_at: float | None = None  # time.monotonic() when the outcome was known
+        self.accomplished: MissionAccomplished | None = None
         self.running = False  # events are reported while True
 
     def _spec_path(self) -> Path:
@@ -459,13 +465,14 @@ class MissionRun:
                 outcome, reason = self._hand_over()
             finally:
                 self.running = False
+                self.ended_at = time.monotonic()
             report.outcome, report.reason = outcome, reason
             report.duration_s = {
                 "sim": (self.clock.now() - sim0) * 1e-9,
                 "wall": time.monotonic() - wall_mission,
                 "wall_total": time.monotonic() - wall0,
             }
-            time.sleep(0.2)  # the last ground-truth readings
+            self._settle()
         finally:
             self.stop()
         with self.truth.lock:
@@ -481,9 +488,23 @@ class MissionRun:
             report.messages = [
                 r for r in self.records if r.kind not in ("StatusRequest", "Status", "Shutdown")
             ]
+        if self.accomplished is not None:
+            report.vision_correction_m = self.accomplished.correction
+            report.final_q = self.accomplished.q
         if self.swarm is not None:
             report.lost = list(self.swarm.summary.lost)
         return report
+
+    def _settle(self, timeout: float = 3.0) -> None:
+        """Wait (wall ``timeout`` [s] at most) until the base is at rest: the final pose is."""
+        deadline = time.monotonic() + timeout
+        time.sleep(0.1)
+        while time.monotonic() < deadline:
+            with self.truth.lock:
+                speeds = self.truth.speeds[-3:]
+            if speeds and all(abs(v) < 1e-6 for _, v in speeds):
+                return
+            time.sleep(0.02)
 
     def _hand_over(self) -> tuple[str, str]:
         swarm = self.swarm
@@ -511,6 +532,7 @@ class MissionRun:
             return "failed", f"no outcome within the timeout: {exc}"
         content = reply.content
         if isinstance(content, MissionAccomplished):
+            self.accomplished = content
             return "accomplished", "Mission accomplished"
         if isinstance(content, MissionImpossible):
             return "impossible", content.reason

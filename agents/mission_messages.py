@@ -68,6 +68,7 @@ class MissionAccomplished(Content):
     object: str
     base: tuple[float, float, float]  # [m, m, rad] odometry
     q: list[float]  # [rad]
+    correction: float = 0.0  # [m] how far vision moved the target
 
 
 class MissionImpossible(Content):

@@ -2,8 +2,8 @@
 
 Pure: given the pose, the current velocity, the goal and obstacle points (from the laser and
 the ultrasonic ring, in the base frame), it returns the next (v, w) command. Every candidate
-arc is simulated over the horizon with the base's footprint (a circle of the footprint's
-circumscribed radius plus a margin); arcs that would touch a point are discarded.
+arc is simulated over the horizon with the base's footprint (its rectangle, or a circle of
+``radius``); arcs that would bring it within ``margin`` of a point are discarded.
 """
 
 from __future__ import annotations
@@ -33,7 +33,8 @@ class DynamicWindow:
     """The planner's settings."""
 
     limits: WindowLimits = WindowLimits()
-    radius: float = 0.6  # [m] footprint circle
+    radius: float = 0.6  # [m] footprint circle (the rectangle's circumscribed one)
+    footprint: tuple[tuple[float, float], tuple[float, float]] | None = None  # [m] rectangle
     margin: float = 0.05  # [m] kept free around it
     horizon: float = 2.0  # [s] simulated ahead
     period: float = 0.1  # [s] between commands (the window's width in time)
@@ -81,7 +82,9 @@ class DynamicWindow:
             if len(obstacles)
             else obstacles
         )
-        if len(obstacles):
+        if len(obstacles) and self.footprint is not None:
+            clearance = self._rectangle_clearance(x, y, theta, obstacles)
+        elif len(obstacles):
             gaps = np.linalg.norm(
                 np.stack([x, y], -1)[:, :, None, :] - obstacles[None, None, :, :], axis=-1
             )
@@ -111,6 +114,30 @@ class DynamicWindow:
         score[~safe] = -np.inf
         best = int(np.argmax(score))
         return float(v[best]), float(w[best]), float(clearance[best])
+
+    def _rectangle_clearance(
+        self, x: np.ndarray, y: np.ndarray, theta: np.ndarray, obstacles: np.ndarray
+    ) -> np.ndarray:
+        """Smallest distance (K,) from the footprint rectangle, along each arc, to any point."""
+        assert self.footprint is not None
+        (x0, x1), (y0, y1) = self.footprint
+        dx = obstacles[None, None, :, 0] - x[:, :, None]  # (K, S, N)
+        dy = obstacles[None, None, :, 1] - y[:, :, None]
+        c, s = np.cos(theta)[:, :, None], np.sin(theta)[:, :, None]
+        px, py = c * dx + s * dy, -s * dx + c * dy  # the points in the arc pose's frame
+        ex = np.maximum(np.maximum(x0 - px, px - x1), 0.0)
+        ey = np.maximum(np.maximum(y0 - py, py - y1), 0.0)
+        return np.hypot(ex, ey).min(axis=(1, 2))  # type: ignore[no-any-return]
+
+    def half_width(self) -> float:
+        """Half the width a corridor needs [m]."""
+        if self.footprint is None:
+            return self.radius
+        return max(-self.footprint[1][0], self.footprint[1][1])
+
+    def front(self) -> float:
+        """How far the footprint reaches ahead of the base's origin [m]."""
+        return self.radius if self.footprint is None else self.footprint[0][1]
 
 
 def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: float) -> np.ndarray:
@@ -245,7 +272,7 @@ class Navigator:
         bearing = math.atan2(goal_in_base.y, goal_in_base.x)
         needed = min(distance, self.lookahead)
         bearings = bearing + np.radians(np.arange(-180, 180, 5))
-        free = free_distance(obstacles, bearings, self.window.radius + self.window.margin)
+        free = free_distance(obstacles, bearings, self.window.half_width() + self.window.margin)
         open_ = free >= needed
         if not open_.any() or open_[36]:  # index 36: the goal's own bearing
             return self.goal  # type: ignore[return-value]
@@ -257,12 +284,13 @@ class Navigator:
         """An obstacle within the footprint's reach ahead on the last stretch."""
         if not len(obstacles):
             return False
-        ahead = obstacles[(obstacles[:, 0] > 0) & (obstacles[:, 0] < distance + self.window.radius)]
-        return bool(
-            len(ahead)
-            and (np.abs(ahead[:, 1]) < self.window.radius).any()
-            and np.hypot(ahead[:, 0], ahead[:, 1]).min() < self.window.radius + self.window.margin
+        window = self.window
+        reach = distance + window.front() + window.margin
+        half = window.half_width() + window.margin
+        in_path = (
+            (obstacles[:, 0] > 0) & (obstacles[:, 0] < reach) & (np.abs(obstacles[:, 1]) < half)
         )
+        return bool(in_path.any())
 
     def _fail(self, reason: str) -> tuple[float, float]:
         self.status, self.reason = "failed", reason

@@ -73,6 +73,7 @@ class SA(Agent):
         self.decision.on(GraspMission, self._grasp_mission)
         self.decision.on(AbortMission, self._abort_request)
         self.watch_peers(self._lost)
+        self.background(lambda: self.manipulator.workspace, lambda _workspace: None)  # warm up
         self.activity = "idle"
 
     def _odom(self, _key: str, reading: OdometryReading) -> None:
@@ -80,12 +81,8 @@ class SA(Agent):
 
     # -- decision --------------------------------------------------------------------------
 
-    def feasibility(self, mission: GraspMission) -> str | None:
-        """None if the robot can reach the target, else the reason it cannot."""
-        if self.odometry is None:
-            return "no odometry from lmra: the base's pose is unknown"
-        o = self.odometry
-        current = Pose2D(o.x, o.y, o.theta)
+    def feasibility(self, mission: GraspMission, current: Pose2D) -> str | None:
+        """None if the robot can reach the target from ``current`` or a new base pose."""
         target = mission.target.matrix()
         if self.manipulator.reachable(target, current).success:
             return None
@@ -109,24 +106,36 @@ class SA(Agent):
             return None
         missing = sorted(set(self.config.watch) - self._alive())
         if missing:
-            self.action.reply(
-                request,
-                MissionImpossible(reason=f"agents not alive: {', '.join(missing)}"),
-                Performative.REFUSE,
-            )
+            self._refuse(request, f"agents not alive: {', '.join(missing)}")
             return None
-        self.activity = "feasibility"
-        reason = self.feasibility(mission)
-        if reason is not None:
-            self.supervision.count("impossible")
-            self.activity = "idle"
-            self.action.reply(
-                request,
-                MissionImpossible(reason=f"Mission impossible: {reason}"),
-                Performative.REFUSE,
-            )
+        if self.odometry is None:
+            self._refuse(request, "no odometry from lmra: the base's pose is unknown")
             return None
+        o = self.odometry
         self.mission = request
+        self.activity = "feasibility"
+        self.background(
+            lambda: self.feasibility(mission, Pose2D(o.x, o.y, o.theta)),
+            lambda reason: self._decided(request, mission, reason),
+            lambda exc: self._end(request, f"feasibility check failed: {exc!r}"),
+        )
+        return None
+
+    def _refuse(self, request: Envelope, reason: str) -> None:
+        self.supervision.count("impossible")
+        self.action.reply(
+            request, MissionImpossible(reason=f"Mission impossible: {reason}"), Performative.REFUSE
+        )
+
+    def _decided(self, request: Envelope, mission: GraspMission, reason: str | None) -> None:
+        """Feasibility known: refuse, or M1 to HARA."""
+        if self.mission is not request:
+            return  # aborted meanwhile
+        if reason is not None:
+            self.mission = None
+            self.activity = "idle"
+            self._refuse(request, reason)
+            return
         self.activity = f"grasping {mission.object}"
         self.action.ask(
             "hara",
@@ -142,7 +151,6 @@ class SA(Agent):
             on_failure=lambda exc: self._end(request, f"hara did not answer: {exc}"),
             conversation_id=request.conversation_id,
         )
-        return None
 
     def _grasped(self, request: Envelope, reply: Envelope) -> None:
         if self.mission is not request:
@@ -154,7 +162,12 @@ class SA(Agent):
             self.supervision.count("accomplished")
             self.action.reply(
                 request,
-                MissionAccomplished(object=content.object, base=content.base, q=content.q),
+                MissionAccomplished(
+                    object=content.object,
+                    base=content.base,
+                    q=content.q,
+                    correction=content.correction,
+                ),
             )
             return
         self._end(request, f"hara: {getattr(content, 'reason', content.kind)}")

@@ -169,8 +169,14 @@ def locate_box(
     Back-projects the blob's centroid, corrected each round by the predicted offset between a
     box's silhouette centroid and its centre's image at the current estimate. The uncertainty
     propagates ``pixel_sigma`` [px] of centroid noise through the back-projection (1 sigma,
-    the norm over x, y).
+    the norm over x, y). A blob touching the image border raises VisionError.
     """
+    x, y, w, h = blob.bbox
+    if x <= 0 or y <= 0 or x + w >= camera.width or y + h >= camera.height:
+        raise VisionError(
+            f"the object is cut by the image border (box {blob.bbox} in "
+            f"{camera.width}x{camera.height}): its centroid is not the object's"
+        )
     size = np.asarray(size, dtype=float)
     origin = worldMcamera[:3, 3]
     measured = np.array(blob.centroid)

@@ -1,0 +1,208 @@
+"""The grasp mission end to end: `mobman launch`, real processes, real Zenoh, the virtual robot."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from agents.mission import MissionRun, load_mission, swarm_for
+from kinematics.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+MISSIONS = ROOT / "missions"
+FIG6 = ["M1", "M2", "M3", "M4", "M4", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
+
+
+def launch(mission: Path, run_dir: Path, *args: str, timeout: float = 240) -> tuple[int, dict, str]:
+    """``mobman launch MISSION --json``: exit code, the JSON summary, the progress text."""
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "agents.cli",
+            "launch",
+            str(mission),
+            "--json",
+            "--run-dir",
+            str(run_dir),
+            *args,
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=dict(os.environ, COLUMNS="200"),
+    )
+    lines = done.stdout.strip().splitlines()
+    report = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
+    return done.returncode, report, done.stderr
+
+
+def labels(report: dict) -> list[str]:
+    return [m["label"] for m in report["messages"] if m["label"]]
+
+
+def test_the_papers_grasp_mission_is_accomplished(tmp_path):
+    code, report, progress = launch(MISSIONS / "grasp_object.yaml", tmp_path / "run")
+    assert code == 0, progress[-3000:]
+    assert report["outcome"] == "accomplished"
+    assert labels(report) == FIG6  # the arrows of Fig. 6, in order
+    fig6 = [
+        (m["label"], m["kind"], m["sender"], m["receiver"])
+        for m in report["messages"]
+        if m["label"]
+    ]
+    assert fig6[:5] == [
+        ("M1", "GraspObject", "sa", "hara"),
+        ("M2", "MoveBase", "hara", "hmra"),
+        ("M3", "MoveTo", "hmra", "lmra"),
+        ("M4", "PositionReached", "lmra", "hmra"),
+        ("M4", "PositionReached", "hmra", "hara"),
+    ]
+    assert {k for label, k, *_ in fig6 if label in ("M5", "M6")} == {
+        "MoveArm",
+        "OpenGripper",
+        "ArmInPosition",
+        "GripperOpened",
+    }
+    assert fig6[-3:] == [
+        ("M7", "CloseGripper", "hara", "lara"),
+        ("M8", "GripperClosed", "lara", "hara"),
+        ("M9", "ObjectGrasped", "hara", "sa"),
+    ]
+    stamps = [m["stamp"] for m in report["messages"] if m["label"]]
+    assert stamps == sorted(stamps)
+    assert report["base_travel_m"] > 5.0  # the base moved to the New Position
+    pose = report["final_base_pose"]
+    assert (pose["x"] + 5.17) ** 2 + (pose["y"] + 3.925) ** 2 < 1.3**2  # beside the table
+    assert report["object_grasped"] and report["held"] == "cube"  # ground truth
+    assert report["vision_correction_m"] < 0.05
+    assert "M9" in progress and "accomplished" in progress
+
+
+def test_a_grasp_in_reach_moves_no_base(tmp_path):
+    code, report, progress = launch(MISSIONS / "grasp_near.yaml", tmp_path / "run")
+    assert code == 0, progress[-3000:]
+    assert labels(report) == ["M1", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
+    assert report["base_travel_m"] < 1e-6
+    assert report["object_grasped"]
+    # from the base at the origin, IK finds the paper's Q = (-53, 9, 30, 30, 14, -10) deg again
+    q = [v * 57.29578 for v in report["final_q"]]
+    paper = [-53, 9, 30, 30, 14, -10]
+    assert max(abs(a - b) for a, b in zip(q, paper, strict=True)) < 2.0, q
+
+
+def test_an_unreachable_grasp_is_refused_before_any_motion(tmp_path):
+    code, report, _ = launch(MISSIONS / "grasp_unreachable.yaml", tmp_path / "run")
+    assert code == 3
+    assert report["outcome"] == "impossible"
+    assert report["reason"].startswith("Mission impossible")
+    assert "vertical reach" in report["reason"]
+    assert report["base_travel_m"] == 0.0 and report["arm_travel_rad"] == 0.0  # ground truth
+    kinds = {m["kind"] for m in report["messages"]}
+    assert kinds == {"GraspMission", "MissionImpossible"}
+    assert not report["object_grasped"]
+
+
+def test_the_camera_finds_a_cube_away_from_the_guess(tmp_path):
+    code, report, progress = launch(MISSIONS / "grasp_search.yaml", tmp_path / "run")
+    assert code == 0, progress[-3000:]
+    assert report["object_grasped"]
+    # the guess is (1.75, 0.75), the cube at (1.79, 0.70): 6.4 cm
+    assert abs(report["vision_correction_m"] - 0.064) < 0.01
+
+
+BAD = """\
+name: bad
+robot: {robot}
+world:
+  objects:
+    - {{name: cube, position: [1.0, 0.0, 0.7], size: [0.04, 0.04, 0.04]}}
+mission:
+  type: grasp
+  object: {object}
+  target:
+    position: [1.0, 0.0, 0.7]
+    euler: {{seq: ZXZ, deg: [-152, -128, -76]}}
+speed: {speed}
+"""
+
+
+@pytest.mark.parametrize(
+    ("fields", "where"),
+    [
+        ({"object": "ball"}, ":8: mission.object: no object 'ball'"),
+        ({"speed": "-1"}, ":12: speed: Input should be greater than or equal to 0"),
+        ({"robot": "nowhere.yaml"}, ":2: robot: no robot file"),
+    ],
+)
+def test_a_bad_mission_file_exits_2_naming_line_and_field(tmp_path, fields, where):
+    values = {
+        "robot": str(ROOT / "configs" / "robuter_ulm.yaml"),
+        "object": "cube",
+        "speed": "5",
+        **fields,
+    }
+    path = tmp_path / "bad.yaml"
+    path.write_text(BAD.format(**values))
+    run_dir = tmp_path / "run"
+    code, report, error = launch(path, run_dir, timeout=60)
+    assert code == 2
+    assert f"{path}{where}" in " ".join(error.split()), error
+    assert not run_dir.exists()  # nothing started
+    with pytest.raises(ConfigError):
+        load_mission(path)
+
+
+def test_every_mission_file_makes_a_valid_swarm():
+    for path in sorted(MISSIONS.glob("*.yaml")):
+        spec = swarm_for(load_mission(path))
+        assert {a.name for a in spec.agents} == {"sim", "sa", "hmra", "hara", "vsa", "lmra", "lara"}
+
+
+@pytest.mark.parametrize("victim", ["lmra", "hara", "sa"])
+def test_killing_an_agent_mid_mission_stops_the_robot(tmp_path, victim):
+    """kill -9 while the base drives: the mission fails and the base's true speed drops to 0."""
+    mission = load_mission(MISSIONS / "grasp_object.yaml")
+    run = MissionRun(mission, tmp_path / "run", speed=1.0)
+    result: dict = {}
+    thread = threading.Thread(target=lambda: result.setdefault("report", run.run()), daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        speeds = run.truth.speeds
+        if speeds and speeds[-1][1] > 0.2:
+            break
+        time.sleep(0.01)
+    else:
+        pytest.fail("the base never started to move")
+    assert run.swarm is not None
+    killed_sim, killed_wall = run.clock.now(), time.monotonic()
+    os.kill(run.swarm.processes[victim].pid, signal.SIGKILL)
+    thread.join(30)
+    report = result["report"]
+    assert report.outcome in ("failed", "aborted"), report.reason
+    assert victim in report.reason
+    ended = run.ended_at - killed_wall
+    stopped = next(
+        stamp for stamp, speed in run.truth.speeds if stamp > killed_sim and abs(speed) < 1e-6
+    )
+    stop_after = (stopped - killed_sim) * 1e-9
+    print(
+        f"{victim}: mission ended {ended:.3f} s after the kill, "
+        f"base at rest after {stop_after:.3f} s"
+    )
+    if victim == "lmra":
+        assert ended <= 1.0
+        assert stop_after <= 0.5
+    else:
+        assert stop_after <= 1.0
+    assert not report.object_grasped
