@@ -35,7 +35,7 @@ from kinematics.config import (
     load_yaml,
 )
 from kinematics.errors import ConfigError
-from kinematics.frames import homogeneous
+from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_matrix
 
 from .bus import NoReply
 from .clock import SimClock
@@ -70,9 +70,7 @@ class PoseSpec(_Schema):
         """(4, 4) in SI units."""
         position = np.asarray(self.position) * LENGTH_SCALE[self.length_unit]
         if self.quaternion is not None:
-            from scipy.spatial.transform import Rotation
-
-            return homogeneous(Rotation.from_quat(self.quaternion).as_matrix(), position)
+            return homogeneous(quaternion_to_matrix(self.quaternion), position)
         euler = self.euler or EulerSpec()
         return homogeneous(euler_to_matrix(euler.seq, euler.deg, degrees=True), position)
 
@@ -208,9 +206,7 @@ def load_mission(path: str | Path) -> Mission:
         except ValueError as exc:
             raise field_error(path, ("start", "arm"), str(exc)) from None
         arm_start = [float(v) for v in q]
-    from scipy.spatial.transform import Rotation
-
-    object_quaternion = tuple(Rotation.from_matrix(obj.pose()[:3, :3]).as_quat().tolist())
+    object_quaternion = tuple(matrix_to_quaternion(obj.pose()[:3, :3]).tolist())
     return Mission(
         spec,
         path,
@@ -303,6 +299,7 @@ class MissionReport:
     vision_correction_m: float | None = None  # how far the camera moved the target
     final_q: list[float] | None = None  # [rad] the grasp's joints
     alive_after_s: float | None = None
+    bus_messages: int = 0  # every message on the robot's keys during the mission
     lost: list[tuple[str, str]] = field(default_factory=list)
 
     @property
@@ -372,6 +369,7 @@ class MissionRun:
         self.clock = SimClock()
         self.truth = _Truth()
         self.records: list[MessageRecord] = []
+        self.bus_messages = 0  # everything on mm/<robot>/** while the mission ran
         self._activity: dict[str, str] = {}
         self._lock = threading.Lock()
         self._log_file: Any = None
@@ -412,6 +410,10 @@ class MissionRun:
         if self.on_message is not None:
             self.on_message(record)
 
+    def _count(self, _key: str, _payload: bytes) -> None:
+        if self.running:
+            self.bus_messages += 1
+
     def _event(self, agent: str, text: str) -> None:
         if self.running and self.on_event is not None:
             self.on_event(agent, text)
@@ -446,6 +448,7 @@ class MissionRun:
         odom = threading.Event()
         bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda *_: odom.set())
         bus.subscribe_raw(bus.key("*", "inbox"), self._inbox)
+        bus.subscribe_raw(bus.key("**"), self._count)
         deadline = time.monotonic() + 10.0
         while time.monotonic() < deadline and not (
             odom.is_set() and self.truth.q is not None and self.truth.pose is not None
@@ -488,6 +491,7 @@ class MissionRun:
             report.messages = [
                 r for r in self.records if r.kind not in ("StatusRequest", "Status", "Shutdown")
             ]
+        report.bus_messages = self.bus_messages
         if self.accomplished is not None:
             report.vision_correction_m = self.accomplished.correction
             report.final_q = self.accomplished.q

@@ -11,7 +11,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from kinematics.frames import homogeneous
+from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_matrix
 
 from .messages import Content
 
@@ -34,17 +34,13 @@ class Pose3D(BaseModel):
     @classmethod
     def from_matrix(cls, worldMx: np.ndarray) -> Pose3D:  # noqa: N803
         """From a (4, 4) homogeneous matrix."""
-        from scipy.spatial.transform import Rotation
-
-        x, y, z, w = Rotation.from_matrix(worldMx[:3, :3]).as_quat()
+        x, y, z, w = (float(v) for v in matrix_to_quaternion(worldMx[:3, :3]))
         p = worldMx[:3, 3]
         return cls(position=(float(p[0]), float(p[1]), float(p[2])), quaternion=(x, y, z, w))
 
     def matrix(self) -> np.ndarray:
         """worldMx (4, 4)."""
-        from scipy.spatial.transform import Rotation
-
-        return homogeneous(Rotation.from_quat(self.quaternion).as_matrix(), self.position)
+        return homogeneous(quaternion_to_matrix(self.quaternion), self.position)
 
 
 class GraspMission(Content):

@@ -127,7 +127,7 @@ class DynamicWindow:
         px, py = c * dx + s * dy, -s * dx + c * dy  # the points in the arc pose's frame
         ex = np.maximum(np.maximum(x0 - px, px - x1), 0.0)
         ey = np.maximum(np.maximum(y0 - py, py - y1), 0.0)
-        return np.hypot(ex, ey).min(axis=(1, 2))  # type: ignore[no-any-return]
+        return np.hypot(ex, ey).min(axis=(1, 2))
 
     def half_width(self) -> float:
         """Half the width a corridor needs [m]."""

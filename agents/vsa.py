@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 from pydantic import Field
-from scipy.spatial.transform import Rotation
 
 from kinematics import MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
+from kinematics.frames import quaternion_to_matrix
 
 from .agent import Agent
 from .messages import Content, Envelope, Failure, Performative
@@ -122,7 +122,7 @@ class VSA(Agent):
         blobs = segment(binarise(rgb), self.config.min_area)
         predicted = self.camera.project(world_M_camera, np.array([query.prior]))[0]
         blob = nearest_blob(blobs, predicted)
-        rotation = Rotation.from_quat(query.object_quaternion).as_matrix()
+        rotation = quaternion_to_matrix(query.object_quaternion)
         found = locate_box(
             blob,
             self.camera,

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
-from scipy.spatial.transform import Rotation
 
 from .errors import InvalidInputError
 
@@ -115,6 +114,22 @@ def matrix_to_rpy(rotation: np.ndarray) -> np.ndarray:
     return np.asarray(pin.rpy.matrixToRpy(np.asarray(rotation, dtype=float)))
 
 
+def quaternion_to_matrix(quaternion: object) -> np.ndarray:
+    """Rotation (3, 3) of a quaternion (x, y, z, w), normalised first."""
+    q = check_vector("quaternion", quaternion, 4)
+    norm = float(np.linalg.norm(q))
+    if norm < 1e-9:
+        raise InvalidInputError("quaternion", "must not be zero")
+    x, y, z, w = q / norm
+    return pin.Quaternion(w, x, y, z).toRotationMatrix()
+
+
+def matrix_to_quaternion(rotation: np.ndarray) -> np.ndarray:
+    """Quaternion (x, y, z, w), w >= 0, of a rotation (3, 3)."""
+    q = np.asarray(pin.Quaternion(np.asarray(rotation, dtype=float)).coeffs()).copy()
+    return -q if q[3] < 0 else q
+
+
 def _check_sequence(seq: str) -> str:
     if not isinstance(seq, str) or not _EULER.match(seq) or seq[0] == seq[1] or seq[1] == seq[2]:
         raise InvalidInputError(
@@ -128,6 +143,8 @@ def _check_sequence(seq: str) -> str:
 def euler_to_matrix(seq: str, angles: object, degrees: bool = False) -> np.ndarray:
     """(3, 3) rotation from Euler angles in the named sequence (see the module docstring)."""
     angles = check_vector("angles", angles, 3)
+    from scipy.spatial.transform import Rotation  # 0.25 s to import: only when used
+
     return Rotation.from_euler(_check_sequence(seq), angles, degrees=degrees).as_matrix()
 
 
@@ -145,6 +162,8 @@ def matrix_to_euler(seq: str, rotation: np.ndarray, degrees: bool = False) -> np
 
     with warnings.catch_warnings():  # gimbal lock: scipy warns, we document the choice
         warnings.simplefilter("ignore", UserWarning)
+        from scipy.spatial.transform import Rotation
+
         return Rotation.from_matrix(rotation).as_euler(seq, degrees=degrees)
 
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .frames import inverse_batch
 from .mdh import MDHArm
@@ -38,7 +38,7 @@ class ArmWorkspace:
     q: np.ndarray  # (N, n) the sampled joint vectors [rad]
     poses: np.ndarray  # (N, 4, 4) their armMee
     inverse_poses: np.ndarray  # (N, 4, 4) eeMarm
-    tree: cKDTree  # over pose features (position [m], ROTATION_WEIGHT * rotation entries)
+    tree: Any  # scipy cKDTree over pose features (position [m], ROTATION_WEIGHT * rotation entries)
 
     @classmethod
     def sample(
@@ -58,7 +58,7 @@ class ArmWorkspace:
         for b in np.unique(index):
             rmin[b], rmax[b] = radial[index == b].min(), radial[index == b].max()
         return cls(
-            points, edges, rmin, rmax, q, poses, inverse_batch(poses), cKDTree(_features(poses))
+            points, edges, rmin, rmax, q, poses, inverse_batch(poses), _tree(_features(poses))
         )
 
     @property
@@ -91,3 +91,10 @@ class ArmWorkspace:
         """:meth:`nearest` for (N, 4, 4) targets: seeds (N, n) and distances (N,)."""
         distance, index = self.tree.query(_features(armMtargets), eps=0.5)  # within 1.5x
         return self.q[index], np.asarray(distance)
+
+
+def _tree(features: np.ndarray) -> Any:
+    """A k-d tree (scipy, imported here: it costs 0.2 s at start-up)."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(features)
