@@ -48,10 +48,9 @@ def _run(*cmd: str) -> int:
 
 
 DEMO = [
-    # The arm's initial pose of Section V.B in R_M: (51.63, -10.85, 66.5 cm; ZXZ -90, -90, -90 deg)
-    ["arm", "ik", "0.5163", "-0.1085", "0.665", "--euler", "ZXZ", "-90", "-90", "-90", "--deg"],
-    # The paper's grasp configuration Q of Section V.B, step 5.
-    ["arm", "fk", "-53", "9", "30", "30", "14", "-10", "--deg"],
+    # The paper's grasp mission (Hentout et al., Section V.B, Fig. 6): the virtual robot and the
+    # six agents, one process each; every message of Fig. 6 as it happens, then the outcome.
+    ["launch", "missions/grasp_object.yaml"],
 ]
 
 

@@ -44,6 +44,7 @@ def main() -> None:
             bus_rate.append(result.bus_messages / result.duration_s["wall"])
     report(
         {
+            "quick": args.quick,
             "mission": name,
             "runs": runs,
             "outcomes": outcomes,

@@ -28,6 +28,7 @@ KEYS = {
     ),
     "bus.py": ("ask_p50_us", "raw_get_p50_us", "ask_ratio", "pubsub_ratio", "throughput_ratio"),
     "sim.py": ("realtime_factor", "lmra_late_p99_us", "lara_late_p99_us"),
+    "mission.py": ("alive_after_s", "mission_wall_s", "mission_sim_s", "bus_messages_per_s"),
 }
 
 
@@ -53,3 +54,5 @@ def test_bench_runs_quick(script):
         assert figures["ik_cold_success_rate"] >= 0.9
     if script == "bus.py":
         assert figures["lost"] == 0
+    if script == "mission.py":
+        assert figures["outcomes"] == ["accomplished"]

@@ -37,3 +37,29 @@ def test_zenoh_profiles(profile):
 def test_unknown_profile_names_the_known_ones():
     with pytest.raises(ValueError, match=r"known: \['client', 'local', 'router'\]"):
         zenoh_config("nope")
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "missions").glob("*.yaml")), ids=lambda p: p.name)
+def test_mission_files(path):
+    from agents.mission import load_mission, swarm_for
+
+    mission = load_mission(path)
+    assert swarm_for(mission).agents
+
+
+def test_mobman_validate_checks_every_shipped_file():
+    import subprocess
+    import sys
+
+    files = [
+        str(p) for d in ("configs", "configs/swarms", "missions") for p in (ROOT / d).glob("*.yaml")
+    ]
+    done = subprocess.run(
+        [sys.executable, "-m", "agents.cli", "validate", *files],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stdout
+    assert done.stdout.count("ok") == len(files)
