@@ -49,7 +49,7 @@ def test_se2_transform_point(p, point):
     assert np.allclose(back, point, atol=1e-8)
 
 
-@settings(max_examples=300)
+@settings(max_examples=300, deadline=None)  # the first example imports scipy
 @given(st.sampled_from(SEQUENCES), angle, st.floats(0.05, math.pi / 2 - 0.05), angle)
 def test_euler_round_trip(seq, a, b, c):
     # middle angle kept away from the gimbal lock of both kinds of sequence
@@ -98,3 +98,18 @@ def test_bad_inputs():
         check_homogeneous("T", np.diag([1.0, 1.0, -1.0, 1.0]))
     with pytest.raises(InvalidInputError, match="last row"):
         check_homogeneous("T", np.ones((4, 4)))
+
+
+def test_quaternions_round_trip_and_match_scipy():
+    from scipy.spatial.transform import Rotation
+
+    from kinematics.frames import matrix_to_quaternion, quaternion_to_matrix
+
+    for seed in range(20):
+        rotation = Rotation.random(random_state=seed)
+        q = matrix_to_quaternion(rotation.as_matrix())
+        assert q[3] >= 0
+        assert np.allclose(quaternion_to_matrix(q), rotation.as_matrix(), atol=1e-12)
+        assert np.allclose(quaternion_to_matrix(2.0 * q), rotation.as_matrix(), atol=1e-12)
+    with pytest.raises(InvalidInputError, match="quaternion"):
+        quaternion_to_matrix([0, 0, 0, 0])
