@@ -97,7 +97,7 @@ class LMRA(Agent):
             self.limiter.max_angular_acceleration,
         )
         self.navigator = Navigator(
-            DynamicWindow(limits, radius=radius + 0.02, footprint=fp, period=self.control_period)
+            DynamicWindow(limits, radius=radius + 0.02, period=self.control_period), footprint=fp
         )
         bus = self.bus
         self.base = BusBaseDriver(self, self.driver)

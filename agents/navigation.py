@@ -2,8 +2,8 @@
 
 Pure: given the pose, the current velocity, the goal and obstacle points (from the laser and
 the ultrasonic ring, in the base frame), it returns the next (v, w) command. Every candidate
-arc is simulated over the horizon with the base's footprint (its rectangle, or a circle of
-``radius``); arcs that would bring it within ``margin`` of a point are discarded.
+arc is simulated over the horizon with the base's footprint (a circle of the footprint's
+circumscribed radius plus a margin); arcs that would touch a point are discarded.
 """
 
 from __future__ import annotations
@@ -33,8 +33,7 @@ class DynamicWindow:
     """The planner's settings."""
 
     limits: WindowLimits = WindowLimits()
-    radius: float = 0.6  # [m] footprint circle (the rectangle's circumscribed one)
-    footprint: tuple[tuple[float, float], tuple[float, float]] | None = None  # [m] rectangle
+    radius: float = 0.6  # [m] footprint circle
     margin: float = 0.05  # [m] kept free around it
     horizon: float = 2.0  # [s] simulated ahead
     period: float = 0.1  # [s] between commands (the window's width in time)
@@ -82,9 +81,7 @@ class DynamicWindow:
             if len(obstacles)
             else obstacles
         )
-        if len(obstacles) and self.footprint is not None:
-            clearance = self._rectangle_clearance(x, y, theta, obstacles)
-        elif len(obstacles):
+        if len(obstacles):
             gaps = np.linalg.norm(
                 np.stack([x, y], -1)[:, :, None, :] - obstacles[None, None, :, :], axis=-1
             )
@@ -114,30 +111,6 @@ class DynamicWindow:
         score[~safe] = -np.inf
         best = int(np.argmax(score))
         return float(v[best]), float(w[best]), float(clearance[best])
-
-    def _rectangle_clearance(
-        self, x: np.ndarray, y: np.ndarray, theta: np.ndarray, obstacles: np.ndarray
-    ) -> np.ndarray:
-        """Smallest distance (K,) from the footprint rectangle, along each arc, to any point."""
-        assert self.footprint is not None
-        (x0, x1), (y0, y1) = self.footprint
-        dx = obstacles[None, None, :, 0] - x[:, :, None]  # (K, S, N)
-        dy = obstacles[None, None, :, 1] - y[:, :, None]
-        c, s = np.cos(theta)[:, :, None], np.sin(theta)[:, :, None]
-        px, py = c * dx + s * dy, -s * dx + c * dy  # the points in the arc pose's frame
-        ex = np.maximum(np.maximum(x0 - px, px - x1), 0.0)
-        ey = np.maximum(np.maximum(y0 - py, py - y1), 0.0)
-        return np.hypot(ex, ey).min(axis=(1, 2))
-
-    def half_width(self) -> float:
-        """Half the width a corridor needs [m]."""
-        if self.footprint is None:
-            return self.radius
-        return max(-self.footprint[1][0], self.footprint[1][1])
-
-    def front(self) -> float:
-        """How far the footprint reaches ahead of the base's origin [m]."""
-        return self.radius if self.footprint is None else self.footprint[0][1]
 
 
 def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: float) -> np.ndarray:
@@ -203,6 +176,7 @@ class Navigator:
     approach: float = 0.4  # [m] below this distance, drive straight at the goal
     gain: float = 1.5  # [1/s] of the approach and the final turn
     progress_patience: float = 8.0  # [s]
+    footprint: tuple[tuple[float, float], tuple[float, float]] | None = None  # [m] rectangle
     lookahead: float = 1.5  # [m] how far along a free corridor a detour aims
     goal: Pose2D | None = None
     status: str = "idle"  # idle, moving, turning, reached, failed
@@ -272,7 +246,7 @@ class Navigator:
         bearing = math.atan2(goal_in_base.y, goal_in_base.x)
         needed = min(distance, self.lookahead)
         bearings = bearing + np.radians(np.arange(-180, 180, 5))
-        free = free_distance(obstacles, bearings, self.window.half_width() + self.window.margin)
+        free = free_distance(obstacles, bearings, self.window.radius + self.window.margin)
         open_ = free >= needed
         if not open_.any() or open_[36]:  # index 36: the goal's own bearing
             return self.goal  # type: ignore[return-value]
@@ -281,16 +255,25 @@ class Navigator:
         return pose @ Pose2D(reach * math.cos(choice), reach * math.sin(choice), 0.0)
 
     def _blocked(self, obstacles: np.ndarray, distance: float) -> bool:
-        """An obstacle within the footprint's reach ahead on the last stretch."""
+        """An obstacle in the way of the footprint on the last, straight stretch.
+
+        With the footprint rectangle the base may end beside an obstacle (a New Position next
+        to a table); without it the window's circle, which keeps it a radius away.
+        """
         if not len(obstacles):
             return False
         window = self.window
-        reach = distance + window.front() + window.margin
-        half = window.half_width() + window.margin
-        in_path = (
-            (obstacles[:, 0] > 0) & (obstacles[:, 0] < reach) & (np.abs(obstacles[:, 1]) < half)
-        )
-        return bool(in_path.any())
+        if self.footprint is None:
+            ahead = obstacles[(obstacles[:, 0] > 0) & (obstacles[:, 0] < distance + window.radius)]
+            return bool(
+                len(ahead)
+                and (np.abs(ahead[:, 1]) < window.radius).any()
+                and np.hypot(ahead[:, 0], ahead[:, 1]).min() < window.radius + window.margin
+            )
+        front, half = self.footprint[0][1], max(-self.footprint[1][0], self.footprint[1][1])
+        reach = distance + front + window.margin
+        ahead = (obstacles[:, 0] > 0) & (obstacles[:, 0] < reach)
+        return bool((ahead & (np.abs(obstacles[:, 1]) < half + window.margin)).any())
 
     def _fail(self, reason: str) -> tuple[float, float]:
         self.status, self.reason = "failed", reason

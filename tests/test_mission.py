@@ -89,8 +89,13 @@ def test_the_papers_grasp_mission_is_accomplished(tmp_path):
 
 
 def test_a_grasp_in_reach_moves_no_base(tmp_path):
-    code, report, progress = launch(MISSIONS / "grasp_near.yaml", tmp_path / "run")
+    log = tmp_path / "messages.jsonl"
+    code, report, progress = launch(
+        MISSIONS / "grasp_near.yaml", tmp_path / "run", "--log", str(log)
+    )
     assert code == 0, progress[-3000:]
+    logged = [json.loads(line) for line in log.read_text().splitlines()]
+    assert [e["content"]["kind"] for e in logged] == [m["kind"] for m in report["messages"]]
     assert labels(report) == ["M1", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
     assert report["base_travel_m"] < 1e-6
     assert report["object_grasped"]
