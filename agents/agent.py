@@ -33,7 +33,7 @@ from typing import Any, ClassVar, TypeVar
 from pydantic import BaseModel, ConfigDict
 
 from .bus import Bus, Handle, in_handler
-from .clock import Clock, SimClock, WallClock
+from .clock import Clock, SimClock, WallClock, percentile_us
 from .directory import Directory
 from .messages import (
     ClockAck,
@@ -217,10 +217,7 @@ class Supervision:
 
     def late_percentile(self, q: float) -> int:
         """The q-th percentile [0, 100] of the periodic behaviours' lateness [us]."""
-        if not self.lateness:
-            return 0
-        ordered = sorted(self.lateness)
-        return int(ordered[min(len(ordered) - 1, int(q / 100 * len(ordered)))] / 1000)
+        return percentile_us(self.lateness, q)
 
     def count(self, name: str, by: int = 1) -> None:
         """Add to a counter."""

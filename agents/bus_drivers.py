@@ -40,10 +40,15 @@ class BusBaseDriver(_BusPart, BaseDriver):
         self._encoders = self._latest("encoders", EncoderReading)
         self._counts: np.ndarray | None = None
 
-    def command_wheel_rates(self, rates: np.ndarray) -> None:
+    def command_wheel_rates(self, rates: np.ndarray, source_stamp: int | None = None) -> None:
         """Publish the targets, stamped on the agent's clock."""
         self.agent.action.publish(
-            "wheel_cmd", WheelCommand(stamp=self.agent.clock.now(), rates=list(map(float, rates)))
+            "wheel_cmd",
+            WheelCommand(
+                stamp=self.agent.clock.now(),
+                rates=list(map(float, rates)),
+                source_stamp=source_stamp,
+            ),
         )
 
     def encoder_counts(self) -> np.ndarray | None:

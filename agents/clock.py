@@ -5,7 +5,8 @@ from __future__ import annotations
 import threading
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Iterable
 
 from .bus import Bus, Handle
 from .messages import ClockTick
@@ -25,13 +26,30 @@ class Clock(ABC):
         """Wall seconds to wait before ``deadline`` [ns] may have come (an upper bound)."""
         return max(0.0, (deadline - self.now()) * 1e-9)
 
+    @abstractmethod
+    def sleep_until(self, deadline: int, stop: threading.Event) -> bool:
+        """Block until ``now() >= deadline`` [ns]; False if ``stop`` was set first."""
+
 
 class WallClock(Clock):
     """The machine's clock (``time.time_ns``): a physical robot, or 1x real time."""
 
+    spin = 300_000  # [ns] the last stretch before a deadline is spun, not slept
+
     def now(self) -> int:
         """Wall time [ns] since the epoch."""
         return time.time_ns()
+
+    def sleep_until(self, deadline: int, stop: threading.Event) -> bool:
+        """Sleep, then spin the last ``spin`` ns (a sleep alone is up to 0.5 ms late here)."""
+        left = deadline - time.time_ns()
+        if left > self.spin and stop.wait((left - self.spin) * 1e-9):
+            return False
+        while time.time_ns() < deadline:
+            if stop.is_set():
+                return False
+            time.sleep(0)  # let the other threads have the interpreter meanwhile
+        return not stop.is_set()
 
 
 class SimClock(Clock):
@@ -54,6 +72,7 @@ class SimClock(Clock):
         self._lock = threading.Lock()
         self._callbacks: list[Callable[[int], None]] = []
         self._handle: Handle | None = None
+        self._ticked = threading.Condition(self._lock)
 
     def attach(self, bus: Bus) -> SimClock:
         """Subscribe to the robot's clock on ``bus``."""
@@ -69,6 +88,7 @@ class SimClock(Clock):
                 return
             self._now = time_ns
             callbacks = list(self._callbacks)
+            self._ticked.notify_all()
         for callback in callbacks:
             callback(time_ns)
 
@@ -83,3 +103,69 @@ class SimClock(Clock):
     def wall_seconds_until(self, deadline: int) -> float:
         """Unknown: the next tick decides; wake at least every 50 ms to look."""
         return 0.05 if deadline > self._now else 0.0
+
+    def sleep_until(self, deadline: int, stop: threading.Event) -> bool:
+        """Wait for the tick that carries time to ``deadline`` (checking ``stop`` every 50 ms)."""
+        with self._ticked:
+            while self._now < deadline:
+                if stop.is_set():
+                    return False
+                self._ticked.wait(0.05)
+        return not stop.is_set()
+
+
+class RateLoop:
+    """Calls ``step()`` every ``period`` [s] of ``clock`` from its own thread.
+
+    For loops that must keep their rate whatever the agent's thread is doing (the HRI loop):
+    ``step`` runs outside the agent's turn, so it must only touch state of its own, latest-value
+    subscriptions and publications. Records its lateness [ns]; an overrun skips the missed
+    periods instead of bursting.
+    """
+
+    def __init__(self, clock: Clock, period: float, step: Callable[[], None], name: str) -> None:
+        """Configure; :meth:`start` starts the thread."""
+        self.clock, self.period, self.step, self.name = clock, int(period * 1e9), step, name
+        self.lateness: deque[int] = deque(maxlen=20_000)
+        self.overruns = 0
+        self.errors = 0
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> RateLoop:
+        """Start the loop's thread."""
+        self._thread = threading.Thread(target=self._run, name=self.name, daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self, timeout: float = 1.0) -> None:
+        """Stop and join the thread."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    def _run(self) -> None:
+        due = self.clock.now() + self.period
+        while self.clock.sleep_until(due, self._stop):
+            now = self.clock.now()
+            self.lateness.append(now - due)
+            try:
+                self.step()
+            except Exception:  # noqa: BLE001 - the loop outlives a bad step; counted
+                self.errors += 1
+            due += self.period
+            if now - due >= self.period:  # more than a period behind: skip, do not burst
+                self.overruns += 1
+                due = now + self.period
+
+    def percentile(self, q: float) -> int:
+        """The q-th percentile [0, 100] of the lateness [us]."""
+        return percentile_us(self.lateness, q)
+
+
+def percentile_us(samples: Iterable[int], q: float) -> int:
+    """The q-th percentile [0, 100] of durations in ns, in us (0 without samples)."""
+    ordered = sorted(samples)
+    if not ordered:
+        return 0
+    return int(ordered[min(len(ordered) - 1, int(q / 100 * len(ordered)))] / 1000)

@@ -15,8 +15,12 @@ class BaseDriver(ABC):
     """The wheeled base: wheel rate commands in, encoder counts out."""
 
     @abstractmethod
-    def command_wheel_rates(self, rates: np.ndarray) -> None:
-        """Set the wheel rate targets (n,) [rad/s] (the driver applies its own limits)."""
+    def command_wheel_rates(self, rates: np.ndarray, source_stamp: int | None = None) -> None:
+        """Set the wheel rate targets (n,) [rad/s] (the driver applies its own limits).
+
+        ``source_stamp`` [ns]: the sensor sample behind the command, for latency accounting
+        (a driver may ignore it).
+        """
 
     @abstractmethod
     def encoder_counts(self) -> np.ndarray | None:

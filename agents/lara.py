@@ -5,7 +5,7 @@ out of limits), :class:`OpenGripper`, :class:`CloseGripper` (answered when the f
 Streams out on ``mm/<robot>/lara/``: ``joints`` (:class:`JointState`), and on the SEA-delta
 AMR ``sea`` (:class:`SEAReading`: both encoders, the displacement and the spring force from
 :class:`~kinematics.DeltaKinematics`). The HRI loop of the collaborative mode lives here too
-(a later issue).
+(:class:`~agents.hri_loop.HRILoop`, on its own thread at the configured rate).
 """
 
 from __future__ import annotations
@@ -17,11 +17,12 @@ import numpy as np
 from pydantic import Field
 
 from kinematics import DeltaKinematics, JointLimitError, MDHArm, UnreachableError
-from kinematics.config import SEADeltaAMRConfig, load_robot
+from kinematics.config import HRIConfig, SEADeltaAMRConfig, load_robot
 
 from .agent import Agent
 from .bus_drivers import BusArmDriver, BusGripperDriver, BusSEADriver
-from .messages import Content, Envelope, Failure, Performative
+from .hri_loop import HRILoop
+from .messages import Content, Envelope, Failure, Performative, Status
 from .robot_messages import (
     ArmInPosition,
     CloseGripper,
@@ -38,7 +39,8 @@ class LARA(Agent):
     """The low manipulator agent.
 
     Settings: ``robot_config`` (path); ``driver`` (the robot's stream prefix, ``sim``);
-    ``rate`` [Hz] (50) of the joint watch and stream; ``sea_rate`` [Hz] (100).
+    ``rate`` [Hz] (50) of the joint watch and stream; ``sea_rate`` [Hz] (100); ``hri``
+    (overrides of the robot file's ``hri`` section); ``collaborate`` (True: run the HRI loop).
     """
 
     kind = "lara"
@@ -50,6 +52,10 @@ class LARA(Agent):
         driver: str = Field(default="sim", description="the robot process whose streams it reads")
         rate: float = Field(default=50.0, gt=0, description="[Hz] joint watch and stream")
         sea_rate: float = Field(default=100.0, gt=0, description="[Hz] SEA readings")
+        hri: dict[str, Any] = Field(
+            default_factory=dict, description="over the robot file's hri section (a mission's)"
+        )
+        collaborate: bool = Field(default=True, description="run the HRI loop (SEA robots)")
 
     config: Settings
 
@@ -63,6 +69,7 @@ class LARA(Agent):
         self._gripper_request: tuple[Envelope, str, int] | None = (
             None  # (request, action, since [ns])
         )
+        self.hri: HRILoop | None = None
 
     def on_setup(self) -> None:
         """Load the robot; drivers; handlers; loops."""
@@ -73,6 +80,10 @@ class LARA(Agent):
             self.delta = DeltaKinematics.from_schema(config.delta, config.sea.stiffness)
             self.sea = BusSEADriver(self, self.driver)
             self.every(self.sea_period, self._publish_sea)
+            if self.config.collaborate:
+                hri = HRIConfig.model_validate({**config.hri.model_dump(), **self.config.hri})
+                self.hri = HRILoop(self, self.delta, hri, self.driver)
+                self.hri.start()
         else:
             self.arm = MDHArm.from_schema(config)
             self.joints = BusArmDriver(self, self.driver)
@@ -143,6 +154,27 @@ class LARA(Agent):
     def _refuse(self, request: Envelope, reason: str) -> None:
         self.supervision.count("refused_targets")
         self.action.reply(request, Failure(reason=reason, error="refused"), Performative.FAILURE)
+
+    def on_shutdown(self) -> None:
+        """Stop the HRI loop."""
+        if self.hri is not None:
+            self.hri.stop()
+
+    def status(self) -> Status:
+        """The counters, with the HRI loop's lateness and stops."""
+        status = super().status()
+        if self.hri is None:
+            return status
+        loop = self.hri.loop
+        extra = {
+            "hri_late_p50_us": loop.percentile(50),
+            "hri_late_p99_us": loop.percentile(99),
+            "hri_steps": self.hri.steps,
+            "hri_overruns": loop.overruns,
+            "hri_errors": loop.errors,
+            "hri_stops": self.hri.controller.stops,
+        }
+        return status.model_copy(update={"counters": {**status.counters, **extra}})
 
     # -- SEA ----------------------------------------------------------------------------------
 

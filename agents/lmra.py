@@ -188,6 +188,7 @@ class LMRA(Agent):
         now = self.clock.now()
         velocity = self._cmd_vel.get()
         wanted = np.zeros(3)
+        source = None
         if self.goal_request is not None:
             v, w = self.navigator.step(
                 self.odometry.pose, (self.twist[0], self.twist[2]), self._obstacles(), now * 1e-9
@@ -200,11 +201,12 @@ class LMRA(Agent):
             wanted = np.array(
                 [velocity.vx, velocity.vy if self.drive.holonomic else 0.0, velocity.wz]
             )
+            source = velocity.source_stamp
         elif self.twist.any():  # the watchdog: no fresh command, a protective stop (full braking)
             self.supervision.count("watchdog_stops")
             self.limiter.reset()
         self.twist = self.limiter(wanted, self.control_period)
-        self.base.command_wheel_rates(self.drive.inverse(self.twist))
+        self.base.command_wheel_rates(self.drive.inverse(self.twist), source)
 
     def _finish(self) -> None:
         request, self.goal_request = self.goal_request, None

@@ -47,7 +47,12 @@ class DynamicWindow:
     speed_weight: float = 0.1
 
     def plan(
-        self, pose: Pose2D, velocity: tuple[float, float], goal: Pose2D, obstacles: np.ndarray
+        self,
+        pose: Pose2D,
+        velocity: tuple[float, float],
+        goal: Pose2D,
+        obstacles: np.ndarray,
+        footprint: tuple[tuple[float, float], tuple[float, float]] | None = None,
     ) -> tuple[float, float, float]:
         """The best (v, w) and the clearance [m] along its arc; (0, 0, -1) if every arc collides.
 
@@ -56,6 +61,7 @@ class DynamicWindow:
             velocity: current (v, w).
             goal: where to go (its heading is ignored here).
             obstacles: (N, 2) points in the base frame [m].
+            footprint: check the arcs with this rectangle [m] instead of the circle.
         """
         lim = self.limits
         v0, w0 = velocity
@@ -81,7 +87,9 @@ class DynamicWindow:
             if len(obstacles)
             else obstacles
         )
-        if len(obstacles):
+        if len(obstacles) and footprint is not None:
+            clearance = rectangle_clearance(footprint, x, y, theta, obstacles)
+        elif len(obstacles):
             gaps = np.linalg.norm(
                 np.stack([x, y], -1)[:, :, None, :] - obstacles[None, None, :, :], axis=-1
             )
@@ -111,6 +119,24 @@ class DynamicWindow:
         score[~safe] = -np.inf
         best = int(np.argmax(score))
         return float(v[best]), float(w[best]), float(clearance[best])
+
+
+def rectangle_clearance(
+    footprint: tuple[tuple[float, float], tuple[float, float]],
+    x: np.ndarray,
+    y: np.ndarray,
+    theta: np.ndarray,
+    obstacles: np.ndarray,
+) -> np.ndarray:
+    """Smallest distance (K,) from a rectangle moved along K arcs (K, S poses) to N points."""
+    (x0, x1), (y0, y1) = footprint
+    dx = obstacles[None, None, :, 0] - x[:, :, None]  # (K, S, N)
+    dy = obstacles[None, None, :, 1] - y[:, :, None]
+    c, s = np.cos(theta)[:, :, None], np.sin(theta)[:, :, None]
+    px, py = c * dx + s * dy, -s * dx + c * dy  # the points in each arc pose's frame
+    ex = np.maximum(np.maximum(x0 - px, px - x1), 0.0)
+    ey = np.maximum(np.maximum(y0 - py, py - y1), 0.0)
+    return np.hypot(ex, ey).min(axis=(1, 2))
 
 
 def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: float) -> np.ndarray:
@@ -167,7 +193,9 @@ def heading_error(pose: Pose2D, goal: Pose2D) -> float:
 class Navigator:
     """Drives a base to a goal pose and reports ``reached`` or ``failed`` with a reason.
 
-    The dynamic window far away, a direct approach close in, a turn in place at the end.
+    The dynamic window far away (arcs checked with the footprint's circle; within ``near``
+    of the goal with its rectangle, so that it can end beside an obstacle, a New Position next
+    to a table), a direct approach close in, a turn in place at the end.
     """
 
     window: DynamicWindow = DynamicWindow()
@@ -177,6 +205,7 @@ class Navigator:
     gain: float = 1.5  # [1/s] of the approach and the final turn
     progress_patience: float = 8.0  # [s]
     footprint: tuple[tuple[float, float], tuple[float, float]] | None = None  # [m] rectangle
+    near: float = 1.2  # [m] closer to the goal than this, arcs are checked with the rectangle
     lookahead: float = 1.5  # [m] how far along a free corridor a detour aims
     goal: Pose2D | None = None
     status: str = "idle"  # idle, moving, turning, reached, failed
@@ -228,7 +257,8 @@ class Navigator:
                 np.clip(self.gain * 2 * bearing, -lim.max_turn, lim.max_turn)
             )
         target = self._subgoal(pose, goal_in_base, distance, obstacles)
-        v, w, clearance = self.window.plan(pose, velocity, target, obstacles)
+        close = self.footprint if distance < self.near else None  # tight spots near the goal
+        v, w, clearance = self.window.plan(pose, velocity, target, obstacles, close)
         if clearance < 0:
             return 0.0, float(
                 np.clip(self.gain * bearing, -lim.max_turn, lim.max_turn)

@@ -21,6 +21,7 @@ class WheelCommand(Content):
     kind: Literal["WheelCommand"] = "WheelCommand"
     stamp: int
     rates: list[float]
+    source_stamp: int | None = None  # [ns] the sensor sample it came from (HRI latency)
 
 
 class JointCommand(Content):
@@ -138,6 +139,7 @@ class VelocityCommand(Content):
     vx: float
     vy: float = 0.0
     wz: float = 0.0
+    source_stamp: int | None = None  # [ns] the sensor sample it came from (HRI latency)
 
 
 # -- low-level requests (Fig. 6) ----------------------------------------------------------------
@@ -229,3 +231,31 @@ class CameraImage(Content):
     fy: float
     cx: float
     cy: float
+
+
+class HRIState(Content):
+    """One step of LARA's HRI loop, on ``lara/hri``: what it read and what it commanded."""
+
+    kind: Literal["HRIState"] = "HRIState"
+    stamp: int  # [ns] the step
+    source_stamp: int  # [ns] the SEA sample used
+    displacement: tuple[float, float, float]  # [m] base frame
+    force: tuple[float, float, float]  # [N] the springs' estimate
+    twist: tuple[float, float, float]  # [m/s, m/s, rad/s] commanded
+    stopped: bool = False  # a protective stop holds the base
+    reason: str = ""
+
+
+class StartPerson(Content):
+    """To the simulator: start the scripted person's profile now (answered with the time)."""
+
+    kind: Literal["StartPerson"] = "StartPerson"
+
+
+class PersonStarted(Content):
+    """The simulator's answer: the profile started at ``stamp`` [ns] and lasts ``duration``."""
+
+    kind: Literal["PersonStarted"] = "PersonStarted"
+    stamp: int
+    duration: float  # [s]
+    releases: list[float] = Field(default_factory=list)  # [s] after the start

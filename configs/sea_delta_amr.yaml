@@ -59,6 +59,6 @@ hri:
   deadband: 0.002
   max_speed: 0.25
   max_angular_speed: 0.5
-  max_acceleration: 0.5
+  max_acceleration: 2.0     # [m/s^2] quick enough to follow the hand (and show the swing of eq. 7)
   force_limit: 140
   stale_after: 0.05

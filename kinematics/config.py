@@ -296,9 +296,15 @@ class HRIConfig(Schema):
     deadband: float = Field(default=0.002, ge=0, description="[m]")
     max_speed: float = Field(default=0.25, gt=0, description="[m/s] ISO 10218-1 reduced speed")
     max_angular_speed: float = Field(default=0.5, gt=0, description="[rad/s]")
-    max_acceleration: float = Field(default=0.5, gt=0, description="[m/s^2]")
+    max_acceleration: float = Field(
+        default=2.0, gt=0, description="[m/s^2] quick enough to follow the hand"
+    )
     force_limit: float = Field(default=140.0, gt=0, description="[N] ISO/TS 15066, hand")
     stale_after: float = Field(default=0.05, gt=0, description="[s] readings older stop")
+    hold_tolerance: float = Field(
+        default=10.0, gt=0, description="[deg] orientation hold: a direction held within this"
+    )
+    kp_heading: float = Field(default=2.0, gt=0, description="[1/s] orientation hold's turn")
 
 
 class SEADeltaAMRConfig(Schema):

@@ -45,7 +45,7 @@ class VirtualBase(BaseDriver):
 
     # -- BaseDriver ------------------------------------------------------------------------
 
-    def command_wheel_rates(self, rates: np.ndarray) -> None:
+    def command_wheel_rates(self, rates: np.ndarray, source_stamp: int | None = None) -> None:
         """Targets (n,) [rad/s]; non-finite values stop the wheels, excess is clipped."""
         rates = np.asarray(rates, dtype=float)
         if rates.shape != self.target.shape or not np.isfinite(rates).all():

@@ -9,6 +9,7 @@ from __future__ import annotations
 import base64
 import threading
 import time
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,8 @@ import numpy as np
 from pydantic import Field
 
 from agents.agent import Agent
-from agents.messages import ClockAck, ClockTick
+from agents.clock import percentile_us
+from agents.messages import ClockAck, ClockTick, Content, Envelope, Status
 from agents.robot_messages import (
     CameraImage,
     EncoderReading,
@@ -27,8 +29,10 @@ from agents.robot_messages import (
     HumanForce,
     JointCommand,
     JointState,
+    PersonStarted,
     RangeScan,
     SEAReading,
+    StartPerson,
     WheelCommand,
     YokeCommand,
 )
@@ -37,6 +41,7 @@ from kinematics import Pose2D
 from kinematics.config import MobileManipulatorConfig, load_robot
 
 from .camera import CameraRenderer
+from .person import Person, Segment
 from .robot import VirtualRobot
 from .world import WorldSpec
 
@@ -82,6 +87,9 @@ class SimAgent(Agent):
         rates: dict[str, float] = Field(default_factory=dict, description="[Hz] per stream")
         wheels: dict[str, float] | None = None  # WheelModel fields: lag, limits, noise, slip
         arm_start: list[float] | None = Field(default=None, description="[rad] initial joints")
+        person: list[Segment] = Field(
+            default_factory=list, description="a scripted force profile on the SEA delta"
+        )
         seed: int = 0
 
     config: Settings
@@ -97,6 +105,12 @@ class SimAgent(Agent):
         self.followers: list[str] = []  # lock-step: agents whose acknowledgements it waits for
         self._acks: dict[str, int] = {}
         self._acked = threading.Condition()
+        self.person = Person(c.person)
+        self.person_start: int | None = None  # [ns] when StartPerson came
+        self._sea_sent: dict[int, int] = {}  # SEA sample stamp -> wall ns it was published
+        self._last_source: int | None = None
+        self.latency_sim: deque[int] = deque(maxlen=20_000)  # [ns] SEA sample to wheel command
+        self.latency_wall: deque[int] = deque(maxlen=20_000)
 
     def on_setup(self) -> None:
         """Build the robot and subscribe to the command streams."""
@@ -117,6 +131,7 @@ class SimAgent(Agent):
         self._force = bus.latest(bus.key("*", "human_force"), HumanForce)
         self._last_wheels: WheelCommand | None = None
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
+        self.decision.on(StartPerson, self._start_person)
         self.renderer = CameraRenderer(
             PinholeCamera() if camera is None else PinholeCamera.from_config(camera), seed=c.seed
         )
@@ -142,6 +157,32 @@ class SimAgent(Agent):
                     time.sleep(lag)
             elif k % 50 == 0:
                 time.sleep(0)  # let the agents' threads in
+
+    def _start_person(self, _request: Envelope) -> Content:
+        assert self.sim is not None
+        self.person_start = self.sim.time
+        return PersonStarted(
+            stamp=self.sim.time, duration=self.person.duration, releases=self.person.releases()
+        )
+
+    def person_force(self) -> np.ndarray | None:
+        """The scripted person's force (3,) [N] in the world now, None when not playing."""
+        sim = self.sim
+        if self.person_start is None or sim is None or not self.person.segments:
+            return None
+        return self.person.force((sim.time - self.person_start) * 1e-9)
+
+    def status(self) -> Status:
+        """The counters, with the latency from an SEA sample to the wheel command it caused."""
+        status = super().status()
+        extra = {
+            "hri_latency_sim_p50_us": percentile_us(self.latency_sim, 50),
+            "hri_latency_sim_p99_us": percentile_us(self.latency_sim, 99),
+            "hri_latency_wall_p50_us": percentile_us(self.latency_wall, 50),
+            "hri_latency_wall_p99_us": percentile_us(self.latency_wall, 99),
+            "hri_latency_samples": len(self.latency_sim),
+        }
+        return status.model_copy(update={"counters": {**status.counters, **extra}})
 
     def _ack(self, _key: str, ack: ClockAck) -> None:
         with self._acked:
@@ -213,6 +254,12 @@ class SimAgent(Agent):
         if sim.sea is not None and "sea" in due:
             yoke, proximal = sim.sea.encoders()
             publish("sea", SEAReading(stamp=now, yoke=yoke.tolist(), proximal=proximal.tolist()))
+            self._sea_sent[now] = time.monotonic_ns()
+            if len(self._sea_sent) > 4096:
+                for stamp in list(self._sea_sent)[:2048]:
+                    del self._sea_sent[stamp]
+        if "truth" in due and (person := self.person_force()) is not None:
+            publish("person", HumanForce(stamp=now, force=(person[0], person[1], person[2])))
 
     def _frame(self, now: int) -> CameraImage:
         sim = self.sim
@@ -241,6 +288,12 @@ class SimAgent(Agent):
         if wheels is not None and wheels is not self._last_wheels:
             self._last_wheels = wheels
             sim.base.command_wheel_rates(np.array(wheels.rates))
+            source = wheels.source_stamp
+            if source is not None and source != self._last_source:
+                self._last_source = source
+                self.latency_sim.append(now - source)
+                if (sent := self._sea_sent.get(source)) is not None:
+                    self.latency_wall.append(time.monotonic_ns() - sent)
         if self._last_wheels is None or now - self._last_wheels.stamp > self.command_timeout:
             sim.base.stop()
         if sim.arm is not None and (joints := self._joints.get()) is not None:
@@ -253,5 +306,13 @@ class SimAgent(Agent):
         if sim.sea is not None:
             if (yoke := self._yoke.get()) is not None:
                 sim.sea.command_yoke(np.array(yoke.theta))
-            if (force := self._force.get()) is not None:
+            person = self.person_force()
+            if person is not None:  # the scripted person pushes in the world: into the delta
+                c, s = np.cos(sim.base.pose.theta), np.sin(sim.base.pose.theta)
+                sim.sea.apply_force(
+                    np.array(
+                        [c * person[0] + s * person[1], -s * person[0] + c * person[1], person[2]]
+                    )
+                )
+            elif (force := self._force.get()) is not None:
                 sim.sea.apply_force(np.array(force.force))

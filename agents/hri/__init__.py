@@ -1,0 +1,28 @@
+"""The collaborative mode's control laws (Sutthi et al.) and the HRI loop's pure controller."""
+
+from .controller import HRIController, HRIStep, rotation_law, translation_law
+from .laws import (
+    PI,
+    NoRotation,
+    OrientationHold,
+    P,
+    RotationLaw,
+    SwitchedPI,
+    TranslationLaw,
+    ZRotation,
+)
+
+__all__ = [
+    "PI",
+    "HRIController",
+    "HRIStep",
+    "NoRotation",
+    "OrientationHold",
+    "P",
+    "RotationLaw",
+    "SwitchedPI",
+    "TranslationLaw",
+    "ZRotation",
+    "rotation_law",
+    "translation_law",
+]

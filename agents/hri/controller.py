@@ -1,0 +1,128 @@
+"""The HRI loop's pure part: SEA displacement and force in, a safe body twist out.
+
+deadband -> translation law + rotation law -> speed and acceleration limits -> protective stop.
+The protective stop latches when the estimated force exceeds ``force_limit`` (ISO/TS 15066,
+140 N quasi-static for the hand), or a reading is non-finite or stale; it clears once the
+readings are fresh and finite and the handle is back within the deadband (let go), and the laws
+start again from rest.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agents.limits import TwistLimiter
+from kinematics.config import HRIConfig
+
+from .laws import (
+    PI,
+    NoRotation,
+    OrientationHold,
+    P,
+    RotationLaw,
+    SwitchedPI,
+    TranslationLaw,
+    ZRotation,
+)
+
+
+@dataclass(frozen=True)
+class HRIStep:
+    """One step's outcome: the twist [m/s, m/s, rad/s] and why it is what it is."""
+
+    twist: np.ndarray  # (3,) vx, vy, wz, limited
+    stopped: bool  # a protective stop holds the base
+    reason: str = ""  # why the stop
+
+
+def translation_law(config: HRIConfig) -> TranslationLaw:
+    """The configured translation law."""
+    if config.translation == "p":
+        return P(config.kp)
+    if config.translation == "pi":
+        return PI(config.kp, config.ki)
+    return SwitchedPI(config.kp, config.ki, ki_decay=config.ki_decay, e_tol=config.e_tol)
+
+
+def rotation_law(config: HRIConfig) -> RotationLaw:
+    """The configured rotation law."""
+    if config.rotation == "z":
+        return ZRotation(config.kp_rotation, config.deadband)
+    if config.rotation == "orientation_hold":
+        return OrientationHold(
+            config.hold_time, config.kp_heading, math.radians(config.hold_tolerance)
+        )
+    return NoRotation()
+
+
+@dataclass
+class HRIController:
+    """Deadband, laws, limits and the protective stop, stepped at the loop's rate."""
+
+    config: HRIConfig
+    translation: TranslationLaw = field(init=False)
+    rotation: RotationLaw = field(init=False)
+    limiter: TwistLimiter = field(init=False)
+    stopped: bool = False
+    reason: str = ""
+    stops: int = 0
+
+    def __post_init__(self) -> None:
+        c = self.config
+        self.translation = translation_law(c)
+        self.rotation = rotation_law(c)
+        # accelerations: the configured linear one; turning as fast as it may, in a second
+        self.limiter = TwistLimiter(
+            c.max_speed, c.max_angular_speed, c.max_acceleration, 2.0 * c.max_angular_speed
+        )
+
+    def step(
+        self,
+        displacement: np.ndarray,
+        force: np.ndarray,
+        heading: float,
+        dt: float,
+        fresh: bool = True,
+    ) -> HRIStep:
+        """One period of the loop.
+
+        Args: displacement (3,) [m] and force (3,) [N] of the handle in the base frame, the
+        base's heading [rad] (odometry), ``dt`` [s], ``fresh``: the reading is new enough.
+        """
+        c = self.config
+        d = np.asarray(displacement, dtype=float)
+        f = np.asarray(force, dtype=float)
+        problem = ""
+        if not (
+            d.shape == (3,) and f.shape == (3,) and np.isfinite(d).all() and np.isfinite(f).all()
+        ):
+            problem = "non-finite SEA reading"
+        elif not fresh:
+            problem = f"SEA readings stale (older than {c.stale_after * 1e3:.0f} ms)"
+        elif float(np.linalg.norm(f)) > c.force_limit:
+            problem = f"force {np.linalg.norm(f):.0f} N above the limit {c.force_limit:.0f} N"
+        if problem:
+            return self._stop(problem)
+        if self.stopped:
+            if float(np.linalg.norm(d)) > c.deadband:
+                return HRIStep(np.zeros(3), True, self.reason)  # until the handle is let go
+            self.stopped, self.reason = False, ""
+        planar = d[:2] if math.hypot(d[0], d[1]) > c.deadband else np.zeros(2)
+        velocity = self.translation.step(planar, dt)
+        wz = self.rotation.step(d, heading, dt)
+        wanted = np.array([velocity[0], velocity[1], wz])
+        twist = self.limiter(wanted, dt)
+        self.translation.saturated(velocity, twist[:2])
+        return HRIStep(twist, False)
+
+    def _stop(self, reason: str) -> HRIStep:
+        if not self.stopped:
+            self.stops += 1
+        self.stopped, self.reason = True, reason
+        self.translation.reset()
+        self.rotation.reset()
+        self.limiter.reset()  # a protective stop: zero at once, no ramp
+        return HRIStep(np.zeros(3), True, reason)
