@@ -299,6 +299,9 @@ def launch_command(
     run_dir: Annotated[
         Path | None, typer.Option(help="Where the agents' logs go (default: runs/<time>-<name>).")
     ] = None,
+    trace: Annotated[
+        Path | None, typer.Option(help="Collaborative missions: the HRI loop's trace (CSV).")
+    ] = None,
     json_out: JsonOption = False,
 ) -> None:
     """Run a mission: the virtual robot and the six agents, live progress, the outcome.
@@ -338,6 +341,7 @@ def launch_command(
             speed=speed,
             profile=profile,
             log=log,
+            trace=trace,
             on_message=message,
             on_event=event,
         )
@@ -353,10 +357,15 @@ def launch_command(
     )
     report = run.run()
     colour = {"accomplished": "green", "impossible": "yellow"}.get(report.outcome, "red")
+    what = (
+        f"; {report.hri.get('steps', 0)} HRI steps" + (f", trace in {trace}" if trace else "")
+        if loaded.collaborative
+        else f"; object grasped: {report.object_grasped}"
+    )
     out.print(
         f"[{colour}]{report.outcome}[/{colour}]: {report.reason} "
         f"({report.duration_s.get('sim', 0):.1f} s robot time, "
-        f"{report.duration_s.get('wall', 0):.1f} s wall; object grasped: {report.object_grasped})",
+        f"{report.duration_s.get('wall', 0):.1f} s wall{what})",
         highlight=False,
     )
     if json_out:
@@ -390,6 +399,26 @@ def validate_command(
             failed += 1
             console.print(f"[red]error:[/red] {exc}", highlight=False)
     raise typer.Exit(2 if failed else 0)
+
+
+plot_app = typer.Typer(help="Figures from traces.", no_args_is_help=True)
+app.add_typer(plot_app, name="plot")
+
+
+@plot_app.command("hri")
+def plot_hri_command(
+    trace: Annotated[Path, typer.Argument(help="A trace from mobman launch --trace.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="The PNG to write.")],
+    title: Annotated[str | None, typer.Option(help="Figure title.")] = None,
+) -> None:
+    """Velocity command and displacement against time, the releases marked (Figs. 7-10)."""
+    from agents.plots import plot_hri
+
+    try:
+        written = plot_hri(trace, out, title)
+    except (OSError, ValueError, KeyError, ImportError) as exc:
+        raise _fail(exc) from None
+    console.print(f"wrote {written}", highlight=False)
 
 
 @app.command("schema")

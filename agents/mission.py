@@ -18,7 +18,7 @@ from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -28,8 +28,10 @@ from kinematics.config import (
     ANGLE_SCALE,
     LENGTH_SCALE,
     AngleUnit,
+    HRIConfig,
     LengthUnit,
     MobileManipulatorConfig,
+    SEADeltaAMRConfig,
     field_error,
     load_robot,
     load_yaml,
@@ -40,9 +42,19 @@ from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_m
 from .bus import NoReply
 from .clock import SimClock
 from .launch import Swarm, SwarmSpec
-from .messages import Envelope
+from .messages import Envelope, StatusRequest
 from .mission_messages import FIG6, GraspMission, MissionAccomplished, MissionImpossible, Pose3D
-from .robot_messages import GripperState, GroundTruth, JointState, OdometryReading
+from .robot_messages import (
+    GripperState,
+    GroundTruth,
+    HRIState,
+    HumanForce,
+    JointState,
+    OdometryReading,
+    PersonStarted,
+    StartPerson,
+)
+from .virtual.person import Segment
 from .virtual.world import EulerSpec, WorldSpec
 
 EXIT_CODES = {"accomplished": 0, "bad_input": 2, "impossible": 3, "failed": 4, "aborted": 4}
@@ -121,6 +133,19 @@ class GraspTask(_Schema):
     search: bool = False
 
 
+class CollaborateTask(_Schema):
+    """Collaborative mode (Sutthi et al.): a scripted person pushes the SEA delta's handle.
+
+    ``hri`` overrides the robot file's ``hri`` section (strategy, gains, limits); ``settle``
+    [s] is the time after the profile for the base to come to rest.
+    """
+
+    type: Literal["collaborate"]
+    person: list[Segment] = Field(min_length=1)
+    hri: dict[str, Any] = Field(default_factory=dict)
+    settle: float = Field(default=3.0, ge=0, description="[s]")
+
+
 class MissionFile(_Schema):
     """A mission file: robot, world, initial state, task, timing."""
 
@@ -129,7 +154,7 @@ class MissionFile(_Schema):
     robot: Path = Field(description="robot file, relative to the mission file")
     world: WorldSpec = WorldSpec()
     start: Start = Start()
-    mission: GraspTask
+    mission: Annotated[GraspTask | CollaborateTask, Field(discriminator="type")]
     speed: float = Field(default=5.0, ge=0, description="x real time (0: as fast as it can)")
     timeout: float = Field(default=600.0, gt=0, description="[s] on the robot's clock")
     agents: dict[str, dict[str, Any]] = Field(
@@ -145,13 +170,20 @@ class Mission:
     path: Path
     robot_path: Path
     robot_name: str
-    arm_start: list[float] | None  # [rad]
-    target: np.ndarray  # worldMee (4, 4)
-    object_size: tuple[float, float, float]
-    object_quaternion: tuple[float, float, float, float]
+    arm_start: list[float] | None = None  # [rad]
+    target: np.ndarray | None = None  # worldMee (4, 4) of a grasp
+    object_size: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    hri: HRIConfig | None = None  # a collaborative mission's, resolved
+
+    @property
+    def collaborative(self) -> bool:
+        """A collaborative-mode mission (no grasp)."""
+        return isinstance(self.file.mission, CollaborateTask)
 
     def grasp(self) -> GraspMission:
         """The request for SA."""
+        assert isinstance(self.file.mission, GraspTask) and self.target is not None
         return GraspMission(
             object=self.file.mission.object,
             target=Pose3D.from_matrix(self.target),
@@ -173,10 +205,20 @@ def load_mission(path: str | Path) -> Mission:
     if not robot_path.is_file():
         raise field_error(path, ("robot",), f"no robot file at {robot_path}")
     config = load_robot(robot_path)
+    task = spec.mission
+    if isinstance(task, CollaborateTask):
+        if not isinstance(config, SEADeltaAMRConfig):
+            raise field_error(path, ("robot",), "a collaborative mission needs the SEA delta AMR")
+        try:
+            hri = HRIConfig.model_validate({**config.hri.model_dump(), **task.hri})
+        except ValidationError as exc:
+            first = exc.errors(include_url=False)[0]
+            where = ("mission", "hri", *first["loc"])
+            raise field_error(path, where, first["msg"]) from None
+        return Mission(spec, path, robot_path, config.name, hri=hri)
     if not isinstance(config, MobileManipulatorConfig):
         raise field_error(path, ("robot",), "a grasp mission needs an arm on a base")
     names = [o.name for o in spec.world.objects]
-    task = spec.mission
     if task.object not in names:
         raise field_error(
             path, ("mission", "object"), f"no object {task.object!r} in world.objects {names}"
@@ -244,6 +286,31 @@ def swarm_for(mission: Mission, speed: float | None = None, profile: str = "loca
         "vsa": ("vsa", {"robot_config": robot}),
         "sa": ("sa", {"robot_config": robot, "obstacles": obstacles}),
     }
+    if mission.hri is not None:  # collaborative: the simulator, LMRA, LARA and the person
+        assert isinstance(spec.mission, CollaborateTask)
+        hri = mission.hri
+        sim = defaults["sim"][1]
+        sim.update(
+            person=[segment.model_dump() for segment in spec.mission.person],
+            rates={"truth": hri.rate},
+        )
+        del sim["arm_start"]
+        defaults = {
+            "sim": defaults["sim"],
+            "lmra": (
+                "lmra",
+                {
+                    "robot_config": robot,
+                    "start": start,
+                    "control_rate": hri.rate,  # the loop's twists reach the wheels at once
+                    "max_speed": hri.max_speed,
+                    "max_turn": hri.max_angular_speed,
+                    "max_acceleration": hri.max_acceleration,
+                    "max_angular_acceleration": 2.0 * hri.max_angular_speed,
+                },
+            ),
+            "lara": ("lara", {"robot_config": robot, "hri": spec.mission.hri}),
+        }
     unknown = sorted(set(spec.agents) - set(defaults))
     if unknown:
         raise field_error(
@@ -300,6 +367,7 @@ class MissionReport:
     final_q: list[float] | None = None  # [rad] the grasp's joints
     alive_after_s: float | None = None
     bus_messages: int = 0  # every message on the robot's keys during the mission
+    hri: dict[str, Any] = field(default_factory=dict)  # collaborative: loop and latency figures
     lost: list[tuple[str, str]] = field(default_factory=list)
 
     @property
@@ -342,6 +410,78 @@ class _Truth:
         self.gripper = state
 
 
+TRACE_COLUMNS = (
+    "t dx dy dz fx fy fz vx vy wz base_x base_y base_theta human_fx human_fy human_fz".split()
+)
+
+
+class Trace:
+    """The HRI loop's steps joined with the ground truth and the person's force (SI units).
+
+    One row per step, ``t`` [s] from the person's start; the base pose is the simulator's
+    truth, the human force the person's, in the world frame.
+    """
+
+    def __init__(self) -> None:
+        self.rows: list[tuple[float, ...]] = []
+        self.releases: list[float] = []
+        self._start: int | None = None
+        self._truth: GroundTruth | None = None
+        self._human = (0.0, 0.0, 0.0)
+        self._stops = 0
+        self._stopped = False
+        self._lock = threading.Lock()
+
+    def start(self, started: PersonStarted) -> None:
+        """The person started: rows from now on."""
+        self.releases = list(started.releases)
+        self._start = started.stamp
+
+    def on_truth(self, _key: str, truth: GroundTruth) -> None:
+        self._truth = truth
+
+    def on_person(self, _key: str, person: HumanForce) -> None:
+        self._human = person.force
+
+    def on_step(self, _key: str, step: HRIState) -> None:
+        if self._start is None or step.stamp < self._start:
+            return
+        truth = self._truth
+        pose = (0.0, 0.0, 0.0) if truth is None else (truth.x, truth.y, truth.theta)
+        row = (
+            (step.stamp - self._start) * 1e-9,
+            *step.displacement,
+            *step.force,
+            *step.twist,
+            *pose,
+            *self._human,
+        )
+        with self._lock:
+            self.rows.append(row)
+            if step.stopped and not self._stopped:
+                self._stops += 1
+            self._stopped = step.stopped
+
+    def peak_speed(self) -> float:
+        """The largest commanded planar speed [m/s]."""
+        with self._lock:
+            return max((math.hypot(r[7], r[8]) for r in self.rows), default=0.0)
+
+    def stops(self) -> int:
+        """Protective stops seen."""
+        return self._stops
+
+    def write(self, path: Path) -> None:
+        """CSV with a header row (:data:`TRACE_COLUMNS`)."""
+        import csv
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with self._lock, open(path, "w", newline="", encoding="utf-8") as out:
+            writer = csv.writer(out)
+            writer.writerow(TRACE_COLUMNS)
+            writer.writerows([f"{v:.9g}" for v in row] for row in self.rows)
+
+
 class MissionRun:
     """One run of a mission: start, hand over, watch, report, stop.
 
@@ -357,6 +497,7 @@ class MissionRun:
         speed: float | None = None,
         profile: str = "local",
         log: Path | None = None,
+        trace: Path | None = None,
         on_message: Callable[[MessageRecord], None] | None = None,
         on_event: Callable[[str, str], None] | None = None,
     ) -> None:
@@ -365,6 +506,8 @@ class MissionRun:
         self.spec = swarm_for(mission, speed, profile)
         self.speed = self.spec.agent("sim").settings["speed"]
         self.log_path = log
+        self.trace_path = trace
+        self.trace = Trace()
         self.on_message, self.on_event = on_message, on_event
         self.clock = SimClock()
         self.truth = _Truth()
@@ -445,13 +588,18 @@ class MissionRun:
         bus.subscribe(bus.key("sim", "joints"), JointState, self.truth.on_joints)
         bus.subscribe(bus.key("sim", "gripper"), GripperState, self.truth.on_gripper)
         bus.subscribe(bus.key("*", "status"), Heartbeat, self._beat)
+        if self.mission.collaborative:
+            bus.subscribe(bus.key("lara", "hri"), HRIState, self.trace.on_step)
+            bus.subscribe(bus.key("sim", "person"), HumanForce, self.trace.on_person)
+            bus.subscribe(bus.key("sim", "truth"), GroundTruth, self.trace.on_truth)
         odom = threading.Event()
         bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda *_: odom.set())
         bus.subscribe_raw(bus.key("*", "inbox"), self._inbox)
         bus.subscribe_raw(bus.key("**"), self._count)
         deadline = time.monotonic() + 10.0
+        arm = not self.mission.collaborative
         while time.monotonic() < deadline and not (
-            odom.is_set() and self.truth.q is not None and self.truth.pose is not None
+            odom.is_set() and (self.truth.q is not None or not arm) and self.truth.pose is not None
         ):
             time.sleep(0.02)
 
@@ -465,7 +613,9 @@ class MissionRun:
             report.alive_after_s = self.swarm.summary.alive_after
             sim0, wall_mission = self.clock.now(), time.monotonic()
             try:
-                outcome, reason = self._hand_over()
+                outcome, reason = (
+                    self._collaborate() if self.mission.collaborative else self._hand_over()
+                )
             finally:
                 self.running = False
                 self.ended_at = time.monotonic()
@@ -476,6 +626,8 @@ class MissionRun:
                 "wall_total": time.monotonic() - wall0,
             }
             self._settle()
+            if self.mission.collaborative:
+                report.hri = self._hri_figures()
         finally:
             self.stop()
         with self.truth.lock:
@@ -486,7 +638,8 @@ class MissionRun:
             report.arm_travel_rad = self.truth.arm_travel
         held = None if self.truth.gripper is None else self.truth.gripper.held
         report.held = held
-        report.object_grasped = held == self.mission.file.mission.object
+        task = self.mission.file.mission
+        report.object_grasped = isinstance(task, GraspTask) and held == task.object
         with self._lock:
             report.messages = [
                 r for r in self.records if r.kind not in ("StatusRequest", "Status", "Shutdown")
@@ -498,6 +651,55 @@ class MissionRun:
         if self.swarm is not None:
             report.lost = list(self.swarm.summary.lost)
         return report
+
+    def _collaborate(self) -> tuple[str, str]:
+        """Start the scripted person; wait (robot clock) until it is done and the base rests."""
+        swarm = self.swarm
+        assert swarm is not None and swarm.bus is not None
+        task = self.mission.file.mission
+        assert isinstance(task, CollaborateTask)
+        self.running = True
+        reply = swarm.bus.ask("sim", StartPerson(), 10.0)
+        started = reply.content
+        if not isinstance(started, PersonStarted):
+            return "failed", f"the simulator did not start the person: {started}"
+        self.trace.start(started)
+        end = started.stamp + int((started.duration + task.settle) * 1e9)
+        wall_limit = (
+            time.monotonic() + (started.duration + task.settle) / max(self.speed, 0.05) * 4 + 20
+        )
+        while self.clock.now() < end:
+            if self.stop_requested.is_set():
+                return "aborted", "stopped by the user"
+            if swarm.summary.lost:
+                name, why = swarm.summary.lost[0]
+                return "failed", f"{name} lost ({why})"
+            if time.monotonic() > wall_limit:
+                return "failed", "the robot's clock stopped advancing"
+            time.sleep(0.01)
+        peak = self.trace.peak_speed()
+        return "accomplished", (
+            f"the person's profile played ({started.duration:.1f} s); peak speed {peak:.3f} m/s, "
+            f"{self.trace.stops()} protective stop(s)"
+        )
+
+    def _hri_figures(self) -> dict[str, Any]:
+        """The HRI loop's lateness and the encoder-to-wheel latency, from LARA and the sim."""
+        assert self.swarm is not None and self.swarm.bus is not None
+        figures: dict[str, Any] = {
+            "steps": len(self.trace.rows),
+            "peak_speed": self.trace.peak_speed(),
+            "stops": self.trace.stops(),
+            "releases": self.trace.releases,
+        }
+        for name in ("lara", "sim"):
+            try:
+                status = self.swarm.bus.ask(name, StatusRequest(), 5.0).content
+            except NoReply:
+                continue
+            counters = getattr(status, "counters", {})
+            figures.update({k: v for k, v in counters.items() if k.startswith("hri_")})
+        return figures
 
     def _settle(self, timeout: float = 3.0) -> None:
         """Wait (wall ``timeout`` [s] at most) until the base is at rest: the final pose is."""
@@ -543,7 +745,9 @@ class MissionRun:
         return "failed", str(getattr(content, "reason", content.kind))
 
     def stop(self) -> None:
-        """Stop every process; close the log."""
+        """Stop every process; close the log; write the trace."""
+        if self.trace_path is not None and self.mission.collaborative:
+            self.trace.write(self.trace_path)
         if self.swarm is not None:
             self.swarm.stop()
         with self._lock:
