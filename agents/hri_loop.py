@@ -16,7 +16,7 @@ from kinematics.config import HRIConfig
 
 from .agent import Agent
 from .clock import RateLoop
-from .hri import HRIController
+from .hri import HRIController, at_mechanical_stop
 from .robot_messages import HRIState, OdometryReading, SEAReading, VelocityCommand
 
 
@@ -24,13 +24,20 @@ class HRILoop:
     """The collaborative mode's control loop of one agent."""
 
     def __init__(
-        self, agent: Agent, delta: DeltaKinematics, config: HRIConfig, driver: str = "sim"
+        self,
+        agent: Agent,
+        delta: DeltaKinematics,
+        config: HRIConfig,
+        max_deflection: float,
+        driver: str = "sim",
     ) -> None:
         """Configure; :meth:`start` subscribes and starts the thread.
 
-        ``driver``: the robot process whose ``sea`` stream it reads.
+        ``max_deflection`` [rad]: the springs' mechanical stop; ``driver``: the robot process
+        whose ``sea`` stream it reads.
         """
         self.agent, self.delta, self.config, self.driver = agent, delta, config, driver
+        self.max_deflection = max_deflection
         self.controller = HRIController(config)
         self.period = 1.0 / config.rate
         self.loop = RateLoop(agent.clock, self.period, self.step, f"{agent.name}-hri")
@@ -68,7 +75,14 @@ class HRILoop:
             displacement = force = np.full(3, np.nan)  # the controller stops on it
         odom = self._odom.get()
         heading = 0.0 if odom is None else float(odom.theta)
-        result = self.controller.step(displacement, force, heading, self.period, fresh)
+        result = self.controller.step(
+            displacement,
+            force,
+            heading,
+            self.period,
+            fresh,
+            at_mechanical_stop(self.delta, yoke, proximal, self.max_deflection),
+        )
         vx, vy, wz = (float(v) for v in result.twist)
         agent.action.publish(
             "cmd_vel", VelocityCommand(stamp=now, vx=vx, vy=vy, wz=wz, source_stamp=stamp)

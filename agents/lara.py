@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import Field
 
 from kinematics import DeltaKinematics, JointLimitError, MDHArm, UnreachableError
-from kinematics.config import HRIConfig, SEADeltaAMRConfig, load_robot
+from kinematics.config import ANGLE_SCALE, HRIConfig, SEADeltaAMRConfig, load_robot
 
 from .agent import Agent
 from .bus_drivers import BusArmDriver, BusGripperDriver, BusSEADriver
@@ -82,7 +82,13 @@ class LARA(Agent):
             self.every(self.sea_period, self._publish_sea)
             if self.config.collaborate:
                 hri = HRIConfig.model_validate({**config.hri.model_dump(), **self.config.hri})
-                self.hri = HRILoop(self, self.delta, hri, self.driver)
+                self.hri = HRILoop(
+                    self,
+                    self.delta,
+                    hri,
+                    config.sea.max_deflection * ANGLE_SCALE[config.sea.angle_unit],
+                    self.driver,
+                )
                 self.hri.start()
         else:
             self.arm = MDHArm.from_schema(config)

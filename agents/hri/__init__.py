@@ -1,6 +1,6 @@
 """The collaborative mode's control laws (Sutthi et al.) and the HRI loop's pure controller."""
 
-from .controller import HRIController, HRIStep, rotation_law, translation_law
+from .controller import HRIController, HRIStep, at_mechanical_stop, rotation_law, translation_law
 from .laws import (
     PI,
     NoRotation,
@@ -23,6 +23,7 @@ __all__ = [
     "SwitchedPI",
     "TranslationLaw",
     "ZRotation",
+    "at_mechanical_stop",
     "rotation_law",
     "translation_law",
 ]

@@ -2,7 +2,9 @@
 
 deadband -> translation law + rotation law -> speed and acceleration limits -> protective stop.
 The protective stop latches when the estimated force exceeds ``force_limit`` (ISO/TS 15066,
-140 N quasi-static for the hand), or a reading is non-finite or stale; it clears once the
+140 N quasi-static for the hand), a joint reaches a mechanical stop (a spring at its end stop
+or a link at its limit: the force is then more than the springs can tell), or a reading is
+non-finite or stale; it clears once the
 readings are fresh and finite and the handle is back within the deadband (let go), and the laws
 start again from rest.
 """
@@ -15,7 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agents.limits import TwistLimiter
+from kinematics import DeltaKinematics
 from kinematics.config import HRIConfig
+from kinematics.frames import wrap_angle
 
 from .laws import (
     PI,
@@ -27,6 +31,21 @@ from .laws import (
     TranslationLaw,
     ZRotation,
 )
+
+
+def at_mechanical_stop(
+    delta: DeltaKinematics,
+    yoke: np.ndarray,
+    proximal: np.ndarray,
+    max_deflection: float,
+    margin: float = 0.01,
+) -> bool:
+    """A spring within ``margin`` [rad] of its end stop, or a link within it of its limit."""
+    return bool(
+        (np.abs(np.asarray(yoke) - proximal) >= max_deflection - margin).any()
+        or (np.asarray(proximal) <= delta.lower + margin).any()
+        or (np.asarray(proximal) >= delta.upper - margin).any()
+    )
 
 
 @dataclass(frozen=True)
@@ -69,6 +88,7 @@ class HRIController:
     stopped: bool = False
     reason: str = ""
     stops: int = 0
+    heading: float | None = None  # [rad] at the last step
 
     def __post_init__(self) -> None:
         c = self.config
@@ -86,11 +106,13 @@ class HRIController:
         heading: float,
         dt: float,
         fresh: bool = True,
+        at_stop: bool = False,
     ) -> HRIStep:
         """One period of the loop.
 
         Args: displacement (3,) [m] and force (3,) [N] of the handle in the base frame, the
-        base's heading [rad] (odometry), ``dt`` [s], ``fresh``: the reading is new enough.
+        base's heading [rad] (odometry), ``dt`` [s], ``fresh``: the reading is new enough,
+        ``at_stop``: a joint is at a mechanical stop (the springs measure no more).
         """
         c = self.config
         d = np.asarray(displacement, dtype=float)
@@ -102,6 +124,8 @@ class HRIController:
             problem = "non-finite SEA reading"
         elif not fresh:
             problem = f"SEA readings stale (older than {c.stale_after * 1e3:.0f} ms)"
+        elif at_stop:
+            problem = "the handle is at a mechanical stop: the force is beyond what it measures"
         elif float(np.linalg.norm(f)) > c.force_limit:
             problem = f"force {np.linalg.norm(f):.0f} N above the limit {c.force_limit:.0f} N"
         if problem:
@@ -110,6 +134,9 @@ class HRIController:
             if float(np.linalg.norm(d)) > c.deadband:
                 return HRIStep(np.zeros(3), True, self.reason)  # until the handle is let go
             self.stopped, self.reason = False, ""
+        if self.heading is not None:
+            self.translation.turned(wrap_angle(heading - self.heading))
+        self.heading = heading
         planar = d[:2] if math.hypot(d[0], d[1]) > c.deadband else np.zeros(2)
         velocity = self.translation.step(planar, dt)
         wz = self.rotation.step(d, heading, dt)

@@ -30,6 +30,9 @@ class TranslationLaw(ABC):
     def saturated(self, velocity: np.ndarray, achieved: np.ndarray) -> None:  # noqa: B027
         """The limits let through only ``achieved`` of ``velocity``: stop integrating past it."""
 
+    def turned(self, angle: float) -> None:  # noqa: B027
+        """The base turned by ``angle`` [rad]: keep the state's direction in the world."""
+
 
 @dataclass
 class P(TranslationLaw):
@@ -61,6 +64,16 @@ class PI(TranslationLaw):
             self.integral = self.integral + d * dt
         self._held = False
         return self.kp * d + self.ki * self.integral
+
+    def turned(self, angle: float) -> None:
+        """Rotate the integral by -angle: the speed it holds keeps its world direction.
+
+        Integrated in the base frame, a base that turns while it slides (orientation hold)
+        would carry its old velocity sideways.
+        """
+        c, s = math.cos(angle), math.sin(angle)
+        x, y = self.integral
+        self.integral = np.array([c * x + s * y, -s * x + c * y])
 
     def saturated(self, velocity: np.ndarray, achieved: np.ndarray) -> None:
         """Hold the integral in the next step if the command was cut."""

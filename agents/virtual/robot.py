@@ -62,6 +62,7 @@ class VirtualRobot:
                 delta,
                 encoder_counts=amr.sea.encoder_counts_proximal,
                 neutral=amr.delta.neutral * ANGLE_SCALE[amr.delta.angle_unit],
+                max_deflection=amr.sea.max_deflection * ANGLE_SCALE[amr.sea.angle_unit],
             )
             arm = gripper = manipulator = None
             ee_M_camera = np.eye(4)

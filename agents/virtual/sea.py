@@ -4,7 +4,8 @@ An external force on the end effector stands for the person.
 
 Per joint i:  I th_p'' = k (th_y - th_p) - c th_p' + tau_ext_i,  tau_ext = J(th_p)^T F_ext
 (virtual work: the force on the platform seen at the proximal joints). The yoke is a position
-servo (speed-limited). Integrated semi-implicitly at the simulator's step.
+servo (speed-limited). The proximal link stops at the joint limits and at the spring's
+mechanical stop (yoke +- max_deflection). Integrated semi-implicitly at the simulator's step.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ class VirtualSEADelta:
     encoder_counts: int = 16384
     neutral: float = math.radians(30)
     yoke: np.ndarray | None = None  # (3,) start [rad]; default: the neutral pose
+    max_deflection: float = math.inf  # [rad] mechanical stop of the spring, either way
 
     def __post_init__(self) -> None:
         self.yoke = (
@@ -73,7 +75,11 @@ class VirtualSEADelta:
             self.delta.stiffness * (self.yoke - self.proximal) - self.damping * self.rate + external
         )
         self.rate = self.rate + torque / self.inertia * dt
-        self.proximal = np.clip(self.proximal + self.rate * dt, self.delta.lower, self.delta.upper)
+        free = self.proximal + self.rate * dt
+        low = np.maximum(self.delta.lower, self.yoke - self.max_deflection)
+        high = np.minimum(self.delta.upper, self.yoke + self.max_deflection)
+        self.proximal = np.clip(free, low, high)
+        self.rate = np.where(self.proximal != free, 0.0, self.rate)  # on a stop, at rest
 
     def encoders(self) -> tuple[np.ndarray, np.ndarray]:
         """Yoke and proximal readings (3,), (3,) [rad], quantised by the encoders."""
