@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from abc import ABC, abstractmethod
@@ -45,10 +46,8 @@ class WallClock(Clock):
         left = deadline - time.time_ns()
         if left > self.spin and stop.wait((left - self.spin) * 1e-9):
             return False
-        while time.time_ns() < deadline:
-            if stop.is_set():
-                return False
-            time.sleep(0)  # let the other threads have the interpreter meanwhile
+        while time.time_ns() < deadline:  # a pure spin: a sleep(0) gives the core away
+            pass
         return not stop.is_set()
 
 
@@ -123,9 +122,23 @@ class RateLoop:
     periods instead of bursting.
     """
 
-    def __init__(self, clock: Clock, period: float, step: Callable[[], None], name: str) -> None:
-        """Configure; :meth:`start` starts the thread."""
+    def __init__(
+        self,
+        clock: Clock,
+        period: float,
+        step: Callable[[], None],
+        name: str,
+        priority: int | None = None,
+    ) -> None:
+        """Configure; :meth:`start` starts the thread.
+
+        ``priority``: ask the kernel for real-time scheduling (SCHED_FIFO at this priority,
+        1-99) for the loop's thread, as robot control loops do; without the privilege the
+        loop runs at normal priority (``realtime`` says which).
+        """
         self.clock, self.period, self.step, self.name = clock, int(period * 1e9), step, name
+        self.priority = priority
+        self.realtime = False
         self.lateness: deque[int] = deque(maxlen=20_000)
         self.overruns = 0
         self.errors = 0
@@ -145,6 +158,12 @@ class RateLoop:
             self._thread.join(timeout)
 
     def _run(self) -> None:
+        if self.priority is not None and hasattr(os, "sched_setscheduler"):
+            try:  # Linux: pid 0 is the calling thread
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.priority))
+                self.realtime = True
+            except (PermissionError, OSError):
+                self.realtime = False
         due = self.clock.now() + self.period
         while self.clock.sleep_until(due, self._stop):
             now = self.clock.now()

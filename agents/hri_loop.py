@@ -9,6 +9,8 @@ stops the base if these stop) and the step on ``lara/hri``.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from kinematics import DeltaKinematics, UnreachableError
@@ -40,7 +42,9 @@ class HRILoop:
         self.max_deflection = max_deflection
         self.controller = HRIController(config)
         self.period = 1.0 / config.rate
-        self.loop = RateLoop(agent.clock, self.period, self.step, f"{agent.name}-hri")
+        self.loop = RateLoop(
+            agent.clock, self.period, self.step, f"{agent.name}-hri", config.priority
+        )
         self.steps = 0
         self._last_stamp: int | None = None
         self._new_at = 0  # [ns] agent clock when the newest sample arrived
@@ -51,6 +55,9 @@ class HRILoop:
         self._sea = bus.latest(bus.key(self.driver, "sea"), SEAReading)
         self._odom = bus.latest(bus.key("lmra", "odom"), OdometryReading)
         self._new_at = self.agent.clock.now()
+        # the interpreter hands the GIL over every 5 ms by default: a busy agent thread would
+        # hold the loop that long; a tenth of the period keeps it on time
+        sys.setswitchinterval(min(sys.getswitchinterval(), self.period / 10))
         self.loop.start()
 
     def stop(self) -> None:

@@ -179,6 +179,7 @@ class LARA(Agent):
             "hri_overruns": loop.overruns,
             "hri_errors": loop.errors,
             "hri_stops": self.hri.controller.stops,
+            "hri_realtime": int(loop.realtime),
         }
         return status.model_copy(update={"counters": {**status.counters, **extra}})
 

@@ -305,6 +305,9 @@ class HRIConfig(Schema):
         default=10.0, gt=0, description="[deg] orientation hold: a direction held within this"
     )
     kp_heading: float = Field(default=2.0, gt=0, description="[1/s] orientation hold's turn")
+    priority: int | None = Field(
+        default=20, ge=1, le=99, description="real-time priority of the loop (None: normal)"
+    )
 
 
 class SEADeltaAMRConfig(Schema):

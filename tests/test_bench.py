@@ -28,6 +28,13 @@ KEYS = {
     ),
     "bus.py": ("ask_p50_us", "raw_get_p50_us", "ask_ratio", "pubsub_ratio", "throughput_ratio"),
     "sim.py": ("realtime_factor", "lmra_late_p99_us", "lara_late_p99_us"),
+    "hri.py": (
+        "hri_500hz_late_p99_us",
+        "hri_1000hz_late_p99_us",
+        "hri_500hz_steps",
+        "hri_500hz_latency_p50_us",
+        "hri_1000hz_latency_p50_us",
+    ),
     "mission.py": ("alive_after_s", "mission_wall_s", "mission_sim_s", "bus_messages_per_s"),
 }
 

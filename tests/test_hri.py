@@ -96,7 +96,13 @@ def test_orientation_hold_turns_to_the_held_bearing():
 # -- the controller over the virtual SEA -------------------------------------------------------
 
 
-def play(amr: SEADeltaAMRConfig, config: HRIConfig, segments: list[Segment], tail: float = 2.0):
+def play(
+    amr: SEADeltaAMRConfig,
+    config: HRIConfig,
+    segments: list[Segment],
+    tail: float = 2.0,
+    reasons: list[str] | None = None,
+):
     """The virtual SEA, the person and the controller, stepped together (no bus)."""
     delta = DeltaKinematics.from_schema(amr.delta, amr.sea.stiffness)
     stop = math.radians(amr.sea.max_deflection)
@@ -116,6 +122,8 @@ def play(amr: SEADeltaAMRConfig, config: HRIConfig, segments: list[Segment], tai
         )
         heading += result.twist[2] * dt
         out.append((i * dt, result.twist.copy(), force, result.stopped))
+        if reasons is not None:
+            reasons.append(result.reason)
     return out
 
 
@@ -151,14 +159,26 @@ def test_limits_hold_in_every_step(amr, segments, law):
         previous = twist
 
 
-@pytest.mark.parametrize("direction", [(0, 1, 0), (1, 0, 0)])  # over 140 N; to the stops
-def test_a_hard_push_stops_the_base_until_the_handle_is_let_go(amr, direction):
-    push = [Segment(action="push", direction=direction, force=250, duration=1.0)]
-    steps = play(amr, amr.hri, push + [Segment(action="release", duration=1.0)], tail=0.5)
+@pytest.mark.parametrize(
+    ("direction", "force", "force_limit", "why"),
+    [
+        ((1, 0, 0), 250, 140.0, "mechanical stop"),  # the springs reach their end stops first
+        ((0, 0, -1), 250, 140.0, "mechanical stop"),
+        ((0, 1, 0), 40, 25.0, "above the limit"),  # a lower limit: the force check fires
+    ],
+)
+def test_a_hard_push_stops_the_base_until_the_handle_is_let_go(
+    amr, direction, force, force_limit, why
+):
+    config = amr.hri.model_copy(update={"force_limit": force_limit})
+    push = [Segment(action="push", direction=direction, force=force, duration=1.0)]
+    reasons: list[str] = []
+    steps = play(amr, config, push + [Segment(action="release", duration=1.0)], 0.5, reasons)
     stopped = [s for _t, _v, _f, s in steps]
     assert any(stopped)
     first = stopped.index(True)
-    assert all(stopped[first : int(1.0 * amr.hri.rate)])  # held while pushed
+    assert all(stopped[first : int(1.0 * config.rate)])  # held while pushed
+    assert why in reasons[first]
     assert not stopped[-1]  # free again once released
 
 
