@@ -78,8 +78,9 @@ def test_the_papers_grasp_mission_is_accomplished(tmp_path):
         ("M8", "GripperClosed", "lara", "hara"),
         ("M9", "ObjectGrasped", "hara", "sa"),
     ]
-    stamps = [m["stamp"] for m in report["messages"] if m["label"]]
-    assert stamps == sorted(stamps)
+    for sender in {m["sender"] for m in report["messages"]}:  # each on its own clock
+        stamps = [m["stamp"] for m in report["messages"] if m["sender"] == sender]
+        assert stamps == sorted(stamps), sender
     assert report["base_travel_m"] > 5.0  # the base moved to the New Position
     pose = report["final_base_pose"]
     assert (pose["x"] + 5.17) ** 2 + (pose["y"] + 3.925) ** 2 < 1.3**2  # beside the table
@@ -169,8 +170,12 @@ def test_a_bad_mission_file_exits_2_naming_line_and_field(tmp_path, fields, wher
 
 def test_every_mission_file_makes_a_valid_swarm():
     for path in sorted(MISSIONS.glob("*.yaml")):
-        spec = swarm_for(load_mission(path))
-        assert {a.name for a in spec.agents} == {"sim", "sa", "hmra", "hara", "vsa", "lmra", "lara"}
+        mission = load_mission(path)
+        names = {a.name for a in swarm_for(mission).agents}
+        if mission.collaborative:
+            assert names == {"sim", "lmra", "lara"}, path
+        else:
+            assert names == {"sim", "sa", "hmra", "hara", "vsa", "lmra", "lara"}, path
 
 
 @pytest.mark.parametrize("victim", ["lmra", "hara", "sa"])
