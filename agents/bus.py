@@ -233,6 +233,15 @@ class Bus(ABC):
         with self.counters.lock:
             self.counters.published += 1
 
+    def publish_raw(self, key: str, payload: bytes) -> None:
+        """Publish bytes as they are on a concrete key of this robot (replay)."""
+        self._check_open()
+        if not check_key(key).startswith(self.prefix + "/"):
+            raise KeyGuardError(f"refusing to publish on {key!r}: outside {self.prefix}/")
+        self._put(key, payload)
+        with self.counters.lock:
+            self.counters.published += 1
+
     def subscribe(
         self, key_expr: str, model: type[M], callback: Callable[[str, M], None]
     ) -> Handle:

@@ -294,8 +294,10 @@ def launch_command(
     ] = None,
     profile: Annotated[str, typer.Option(help="Zenoh profile: local, client, router.")] = "local",
     log: Annotated[
-        Path | None, typer.Option(help="Write every envelope into an inbox, one JSON a line.")
+        Path | None,
+        typer.Option(help="Record every message to this MCAP file (default: in the run dir)."),
     ] = None,
+    no_log: Annotated[bool, typer.Option("--no-log", help="Record nothing.")] = False,
     run_dir: Annotated[
         Path | None, typer.Option(help="Where the agents' logs go (default: runs/<time>-<name>).")
     ] = None,
@@ -321,6 +323,7 @@ def launch_command(
         raise typer.Exit(2) from None
     stamp = time.strftime("%Y%m%d-%H%M%S")
     directory = run_dir or Path("runs") / f"{stamp}-{loaded.file.name}"
+    log = None if no_log else (log or directory / f"{loaded.file.name}.mcap")
 
     def message(record: MessageRecord) -> None:
         label = f"[bold cyan]{record.label:>3}[/bold cyan]" if record.label else "   "
@@ -352,7 +355,7 @@ def launch_command(
         signal.signal(sig, lambda *_: run.stop_requested.set())
     out.print(
         f"mission [bold]{loaded.file.name}[/bold]: {loaded.file.description} "
-        f"(speed {run.speed}x; logs in {directory})",
+        f"(speed {run.speed}x; logs in {directory}" + (f", messages to {log}" if log else "") + ")",
         highlight=False,
     )
     report = run.run()
@@ -399,6 +402,164 @@ def validate_command(
             failed += 1
             console.print(f"[red]error:[/red] {exc}", highlight=False)
     raise typer.Exit(2 if failed else 0)
+
+
+log_app = typer.Typer(help="Message logs (MCAP): info, echo.", no_args_is_help=True)
+app.add_typer(log_app, name="log")
+
+
+@log_app.command("info")
+def log_info_command(
+    log: Annotated[Path, typer.Argument(help="An MCAP log.")],
+    json_out: JsonOption = False,
+) -> None:
+    """Channels, kinds, counts and time span of a log (a cut-short log: up to its last chunk)."""
+    from agents.recorder import log_info
+
+    try:
+        info = log_info(log)
+    except OSError as exc:
+        raise _fail(exc) from None
+    if info["truncated"]:
+        console.print(
+            f"[yellow]warning:[/yellow] {log} ends early ({info['truncated']}); "
+            f"read up to its last complete chunk",
+            highlight=False,
+        )
+    if json_out:
+        print(json.dumps(info))
+        return
+    table = Table(title=f"{log}: {info['messages']} messages, {info['duration_s']:.2f} s")
+    table.add_column("channel (zenoh key)")
+    table.add_column("schema")
+    table.add_column("messages", justify="right")
+    for topic, channel in sorted(info["channels"].items()):
+        table.add_row(topic, channel["schema"], str(channel["count"]))
+    console.print(table)
+    console.print(
+        "kinds: " + ", ".join(f"{k} {n}" for k, n in info["kinds"].items()), highlight=False
+    )
+
+
+@log_app.command("echo")
+def log_echo_command(
+    log: Annotated[Path, typer.Argument(help="An MCAP log.")],
+    key: Annotated[str | None, typer.Option(help="Only keys matching this expression.")] = None,
+    kind: Annotated[str | None, typer.Option(help="Only this content kind.")] = None,
+) -> None:
+    """One JSON message a line (envelopes as the REPL's ``send`` takes them)."""
+    import sys
+
+    from agents.bus import key_matches
+    from agents.recorder import LogReading, iter_log
+
+    reading = LogReading()
+    try:
+        for message in iter_log(log, reading):
+            if key is not None and not key_matches(key, message.key):
+                continue
+            if kind is not None:
+                found = f'"content":{{"kind":"{kind}"' if message.key.endswith("/inbox") else None
+                if (found is None and message.kind != kind) or (
+                    found is not None and found.encode() not in message.data
+                ):
+                    continue
+            sys.stdout.write(message.data.decode("utf-8", "replace") + "\n")
+    except OSError as exc:
+        raise _fail(exc) from None
+    if reading.truncated:
+        Console(stderr=True).print(f"warning: {log} ends early ({reading.truncated})")
+
+
+@app.command("replay")
+def replay_command(
+    log: Annotated[Path, typer.Argument(help="An MCAP log.")],
+    rate: Annotated[float, typer.Option(help="x recorded time; 0: as fast as possible.")] = 1.0,
+    start: Annotated[float | None, typer.Option(help="[s] from the first message.")] = None,
+    end: Annotated[float | None, typer.Option(help="[s] from the first message.")] = None,
+    key: Annotated[list[str] | None, typer.Option(help="Only these key expressions.")] = None,
+    exclude: Annotated[list[str] | None, typer.Option(help="Not these key expressions.")] = None,
+    replace: Annotated[
+        list[str] | None, typer.Option(help="Leave out what this agent sent (repeatable).")
+    ] = None,
+    loop: Annotated[bool, typer.Option(help="Start over at the end, until Ctrl-C.")] = False,
+    robot: Annotated[str | None, typer.Option(help="The robot (default: the log's).")] = None,
+    profile: Annotated[str, typer.Option(help="Zenoh profile.")] = "local",
+    connect: Annotated[list[str] | None, typer.Option(help="Endpoint (repeatable).")] = None,
+    json_out: JsonOption = False,
+) -> None:
+    """Republish a log onto the bus with its recorded timing; every message counted."""
+    import signal
+    import threading
+
+    from agents.bus import ZenohBus
+    from agents.recorder import iter_log
+    from agents.replay import Replayer
+
+    if robot is None:
+        first = next(iter(iter_log(log)), None)
+        if first is None:
+            raise _fail(ValueError(f"{log}: no messages"))
+        robot = first.key.split("/")[1]
+    bus = ZenohBus(robot, "replay", profile=profile, connect=connect or None)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    replayer = Replayer(
+        bus,
+        log,
+        rate,
+        start,
+        end,
+        tuple(key or ()),
+        tuple(exclude or ()),
+        tuple(replace or ()),
+        loop,
+    )
+    stats = replayer.run(stop)
+    bus.close()
+    summary = {
+        "read": stats.read,
+        "published": stats.published,
+        "skipped": stats.skipped,
+        "loops": stats.loops,
+        "truncated": stats.truncated,
+    }
+    if json_out:
+        print(json.dumps(summary))
+    else:
+        console.print(
+            f"replayed {stats.published} of {stats.read} messages ({stats.skipped} filtered out)",
+            highlight=False,
+        )
+    if stats.read != stats.published + stats.skipped and not stop.is_set():
+        raise typer.Exit(4)  # a loss
+
+
+@app.command("record")
+def record_command(
+    out: Annotated[Path, typer.Option("--out", "-o", help="The MCAP file.")],
+    robot: Annotated[str, typer.Option(help="The robot whose keys to record.")] = "robot",
+    duration: Annotated[float | None, typer.Option(help="[s]; default: until Ctrl-C.")] = None,
+    profile: Annotated[str, typer.Option(help="Zenoh profile.")] = "local",
+    connect: Annotated[list[str] | None, typer.Option(help="Endpoint (repeatable).")] = None,
+) -> None:
+    """Record every message of a robot (``mm/<robot>/**``) to MCAP until Ctrl-C."""
+    import signal
+    import threading
+
+    from agents.bus import ZenohBus
+    from agents.recorder import Recorder
+
+    bus = ZenohBus(robot, "recorder", profile=profile, connect=connect or None)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    recorder = Recorder(bus, out).start()
+    stop.wait(duration)
+    recorder.stop()
+    bus.close()
+    console.print(f"recorded {recorder.written} messages to {out}", highlight=False)
 
 
 plot_app = typer.Typer(help="Figures from traces.", no_args_is_help=True)

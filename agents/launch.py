@@ -20,6 +20,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -196,6 +197,8 @@ class Swarm:
         self.directory: Directory | None = None
         self._stopped = threading.Event()
         self._now = (clock or WallClock()).now
+        self.on_bus: list[Callable[[ZenohBus], None]] = []  # run before the agents start
+        self.before_close: list[Callable[[], None]] = []  # run once they have all exited
 
     def start(self, timeout: float = 10.0) -> LaunchSummary:
         """Start every agent and wait until the directory sees them all (``timeout`` [s])."""
@@ -210,6 +213,8 @@ class Swarm:
                 connect=self.endpoint,
                 now=self._now,
             )
+        for hook in self.on_bus:
+            hook(self.bus)
         self.directory = Directory(self.bus).start()
         self.directory.on_leave(
             lambda name, reason: (
@@ -261,6 +266,9 @@ class Swarm:
                 self.summary.killed.append(name)
             self.summary.exit_codes[name] = process.returncode
         self.summary.stopped_after = time.monotonic() - begun
+        for hook in self.before_close:
+            hook()
+        self.before_close.clear()
         if self.directory is not None:
             self.directory.close()
         if self.bus is not None:

@@ -39,11 +39,12 @@ from kinematics.config import (
 from kinematics.errors import ConfigError
 from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_matrix
 
-from .bus import NoReply
+from .bus import NoReply, ZenohBus
 from .clock import SimClock
 from .launch import Swarm, SwarmSpec
 from .messages import Envelope, StatusRequest
 from .mission_messages import FIG6, GraspMission, MissionAccomplished, MissionImpossible, Pose3D
+from .recorder import Recorder, Transforms
 from .robot_messages import (
     GripperState,
     GroundTruth,
@@ -336,6 +337,17 @@ def swarm_for(mission: Mission, speed: float | None = None, profile: str = "loca
 # -- running ------------------------------------------------------------------------------
 
 
+def transforms_for(mission: Mission) -> Transforms:
+    """The Foxglove transforms of the mission's robot (world -> base -> arm_base -> links)."""
+    config = load_robot(mission.robot_path)
+    if isinstance(config, MobileManipulatorConfig):
+        base = config.base
+        return Transforms(
+            MDHArm.from_schema(config), config.mount.homogeneous(), base.si(base.height)
+        )
+    return Transforms(None, None, config.base.si(config.base.height))
+
+
 @dataclass
 class MessageRecord:
     """One message into an inbox, as the launcher saw it."""
@@ -515,7 +527,7 @@ class MissionRun:
         self.bus_messages = 0  # everything on mm/<robot>/** while the mission ran
         self._activity: dict[str, str] = {}
         self._lock = threading.Lock()
-        self._log_file: Any = None
+        self.recorder: Recorder | None = None
         self.swarm: Swarm | None = None
         self.stop_requested = threading.Event()
         self.mission_started = threading.Event()
@@ -548,10 +560,16 @@ class MissionRun:
         )
         with self._lock:
             self.records.append(record)
-            if self._log_file is not None:
-                self._log_file.write(payload.decode("utf-8", "replace") + "\n")
         if self.on_message is not None:
             self.on_message(record)
+
+    def _record(self, bus: ZenohBus) -> None:
+        """Record every message from before the agents start until after they have exited."""
+        assert self.log_path is not None and self.swarm is not None
+        self.recorder = Recorder(
+            bus, self.log_path, transforms=transforms_for(self.mission)
+        ).start()
+        self.swarm.before_close.append(self.recorder.stop)
 
     def _count(self, _key: str, _payload: bytes) -> None:
         if self.running:
@@ -574,8 +592,7 @@ class MissionRun:
             self.spec, self._spec_path(), log_dir=self.run_dir, clock=self.clock
         )
         if self.log_path is not None:
-            self.log_path.parent.mkdir(parents=True, exist_ok=True)
-            self._log_file = open(self.log_path, "w", encoding="utf-8")  # noqa: SIM115
+            swarm.on_bus.append(self._record)
         summary = swarm.start(timeout=20.0)
         bus = swarm.bus
         assert bus is not None and swarm.directory is not None
@@ -745,15 +762,11 @@ class MissionRun:
         return "failed", str(getattr(content, "reason", content.kind))
 
     def stop(self) -> None:
-        """Stop every process; close the log; write the trace."""
+        """Stop every process (the log is finished once they have exited); write the trace."""
         if self.trace_path is not None and self.mission.collaborative:
             self.trace.write(self.trace_path)
         if self.swarm is not None:
             self.swarm.stop()
-        with self._lock:
-            if self._log_file is not None:
-                self._log_file.close()
-                self._log_file = None
 
 
 __all__ = [

@@ -248,6 +248,11 @@ class MDHArm:
         pin.forwardKinematics(self.model, self.data, self._q(q))
         return pin.updateFramePlacement(self.model, self.data, self._ee).homogeneous
 
+    def link_poses(self, q: object) -> list[np.ndarray]:
+        """ArmMlink_k (4, 4) of every joint's frame R_k, k = 1..n (for 3D views)."""
+        pin.forwardKinematics(self.model, self.data, self._q(q))
+        return [self.data.oMi[i].homogeneous.copy() for i in range(1, self.model.njoints)]
+
     def frame_pose(self, q: object, frame: str) -> np.ndarray:
         """ArmMframe (4, 4) of any named frame of the model."""
         from .errors import UnknownFrameError

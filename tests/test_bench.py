@@ -35,6 +35,7 @@ KEYS = {
         "hri_500hz_latency_p50_us",
         "hri_1000hz_latency_p50_us",
     ),
+    "log.py": ("record_per_s", "replay_per_s", "in_log", "replay_received"),
     "mission.py": ("alive_after_s", "mission_wall_s", "mission_sim_s", "bus_messages_per_s"),
 }
 
@@ -61,5 +62,7 @@ def test_bench_runs_quick(script):
         assert figures["ik_cold_success_rate"] >= 0.9
     if script == "bus.py":
         assert figures["lost"] == 0
+    if script == "log.py":
+        assert figures["lost"] == 0 and figures["replay_received"] == figures["messages"]
     if script == "mission.py":
         assert figures["outcomes"] == ["accomplished"]

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from agents.mission import MissionRun, load_mission, swarm_for
+from agents.recorder import iter_log
 from kinematics.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,13 +61,16 @@ def test_the_papers_grasp_mission_is_accomplished(tmp_path):
         for m in report["messages"]
         if m["label"]
     ]
-    assert fig6[:5] == [
+    assert fig6[:3] == [
         ("M1", "GraspObject", "sa", "hara"),
         ("M2", "MoveBase", "hara", "hmra"),
         ("M3", "MoveTo", "hmra", "lmra"),
+    ]
+    # the relay of M4 may reach the launcher first: two routes, arrival order is not causal
+    assert set(fig6[3:5]) == {
         ("M4", "PositionReached", "lmra", "hmra"),
         ("M4", "PositionReached", "hmra", "hara"),
-    ]
+    }
     assert {k for label, k, *_ in fig6 if label in ("M5", "M6")} == {
         "MoveArm",
         "OpenGripper",
@@ -90,13 +94,13 @@ def test_the_papers_grasp_mission_is_accomplished(tmp_path):
 
 
 def test_a_grasp_in_reach_moves_no_base(tmp_path):
-    log = tmp_path / "messages.jsonl"
+    log = tmp_path / "messages.mcap"
     code, report, progress = launch(
         MISSIONS / "grasp_near.yaml", tmp_path / "run", "--log", str(log)
     )
     assert code == 0, progress[-3000:]
-    logged = [json.loads(line) for line in log.read_text().splitlines()]
-    assert [e["content"]["kind"] for e in logged] == [m["kind"] for m in report["messages"]]
+    inbox = [json.loads(m.data) for m in iter_log(log) if m.key.endswith("/inbox")]
+    assert [e["content"]["kind"] for e in inbox] == [m["kind"] for m in report["messages"]]
     assert labels(report) == ["M1", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
     assert report["base_travel_m"] < 1e-6
     assert report["object_grasped"]

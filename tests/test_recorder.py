@@ -1,0 +1,200 @@
+"""Message logs: MCAP recording of a mission, reading (also cut short), replay, filters."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from agents.bus import ZenohBus
+from agents.messages import Envelope, Heartbeat, content_class
+from agents.mission import MissionRun, load_mission
+from agents.recorder import LogMessage, Recorder, iter_log, log_info, read_log
+from agents.replay import Replayer
+from agents.robot_messages import OdometryReading
+from tests.procs import hub
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def mission_log(tmp_path_factory) -> tuple[Path, object]:
+    directory = tmp_path_factory.mktemp("log")
+    log = directory / "near.mcap"
+    mission = load_mission(ROOT / "missions" / "grasp_near.yaml")
+    report = MissionRun(mission, directory / "run", log=log).run()
+    assert report.outcome == "accomplished"
+    return log, report
+
+
+def test_a_recorded_mission_loses_nothing(mission_log):
+    log, report = mission_log
+    reading = read_log(log)
+    assert not reading.truncated
+    sent: dict[str, int] = {}
+    final: dict[str, int] = {}
+    for m in reading.messages:
+        if m.key.endswith("/inbox"):
+            sender = Envelope.from_json(m.data).sender
+            sent[sender] = sent.get(sender, 0) + 1
+        elif m.key.endswith("/status"):
+            beat = Heartbeat.model_validate_json(m.data)
+            final[beat.agent] = beat.sent  # the last one: state stopped, the final count
+    agents = {"sa", "hmra", "hara", "vsa", "lmra", "lara", "sim"}
+    assert agents <= set(final)
+    for agent in agents:
+        assert sent.get(agent, 0) == final[agent], agent  # every envelope it sent is in the log
+    kinds = [
+        json.loads(m.data)["content"]["kind"] for m in reading.messages if m.key.endswith("/inbox")
+    ]
+    assert [k for k in kinds if k in ("GraspObject", "ObjectGrasped")] == [
+        "GraspObject",
+        "ObjectGrasped",
+    ]
+
+
+def test_the_log_opens_with_the_mcap_library_and_every_message_decodes(mission_log):
+    log, _ = mission_log
+    with open(log, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics.message_count > 1000
+        count = 0
+        for schema, channel, message in reader.iter_messages():
+            assert channel.message_encoding == "json"
+            if channel.topic == "/tf":
+                assert schema.name == "foxglove.FrameTransform"
+                assert {"parent_frame_id", "child_frame_id"} <= set(json.loads(message.data))
+            elif channel.topic.endswith("/inbox"):
+                assert schema.name == "mobman.Envelope"
+                Envelope.from_json(message.data)
+            else:
+                assert channel.metadata["zenoh_key"] == channel.topic
+                content_class(schema.name.removeprefix("mobman.")).model_validate_json(message.data)
+            assert message.publish_time > 0 and message.log_time > 0
+            count += 1
+    assert count == summary.statistics.message_count
+    frames = {json.loads(m.data)["child_frame_id"] for m in iter_log(log) if m.key == "/tf"}
+    assert {"base", "arm_base", "link1", "link6"} <= frames
+
+
+def test_a_log_cut_short_reads_up_to_its_last_chunk(mission_log, tmp_path):
+    log, _ = mission_log
+    cut = tmp_path / "cut.mcap"
+    data = log.read_bytes()
+    cut.write_bytes(data[: int(len(data) * 0.6)])
+    whole, part = log_info(log), log_info(cut)
+    assert not whole["truncated"] and part["truncated"]
+    assert 0 < part["messages"] < whole["messages"]
+    done = subprocess.run(
+        [sys.executable, "-m", "agents.cli", "log", "info", str(cut)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0 and "ends early" in done.stdout
+
+
+def test_log_echo_filters_by_kind(mission_log):
+    log, _ = mission_log
+    done = subprocess.run(
+        [sys.executable, "-m", "agents.cli", "log", "echo", str(log), "--kind", "GraspObject"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    lines = done.stdout.strip().splitlines()
+    assert len(lines) == 1
+    assert Envelope.from_json(lines[0]).content.kind == "GraspObject"
+
+
+def synthetic_log(path: Path, n: int = 300) -> Path:
+    """A log of ``n`` odometry readings, 2 ms apart, recorded off a real Zenoh session."""
+    with hub("replay") as (bus, endpoint):
+        other = ZenohBus("replay", "writer", connect=[endpoint])
+        recorder = Recorder(bus, path).start()
+        time.sleep(0.3)
+        for i in range(n):
+            other.publish(
+                other.key("lmra", "odom"), OdometryReading(stamp=i, x=float(i), y=0, theta=0)
+            )
+            time.sleep(0.002)
+        deadline = time.monotonic() + 5
+        while recorder.received < n and time.monotonic() < deadline:
+            time.sleep(0.01)
+        recorder.stop()
+        other.close()
+    return path
+
+
+@pytest.mark.parametrize("rate", [10.0, 0.0])
+def test_replay_delivers_every_message_in_order(tmp_path, rate):
+    log = synthetic_log(tmp_path / "odom.mcap")
+    assert log_info(log)["messages"] == 300
+    with hub("replay") as (bus, endpoint):
+        got: list[int] = []
+        bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda _k, m: got.append(m.stamp))
+        done = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "agents.cli",
+                "replay",
+                str(log),
+                "--rate",
+                str(rate),
+                "--connect",
+                endpoint,
+                "--json",
+            ],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert done.returncode == 0, done.stderr
+        stats = json.loads(done.stdout.strip().splitlines()[-1])
+        deadline = time.monotonic() + 5
+        while len(got) < 300 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    assert stats["published"] == 300 and stats["read"] == 300
+    assert got == list(range(300))
+
+
+def test_replace_leaves_out_what_the_replaced_agent_sent():
+    class Bus:
+        prefix = "mm/r"
+
+    replayer = Replayer(Bus(), Path("-"), replace=("lara",))  # type: ignore[arg-type]
+
+    def m(key: str, data: bytes = b"{}") -> LogMessage:
+        return LogMessage(key, "", 0, 0, data)
+
+    assert not replayer.wanted(m("mm/r/lara/cmd_vel"))
+    assert not replayer.wanted(
+        m("mm/r/hara/inbox", b'{"id":"1","performative":"inform","sender":"lara"}')
+    )
+    assert replayer.wanted(
+        m("mm/r/lara/inbox", b'{"id":"1","performative":"request","sender":"hara"}')
+    )
+    assert replayer.wanted(m("mm/r/sim/sea"))
+    assert not replayer.wanted(m("/tf"))
+    filtered = Replayer(Bus(), Path("-"), keys=("mm/r/sim/**",), exclude=("mm/r/sim/camera",))  # type: ignore[arg-type]
+    assert filtered.wanted(m("mm/r/sim/sea")) and not filtered.wanted(m("mm/r/sim/camera"))
+    assert not filtered.wanted(m("mm/r/lmra/odom"))
+
+
+def test_recording_from_a_thread_stops_cleanly(tmp_path):
+    log = synthetic_log(tmp_path / "small.mcap", n=20)
+    shutil.copy(log, tmp_path / "copy.mcap")
+    assert read_log(tmp_path / "copy.mcap").messages[0].key == "mm/replay/lmra/odom"
+    assert threading.active_count() < 50
