@@ -1,15 +1,25 @@
 """LARA's HRI loop: SEA encoders -> displacement and force -> control law -> LMRA's velocity mode.
 
-Runs on its own thread (:class:`~agents.clock.RateLoop`) at the configured rate, on the agent's
-clock, so that it keeps its rate whatever the agent's thread is doing. Each step reads the
-newest SEA sample and LMRA's odometry (latest-value subscriptions), runs
-:class:`~agents.hri.HRIController`, publishes the twist on ``lara/cmd_vel`` (LMRA's watchdog
-stops the base if these stop) and the step on ``lara/hri``.
+Runs on its own thread, so that it keeps its rate whatever the agent's thread is doing, and
+publishes the twist on ``lara/cmd_vel`` (LMRA's watchdog stops the base if these stop) and the
+step on ``lara/hri``. Two ways of keeping time:
+
+- wall time (a physical robot): a :class:`~agents.clock.RateLoop` at the configured rate; each
+  step takes the newest SEA sample and the newest odometry;
+- simulation time (the virtual robot, or a replayed log): one step per SEA sample, in order,
+  at the sample's own stamp, with the heading of the newest odometry at least
+  ``HEADING_DELAY`` older than the sample. The inputs of every step are then fixed by the
+  recorded streams, not by thread timing, so a replay of a log through a live LARA reproduces
+  its commands exactly. No sample for ``stale_after`` and the loop steps on the last one as
+  stale: a protective stop.
 """
 
 from __future__ import annotations
 
+import queue
 import sys
+import threading
+from collections import deque
 
 import numpy as np
 
@@ -17,9 +27,11 @@ from kinematics import DeltaKinematics, UnreachableError
 from kinematics.config import HRIConfig
 
 from .agent import Agent
-from .clock import RateLoop
+from .clock import RateLoop, SimClock
 from .hri import HRIController, at_mechanical_stop
 from .robot_messages import HRIState, OdometryReading, SEAReading, VelocityCommand
+
+HEADING_DELAY = 20_000_000  # [ns] odometry used is at least this much older than the sample
 
 
 class HRILoop:
@@ -46,42 +58,103 @@ class HRILoop:
             agent.clock, self.period, self.step, f"{agent.name}-hri", config.priority
         )
         self.steps = 0
+        self.sample_driven = isinstance(agent.clock, SimClock)
         self._last_stamp: int | None = None
         self._new_at = 0  # [ns] agent clock when the newest sample arrived
+        self._samples: queue.SimpleQueue[SEAReading] = queue.SimpleQueue()
+        self._headings: deque[tuple[int, float]] = deque(maxlen=512)  # (stamp, theta)
+        self._due = 0  # [ns] the next step's time (sample-driven)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
 
     def start(self) -> None:
         """Subscribe to the SEA samples and odometry, start the loop."""
         bus = self.agent.bus
-        self._sea = bus.latest(bus.key(self.driver, "sea"), SEAReading)
-        self._odom = bus.latest(bus.key("lmra", "odom"), OdometryReading)
+        sea, odom = bus.key(self.driver, "sea"), bus.key("lmra", "odom")
         self._new_at = self.agent.clock.now()
         # the interpreter hands the GIL over every 5 ms by default: a busy agent thread would
         # hold the loop that long; a tenth of the period keeps it on time
         sys.setswitchinterval(min(sys.getswitchinterval(), self.period / 10))
-        self.loop.start()
+        if self.sample_driven:
+            bus.subscribe(sea, SEAReading, lambda _key, reading: self._samples.put(reading))
+            bus.subscribe(odom, OdometryReading, self._odometry)
+            self._thread = threading.Thread(
+                target=self._follow_samples, name=f"{self.agent.name}-hri", daemon=True
+            )
+            self._thread.start()
+        else:
+            self._sea = bus.latest(sea, SEAReading)
+            self._odom = bus.latest(odom, OdometryReading)
+            self.loop.start()
 
     def stop(self) -> None:
         """Stop the loop's thread."""
+        self._stop.set()
         self.loop.stop()
+        if self._thread is not None:
+            self._thread.join(1.0)
+
+    # -- wall time ---------------------------------------------------------------------------
 
     def step(self) -> None:
-        """One period."""
-        agent = self.agent
-        now = agent.clock.now()
+        """One period of the rate loop: the newest sample and odometry."""
+        now = self.agent.clock.now()
         reading = self._sea.get()
         if reading is None:
             return  # nothing to act on yet: LMRA's watchdog keeps the base still
-        yoke, proximal, stamp = np.array(reading.yoke), np.array(reading.proximal), reading.stamp
-        if stamp != self._last_stamp:
-            self._last_stamp, self._new_at = stamp, now
+        if reading.stamp != self._last_stamp:
+            self._last_stamp, self._new_at = reading.stamp, now
         fresh = now - self._new_at <= int(self.config.stale_after * 1e9)
+        odom = self._odom.get()
+        self._step(reading, now, fresh, 0.0 if odom is None else float(odom.theta))
+
+    # -- simulation time ---------------------------------------------------------------------
+
+    def _odometry(self, _key: str, reading: OdometryReading) -> None:
+        self._headings.append((reading.stamp, reading.theta))
+
+    def heading_at(self, stamp: int) -> float:
+        """The newest odometry heading at least HEADING_DELAY older than ``stamp`` [rad]."""
+        for odom_stamp, theta in reversed(self._headings):
+            if odom_stamp <= stamp - HEADING_DELAY:
+                return float(theta)
+        return 0.0
+
+    def _follow_samples(self) -> None:
+        period = int(self.period * 1e9)
+        stale = int(self.config.stale_after * 1e9)
+        last: SEAReading | None = None
+        while not self._stop.is_set():
+            try:
+                reading = self._samples.get(timeout=0.01)
+            except queue.Empty:
+                now = self.agent.clock.now()
+                if last is not None and now - last.stamp > stale:
+                    try:
+                        self._step(last, now, False, self.heading_at(now))
+                    except Exception:  # noqa: BLE001 - the loop outlives a bad step; counted
+                        self.loop.errors += 1
+                continue
+            last = reading
+            if reading.stamp < self._due:
+                continue  # faster samples than the loop's rate
+            self._due = reading.stamp + period - period // 10  # a little slack for jitter
+            self.loop.lateness.append(self.agent.clock.now() - reading.stamp)  # behind the robot
+            try:
+                self._step(reading, reading.stamp, True, self.heading_at(reading.stamp))
+            except Exception:  # noqa: BLE001
+                self.loop.errors += 1
+
+    # -- both ----------------------------------------------------------------------------------
+
+    def _step(self, reading: SEAReading, now: int, fresh: bool, heading: float) -> None:
+        """Controller and publications for one sample at time ``now`` [ns]."""
+        yoke, proximal, stamp = np.array(reading.yoke), np.array(reading.proximal), reading.stamp
         try:
             displacement = self.delta.displacement(yoke, proximal)
             force = self.delta.sea_force(yoke, proximal)
         except (UnreachableError, np.linalg.LinAlgError, ValueError):
             displacement = force = np.full(3, np.nan)  # the controller stops on it
-        odom = self._odom.get()
-        heading = 0.0 if odom is None else float(odom.theta)
         result = self.controller.step(
             displacement,
             force,
@@ -91,6 +164,7 @@ class HRILoop:
             at_mechanical_stop(self.delta, yoke, proximal, self.max_deflection),
         )
         vx, vy, wz = (float(v) for v in result.twist)
+        agent = self.agent
         agent.action.publish(
             "cmd_vel", VelocityCommand(stamp=now, vx=vx, vy=vy, wz=wz, source_stamp=stamp)
         )

@@ -198,3 +198,46 @@ def test_recording_from_a_thread_stops_cleanly(tmp_path):
     shutil.copy(log, tmp_path / "copy.mcap")
     assert read_log(tmp_path / "copy.mcap").messages[0].key == "mm/replay/lmra/odom"
     assert threading.active_count() < 50
+
+
+def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
+    """--replace lara on a recorded HRI run: the same SEA samples give the same twists."""
+    from agents.launch import Swarm, SwarmSpec
+    from agents.mission import swarm_for
+    from agents.robot_messages import VelocityCommand
+
+    mission = load_mission(ROOT / "missions" / "hri_switched_pi.yaml")
+    log = tmp_path / "hri.mcap"
+    assert MissionRun(mission, tmp_path / "run", log=log).run().outcome == "accomplished"
+    recorded = {
+        cmd.stamp: (cmd.vx, cmd.vy, cmd.wz)
+        for cmd in (
+            VelocityCommand.model_validate_json(m.data)
+            for m in iter_log(log)
+            if m.key.endswith("/lara/cmd_vel")
+        )
+    }
+    spec = swarm_for(mission)
+    lara = spec.agent("lara")
+    live_spec = SwarmSpec.model_validate(
+        {"robot": spec.robot, "clock": "sim", "agents": [lara.model_dump()]}
+    )
+    path = tmp_path / "lara.json"
+    path.write_text(live_spec.model_dump_json())
+    live: dict[int, tuple[float, float, float]] = {}
+    with Swarm(live_spec, path) as swarm:
+        assert swarm.bus is not None
+        swarm.bus.subscribe(
+            swarm.bus.key("lara", "cmd_vel"),
+            VelocityCommand,
+            lambda _k, c: live.__setitem__(c.stamp, (c.vx, c.vy, c.wz)),
+        )
+        time.sleep(0.5)
+        stats = Replayer(swarm.bus, log, rate=2.0, replace=("lara",)).run()
+        time.sleep(0.5)
+    assert stats.published + stats.skipped == stats.read
+    moving = {s for s, v in recorded.items() if any(abs(x) > 1e-3 for x in v)}
+    both = set(recorded) & set(live)
+    assert len(moving & both) >= 0.95 * len(moving) > 1000
+    worst = max(max(abs(a - b) for a, b in zip(recorded[s], live[s], strict=True)) for s in both)
+    assert worst <= 1e-9, worst
