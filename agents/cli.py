@@ -304,6 +304,12 @@ def launch_command(
     trace: Annotated[
         Path | None, typer.Option(help="Collaborative missions: the HRI loop's trace (CSV).")
     ] = None,
+    idle: Annotated[
+        bool, typer.Option(help="Start the swarm and wait for missions from `mobman repl`.")
+    ] = False,
+    endpoint: Annotated[
+        str | None, typer.Option(help="Where the launcher listens (default with --idle: :7447).")
+    ] = None,
     json_out: JsonOption = False,
 ) -> None:
     """Run a mission: the virtual robot and the six agents, live progress, the outcome.
@@ -345,6 +351,8 @@ def launch_command(
             profile=profile,
             log=log,
             trace=trace,
+            idle=idle,
+            endpoint=endpoint or ("tcp/127.0.0.1:7447" if idle else None),
             on_message=message,
             on_event=event,
         )
@@ -402,6 +410,40 @@ def validate_command(
             failed += 1
             console.print(f"[red]error:[/red] {exc}", highlight=False)
     raise typer.Exit(2 if failed else 0)
+
+
+@app.command("repl")
+def repl_command(
+    robot: Annotated[str, typer.Option(help="The robot's name.")] = "robuter_ulm",
+    profile: Annotated[str, typer.Option(help="Zenoh profile.")] = "local",
+    connect: Annotated[
+        list[str] | None, typer.Option(help="Endpoint (default: tcp/127.0.0.1:7447).")
+    ] = None,
+) -> None:
+    """Talk to a running swarm: missions, moves, any message (commands from stdin if piped)."""
+    import time
+
+    from agents.bus import ZenohBus
+    from agents.clock import SimClock
+    from agents.repl import run
+
+    clock = SimClock()  # stamps on the robot's clock when there is a simulator, else wall time
+    try:
+        bus = ZenohBus(
+            robot,
+            "repl",
+            profile=profile,
+            connect=connect or ["tcp/127.0.0.1:7447"],
+            now=lambda: clock.now() or time.time_ns(),
+        )
+        clock.attach(bus)
+    except Exception as exc:  # noqa: BLE001 - zenoh's error when the swarm is not there
+        raise _fail(RuntimeError(f"cannot reach the swarm: {exc}")) from None
+    try:
+        code = run(bus)
+    finally:
+        bus.close()
+    raise typer.Exit(code)
 
 
 log_app = typer.Typer(help="Message logs (MCAP): info, echo.", no_args_is_help=True)

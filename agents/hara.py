@@ -285,7 +285,7 @@ class HARA(Agent):
             content = reply.content
             if not isinstance(content, GripperClosed):
                 self._fail(f"lara: {getattr(content, 'reason', content.kind)}")
-            elif content.held != g.goal.object:
+            elif content.held is None or (g.goal.object and content.held != g.goal.object):
                 self._fail(f"the gripper closed on {content.held or 'nothing'}")
             else:
                 assert g.q is not None
@@ -294,7 +294,7 @@ class HARA(Agent):
                 self.action.reply(
                     g.request,
                     ObjectGrasped(
-                        object=g.goal.object,
+                        object=content.held,
                         base=(pose.x, pose.y, pose.theta),
                         q=g.q.tolist(),
                         correction=g.correction,

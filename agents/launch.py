@@ -182,16 +182,18 @@ class Swarm:
         stop_timeout: float = 2.0,
         log_dir: Path | None = None,
         clock: Clock | None = None,
+        endpoint: str | None = None,
     ) -> None:
         """Args: spec and the file it came from (the children read it); stop_timeout [s].
 
-        ``clock`` stamps the launcher's own messages (default: wall time).
+        ``clock`` stamps the launcher's own messages (default: wall time); ``endpoint`` the
+        launcher listens on, for the agents and for others (a REPL); default: a free port.
         """
         self.spec, self.spec_path, self.stop_timeout = spec, spec_path, stop_timeout
         self.log_dir = log_dir
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
         self.summary = LaunchSummary([a.name for a in spec.agents])
-        self.endpoint = spec.connect or [f"tcp/127.0.0.1:{free_port()}"]
+        self.endpoint = spec.connect or [endpoint or f"tcp/127.0.0.1:{free_port()}"]
         self._hub: Any = None
         self.bus: ZenohBus | None = None
         self.directory: Directory | None = None

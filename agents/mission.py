@@ -58,7 +58,14 @@ from .robot_messages import (
 from .virtual.person import Segment
 from .virtual.world import EulerSpec, WorldSpec
 
-EXIT_CODES = {"accomplished": 0, "bad_input": 2, "impossible": 3, "failed": 4, "aborted": 4}
+EXIT_CODES = {
+    "accomplished": 0,
+    "idle": 0,
+    "bad_input": 2,
+    "impossible": 3,
+    "failed": 4,
+    "aborted": 4,
+}
 
 
 class _Schema(BaseModel):
@@ -510,6 +517,8 @@ class MissionRun:
         profile: str = "local",
         log: Path | None = None,
         trace: Path | None = None,
+        idle: bool = False,
+        endpoint: str | None = None,
         on_message: Callable[[MessageRecord], None] | None = None,
         on_event: Callable[[str, str], None] | None = None,
     ) -> None:
@@ -519,6 +528,7 @@ class MissionRun:
         self.speed = self.spec.agent("sim").settings["speed"]
         self.log_path = log
         self.trace_path = trace
+        self.idle, self.endpoint = idle, endpoint
         self.trace = Trace()
         self.on_message, self.on_event = on_message, on_event
         self.clock = SimClock()
@@ -548,7 +558,10 @@ class MissionRun:
         except ValidationError:
             return  # the receiver answers and counts it
         kind = envelope.content.kind
-        in_mission = envelope.conversation_id == self.conversation_id
+        conversation = envelope.conversation_id
+        in_mission = conversation == self.conversation_id or (
+            self.idle and not conversation.endswith(".look")  # missions from a REPL
+        )
         record = MessageRecord(
             FIG6.get(kind, "") if in_mission else "",
             kind,
@@ -589,7 +602,11 @@ class MissionRun:
         from .messages import Heartbeat
 
         swarm = self.swarm = Swarm(
-            self.spec, self._spec_path(), log_dir=self.run_dir, clock=self.clock
+            self.spec,
+            self._spec_path(),
+            log_dir=self.run_dir,
+            clock=self.clock,
+            endpoint=self.endpoint,
         )
         if self.log_path is not None:
             swarm.on_bus.append(self._record)
@@ -630,9 +647,12 @@ class MissionRun:
             report.alive_after_s = self.swarm.summary.alive_after
             sim0, wall_mission = self.clock.now(), time.monotonic()
             try:
-                outcome, reason = (
-                    self._collaborate() if self.mission.collaborative else self._hand_over()
-                )
+                if self.idle:
+                    outcome, reason = self._wait_idle()
+                elif self.mission.collaborative:
+                    outcome, reason = self._collaborate()
+                else:
+                    outcome, reason = self._hand_over()
             finally:
                 self.running = False
                 self.ended_at = time.monotonic()
@@ -668,6 +688,19 @@ class MissionRun:
         if self.swarm is not None:
             report.lost = list(self.swarm.summary.lost)
         return report
+
+    def _wait_idle(self) -> tuple[str, str]:
+        """No mission of its own: run until stopped (missions come from a REPL)."""
+        self.running = True
+        assert self.swarm is not None
+        if self.on_event is not None:
+            where = self.swarm.endpoint[0]
+            self.on_event("launcher", f"idle: missions from `mobman repl --connect {where}`")
+        while not self.stop_requested.wait(0.1):
+            if self.swarm is not None and self.swarm.summary.lost:
+                name, why = self.swarm.summary.lost[0]
+                return "failed", f"{name} lost ({why})"
+        return "idle", "stopped by the user"
 
     def _collaborate(self) -> tuple[str, str]:
         """Start the scripted person; wait (robot clock) until it is done and the base rests."""

@@ -46,7 +46,8 @@ class Pose3D(BaseModel):
 class GraspMission(Content):
     """A mission for SA: grasp ``object`` with the end effector at ``target`` (world frame).
 
-    ``search``: the target's position is only approximate, the camera must find the object.
+    ``object`` empty: whatever is at the target. ``search``: the target's position is only
+    approximate, the camera must find the object.
     """
 
     kind: Literal["GraspMission"] = "GraspMission"

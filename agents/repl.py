@@ -1,0 +1,348 @@
+"""The REPL: talk to a running swarm by hand — missions, moves, any message, status, streams.
+
+Commands (``help`` lists them): ``agents``, ``grasp X Y Z [--euler SEQ A B C] [--object NAME]
+[--size S]``, ``goto X Y THETA``, ``arm Q1 ... Qn``, ``gripper open|close``,
+``send AGENT KIND JSON``, ``status [AGENT]``, ``watch KEY [SECONDS]``, ``abort``, ``help``,
+``quit``. Lengths in metres, angles in degrees. A mission injected here runs like one from a
+file (it goes to SA). Every bad input gets a clear error and the session goes on. On a terminal
+it is a prompt_toolkit prompt with history and completion of commands, agent names, message
+kinds and their fields; otherwise it reads commands from standard input, one a line.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shlex
+import sys
+import time
+from collections.abc import Callable, Iterable
+from typing import Any, TextIO
+
+from pydantic import ValidationError
+
+from kinematics import euler_to_matrix
+from kinematics.errors import KinematicsError
+from kinematics.frames import homogeneous
+
+from .bus import Bus, NoReply
+from .directory import Directory
+from .messages import Content, Envelope, Performative, StatusRequest, content_class
+from .mission_messages import AbortMission, GraspMission, Pose3D
+from .robot_messages import CloseGripper, MoveArm, MoveTo, OpenGripper
+
+COMMANDS = {
+    "agents": "who is alive, with their state and activity",
+    "grasp": "grasp X Y Z [--euler SEQ A B C] [--object NAME] [--size S]: a mission [m, deg]",
+    "goto": "goto X Y THETA: drive the base (LMRA's MoveTo) [m, m, deg]",
+    "arm": "arm Q1 ... Qn: move the arm (LARA's MoveArm) [deg]",
+    "gripper": "gripper open|close",
+    "send": 'send AGENT KIND JSON: any request, e.g. send lara MoveArm {"q": [0, 0, 0, 0, 0, 0]}',
+    "status": "status [AGENT]: state and counters",
+    "watch": "watch KEY [SECONDS]: print the messages on a key expression (default 2 s)",
+    "abort": "abort the running mission (SA stops the robot)",
+    "help": "this list",
+    "quit": "leave",
+}
+
+
+class ReplError(ValueError):
+    """A bad command: the message says what is wrong and how to write it."""
+
+
+class Repl:
+    """Executes REPL commands on a bus; prints to ``out``."""
+
+    def __init__(self, bus: Bus, out: TextIO | None = None, timeout: float = 600.0) -> None:
+        """``timeout`` [s, wall] for a mission's outcome."""
+        self.bus, self.out, self.timeout = bus, out or sys.stdout, timeout
+        self.directory = Directory(bus).start()
+
+    def print(self, text: str) -> None:
+        """One line of output."""
+        self.out.write(text + "\n")
+        self.out.flush()
+
+    def settle(self, timeout: float = 5.0, quiet: float = 0.5) -> None:
+        """Wait until the set of agents alive has not grown for ``quiet`` [s].
+
+        At most ``timeout`` [s]: a new session hears the swarm's tokens and heartbeats in a
+        moment, not at once.
+        """
+        deadline = time.monotonic() + timeout
+        seen: set[str] = set()
+        since = time.monotonic()
+        while time.monotonic() < deadline:
+            alive = self.directory.alive()
+            if alive - seen:
+                seen, since = seen | alive, time.monotonic()
+            elif seen and time.monotonic() - since >= quiet:
+                return
+            time.sleep(0.05)
+
+    def agents(self) -> list[str]:
+        """The agents alive now, sorted."""
+        return sorted(self.directory.alive())
+
+    def execute(self, line: str) -> bool:
+        """Run one command line; False to leave. Errors are printed, never raised."""
+        line = line.strip()
+        if not line or line.startswith("#"):
+            return True
+        try:
+            words = (
+                shlex.split(line, posix=True)
+                if not line.startswith("send ")
+                else line.split(maxsplit=3)
+            )
+        except ValueError as exc:
+            self.print(f"error: {exc}")
+            return True
+        command, args = words[0], words[1:]
+        if command in ("quit", "exit"):
+            return False
+        handler: Callable[[list[str]], None] | None = getattr(self, f"_{command}", None)
+        if handler is None or command not in COMMANDS:
+            self.print(f"error: unknown command {command!r}; known: {', '.join(COMMANDS)}")
+            return True
+        try:
+            handler(args)
+        except (ReplError, KinematicsError, ValidationError, KeyError) as exc:
+            self.print(f"error: {_describe(exc)}")
+        except NoReply as exc:
+            self.print(f"error: no answer: {exc}")
+        return True
+
+    # -- commands ----------------------------------------------------------------------------
+
+    def _help(self, _args: list[str]) -> None:
+        for name, text in COMMANDS.items():
+            self.print(f"  {name:8s} {text}")
+
+    def _agents(self, _args: list[str]) -> None:
+        names = self.agents()
+        if not names:
+            self.print("no agents alive")
+        for name in names:
+            member = self.directory.member(name)
+            self.print(f"  {name:8s} {member.state if member else ''}")
+
+    def _grasp(self, args: list[str]) -> None:
+        numbers, options = _split_options(args, {"--euler": 4, "--object": 1, "--size": 1})
+        x, y, z = _floats(numbers, 3, "grasp X Y Z")
+        seq, angles = "ZYX", (0.0, 0.0, 0.0)
+        if "--euler" in options:
+            seq, *rest = options["--euler"]
+            angles = tuple(_floats(rest, 3, "--euler SEQ A B C"))  # type: ignore[assignment]
+        rotation = euler_to_matrix(seq, angles, degrees=True)
+        size = float(options.get("--size", ["0.04"])[0])
+        mission = GraspMission(
+            object=options.get("--object", [""])[0],
+            target=Pose3D.from_matrix(homogeneous(rotation, (x, y, z))),
+            size=(size, size, size),
+        )
+        self._request("sa", mission, self.timeout)
+
+    def _goto(self, args: list[str]) -> None:
+        x, y, theta = _floats(args, 3, "goto X Y THETA")
+        self._request("lmra", MoveTo(x=x, y=y, theta=math.radians(theta)), self.timeout)
+
+    def _arm(self, args: list[str]) -> None:
+        if not args:
+            raise ReplError("arm Q1 ... Qn: the joint angles [deg]")
+        q = [math.radians(v) for v in _floats(args, len(args), "arm Q1 ... Qn")]
+        self._request("lara", MoveArm(q=q), 120.0)
+
+    def _gripper(self, args: list[str]) -> None:
+        if args not in (["open"], ["close"]):
+            raise ReplError("gripper open|close")
+        self._request("lara", OpenGripper() if args == ["open"] else CloseGripper(), 60.0)
+
+    def _send(self, args: list[str]) -> None:
+        if len(args) < 2:
+            raise ReplError("send AGENT KIND JSON (JSON may be left out for no fields)")
+        agent, kind = args[0], args[1]
+        model = content_class(kind)
+        fields = args[2] if len(args) > 2 else "{}"
+        try:
+            data = json.loads(fields)
+        except json.JSONDecodeError as exc:
+            raise ReplError(f"malformed JSON for {kind}: {exc.msg} at column {exc.colno}") from None
+        if not isinstance(data, dict):
+            raise ReplError(f"the fields of {kind} must be a JSON object")
+        content = model.model_validate({"kind": kind, **data})
+        self._request(agent, content, 30.0)
+
+    def _status(self, args: list[str]) -> None:
+        for name in args or self.agents():
+            reply = self._ask(name, StatusRequest(), 5.0)
+            counters = getattr(reply.content, "counters", {})
+            shown = {k: v for k, v in counters.items() if v}
+            self.print(f"  {name}: {getattr(reply.content, 'state', '?')} {json.dumps(shown)}")
+
+    def _watch(self, args: list[str]) -> None:
+        if not args:
+            raise ReplError("watch KEY [SECONDS], e.g. watch mm/robot/lmra/odom 1")
+        key, seconds = args[0], float(args[1]) if len(args) > 1 else 2.0
+        if not key.startswith("mm/"):
+            key = self.bus.key(key)
+        handle = self.bus.subscribe_raw(key, lambda k, p: self.print(f"{k} {p.decode()[:300]}"))
+        time.sleep(seconds)
+        handle.close()
+
+    def _abort(self, _args: list[str]) -> None:
+        self.bus.tell("sa", AbortMission(reason="aborted from the REPL"))
+        self.print("abort sent to sa")
+
+    # -- helpers -----------------------------------------------------------------------------
+
+    def _ask(self, agent: str, content: Content, timeout: float) -> Envelope:
+        if agent not in self.directory.alive():
+            raise ReplError(
+                f"no agent {agent!r} alive; alive: {', '.join(self.agents()) or 'none'}"
+            )
+        return self.bus.ask(agent, content, timeout)
+
+    def _request(self, agent: str, content: Content, timeout: float) -> None:
+        reply = self._ask(agent, content, timeout)
+        body = reply.content.model_dump(exclude={"kind"})
+        reason = body.get("reason")
+        if reply.performative in (Performative.FAILURE, Performative.REFUSE):
+            self.print(f"{agent}: {reply.content.kind} ({reply.performative.value}): {reason}")
+        elif reply.content.kind == "MissionAccomplished":
+            self.print(f"{agent}: Mission accomplished: {json.dumps(body)}")
+        else:
+            self.print(f"{agent}: {reply.content.kind} {json.dumps(body)}")
+
+    def close(self) -> None:
+        """Stop following the directory."""
+        self.directory.close()
+
+
+def _describe(exc: Exception) -> str:
+    if isinstance(exc, ValidationError):
+        first = exc.errors(include_url=False)[0]
+        where = ".".join(str(p) for p in first["loc"]) or "(content)"
+        return f"{exc.title}.{where}: {first['msg']} (got {first.get('input')!r})"
+    if isinstance(exc, KeyError):
+        return str(exc.args[0]) if exc.args else str(exc)
+    return str(exc)
+
+
+def _floats(values: Iterable[str], n: int, usage: str) -> list[float]:
+    values = list(values)
+    if len(values) != n:
+        raise ReplError(f"{usage}: needs {n} numbers, got {len(values)}")
+    try:
+        out = [float(v) for v in values]
+    except ValueError:
+        raise ReplError(f"{usage}: {values} are not all numbers") from None
+    if not all(math.isfinite(v) for v in out):
+        raise ReplError(f"{usage}: numbers must be finite, got {values}")
+    return out
+
+
+def _split_options(
+    args: list[str], arity: dict[str, int]
+) -> tuple[list[str], dict[str, list[str]]]:
+    plain: list[str] = []
+    options: dict[str, list[str]] = {}
+    i = 0
+    while i < len(args):
+        if args[i] in arity:
+            n = arity[args[i]]
+            if len(args[i + 1 : i + 1 + n]) < n:
+                raise ReplError(f"{args[i]} takes {n} value(s)")
+            options[args[i]] = args[i + 1 : i + 1 + n]
+            i += n + 1
+        elif args[i].startswith("--") and not _is_number(args[i]):
+            raise ReplError(f"unknown option {args[i]}; known: {', '.join(arity)}")
+        else:
+            plain.append(args[i])
+            i += 1
+    return plain, options
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+class Completions:
+    """prompt_toolkit completion: commands, agents, kinds, and a kind's fields in ``send``."""
+
+    def __init__(self, repl: Repl) -> None:
+        self.repl = repl
+
+    def candidates(self, text: str) -> list[str]:
+        """What may follow ``text`` (the line up to the cursor)."""
+        words = text.split()
+        ending = text.endswith(" ")
+        index = len(words) if ending else max(0, len(words) - 1)
+        prefix = "" if ending or not words else words[-1]
+        if index == 0:
+            options: list[str] = list(COMMANDS)
+        elif words[0] in ("send", "status") and index == 1:
+            options = self.repl.agents()
+        elif words[0] == "send" and index == 2:
+            options = sorted(Content.registry)
+        elif words[0] == "send" and index >= 3 and len(words) >= 3:
+            model = Content.registry.get(words[2])
+            fields = [] if model is None else [f for f in model.model_fields if f != "kind"]
+            options = ['{"' + f + '": ' for f in fields] + ['"' + f + '": ' for f in fields]
+        elif words[0] == "gripper" and index == 1:
+            options = ["open", "close"]
+        elif words[0] == "grasp" and index >= 4:
+            options = ["--euler", "--object", "--size"]
+        else:
+            options = []
+        return [o for o in options if o.startswith(prefix)]
+
+
+def run(bus: Bus, stream: TextIO | None = None, out: TextIO | None = None) -> int:
+    """The REPL's loop: a prompt on a terminal, else one command a line from ``stream``."""
+    stream = stream or sys.stdin
+    repl = Repl(bus, out)
+    repl.settle()
+    try:
+        if stream.isatty():
+            return _interactive(repl)
+        for line in stream:
+            repl.print(f"> {line.rstrip()}")
+            if not repl.execute(line):
+                break
+        return 0
+    finally:
+        repl.close()
+
+
+def _interactive(repl: Repl) -> int:
+    from pathlib import Path
+
+    from prompt_toolkit import PromptSession
+    from prompt_toolkit.completion import Completer, Completion
+    from prompt_toolkit.history import FileHistory
+
+    completions = Completions(repl)
+
+    class _Completer(Completer):
+        def get_completions(self, document: Any, _event: Any) -> Any:
+            text = document.text_before_cursor
+            word = "" if text.endswith(" ") else (text.split() or [""])[-1]
+            for option in completions.candidates(text):
+                yield Completion(option, start_position=-len(word))
+
+    session: PromptSession[str] = PromptSession(
+        history=FileHistory(str(Path.home() / ".mobman_history")), completer=_Completer()
+    )
+    repl.print("mobman REPL: help lists the commands; Ctrl-D leaves")
+    while True:
+        try:
+            line = session.prompt("mobman> ")
+        except (EOFError, KeyboardInterrupt):
+            return 0
+        if not repl.execute(line):
+            return 0

@@ -1,0 +1,97 @@
+"""The REPL: completion, and a scripted session against an idle swarm (real processes)."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from agents.launch import free_port
+from agents.repl import COMMANDS, Completions
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class _Repl:
+    def agents(self) -> list[str]:
+        return ["hara", "lara", "sa"]
+
+
+def test_completion_of_commands_agents_kinds_and_fields():
+    c = Completions(_Repl())  # type: ignore[arg-type]
+    assert c.candidates("") == list(COMMANDS)
+    assert c.candidates("se") == ["send"]
+    assert c.candidates("send ") == ["hara", "lara", "sa"]
+    assert c.candidates("send l") == ["lara"]
+    assert "MoveArm" in c.candidates("send lara Mo")
+    assert c.candidates("send lara MoveArm {")[0].startswith('{"q"') or '{"q": ' in c.candidates(
+        "send lara MoveArm "
+    )
+    assert c.candidates("gripper ") == ["open", "close"]
+    assert c.candidates("grasp 1 2 3 --e") == ["--euler"]
+
+
+SCRIPT = """\
+agents
+send nobody Ping {}
+send lara MoveArm {"q": [NaN, 0, 0, 0, 0, 0]}
+send lara MoveArm {bad json
+frobnicate
+goto 1 2
+grasp 0.4001 -0.7157 0.6653 --euler ZXZ -152 -128 -76
+status sa
+"""
+
+
+def test_a_scripted_session_injects_a_grasp_into_an_idle_swarm(tmp_path):
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    swarm = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "agents.cli",
+            "launch",
+            str(ROOT / "missions" / "grasp_near.yaml"),
+            "--idle",
+            "--endpoint",
+            endpoint,
+            "--run-dir",
+            str(tmp_path / "run"),
+            "--no-log",
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        assert swarm.stdout is not None
+        seen = ""
+        while "idle:" not in seen and time.monotonic() < deadline:
+            seen += swarm.stdout.readline()
+        assert "idle:" in seen, seen
+        done = subprocess.run(
+            [sys.executable, "-m", "agents.cli", "repl", "--connect", endpoint],
+            input=SCRIPT,
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
+    finally:
+        swarm.send_signal(signal.SIGINT)
+        rest, _ = swarm.communicate(timeout=30)
+    out = done.stdout
+    assert done.returncode == 0, done.stderr
+    assert "error: no agent 'nobody' alive" in out
+    assert "error: MoveArm.q.0: Input should be a finite number" in out
+    assert "error: malformed JSON for MoveArm" in out
+    assert "error: unknown command 'frobnicate'" in out
+    assert "error: goto X Y THETA: needs 3 numbers, got 2" in out
+    assert "sa: Mission accomplished" in out  # the session went on after every error
+    assert "accomplished" in out.split("> status sa")[1]  # and on after the mission
+    assert swarm.returncode == 0
+    assert "M9" in seen + rest  # the launcher showed the mission's messages
