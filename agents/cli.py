@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import numpy as np
 import typer
@@ -513,6 +514,30 @@ def log_echo_command(
         Console(stderr=True).print(f"warning: {log} ends early ({reading.truncated})")
 
 
+def _replay_keys(replayer: Any, stop: Any) -> None:
+    """Keys for a replay in a terminal: space pauses and resumes, n steps, q quits."""
+    import termios
+    import tty
+
+    fd = sys.stdin.fileno()
+    saved = termios.tcgetattr(fd)
+    try:
+        tty.setcbreak(fd)
+        while not stop.is_set():
+            key = sys.stdin.read(1)
+            if key == " ":
+                if replayer.paused.is_set():
+                    replayer.paused.clear()
+                else:
+                    replayer.paused.set()
+            elif key == "n":
+                replayer.step.set()
+            elif key in ("q", ""):
+                stop.set()
+    finally:
+        termios.tcsetattr(fd, termios.TCSADRAIN, saved)
+
+
 @app.command("replay")
 def replay_command(
     log: Annotated[Path, typer.Argument(help="An MCAP log.")],
@@ -525,6 +550,9 @@ def replay_command(
         list[str] | None, typer.Option(help="Leave out what this agent sent (repeatable).")
     ] = None,
     loop: Annotated[bool, typer.Option(help="Start over at the end, until Ctrl-C.")] = False,
+    paused: Annotated[
+        bool, typer.Option(help="Start paused; keys: space pause/resume, n one message, q quit.")
+    ] = False,
     robot: Annotated[str | None, typer.Option(help="The robot (default: the log's).")] = None,
     profile: Annotated[str, typer.Option(help="Zenoh profile.")] = "local",
     connect: Annotated[list[str] | None, typer.Option(help="Endpoint (repeatable).")] = None,

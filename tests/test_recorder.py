@@ -241,3 +241,33 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
     assert len(moving & both) >= 0.95 * len(moving) > 1000
     worst = max(max(abs(a - b) for a, b in zip(recorded[s], live[s], strict=True)) for s in both)
     assert worst <= 1e-9, worst
+
+
+def test_a_paused_replay_steps_one_message_at_a_time(tmp_path):
+    log = synthetic_log(tmp_path / "steps.mcap", n=30)
+
+    class Bus:
+        prefix = "mm/replay"
+        sent: list[str] = []
+
+        def publish_raw(self, key: str, payload: bytes) -> None:
+            self.sent.append(key)
+
+    bus = Bus()
+    replayer = Replayer(bus, log, rate=0.0)  # type: ignore[arg-type]
+    replayer.paused.set()
+    stop = threading.Event()
+    thread = threading.Thread(target=replayer.run, args=(stop,), daemon=True)
+    thread.start()
+    time.sleep(0.2)
+    assert bus.sent == []  # paused
+    for n in (1, 2, 3):
+        replayer.step.set()
+        deadline = time.monotonic() + 2
+        while len(bus.sent) < n and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.05)
+        assert len(bus.sent) == n  # one message per step
+    replayer.paused.clear()
+    thread.join(5)
+    assert len(bus.sent) == 30
