@@ -388,14 +388,39 @@ class Agent:
         future.add_done_callback(done)
         return future
 
-    def watch_peers(self, on_lost: Callable[[str, str], None]) -> Directory:
-        """Follow who is alive; ``on_lost(agent, reason)`` runs on the agent's thread."""
+    def watch_peers(self, on_lost: Callable[[str, str], None], grace: float = 1.0) -> Directory:
+        """Follow who is alive; ``on_lost(agent, reason)`` runs on the agent's thread.
+
+        A peer whose token is gone (its process died) or that stopped is lost at once; one
+        that only fell silent is lost if it is still not back ``grace`` [s] later, so that a
+        moment of load on a busy machine does not abort a mission.
+        """
         if self._directory is None:
             self._directory = Directory(self.bus).start()
-        self._directory.on_leave(
-            lambda name, reason: self.communication.queue.put(("call", on_lost, (name, reason)))
+        directory = self._directory
+        suspects: dict[str, tuple[float, str]] = {}  # name -> (deadline [monotonic s], reason)
+
+        def left(name: str, reason: str) -> None:
+            if reason.startswith("silent"):
+                suspects.setdefault(name, (time.monotonic() + grace, reason))
+            else:  # its token is gone, or it said it stopped
+                suspects.pop(name, None)
+                on_lost(name, reason)
+
+        def check() -> None:
+            alive = directory.alive()
+            for name, (deadline, reason) in list(suspects.items()):
+                if name in alive:
+                    del suspects[name]
+                elif time.monotonic() >= deadline:
+                    del suspects[name]
+                    on_lost(name, f"{reason}, and still after {grace:.1f} s")
+
+        directory.on_leave(
+            lambda name, reason: self.communication.queue.put(("call", left, (name, reason)))
         )
-        return self._directory
+        self.every(0.05, check, wall=True)
+        return directory
 
     def stop(self) -> None:
         """Ask :meth:`run` to return (thread- and signal-safe)."""

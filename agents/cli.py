@@ -320,7 +320,8 @@ def launch_command(
     import signal
     import time
 
-    from agents.mission import MessageRecord, MissionRun, load_mission
+    from agents.mission import load_mission
+    from agents.mission_run import MessageRecord, MissionRun
 
     out = Console(stderr=True) if json_out else console
     try:

@@ -157,3 +157,40 @@ def test_a_blocking_ask_from_a_handler_is_refused(world):
         reply.performative == Performative.FAILURE
         and "blocking ask from a handler" in reply.content.reason
     )
+
+
+def test_watch_peers_forgives_a_moment_of_silence_but_not_a_death():
+    import threading
+    import time
+
+    hub = LocalHub()
+    watcher, peer = EchoAgent("watcher", "r"), EchoAgent("peer", "r")
+    lost: list[tuple[str, str]] = []
+    watcher.setup(LocalBus(hub, "r", "watcher"))
+    watcher.watch_peers(lambda name, why: lost.append((name, why)), grace=1.0)
+    peer.setup(LocalBus(hub, "r", "peer"))
+    stop_watcher, stop_peer = threading.Event(), threading.Event()
+    threading.Thread(target=watcher.run, args=(stop_watcher,), daemon=True).start()
+
+    def beat(seconds: float) -> None:
+        stop_peer.clear()
+        thread = threading.Thread(target=peer.run, args=(stop_peer,), daemon=True)
+        thread.start()
+        time.sleep(seconds)
+        stop_peer.set()
+        thread.join(1)
+
+    beat(0.5)
+    time.sleep(0.8)  # silent: declared lost by the directory after 0.5 s...
+    beat(0.5)  # ...and back within the grace
+    time.sleep(0.3)
+    assert lost == []
+    time.sleep(2.0)  # silent for good
+    assert lost and lost[0][0] == "peer" and "still after 1.0 s" in lost[0][1]
+    lost.clear()
+    beat(0.3)
+    peer.shutdown()  # its token goes: lost at once
+    time.sleep(0.3)
+    assert lost and lost[0][0] == "peer" and "silent" not in lost[0][1]
+    stop_watcher.set()
+    watcher.shutdown()

@@ -27,7 +27,8 @@ from agents.hri import (
     ZRotation,
     at_mechanical_stop,
 )
-from agents.mission import MissionRun, load_mission
+from agents.mission import load_mission
+from agents.mission_run import MissionRun
 from agents.virtual.person import Person, Segment
 from agents.virtual.sea import VirtualSEADelta
 from kinematics import DeltaKinematics

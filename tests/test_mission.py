@@ -13,7 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from agents.mission import MissionRun, load_mission, swarm_for
+from agents.mission import load_mission, swarm_for
+from agents.mission_run import MissionRun
 from agents.recorder import iter_log
 from kinematics.errors import ConfigError
 

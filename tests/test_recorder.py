@@ -15,7 +15,8 @@ from mcap.reader import make_reader
 
 from agents.bus import ZenohBus
 from agents.messages import Envelope, Heartbeat, content_class
-from agents.mission import MissionRun, load_mission
+from agents.mission import load_mission
+from agents.mission_run import MissionRun
 from agents.recorder import LogMessage, Recorder, iter_log, log_info, read_log
 from agents.replay import Replayer
 from agents.robot_messages import OdometryReading

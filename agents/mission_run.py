@@ -1,0 +1,527 @@
+"""Runs of a mission: start the swarm, hand the mission over, watch, report, stop.
+
+:class:`MissionRun` starts the virtual robot and the agents (one process each), records every
+message (MCAP), hands a grasp to SA (or plays a collaborative mission's scripted person, or
+waits idle for a REPL), watches every message into an inbox and the simulator's ground truth,
+and returns a :class:`MissionReport`; a collaborative run also keeps its HRI :class:`Trace`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import Future
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import ValidationError
+
+from kinematics import MDHArm
+from kinematics.config import MobileManipulatorConfig, load_robot
+
+from .bus import NoReply, ZenohBus
+from .clock import SimClock
+from .launch import Swarm
+from .messages import Envelope, StatusRequest
+from .mission import EXIT_CODES, CollaborateTask, GraspTask, Mission, swarm_for
+from .mission_messages import FIG6, MissionAccomplished, MissionImpossible
+from .recorder import Recorder, Transforms
+from .robot_messages import (
+    GripperState,
+    GroundTruth,
+    HRIState,
+    HumanForce,
+    JointState,
+    OdometryReading,
+    PersonStarted,
+    StartPerson,
+)
+
+
+def transforms_for(mission: Mission) -> Transforms:
+    """The Foxglove transforms of the mission's robot (world -> base -> arm_base -> links)."""
+    config = load_robot(mission.robot_path)
+    if isinstance(config, MobileManipulatorConfig):
+        base = config.base
+        return Transforms(
+            MDHArm.from_schema(config), config.mount.homogeneous(), base.si(base.height)
+        )
+    return Transforms(None, None, config.base.si(config.base.height))
+
+
+@dataclass
+class MessageRecord:
+    """One message into an inbox, as the launcher saw it."""
+
+    label: str  # M1..M9 for the messages of Fig. 6, "" for the others
+    kind: str
+    performative: str
+    sender: str
+    receiver: str
+    stamp: int  # [ns] on the sender's clock (the robot's)
+    conversation_id: str
+
+
+@dataclass
+class MissionReport:
+    """What happened (the ``--json`` summary)."""
+
+    mission: str
+    outcome: str  # accomplished, impossible, failed, aborted
+    reason: str
+    messages: list[MessageRecord] = field(default_factory=list)
+    duration_s: dict[str, float] = field(default_factory=dict)  # sim and wall
+    final_base_pose: dict[str, float] = field(default_factory=dict)  # ground truth [m, rad]
+    object_grasped: bool = False  # ground truth: the object is between the fingers
+    held: str | None = None
+    base_travel_m: float = 0.0  # ground truth path length
+    arm_travel_rad: float = 0.0  # sum over joints of the ground-truth joint travel
+    vision_correction_m: float | None = None  # how far the camera moved the target
+    final_q: list[float] | None = None  # [rad] the grasp's joints
+    alive_after_s: float | None = None
+    bus_messages: int = 0  # every message on the robot's keys during the mission
+    hri: dict[str, Any] = field(default_factory=dict)  # collaborative: loop and latency figures
+    lost: list[tuple[str, str]] = field(default_factory=list)
+
+    @property
+    def exit_code(self) -> int:
+        """0 accomplished, 3 impossible, 4 failed or aborted."""
+        return EXIT_CODES[self.outcome]
+
+    def to_json(self) -> str:
+        """One line of JSON."""
+        return json.dumps(asdict(self), separators=(",", ":"))
+
+
+class _Truth:
+    """Ground truth from the simulator's streams, for the report (never for control)."""
+
+    def __init__(self) -> None:
+        self.pose: GroundTruth | None = None
+        self.travel = 0.0
+        self.q: np.ndarray | None = None
+        self.arm_travel = 0.0
+        self.gripper: GripperState | None = None
+        self.speeds: list[tuple[int, float]] = []  # (stamp [ns], speed [m/s])
+        self.lock = threading.Lock()
+
+    def on_pose(self, _key: str, truth: GroundTruth) -> None:
+        with self.lock:
+            if self.pose is not None:
+                self.travel += math.hypot(truth.x - self.pose.x, truth.y - self.pose.y)
+            self.pose = truth
+            self.speeds.append((truth.stamp, truth.speed))
+
+    def on_joints(self, _key: str, joints: JointState) -> None:
+        q = np.array(joints.q)
+        with self.lock:
+            if self.q is not None and len(q) == len(self.q):
+                self.arm_travel += float(np.abs(q - self.q).sum())
+            self.q = q
+
+    def on_gripper(self, _key: str, state: GripperState) -> None:
+        self.gripper = state
+
+
+TRACE_COLUMNS = (
+    "t dx dy dz fx fy fz vx vy wz base_x base_y base_theta human_fx human_fy human_fz".split()
+)
+
+
+class Trace:
+    """The HRI loop's steps joined with the ground truth and the person's force (SI units).
+
+    One row per step, ``t`` [s] from the person's start; the base pose is the simulator's
+    truth, the human force the person's, in the world frame.
+    """
+
+    def __init__(self) -> None:
+        self.rows: list[tuple[float, ...]] = []
+        self.releases: list[float] = []
+        self._start: int | None = None
+        self._truth: GroundTruth | None = None
+        self._human = (0.0, 0.0, 0.0)
+        self._stops = 0
+        self._stopped = False
+        self._lock = threading.Lock()
+
+    def start(self, started: PersonStarted) -> None:
+        """The person started: rows from now on."""
+        self.releases = list(started.releases)
+        self._start = started.stamp
+
+    def on_truth(self, _key: str, truth: GroundTruth) -> None:
+        """The simulator's newest truth."""
+        self._truth = truth
+
+    def on_person(self, _key: str, person: HumanForce) -> None:
+        """The person's newest force."""
+        self._human = person.force
+
+    def on_step(self, _key: str, step: HRIState) -> None:
+        """One HRI step: a row."""
+        if self._start is None or step.stamp < self._start:
+            return
+        truth = self._truth
+        pose = (0.0, 0.0, 0.0) if truth is None else (truth.x, truth.y, truth.theta)
+        row = (
+            (step.stamp - self._start) * 1e-9,
+            *step.displacement,
+            *step.force,
+            *step.twist,
+            *pose,
+            *self._human,
+        )
+        with self._lock:
+            self.rows.append(row)
+            if step.stopped and not self._stopped:
+                self._stops += 1
+            self._stopped = step.stopped
+
+    def peak_speed(self) -> float:
+        """The largest commanded planar speed [m/s]."""
+        with self._lock:
+            return max((math.hypot(r[7], r[8]) for r in self.rows), default=0.0)
+
+    def stops(self) -> int:
+        """Protective stops seen."""
+        return self._stops
+
+    def write(self, path: Path) -> None:
+        """CSV with a header row (:data:`TRACE_COLUMNS`)."""
+        import csv
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with self._lock, open(path, "w", newline="", encoding="utf-8") as out:
+            writer = csv.writer(out)
+            writer.writerow(TRACE_COLUMNS)
+            writer.writerows([f"{v:.9g}" for v in row] for row in self.rows)
+
+
+class MissionRun:
+    """One run of a mission: start, hand over, watch, report, stop.
+
+    ``on_message(record)`` and ``on_event(agent, text)`` (join, loss, activity) are called
+    from transport threads as things happen, for live progress.
+    """
+
+    def __init__(
+        self,
+        mission: Mission,
+        run_dir: Path,
+        *,
+        speed: float | None = None,
+        profile: str = "local",
+        log: Path | None = None,
+        trace: Path | None = None,
+        idle: bool = False,
+        endpoint: str | None = None,
+        on_message: Callable[[MessageRecord], None] | None = None,
+        on_event: Callable[[str, str], None] | None = None,
+    ) -> None:
+        """Configure: nothing starts before :meth:`run`."""
+        self.mission, self.run_dir = mission, run_dir
+        self.spec = swarm_for(mission, speed, profile)
+        self.speed = self.spec.agent("sim").settings["speed"]
+        self.log_path = log
+        self.trace_path = trace
+        self.idle, self.endpoint = idle, endpoint
+        self.trace = Trace()
+        self.on_message, self.on_event = on_message, on_event
+        self.clock = SimClock()
+        self.truth = _Truth()
+        self.records: list[MessageRecord] = []
+        self.bus_messages = 0  # everything on mm/<robot>/** while the mission ran
+        self._activity: dict[str, str] = {}
+        self._lock = threading.Lock()
+        self.recorder: Recorder | None = None
+        self.swarm: Swarm | None = None
+        self.stop_requested = threading.Event()
+        self.mission_started = threading.Event()
+        self.conversation_id = ""  # the mission's, once handed over
+        self.ended_at: float | None = None
+        self._lost_since: dict[str, float] = {}  # time.monotonic() when the outcome was known
+        self.accomplished: MissionAccomplished | None = None
+        self.running = False  # events are reported while True
+
+    def _spec_path(self) -> Path:
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        path = self.run_dir / "swarm.yaml"
+        path.write_text(self.spec.model_dump_json(indent=2), encoding="utf-8")  # JSON is YAML
+        return path
+
+    def _inbox(self, key: str, payload: bytes) -> None:
+        try:
+            envelope = Envelope.from_json(payload)
+        except ValidationError:
+            return  # the receiver answers and counts it
+        kind = envelope.content.kind
+        conversation = envelope.conversation_id
+        in_mission = conversation == self.conversation_id or (
+            self.idle and not conversation.endswith(".look")  # missions from a REPL
+        )
+        record = MessageRecord(
+            FIG6.get(kind, "") if in_mission else "",
+            kind,
+            envelope.performative.value,
+            envelope.sender,
+            envelope.receiver,
+            envelope.stamp,
+            envelope.conversation_id,
+        )
+        with self._lock:
+            self.records.append(record)
+        if self.on_message is not None:
+            self.on_message(record)
+
+    def _record(self, bus: ZenohBus) -> None:
+        """Record every message from before the agents start until after they have exited."""
+        assert self.log_path is not None and self.swarm is not None
+        self.recorder = Recorder(
+            bus, self.log_path, transforms=transforms_for(self.mission)
+        ).start()
+        self.swarm.before_close.append(self.recorder.stop)
+
+    def _count(self, _key: str, _payload: bytes) -> None:
+        if self.running:
+            self.bus_messages += 1
+
+    def _event(self, agent: str, text: str) -> None:
+        if self.running and self.on_event is not None:
+            self.on_event(agent, text)
+
+    def _beat(self, _key: str, beat: Any) -> None:
+        if beat.activity and self._activity.get(beat.agent) != beat.activity:
+            self._activity[beat.agent] = beat.activity
+            self._event(beat.agent, beat.activity)
+
+    def start(self) -> None:
+        """Start the swarm and wait until every agent is alive and the streams flow."""
+        from .messages import Heartbeat
+
+        swarm = self.swarm = Swarm(
+            self.spec,
+            self._spec_path(),
+            log_dir=self.run_dir,
+            clock=self.clock,
+            endpoint=self.endpoint,
+        )
+        if self.log_path is not None:
+            swarm.on_bus.append(self._record)
+        summary = swarm.start(timeout=20.0)
+        bus = swarm.bus
+        assert bus is not None and swarm.directory is not None
+        swarm.directory.on_leave(lambda name, why: self._event(name, f"lost ({why})"))
+        if summary.alive_after is None:
+            missing = sorted(set(summary.agents) - swarm.alive())
+            raise RuntimeError(f"agents did not come alive within 20 s: {missing}")
+        self.clock.attach(bus)
+        bus.subscribe(bus.key("sim", "truth"), GroundTruth, self.truth.on_pose)
+        bus.subscribe(bus.key("sim", "joints"), JointState, self.truth.on_joints)
+        bus.subscribe(bus.key("sim", "gripper"), GripperState, self.truth.on_gripper)
+        bus.subscribe(bus.key("*", "status"), Heartbeat, self._beat)
+        if self.mission.collaborative:
+            bus.subscribe(bus.key("lara", "hri"), HRIState, self.trace.on_step)
+            bus.subscribe(bus.key("sim", "person"), HumanForce, self.trace.on_person)
+            bus.subscribe(bus.key("sim", "truth"), GroundTruth, self.trace.on_truth)
+        odom = threading.Event()
+        bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda *_: odom.set())
+        bus.subscribe_raw(bus.key("*", "inbox"), self._inbox)
+        bus.subscribe_raw(bus.key("**"), self._count)
+        deadline = time.monotonic() + 10.0
+        arm = not self.mission.collaborative
+        while time.monotonic() < deadline and not (
+            odom.is_set() and (self.truth.q is not None or not arm) and self.truth.pose is not None
+        ):
+            time.sleep(0.02)
+
+    def run(self) -> MissionReport:
+        """Start, run the mission to its outcome, stop; the report."""
+        wall0 = time.monotonic()
+        report = MissionReport(self.mission.file.name, "failed", "")
+        try:
+            self.start()
+            assert self.swarm is not None
+            report.alive_after_s = self.swarm.summary.alive_after
+            sim0, wall_mission = self.clock.now(), time.monotonic()
+            try:
+                if self.idle:
+                    outcome, reason = self._wait_idle()
+                elif self.mission.collaborative:
+                    outcome, reason = self._collaborate()
+                else:
+                    outcome, reason = self._hand_over()
+            finally:
+                self.running = False
+                self.ended_at = time.monotonic()
+            report.outcome, report.reason = outcome, reason
+            report.duration_s = {
+                "sim": (self.clock.now() - sim0) * 1e-9,
+                "wall": time.monotonic() - wall_mission,
+                "wall_total": time.monotonic() - wall0,
+            }
+            self._settle()
+            if self.mission.collaborative:
+                report.hri = self._hri_figures()
+        finally:
+            self.stop()
+        with self.truth.lock:
+            pose = self.truth.pose
+            if pose is not None:
+                report.final_base_pose = {"x": pose.x, "y": pose.y, "theta": pose.theta}
+            report.base_travel_m = self.truth.travel
+            report.arm_travel_rad = self.truth.arm_travel
+        held = None if self.truth.gripper is None else self.truth.gripper.held
+        report.held = held
+        task = self.mission.file.mission
+        report.object_grasped = isinstance(task, GraspTask) and held == task.object
+        with self._lock:
+            report.messages = [
+                r for r in self.records if r.kind not in ("StatusRequest", "Status", "Shutdown")
+            ]
+        report.bus_messages = self.bus_messages
+        if self.accomplished is not None:
+            report.vision_correction_m = self.accomplished.correction
+            report.final_q = self.accomplished.q
+        if self.swarm is not None:
+            report.lost = list(self.swarm.summary.lost)
+        return report
+
+    def _dead_agent(self, grace: float = 1.0) -> str | None:
+        """An agent whose process has exited, or lost and not back within ``grace`` [s].
+
+        A moment of silence (a busy start) is not a death: the directory says lost, then alive.
+        """
+        swarm = self.swarm
+        assert swarm is not None
+        for name, process in swarm.processes.items():
+            if process.poll() is not None:
+                why = next((w for n, w in swarm.summary.lost if n == name), "exited")
+                return f"{name} lost ({why}; exit code {process.returncode})"
+        alive = swarm.alive()
+        for name, why in swarm.summary.lost:
+            if name not in alive:
+                first = self._lost_since.setdefault(name, time.monotonic())
+                if time.monotonic() - first >= grace:
+                    return f"{name} lost ({why})"
+            else:
+                self._lost_since.pop(name, None)
+        return None
+
+    def _wait_idle(self) -> tuple[str, str]:
+        """No mission of its own: run until stopped (missions come from a REPL)."""
+        self.running = True
+        assert self.swarm is not None
+        if self.on_event is not None:
+            where = self.swarm.endpoint[0]
+            self.on_event("launcher", f"idle: missions from `mobman repl --connect {where}`")
+        while not self.stop_requested.wait(0.1):
+            if (dead := self._dead_agent()) is not None:
+                return "failed", dead
+        return "idle", "stopped by the user"
+
+    def _collaborate(self) -> tuple[str, str]:
+        """Start the scripted person; wait (robot clock) until it is done and the base rests."""
+        swarm = self.swarm
+        assert swarm is not None and swarm.bus is not None
+        task = self.mission.file.mission
+        assert isinstance(task, CollaborateTask)
+        self.running = True
+        reply = swarm.bus.ask("sim", StartPerson(), 10.0)
+        started = reply.content
+        if not isinstance(started, PersonStarted):
+            return "failed", f"the simulator did not start the person: {started}"
+        self.trace.start(started)
+        end = started.stamp + int((started.duration + task.settle) * 1e9)
+        wall_limit = (
+            time.monotonic() + (started.duration + task.settle) / max(self.speed, 0.05) * 4 + 20
+        )
+        while self.clock.now() < end:
+            if self.stop_requested.is_set():
+                return "aborted", "stopped by the user"
+            if (dead := self._dead_agent()) is not None:
+                return "failed", dead
+            if time.monotonic() > wall_limit:
+                return "failed", "the robot's clock stopped advancing"
+            time.sleep(0.01)
+        peak = self.trace.peak_speed()
+        return "accomplished", (
+            f"the person's profile played ({started.duration:.1f} s); peak speed {peak:.3f} m/s, "
+            f"{self.trace.stops()} protective stop(s)"
+        )
+
+    def _hri_figures(self) -> dict[str, Any]:
+        """The HRI loop's lateness and the encoder-to-wheel latency, from LARA and the sim."""
+        assert self.swarm is not None and self.swarm.bus is not None
+        figures: dict[str, Any] = {
+            "steps": len(self.trace.rows),
+            "peak_speed": self.trace.peak_speed(),
+            "stops": self.trace.stops(),
+            "releases": self.trace.releases,
+        }
+        for name in ("lara", "sim"):
+            try:
+                status = self.swarm.bus.ask(name, StatusRequest(), 5.0).content
+            except NoReply:
+                continue
+            counters = getattr(status, "counters", {})
+            figures.update({k: v for k, v in counters.items() if k.startswith("hri_")})
+        return figures
+
+    def _settle(self, timeout: float = 3.0) -> None:
+        """Wait (wall ``timeout`` [s] at most) until the base is at rest: the final pose is."""
+        deadline = time.monotonic() + timeout
+        time.sleep(0.1)
+        while time.monotonic() < deadline:
+            with self.truth.lock:
+                speeds = self.truth.speeds[-3:]
+            if speeds and all(abs(v) < 1e-6 for _, v in speeds):
+                return
+            time.sleep(0.02)
+
+    def _hand_over(self) -> tuple[str, str]:
+        swarm = self.swarm
+        assert swarm is not None and swarm.bus is not None
+        bus = swarm.bus
+        lost_sa = threading.Event()
+        assert swarm.directory is not None
+        swarm.directory.on_leave(lambda name, _why: lost_sa.set() if name == "sa" else None)
+        self.conversation_id = f"{self.mission.file.name}-{time.time_ns()}"
+        self.running = True
+        future: Future[Envelope] = bus.ask_async(
+            "sa", self.mission.grasp(), self.mission.file.timeout, self.conversation_id
+        )
+        self.mission_started.set()
+        while not future.done():
+            if self.stop_requested.is_set():
+                return "aborted", "stopped by the user"
+            if lost_sa.is_set():
+                return "aborted", "sa lost: the mission has no supervisor"
+            bus.expire(self.clock.now())
+            time.sleep(0.01)
+        try:
+            reply = future.result()
+        except NoReply as exc:
+            return "failed", f"no outcome within the timeout: {exc}"
+        content = reply.content
+        if isinstance(content, MissionAccomplished):
+            self.accomplished = content
+            return "accomplished", "Mission accomplished"
+        if isinstance(content, MissionImpossible):
+            return "impossible", content.reason
+        return "failed", str(getattr(content, "reason", content.kind))
+
+    def stop(self) -> None:
+        """Stop every process (the log is finished once they have exited); write the trace."""
+        if self.trace_path is not None and self.mission.collaborative:
+            self.trace.write(self.trace_path)
+        if self.swarm is not None:
+            self.swarm.stop()
+
+
+__all__ = ["MessageRecord", "MissionReport", "MissionRun", "Trace", "transforms_for"]
