@@ -177,6 +177,7 @@ class Bus(ABC):
         self.inbox_key = f"{self.prefix}/{name}/inbox"
         self.counters = Counters()
         self._seq = itertools.count()
+        self._lamport = 0  # the logical clock: past every envelope sent or received
         self._id_prefix = f"{name}-{uuid.uuid4().hex[:12]}-"  # ids: unique per bus, then a count
         self._ids = itertools.count()
         self._checked_keys: set[str] = set()
@@ -356,8 +357,15 @@ class Bus(ABC):
             reply_by=reply_by,
             stamp=self.now(),
             seq=next(self._seq),
+            clock=self._tick(),
             content=content,
         )
+
+    def _tick(self, seen: int = 0) -> int:
+        """Advance the Lamport clock past ``seen`` (a received envelope's) and this event."""
+        with self._lock:
+            self._lamport = max(self._lamport, seen) + 1
+            return self._lamport
 
     def tell(self, receiver: str, content: Content, conversation_id: str | None = None) -> Envelope:
         """Inform ``receiver``; no reply expected."""
@@ -468,6 +476,7 @@ class Bus(ABC):
             return
         with self.counters.lock:
             self.counters.received += 1
+        self._tick(envelope.clock)
         if envelope.in_reply_to is not None:
             with self._lock:
                 entry = self._pending.pop(envelope.in_reply_to, None)

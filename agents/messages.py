@@ -75,6 +75,9 @@ class Envelope(BaseModel):
     reply_by: int | None = Field(default=None, description="deadline [ns] on the sender's clock")
     stamp: int = Field(description="send time [ns] on the sender's clock")
     seq: int = Field(ge=0, description="per-sender sequence number")
+    clock: int = Field(
+        default=0, ge=0, description="Lamport clock: orders messages causally across senders"
+    )
     content: SerializeAsAny[Content]
 
     @field_validator("sender", "receiver")

@@ -65,6 +65,7 @@ class MessageRecord:
     receiver: str
     stamp: int  # [ns] on the sender's clock (the robot's)
     conversation_id: str
+    clock: int = 0  # Lamport clock: the report is sorted on it, a causal order
 
 
 @dataclass
@@ -273,6 +274,7 @@ class MissionRun:
             envelope.receiver,
             envelope.stamp,
             envelope.conversation_id,
+            envelope.clock,
         )
         with self._lock:
             self.records.append(record)
@@ -381,9 +383,11 @@ class MissionRun:
         task = self.mission.file.mission
         report.object_grasped = isinstance(task, GraspTask) and held == task.object
         with self._lock:
-            report.messages = [
+            kept = [
                 r for r in self.records if r.kind not in ("StatusRequest", "Status", "Shutdown")
             ]
+        # causal order: arrival at an observer is not (a relay may overtake what it relays)
+        report.messages = sorted(kept, key=lambda r: r.clock)
         report.bus_messages = self.bus_messages
         if self.accomplished is not None:
             report.vision_correction_m = self.accomplished.correction

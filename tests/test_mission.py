@@ -62,16 +62,13 @@ def test_the_papers_grasp_mission_is_accomplished(tmp_path):
         for m in report["messages"]
         if m["label"]
     ]
-    assert fig6[:3] == [
+    assert fig6[:5] == [  # in causal order (Lamport clocks), whatever the arrival order
         ("M1", "GraspObject", "sa", "hara"),
         ("M2", "MoveBase", "hara", "hmra"),
         ("M3", "MoveTo", "hmra", "lmra"),
-    ]
-    # the relay of M4 may reach the launcher first: two routes, arrival order is not causal
-    assert set(fig6[3:5]) == {
         ("M4", "PositionReached", "lmra", "hmra"),
         ("M4", "PositionReached", "hmra", "hara"),
-    }
+    ]
     assert {k for label, k, *_ in fig6 if label in ("M5", "M6")} == {
         "MoveArm",
         "OpenGripper",
@@ -86,6 +83,8 @@ def test_the_papers_grasp_mission_is_accomplished(tmp_path):
     for sender in {m["sender"] for m in report["messages"]}:  # each on its own clock
         stamps = [m["stamp"] for m in report["messages"] if m["sender"] == sender]
         assert stamps == sorted(stamps), sender
+    clocks = [m["clock"] for m in report["messages"]]
+    assert clocks == sorted(clocks)
     assert report["base_travel_m"] > 5.0  # the base moved to the New Position
     pose = report["final_base_pose"]
     assert (pose["x"] + 5.17) ** 2 + (pose["y"] + 3.925) ** 2 < 1.3**2  # beside the table
@@ -101,7 +100,8 @@ def test_a_grasp_in_reach_moves_no_base(tmp_path):
     )
     assert code == 0, progress[-3000:]
     inbox = [json.loads(m.data) for m in iter_log(log) if m.key.endswith("/inbox")]
-    assert [e["content"]["kind"] for e in inbox] == [m["kind"] for m in report["messages"]]
+    logged = sorted((e["clock"], e["sender"], e["content"]["kind"]) for e in inbox)
+    assert logged == sorted((m["clock"], m["sender"], m["kind"]) for m in report["messages"])
     assert labels(report) == ["M1", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
     assert report["base_travel_m"] < 1e-6
     assert report["object_grasped"]
