@@ -130,6 +130,7 @@ class SimAgent(Agent):
         self._yoke = bus.latest(bus.key("*", "yoke_cmd"), YokeCommand)
         self._force = bus.latest(bus.key("*", "human_force"), HumanForce)
         self._last_wheels: WheelCommand | None = None
+        self._wheels_at = 0  # [ns] simulation time the newest wheel command arrived
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
         self.decision.on(StartPerson, self._start_person)
         self.renderer = CameraRenderer(
@@ -286,7 +287,7 @@ class SimAgent(Agent):
         now = sim.time
         wheels = self._wheels.get()
         if wheels is not None and wheels is not self._last_wheels:
-            self._last_wheels = wheels
+            self._last_wheels, self._wheels_at = wheels, now
             sim.base.command_wheel_rates(np.array(wheels.rates))
             source = wheels.source_stamp
             if source is not None and source != self._last_source:
@@ -294,7 +295,9 @@ class SimAgent(Agent):
                 self.latency_sim.append(now - source)
                 if (sent := self._sea_sent.get(source)) is not None:
                     self.latency_wall.append(time.monotonic_ns() - sent)
-        if self._last_wheels is None or now - self._last_wheels.stamp > self.command_timeout:
+        # the motor driver's watchdog counts from the arrival, on its own clock: the command's
+        # stamp is on its sender's, which in a wall-clock swarm is not the simulation's
+        if self._last_wheels is None or now - self._wheels_at > self.command_timeout:
             sim.base.stop()
         if sim.arm is not None and (joints := self._joints.get()) is not None:
             sim.arm.command_positions(np.array(joints.q))
