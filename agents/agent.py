@@ -392,35 +392,17 @@ class Agent:
         """Follow who is alive; ``on_lost(agent, reason)`` runs on the agent's thread.
 
         A peer whose token is gone (its process died) or that stopped is lost at once; one
-        that only fell silent is lost if it is still not back ``grace`` [s] later, so that a
-        moment of load on a busy machine does not abort a mission.
+        that only fell silent is lost ``grace`` [s] later than the directory's usual silence,
+        so that a moment of load on a busy machine does not abort a mission.
         """
         if self._directory is None:
-            self._directory = Directory(self.bus).start()
-        directory = self._directory
-        suspects: dict[str, tuple[float, str]] = {}  # name -> (deadline [monotonic s], reason)
-
-        def left(name: str, reason: str) -> None:
-            if reason.startswith("silent"):
-                suspects.setdefault(name, (time.monotonic() + grace, reason))
-            else:  # its token is gone, or it said it stopped
-                suspects.pop(name, None)
-                on_lost(name, reason)
-
-        def check() -> None:
-            alive = directory.alive()
-            for name, (deadline, reason) in list(suspects.items()):
-                if name in alive:
-                    del suspects[name]
-                elif time.monotonic() >= deadline:
-                    del suspects[name]
-                    on_lost(name, f"{reason}, and still after {grace:.1f} s")
-
-        directory.on_leave(
-            lambda name, reason: self.communication.queue.put(("call", left, (name, reason)))
+            period = 1.0 / self.heartbeat_hz
+            missed = Directory.MISSED_BEATS + round(grace / period)
+            self._directory = Directory(self.bus, period, missed).start()
+        self._directory.on_leave(
+            lambda name, reason: self.communication.queue.put(("call", on_lost, (name, reason)))
         )
-        self.every(0.05, check, wall=True)
-        return directory
+        return self._directory
 
     def stop(self) -> None:
         """Ask :meth:`run` to return (thread- and signal-safe)."""

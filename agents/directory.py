@@ -34,7 +34,9 @@ Event = Callable[[str, str], None]  # (agent, reason)
 class Directory:
     """Tracks the agents of one robot on a bus."""
 
-    def __init__(self, bus: Bus, period: float = 0.05, missed_beats: int = 10) -> None:
+    MISSED_BEATS = 10  # default: silent for half a second at 20 Hz
+
+    def __init__(self, bus: Bus, period: float = 0.05, missed_beats: int = MISSED_BEATS) -> None:
         """Watch a robot.
 
         Args:

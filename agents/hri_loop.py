@@ -58,6 +58,7 @@ class HRILoop:
             agent.clock, self.period, self.step, f"{agent.name}-hri", config.priority
         )
         self.steps = 0
+        self.last: SEAReading | None = None  # the newest sample, with its displacement and force
         self.sample_driven = isinstance(agent.clock, SimClock)
         self._last_stamp: int | None = None
         self._new_at = 0  # [ns] agent clock when the newest sample arrived
@@ -169,13 +170,17 @@ class HRILoop:
             "cmd_vel", VelocityCommand(stamp=now, vx=vx, vy=vy, wz=wz, source_stamp=stamp)
         )
         finite = np.isfinite(displacement).all() and np.isfinite(force).all()
+        d = tuple(float(v) for v in (displacement if finite else np.zeros(3)))
+        f = tuple(float(v) for v in (force if finite else np.zeros(3)))
+        if finite:
+            self.last = reading.model_copy(update={"displacement": d, "force": f})
         agent.action.publish(
             "hri",
             HRIState(
                 stamp=now,
                 source_stamp=stamp,
-                displacement=tuple(float(v) for v in (displacement if finite else np.zeros(3))),  # type: ignore[arg-type]
-                force=tuple(float(v) for v in (force if finite else np.zeros(3))),  # type: ignore[arg-type]
+                displacement=d,  # type: ignore[arg-type]
+                force=f,  # type: ignore[arg-type]
                 twist=(vx, vy, wz),
                 stopped=result.stopped,
                 reason=result.reason,

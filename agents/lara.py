@@ -186,6 +186,10 @@ class LARA(Agent):
     # -- SEA ----------------------------------------------------------------------------------
 
     def _publish_sea(self) -> None:
+        if self.hri is not None:  # the HRI loop has the kinematics of its newest sample
+            if self.hri.last is not None:
+                self.action.publish("sea", self.hri.last)
+            return
         reading = self.sea.angles()
         if reading is None or self.delta is None:
             return

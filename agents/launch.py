@@ -183,11 +183,13 @@ class Swarm:
         log_dir: Path | None = None,
         clock: Clock | None = None,
         endpoint: str | None = None,
+        missed_beats: int = Directory.MISSED_BEATS,
     ) -> None:
         """Args: spec and the file it came from (the children read it); stop_timeout [s].
 
         ``clock`` stamps the launcher's own messages (default: wall time); ``endpoint`` the
-        launcher listens on, for the agents and for others (a REPL); default: a free port.
+        launcher listens on, for the agents and for others (a REPL); default: a free port;
+        ``missed_beats``: the heartbeats of silence after which the directory calls one lost.
         """
         self.spec, self.spec_path, self.stop_timeout = spec, spec_path, stop_timeout
         self.log_dir = log_dir
@@ -199,6 +201,7 @@ class Swarm:
         self.directory: Directory | None = None
         self._stopped = threading.Event()
         self._now = (clock or WallClock()).now
+        self.missed_beats = missed_beats
         self.on_bus: list[Callable[[ZenohBus], None]] = []  # run before the agents start
         self.before_close: list[Callable[[], None]] = []  # run once they have all exited
 
@@ -217,7 +220,7 @@ class Swarm:
             )
         for hook in self.on_bus:
             hook(self.bus)
-        self.directory = Directory(self.bus).start()
+        self.directory = Directory(self.bus, missed_beats=self.missed_beats).start()
         self.directory.on_leave(
             lambda name, reason: (
                 None if self._stopped.is_set() else self.summary.lost.append((name, reason))

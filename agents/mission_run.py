@@ -27,7 +27,7 @@ from kinematics.config import MobileManipulatorConfig, load_robot
 from .bus import NoReply, ZenohBus
 from .clock import SimClock
 from .launch import Swarm
-from .messages import Envelope, StatusRequest
+from .messages import Envelope, Heartbeat, StatusRequest
 from .mission import EXIT_CODES, CollaborateTask, GraspTask, Mission, swarm_for
 from .mission_messages import FIG6, MissionAccomplished, MissionImpossible
 from .recorder import Recorder, Transforms
@@ -129,6 +129,8 @@ class _Truth:
         self.gripper = state
 
 
+LOST_AFTER_BEATS = 30  # the launcher's directory: 1.5 s of silence at 20 Hz (SA's patience too)
+
 TRACE_COLUMNS = (
     "t dx dy dz fx fy fz vx vy wz base_x base_y base_theta human_fx human_fy human_fz".split()
 )
@@ -141,11 +143,12 @@ class Trace:
     truth, the human force the person's, in the world frame.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, truth: _Truth) -> None:
+        """``truth``: where the run keeps the simulator's newest ground truth."""
+        self.truth = truth
         self.rows: list[tuple[float, ...]] = []
         self.releases: list[float] = []
         self._start: int | None = None
-        self._truth: GroundTruth | None = None
         self._human = (0.0, 0.0, 0.0)
         self._stops = 0
         self._stopped = False
@@ -156,10 +159,6 @@ class Trace:
         self.releases = list(started.releases)
         self._start = started.stamp
 
-    def on_truth(self, _key: str, truth: GroundTruth) -> None:
-        """The simulator's newest truth."""
-        self._truth = truth
-
     def on_person(self, _key: str, person: HumanForce) -> None:
         """The person's newest force."""
         self._human = person.force
@@ -168,7 +167,7 @@ class Trace:
         """One HRI step: a row."""
         if self._start is None or step.stamp < self._start:
             return
-        truth = self._truth
+        truth = self.truth.pose
         pose = (0.0, 0.0, 0.0) if truth is None else (truth.x, truth.y, truth.theta)
         row = (
             (step.stamp - self._start) * 1e-9,
@@ -232,10 +231,10 @@ class MissionRun:
         self.log_path = log
         self.trace_path = trace
         self.idle, self.endpoint = idle, endpoint
-        self.trace = Trace()
         self.on_message, self.on_event = on_message, on_event
         self.clock = SimClock()
         self.truth = _Truth()
+        self.trace = Trace(self.truth)
         self.records: list[MessageRecord] = []
         self.bus_messages = 0  # everything on mm/<robot>/** while the mission ran
         self._activity: dict[str, str] = {}
@@ -243,10 +242,8 @@ class MissionRun:
         self.recorder: Recorder | None = None
         self.swarm: Swarm | None = None
         self.stop_requested = threading.Event()
-        self.mission_started = threading.Event()
         self.conversation_id = ""  # the mission's, once handed over
-        self.ended_at: float | None = None
-        self._lost_since: dict[str, float] = {}  # time.monotonic() when the outcome was known
+        self.ended_at: float | None = None  # time.monotonic() when the outcome was known
         self.accomplished: MissionAccomplished | None = None
         self.running = False  # events are reported while True
 
@@ -304,14 +301,13 @@ class MissionRun:
 
     def start(self) -> None:
         """Start the swarm and wait until every agent is alive and the streams flow."""
-        from .messages import Heartbeat
-
         swarm = self.swarm = Swarm(
             self.spec,
             self._spec_path(),
             log_dir=self.run_dir,
             clock=self.clock,
             endpoint=self.endpoint,
+            missed_beats=LOST_AFTER_BEATS,
         )
         if self.log_path is not None:
             swarm.on_bus.append(self._record)
@@ -330,7 +326,6 @@ class MissionRun:
         if self.mission.collaborative:
             bus.subscribe(bus.key("lara", "hri"), HRIState, self.trace.on_step)
             bus.subscribe(bus.key("sim", "person"), HumanForce, self.trace.on_person)
-            bus.subscribe(bus.key("sim", "truth"), GroundTruth, self.trace.on_truth)
         odom = threading.Event()
         bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda *_: odom.set())
         bus.subscribe_raw(bus.key("*", "inbox"), self._inbox)
@@ -396,25 +391,24 @@ class MissionRun:
             report.lost = list(self.swarm.summary.lost)
         return report
 
-    def _dead_agent(self, grace: float = 1.0) -> str | None:
-        """An agent whose process has exited, or lost and not back within ``grace`` [s].
+    def _dead_agent(self, names: tuple[str, ...] | None = None) -> str | None:
+        """An agent (of ``names``, default all) whose process exited or that is lost.
 
-        A moment of silence (a busy start) is not a death: the directory says lost, then alive.
+        The launcher's directory waits LOST_AFTER_BEATS of silence, so a busy moment (a slow
+        start) is not taken for a death.
         """
         swarm = self.swarm
         assert swarm is not None
         for name, process in swarm.processes.items():
+            if names is not None and name not in names:
+                continue
             if process.poll() is not None:
                 why = next((w for n, w in swarm.summary.lost if n == name), "exited")
                 return f"{name} lost ({why}; exit code {process.returncode})"
         alive = swarm.alive()
         for name, why in swarm.summary.lost:
-            if name not in alive:
-                first = self._lost_since.setdefault(name, time.monotonic())
-                if time.monotonic() - first >= grace:
-                    return f"{name} lost ({why})"
-            else:
-                self._lost_since.pop(name, None)
+            if (names is None or name in names) and name not in alive:
+                return f"{name} lost ({why})"
         return None
 
     def _wait_idle(self) -> tuple[str, str]:
@@ -492,20 +486,16 @@ class MissionRun:
         swarm = self.swarm
         assert swarm is not None and swarm.bus is not None
         bus = swarm.bus
-        lost_sa = threading.Event()
-        assert swarm.directory is not None
-        swarm.directory.on_leave(lambda name, _why: lost_sa.set() if name == "sa" else None)
         self.conversation_id = f"{self.mission.file.name}-{time.time_ns()}"
         self.running = True
         future: Future[Envelope] = bus.ask_async(
             "sa", self.mission.grasp(), self.mission.file.timeout, self.conversation_id
         )
-        self.mission_started.set()
         while not future.done():
             if self.stop_requested.is_set():
                 return "aborted", "stopped by the user"
-            if lost_sa.is_set():
-                return "aborted", "sa lost: the mission has no supervisor"
+            if (dead := self._dead_agent(("sa",))) is not None:
+                return "aborted", f"{dead}: the mission has no supervisor"
             bus.expire(self.clock.now())
             time.sleep(0.01)
         try:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -82,10 +82,12 @@ class Replayer:
             if not self.loop or stop.is_set():
                 return stats
 
-    def _once(self, messages: object, stats: ReplayStats, stop: threading.Event) -> None:
+    def _once(
+        self, messages: Iterable[LogMessage], stats: ReplayStats, stop: threading.Event
+    ) -> None:
         first: int | None = None
         wall0 = time.monotonic()
-        for message in messages:  # type: ignore[attr-defined]
+        for message in messages:
             stats.read += 1
             if first is None:
                 first = message.log_time

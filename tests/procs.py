@@ -71,3 +71,35 @@ def stop(process: subprocess.Popen[bytes], timeout: float = 3.0) -> int:
             process.kill()
             process.wait()
     return process.returncode
+
+
+def kill_while_driving(run, victim: str, speed: float, timeout: float = 60.0):  # noqa: ANN001, ANN201
+    """Run ``run`` (a MissionRun) on a thread, SIGKILL ``victim`` once the base's true speed is
+    above ``speed`` [m/s]; returns (report, robot time of the kill [ns], wall time of it)."""
+    import os
+    import signal
+    import threading
+    import time
+
+    result: dict = {}
+    thread = threading.Thread(target=lambda: result.setdefault("report", run.run()), daemon=True)
+    thread.start()
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        speeds = run.truth.speeds
+        if speeds and speeds[-1][1] > speed:
+            break
+        time.sleep(0.01)
+    else:
+        raise AssertionError("the base never got going")
+    assert run.swarm is not None
+    killed_sim, killed_wall = run.clock.now(), time.monotonic()
+    os.kill(run.swarm.processes[victim].pid, signal.SIGKILL)
+    thread.join(timeout)
+    return result["report"], killed_sim, killed_wall
+
+
+def at_rest_after(run, killed: int) -> float:  # noqa: ANN001
+    """Robot time [s] from ``killed`` [ns] to the first ground-truth reading at rest."""
+    rest = next(stamp for stamp, speed in run.truth.speeds if stamp > killed and abs(speed) < 1e-6)
+    return (rest - killed) * 1e-9

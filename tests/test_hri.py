@@ -5,12 +5,8 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-import signal
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +29,7 @@ from agents.virtual.person import Person, Segment
 from agents.virtual.sea import VirtualSEADelta
 from kinematics import DeltaKinematics
 from kinematics.config import HRIConfig, SEADeltaAMRConfig, load_yaml
+from tests.procs import at_rest_after, kill_while_driving
 
 ROOT = Path(__file__).resolve().parents[1]
 AMR = ROOT / "configs" / "sea_delta_amr.yaml"
@@ -299,24 +296,8 @@ def test_orientation_hold_mission_turns_to_minus_90_while_sliding(tmp_path):
 
 def test_killing_lara_mid_push_stops_the_base(tmp_path):
     run = MissionRun(load_mission(MISSIONS / "hri_pi.yaml"), tmp_path / "run")
-    result: dict = {}
-    thread = threading.Thread(target=lambda: result.setdefault("report", run.run()), daemon=True)
-    thread.start()
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        speeds = run.truth.speeds
-        if speeds and speeds[-1][1] > 0.15:
-            break
-        time.sleep(0.01)
-    else:
-        pytest.fail("the base never got going")
-    assert run.swarm is not None
-    killed = run.clock.now()
-    os.kill(run.swarm.processes["lara"].pid, signal.SIGKILL)
-    thread.join(60)
-    report = result["report"]
+    report, killed, _ = kill_while_driving(run, "lara", 0.15)
     assert report.outcome == "failed" and "lara" in report.reason
-    rest = next(stamp for stamp, speed in run.truth.speeds if stamp > killed and abs(speed) < 1e-6)
-    stop_after = (rest - killed) * 1e-9
+    stop_after = at_rest_after(run, killed)
     print(f"base at rest {stop_after:.3f} s after lara was killed")
     assert stop_after <= 0.5

@@ -4,11 +4,8 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -17,6 +14,7 @@ from agents.mission import load_mission, swarm_for
 from agents.mission_run import MissionRun
 from agents.recorder import iter_log
 from kinematics.errors import ConfigError
+from tests.procs import at_rest_after, kill_while_driving
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = ROOT / "missions"
@@ -188,29 +186,11 @@ def test_killing_an_agent_mid_mission_stops_the_robot(tmp_path, victim):
     """kill -9 while the base drives: the mission fails and the base's true speed drops to 0."""
     mission = load_mission(MISSIONS / "grasp_object.yaml")
     run = MissionRun(mission, tmp_path / "run", speed=1.0)
-    result: dict = {}
-    thread = threading.Thread(target=lambda: result.setdefault("report", run.run()), daemon=True)
-    thread.start()
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        speeds = run.truth.speeds
-        if speeds and speeds[-1][1] > 0.2:
-            break
-        time.sleep(0.01)
-    else:
-        pytest.fail("the base never started to move")
-    assert run.swarm is not None
-    killed_sim, killed_wall = run.clock.now(), time.monotonic()
-    os.kill(run.swarm.processes[victim].pid, signal.SIGKILL)
-    thread.join(30)
-    report = result["report"]
+    report, killed_sim, killed_wall = kill_while_driving(run, victim, 0.2)
     assert report.outcome in ("failed", "aborted"), report.reason
     assert victim in report.reason
     ended = run.ended_at - killed_wall
-    stopped = next(
-        stamp for stamp, speed in run.truth.speeds if stamp > killed_sim and abs(speed) < 1e-6
-    )
-    stop_after = (stopped - killed_sim) * 1e-9
+    stop_after = at_rest_after(run, killed_sim)
     print(
         f"{victim}: mission ended {ended:.3f} s after the kill, "
         f"base at rest after {stop_after:.3f} s"
