@@ -8,10 +8,10 @@ step on ``lara/hri``. Two ways of keeping time:
   step takes the newest SEA sample and the newest odometry;
 - simulation time (the virtual robot, or a replayed log): one step per SEA sample, in order,
   at the sample's own stamp, with the heading of the newest odometry at least
-  ``HEADING_DELAY`` older than the sample. The inputs of every step are then fixed by the
-  recorded streams, not by thread timing, so a replay of a log through a live LARA reproduces
-  its commands exactly. No sample for ``stale_after`` and the loop steps on the last one as
-  stale: a protective stop.
+  ``HEADING_DELAY`` older than the sample (waiting, briefly, until that one is known). The
+  inputs of every step are then fixed by the recorded streams, not by thread timing, so a
+  replay of a log through a live LARA reproduces its commands exactly. No sample for
+  ``stale_after`` and the loop steps on the last one as stale: a protective stop.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from __future__ import annotations
 import queue
 import sys
 import threading
+import time
 from collections import deque
 
 import numpy as np
@@ -114,6 +115,22 @@ class HRILoop:
     def _odometry(self, _key: str, reading: OdometryReading) -> None:
         self._headings.append((reading.stamp, reading.theta))
 
+    def heading_known(self, stamp: int, patience: float = 0.05) -> None:
+        """Wait (``patience`` [s] of wall time at most) until :meth:`heading_at` is settled.
+
+        It is once an odometry reading newer than ``stamp - HEADING_DELAY`` has come (readings
+        of one key arrive in order). Not waited for when the odometry stream is absent or has
+        stopped (its newest reading a tenth of a second older than that).
+        """
+        limit = time.monotonic() + patience
+        while time.monotonic() < limit and not self._stop.is_set():
+            newest = self._headings[-1][0] if self._headings else None
+            if newest is None or newest > stamp - HEADING_DELAY:
+                return
+            if newest < stamp - HEADING_DELAY - 100_000_000:
+                return  # the stream is gone: nothing to wait for
+            time.sleep(0.0005)
+
     def heading_at(self, stamp: int) -> float:
         """The newest odometry heading at least HEADING_DELAY older than ``stamp`` [rad]."""
         for odom_stamp, theta in reversed(self._headings):
@@ -141,6 +158,7 @@ class HRILoop:
                 continue  # faster samples than the loop's rate
             self._due = reading.stamp + period - period // 10  # a little slack for jitter
             self.loop.lateness.append(self.agent.clock.now() - reading.stamp)  # behind the robot
+            self.heading_known(reading.stamp)  # so that the step's inputs do not race
             try:
                 self._step(reading, reading.stamp, True, self.heading_at(reading.stamp))
             except Exception:  # noqa: BLE001
