@@ -240,7 +240,9 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
     # Compare step by step up to the first sample one side has and the other has not: past a
     # gap the two controllers have seen different inputs. (On a loaded machine a stream message
     # now and then misses the log or the live agent: an open finding, see issue 8's note.)
-    steps = sorted(set(recorded) | set(live))
+    # from the push's first step: before it both controllers are at rest whatever they saw
+    start = min(s for s, v in recorded.items() if any(abs(x) > 1e-3 for x in v))
+    steps = sorted(s for s in set(recorded) | set(live) if s >= start)
     moving = 0
     for stamp in steps:
         if stamp not in recorded or stamp not in live:
