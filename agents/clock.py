@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import threading
 import time
@@ -11,6 +12,8 @@ from collections.abc import Callable, Iterable
 
 from .bus import Bus, Handle
 from .messages import ClockTick
+
+log = logging.getLogger("mobman.clock")
 
 
 class Clock(ABC):
@@ -171,11 +174,17 @@ class RateLoop:
             try:
                 self.step()
             except Exception:  # noqa: BLE001 - the loop outlives a bad step; counted
-                self.errors += 1
+                self.failed()
             due += self.period
             if now - due >= self.period:  # more than a period behind: skip, do not burst
                 self.overruns += 1
                 due = now + self.period
+
+    def failed(self) -> None:
+        """Count a step that raised (call from its ``except``); the first is logged whole."""
+        self.errors += 1
+        if self.errors == 1:
+            log.exception("%s: a step failed (further failures are only counted)", self.name)
 
     def percentile(self, q: float) -> int:
         """The q-th percentile [0, 100] of the lateness [us]."""

@@ -10,8 +10,10 @@ step on ``lara/hri``. Two ways of keeping time:
   at the sample's own stamp, with the heading of the newest odometry at least
   ``HEADING_DELAY`` older than the sample (waiting, briefly, until that one is known). The
   inputs of every step are then fixed by the recorded streams, not by thread timing, so a
-  replay of a log through a live LARA reproduces its commands exactly. No sample for
-  ``stale_after`` and the loop steps on the last one as stale: a protective stop.
+  replay of a log through a live LARA reproduces its commands exactly. Staleness is read
+  from the stamps too: a sample more than ``stale_after`` after the one before is stepped as
+  stale (a protective stop); and when samples stop while the clock goes on, the loop steps
+  on the last one as stale, once ``STALE_GRACE`` of wall time has passed without any.
 """
 
 from __future__ import annotations
@@ -33,6 +35,10 @@ from .hri import HRIController, at_mechanical_stop
 from .robot_messages import HRIState, OdometryReading, SEAReading, VelocityCommand
 
 HEADING_DELAY = 20_000_000  # [ns] odometry used is at least this much older than the sample
+# [s] of wall time without a sample before the clock alone says they are stale: zenoh-python
+# runs each subscription's callbacks on a thread of its own, so the clock's can run ahead of
+# the samples' (by tens of ms on a loaded machine) when nothing is missing
+STALE_GRACE = 0.5
 
 
 class HRILoop:
@@ -65,7 +71,10 @@ class HRILoop:
         self._new_at = 0  # [ns] agent clock when the newest sample arrived
         self._samples: queue.SimpleQueue[SEAReading] = queue.SimpleQueue()
         self._headings: deque[tuple[int, float]] = deque(maxlen=512)  # (stamp, theta)
+        self._headings_lock = threading.Lock()  # appended on the bus's thread, read on ours
         self._due = 0  # [ns] the next step's time (sample-driven)
+        self._gone_at: int | None = None  # the newest odometry stamp when a wait ran out
+        self.heading_waits_out = 0  # waits for odometry that ran out (its stream stopped)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -113,27 +122,33 @@ class HRILoop:
     # -- simulation time ---------------------------------------------------------------------
 
     def _odometry(self, _key: str, reading: OdometryReading) -> None:
-        self._headings.append((reading.stamp, reading.theta))
+        with self._headings_lock:
+            self._headings.append((reading.stamp, reading.theta))
 
-    def heading_known(self, stamp: int, patience: float = 0.05) -> None:
+    def heading_known(self, stamp: int, patience: float = 0.5) -> None:
         """Wait (``patience`` [s] of wall time at most) until :meth:`heading_at` is settled.
 
         It is once an odometry reading newer than ``stamp - HEADING_DELAY`` has come (readings
-        of one key arrive in order). Not waited for when the odometry stream is absent or has
-        stopped (its newest reading a tenth of a second older than that).
+        of one key arrive in order): the heading a step uses then depends on the stamps of the
+        streams only, not on which arrived first. Not waited for before the first reading, nor
+        again after a wait ran out, until a new reading comes (the stream has stopped).
         """
         limit = time.monotonic() + patience
-        while time.monotonic() < limit and not self._stop.is_set():
+        while not self._stop.is_set():
             newest = self._headings[-1][0] if self._headings else None
-            if newest is None or newest > stamp - HEADING_DELAY:
+            if newest is None or newest > stamp - HEADING_DELAY or newest == self._gone_at:
                 return
-            if newest < stamp - HEADING_DELAY - 100_000_000:
-                return  # the stream is gone: nothing to wait for
+            if time.monotonic() > limit:
+                self._gone_at = newest
+                self.heading_waits_out += 1
+                return
             time.sleep(0.0005)
 
     def heading_at(self, stamp: int) -> float:
         """The newest odometry heading at least HEADING_DELAY older than ``stamp`` [rad]."""
-        for odom_stamp, theta in reversed(self._headings):
+        with self._headings_lock:
+            headings = tuple(self._headings)
+        for odom_stamp, theta in reversed(headings):
             if odom_stamp <= stamp - HEADING_DELAY:
                 return float(theta)
         return 0.0
@@ -142,17 +157,25 @@ class HRILoop:
         period = int(self.period * 1e9)
         stale = int(self.config.stale_after * 1e9)
         last: SEAReading | None = None
+        arrived = time.monotonic()  # [s] wall, when ``last`` was taken
         while not self._stop.is_set():
             try:
                 reading = self._samples.get(timeout=0.01)
             except queue.Empty:
                 now = self.agent.clock.now()
-                if last is not None and now - last.stamp > stale:
+                if (
+                    last is not None
+                    and now - last.stamp > stale
+                    and time.monotonic() - arrived > STALE_GRACE
+                    and self._samples.empty()
+                ):
                     try:
                         self._step(last, now, False, self.heading_at(now))
                     except Exception:  # noqa: BLE001 - the loop outlives a bad step; counted
-                        self.loop.errors += 1
+                        self.loop.failed()
                 continue
+            arrived = time.monotonic()
+            hole = last is not None and reading.stamp - last.stamp > stale
             last = reading
             if reading.stamp < self._due:
                 continue  # faster samples than the loop's rate
@@ -160,9 +183,9 @@ class HRILoop:
             self.loop.lateness.append(self.agent.clock.now() - reading.stamp)  # behind the robot
             self.heading_known(reading.stamp)  # so that the step's inputs do not race
             try:
-                self._step(reading, reading.stamp, True, self.heading_at(reading.stamp))
+                self._step(reading, reading.stamp, not hole, self.heading_at(reading.stamp))
             except Exception:  # noqa: BLE001
-                self.loop.errors += 1
+                self.loop.failed()
 
     # -- both ----------------------------------------------------------------------------------
 
@@ -199,6 +222,7 @@ class HRILoop:
                 source_stamp=stamp,
                 displacement=d,  # type: ignore[arg-type]
                 force=f,  # type: ignore[arg-type]
+                heading=heading,
                 twist=(vx, vy, wz),
                 stopped=result.stopped,
                 reason=result.reason,

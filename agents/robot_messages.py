@@ -241,6 +241,7 @@ class HRIState(Content):
     source_stamp: int  # [ns] the SEA sample used
     displacement: tuple[float, float, float]  # [m] base frame
     force: tuple[float, float, float]  # [N] the springs' estimate
+    heading: float = 0.0  # [rad] the odometry heading the step used
     twist: tuple[float, float, float]  # [m/s, m/s, rad/s] commanded
     stopped: bool = False  # a protective stop holds the base
     reason: str = ""

@@ -14,7 +14,7 @@ import pytest
 from mcap.reader import make_reader
 
 from agents.bus import ZenohBus
-from agents.messages import Envelope, Heartbeat, content_class
+from agents.messages import Envelope, Heartbeat, Status, StatusRequest, content_class
 from agents.mission import load_mission
 from agents.mission_run import MissionRun
 from agents.recorder import LogMessage, Recorder, iter_log, log_info, read_log
@@ -205,18 +205,20 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
     """--replace lara on a recorded HRI run: the same SEA samples give the same twists."""
     from agents.launch import Swarm, SwarmSpec
     from agents.mission import swarm_for
-    from agents.robot_messages import VelocityCommand
+    from agents.robot_messages import HRIState, VelocityCommand
 
     mission = load_mission(ROOT / "missions" / "hri_switched_pi.yaml")
     log = tmp_path / "hri.mcap"
-    assert MissionRun(mission, tmp_path / "run", log=log).run().outcome == "accomplished"
-    recorded = {
+    report = MissionRun(mission, tmp_path / "run", log=log).run()
+    assert report.outcome == "accomplished" and report.hri["hri_errors"] == 0
+    recorded = {  # the steps on a sample (a stale step is stamped with the clock instead)
         cmd.stamp: (cmd.vx, cmd.vy, cmd.wz)
         for cmd in (
             VelocityCommand.model_validate_json(m.data)
             for m in iter_log(log)
             if m.key.endswith("/lara/cmd_vel")
         )
+        if cmd.stamp == cmd.source_stamp
     }
     spec = swarm_for(mission)
     lara = spec.agent("lara")
@@ -226,6 +228,7 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
     path = tmp_path / "lara.json"
     path.write_text(live_spec.model_dump_json())
     live: dict[int, tuple[float, float, float]] = {}
+    live_states: dict[int, HRIState] = {}
     with Swarm(live_spec, path) as swarm:
         assert swarm.bus is not None
         swarm.bus.subscribe(
@@ -233,20 +236,47 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
             VelocityCommand,
             lambda _k, c: live.__setitem__(c.stamp, (c.vx, c.vy, c.wz)),
         )
+        swarm.bus.subscribe(
+            swarm.bus.key("lara", "hri"),
+            HRIState,
+            lambda _k, h: live_states.__setitem__(h.stamp, h),
+        )
         time.sleep(0.5)
         stats = Replayer(swarm.bus, log, rate=2.0, replace=("lara",)).run()
-        time.sleep(0.5)
+        last_sample = max(
+            json.loads(m.data)["stamp"] for m in iter_log(log) if m.key.endswith("/sim/sea")
+        )
+        deadline = time.monotonic() + 30  # a loaded machine: the live loop may lag the replay
+        while last_sample not in live and time.monotonic() < deadline:
+            time.sleep(0.05)
+        status = swarm.bus.ask("lara", StatusRequest(), 5.0).content
+        assert isinstance(status, Status) and status.counters["hri_errors"] == 0
     assert stats.published + stats.skipped == stats.read
-    # Compare step by step up to the first sample one side has and the other has not: past a
-    # gap the two controllers have seen different inputs. (On a loaded machine a stream message
-    # now and then misses the log or the live agent: an open finding, see issue 8's note.)
-    # from the push's first step: before it both controllers are at rest whatever they saw
+    assert last_sample in live, "the live LARA stepped on every replayed sample"
+    # From the push's first step to the recording's last (the recorded LARA may have been
+    # stopped with samples still queued), every recorded step has its live twin, bit for bit.
     start = min(s for s, v in recorded.items() if any(abs(x) > 1e-3 for x in v))
-    steps = sorted(s for s in set(recorded) | set(live) if s >= start)
-    moving = 0
-    for stamp in steps:
-        if stamp not in recorded or stamp not in live:
-            break
-        assert max(abs(a - b) for a, b in zip(recorded[stamp], live[stamp], strict=True)) <= 1e-9
-        moving += any(abs(x) > 1e-3 for x in recorded[stamp])
-    assert moving >= 100, f"only {moving} moving steps before the first gap"
+    steps = sorted(s for s in recorded if s >= start)
+    assert not [s for s in steps if s not in live], "steps the live LARA did not take"
+    differ = [
+        s
+        for s in steps
+        if max(abs(a - b) for a, b in zip(recorded[s], live[s], strict=True)) > 1e-9
+    ]
+    if differ:  # what each loop saw at the first difference, and the recording's step before
+        first = differ[0]
+        states = {
+            h.stamp: h
+            for h in (
+                HRIState.model_validate_json(m.data)
+                for m in iter_log(log)
+                if m.key.endswith("/lara/hri")
+            )
+        }
+        gaps = [b - a for a, b in zip(steps, steps[1:], strict=False) if b - a != 2_000_000]
+        pytest.fail(
+            f"{len(differ)} steps differ from {first}: recorded {recorded[first]} live "
+            f"{live[first]}; recorded {states.get(first)}; live {live_states.get(first)}; "
+            f"gaps in the recording {gaps}"
+        )
+    assert sum(any(abs(x) > 1e-3 for x in recorded[s]) for s in steps) >= 1000  # 3 s pushed
