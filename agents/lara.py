@@ -178,6 +178,7 @@ class LARA(Agent):
             "hri_steps": self.hri.steps,
             "hri_overruns": loop.overruns,
             "hri_errors": loop.errors,
+            "hri_heading_waits_out": self.hri.heading_waits_out,
             "hri_stops": self.hri.controller.stops,
             "hri_realtime": int(loop.realtime),
         }
