@@ -135,7 +135,7 @@ class Repl:
             seq, *rest = options["--euler"]
             angles = tuple(_floats(rest, 3, "--euler SEQ A B C"))  # type: ignore[assignment]
         rotation = euler_to_matrix(seq, angles, degrees=True)
-        size = float(options.get("--size", ["0.04"])[0])
+        (size,) = _floats(options.get("--size", ["0.04"]), 1, "--size S")
         mission = GraspMission(
             object=options.get("--object", [""])[0],
             target=Pose3D.from_matrix(homogeneous(rotation, (x, y, z))),
@@ -183,9 +183,10 @@ class Repl:
     def _watch(self, args: list[str]) -> None:
         if not args:
             raise ReplError("watch KEY [SECONDS], e.g. watch mm/robot/lmra/odom 1")
-        key, seconds = args[0], float(args[1]) if len(args) > 1 else 2.0
-        if not key.startswith("mm/"):
-            key = self.bus.key(key)
+        key = args[0] if args[0].startswith("mm/") else self.bus.key(args[0])
+        (seconds,) = _floats(args[1:] or ["2"], 1, "watch KEY [SECONDS]")
+        if "//" in key or key.endswith("/"):
+            raise ReplError(f"{key!r} is not a key expression (an empty chunk)")
         handle = self.bus.subscribe_raw(key, lambda k, p: self.print(f"{k} {p.decode()[:300]}"))
         time.sleep(seconds)
         handle.close()

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import io
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+from agents.bus import LocalBus, LocalHub
 from agents.launch import free_port
-from agents.repl import COMMANDS, Completions
+from agents.repl import COMMANDS, Completions, Repl
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -43,6 +45,18 @@ goto 1 2
 grasp 0.4001 -0.7157 0.6653 --euler ZXZ -152 -128 -76
 status sa
 """
+
+
+def test_bad_numbers_and_keys_are_errors_and_the_session_goes_on():
+    out = io.StringIO()
+    repl = Repl(LocalBus(LocalHub(), "r", "repl"), out)
+    for line in ("watch lmra/odom soon", "watch lmra//odom 0.1", "grasp 1 2 3 --size big"):
+        assert repl.execute(line)
+    repl.close()
+    lines = out.getvalue().splitlines()
+    assert lines[0] == "error: watch KEY [SECONDS]: ['soon'] are not all numbers"
+    assert lines[1] == "error: 'mm/r/lmra//odom' is not a key expression (an empty chunk)"
+    assert lines[2] == "error: --size S: ['big'] are not all numbers"
 
 
 def test_a_scripted_session_injects_a_grasp_into_an_idle_swarm(tmp_path):
