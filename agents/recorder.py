@@ -35,6 +35,7 @@ from .bus import Bus, Handle
 from .messages import Content, Envelope
 
 _KIND = re.compile(rb'"kind":"([A-Za-z0-9_]+)"')
+_CONTENT_KIND = re.compile(rb'"content":\{"kind":"([A-Za-z0-9_]+)"')
 _STAMP = re.compile(rb'"stamp":(\d+)')
 TF_TOPIC = "/tf"
 FRAME_TRANSFORM_SCHEMA = {
@@ -275,7 +276,7 @@ def iter_log(path: str | Path, reading: LogReading | None = None) -> Iterator[Lo
                         record.data,
                     )
         except (McapError, EOFError, ValueError, KeyError) as exc:
-            reading.truncated = f"{type(exc).__name__}: {exc}" or type(exc).__name__
+            reading.truncated = f"{type(exc).__name__}: {exc}"
 
 
 def read_log(path: str | Path) -> LogReading:
@@ -286,20 +287,24 @@ def read_log(path: str | Path) -> LogReading:
 
 
 def log_info(path: str | Path) -> dict[str, Any]:
-    """Channels, kinds, counts and time span of a log."""
-    reading = read_log(path)
-    per_key: Counter[str] = Counter(m.key for m in reading.messages)
+    """Channels, kinds, counts and time span of a log (read as a stream, not held)."""
+    reading = LogReading()
+    per_key: Counter[str] = Counter()
     kinds: Counter[str] = Counter()
-    for m in reading.messages:
+    start: int | None = None
+    end: int | None = None
+    for m in iter_log(path, reading):
+        per_key[m.key] += 1
         if m.key.endswith("/inbox"):
-            match = re.search(rb'"content":\{"kind":"([A-Za-z0-9_]+)"', m.data)
+            match = _CONTENT_KIND.search(m.data)
             kinds[match.group(1).decode() if match else "?"] += 1
         else:
             kinds[m.kind or "?"] += 1
-    times = [m.log_time for m in reading.messages]
+        start = m.log_time if start is None else min(start, m.log_time)
+        end = m.log_time if end is None else max(end, m.log_time)
     return {
         "path": str(path),
-        "messages": len(reading.messages),
+        "messages": sum(per_key.values()),
         "channels": {
             c.topic: {
                 "count": per_key[c.topic],
@@ -310,8 +315,8 @@ def log_info(path: str | Path) -> dict[str, Any]:
             for c in reading.channels.values()
         },
         "kinds": dict(sorted(kinds.items())),
-        "start_ns": min(times) if times else None,
-        "end_ns": max(times) if times else None,
-        "duration_s": (max(times) - min(times)) * 1e-9 if times else 0.0,
+        "start_ns": start,
+        "end_ns": end,
+        "duration_s": (end - start) * 1e-9 if start is not None and end is not None else 0.0,
         "truncated": reading.truncated,
     }
