@@ -515,15 +515,21 @@ def log_echo_command(
         Console(stderr=True).print(f"warning: {log} ends early ({reading.truncated})")
 
 
-def _replay_keys(replayer: Any, stop: Any) -> None:
-    """Keys for a replay in a terminal: space pauses and resumes, n steps, q quits."""
+def _replay_keys(replayer: Any, stop: Any) -> Any:
+    """Read keys from the terminal for a replay: space pauses and resumes, n steps, q quits.
+
+    Puts the terminal in cbreak mode and reads on a thread; returns the function that
+    restores the terminal.
+    """
     import termios
+    import threading
     import tty
 
     fd = sys.stdin.fileno()
     saved = termios.tcgetattr(fd)
-    try:
-        tty.setcbreak(fd)
+    tty.setcbreak(fd)
+
+    def read() -> None:
         while not stop.is_set():
             key = sys.stdin.read(1)
             if key == " ":
@@ -535,8 +541,9 @@ def _replay_keys(replayer: Any, stop: Any) -> None:
                 replayer.step.set()
             elif key in ("q", ""):
                 stop.set()
-    finally:
-        termios.tcsetattr(fd, termios.TCSADRAIN, saved)
+
+    threading.Thread(target=read, name="replay-keys", daemon=True).start()
+    return lambda: termios.tcsetattr(fd, termios.TCSADRAIN, saved)
 
 
 @app.command("replay")
@@ -568,7 +575,10 @@ def replay_command(
     from agents.replay import Replayer
 
     if robot is None:
-        first = next(iter(iter_log(log)), None)
+        try:
+            first = next(iter(iter_log(log)), None)
+        except OSError as exc:
+            raise _fail(exc) from None
         if first is None:
             raise _fail(ValueError(f"{log}: no messages"))
         robot = first.key.split("/")[1]
@@ -587,7 +597,18 @@ def replay_command(
         tuple(replace or ()),
         loop,
     )
-    stats = replayer.run(stop)
+    terminal = sys.stdin.isatty()
+    if paused:
+        if not terminal:
+            bus.close()
+            raise _fail(ValueError("--paused needs a terminal: its keys step and resume"))
+        replayer.paused.set()
+    restore = _replay_keys(replayer, stop) if terminal else None
+    try:
+        stats = replayer.run(stop)
+    finally:
+        if restore is not None:
+            restore()
     bus.close()
     summary = {
         "read": stats.read,

@@ -171,6 +171,72 @@ def test_replay_delivers_every_message_in_order(tmp_path, rate):
     assert got == list(range(300))
 
 
+def test_a_paused_replay_steps_with_n_and_resumes_with_space_in_a_terminal(tmp_path):
+    import os
+    import pty
+
+    log = synthetic_log(tmp_path / "odom.mcap", n=50)
+    with hub("replay") as (bus, endpoint):
+        got: list[int] = []
+        bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda _k, m: got.append(m.stamp))
+        terminal, child_side = pty.openpty()
+        command = [sys.executable, "-m", "agents.cli", "replay", str(log), "--paused"]
+        replay = subprocess.Popen(
+            [*command, "--rate", "0", "--connect", endpoint, "--json"],
+            cwd=ROOT,
+            stdin=child_side,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+
+        def wait_for(n: int, seconds: float = 20.0) -> None:
+            deadline = time.monotonic() + seconds
+            while len(got) < n and time.monotonic() < deadline:
+                time.sleep(0.01)
+
+        try:
+            time.sleep(3.0)  # started, and holding
+            assert got == []
+            for _ in range(3):
+                os.write(terminal, b"n")
+                time.sleep(0.2)
+            wait_for(3)
+            time.sleep(0.3)
+            assert got == [0, 1, 2]  # one message a key, then held
+            os.write(terminal, b" ")
+            wait_for(50)
+            out, err = replay.communicate(timeout=30)
+        finally:
+            replay.kill()
+            os.close(terminal)
+            os.close(child_side)
+    assert replay.returncode == 0, err
+    assert got == list(range(50))
+    assert json.loads(out.strip().splitlines()[-1])["published"] == 50
+
+
+def test_paused_without_a_terminal_is_refused_and_a_missing_log_named(tmp_path):
+    log = synthetic_log(tmp_path / "odom.mcap", n=5)
+    missing = subprocess.run(
+        [sys.executable, "-m", "agents.cli", "replay", str(tmp_path / "none.mcap")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert missing.returncode == 2 and "none.mcap" in missing.stdout
+    done = subprocess.run(
+        [sys.executable, "-m", "agents.cli", "replay", str(log), "--paused"],
+        cwd=ROOT,
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2 and "needs a terminal" in done.stdout
+
+
 def test_replace_leaves_out_what_the_replaced_agent_sent():
     class Bus:
         prefix = "mm/r"
