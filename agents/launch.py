@@ -136,8 +136,21 @@ def _die_with_parent() -> None:
         pass
 
 
+def _no_transparent_hugepages() -> None:
+    """Linux: no transparent huge pages for this process (PR_SET_THP_DISABLE).
+
+    NumPy asks for huge pages on arrays of 4 MiB or more (the navigation grids). The kernel's
+    khugepaged then takes the process's memory lock to collapse pages: seen here, an agent
+    stalled in that lock for up to 1.4 s, alive but silent, and a killed one could not finish
+    dying (its sockets, so its liveliness token, outlived it by as long).
+    """
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(41, 1, 0, 0, 0)
+
+
 def run_agent(spec: SwarmSpec, name: str, connect: list[str] | None = None) -> int:
     """Body of ``mobman agent NAME``: configure, setup, run until a signal, shut down."""
+    _no_transparent_hugepages()
     if os.environ.get("MOBMAN_LAUNCHED") == "1":
         _die_with_parent()
     entry = spec.agent(name)

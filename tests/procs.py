@@ -89,9 +89,16 @@ def kill_while_driving(run, victim: str, speed: float, timeout: float = 60.0):  
         speeds = run.truth.speeds
         if speeds and speeds[-1][1] > speed:
             break
+        if not thread.is_alive():
+            report = result.get("report")
+            raise AssertionError(
+                "the mission ended before the base got going: "
+                + (f"{report.outcome}: {report.reason}" if report else "no report")
+            )
         time.sleep(0.01)
     else:
-        raise AssertionError("the base never got going")
+        top = max((s for _, s in run.truth.speeds), default=None)
+        raise AssertionError(f"the base never got going (fastest true speed {top} m/s)")
     assert run.swarm is not None
     killed_sim, killed_wall = run.clock.now(), time.monotonic()
     os.kill(run.swarm.processes[victim].pid, signal.SIGKILL)

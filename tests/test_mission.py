@@ -193,7 +193,7 @@ def test_killing_an_agent_mid_mission_stops_the_robot(tmp_path, victim):
     stop_after = at_rest_after(run, killed_sim)
     print(
         f"{victim}: mission ended {ended:.3f} s after the kill, "
-        f"base at rest after {stop_after:.3f} s"
+        f"base at rest after {stop_after:.3f} s ({report.reason})"
     )
     if victim == "lmra":
         assert ended <= 1.0
