@@ -100,19 +100,28 @@ class Perception:
     def __init__(self, agent: Agent) -> None:
         self.agent = agent
         self.values: dict[str, Any] = {}
+        self._followed: list[str] = []
+        self._heard: set[str] = set()  # added to on the bus's threads (set.add holds the GIL)
 
     def follow(
         self, key_expr: str, model: type[M], callback: Callable[[str, M], None] | None = None
     ) -> Handle:
         """Keep the last message of each key under ``key_expr``.
 
-        ``callback(key, message)``, if given, runs on the agent's thread.
+        The stream is an input the agent waits for (:meth:`waiting_for`) until a valid message
+        has arrived. ``callback(key, message)``, if given, runs on the agent's thread.
         """
+        self._followed.append(key_expr)
 
         def deliver(key: str, message: M) -> None:
+            self._heard.add(key_expr)
             self.agent.communication.queue.put(("stream", key, message, callback))
 
         return self.agent.bus.subscribe(key_expr, model, deliver)
+
+    def waiting_for(self) -> list[str]:
+        """The followed key expressions that have not delivered a message yet."""
+        return [key for key in self._followed if key not in self._heard]
 
 
 class Decision:
@@ -262,6 +271,7 @@ class Supervision:
                 state=agent.state,
                 beat=self.beat,
                 activity=agent.activity,
+                waiting_for=agent.perception.waiting_for(),
                 received=counters.received,
                 sent=counters.sent,
                 rejected=counters.rejected,

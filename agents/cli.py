@@ -245,6 +245,8 @@ def swarm_command(
         console.print(
             f"{len(spec.agents)} agents alive after {summary.alive_after:.2f} s; Ctrl-C stops them"
         )
+        if summary.waiting:
+            console.print(f"[yellow]still waiting for inputs:[/yellow] {summary.waiting_text()}")
         swarm.wait()
     summary = swarm.stop()
     if json_out:
@@ -253,6 +255,8 @@ def swarm_command(
                 {
                     "agents": summary.agents,
                     "alive_after": summary.alive_after,
+                    "ready_after": summary.ready_after,
+                    "waiting": summary.waiting,
                     "stopped_after": summary.stopped_after,
                     "exit_codes": summary.exit_codes,
                     "killed": summary.killed,

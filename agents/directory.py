@@ -26,6 +26,7 @@ class Member:
     last_beat: float = 0.0  # time.monotonic() of the last heartbeat
     state: str = ""
     alive: bool = False
+    waiting_for: tuple[str, ...] = ()  # inputs its last heartbeat said it has not heard yet
 
 
 Event = Callable[[str, str], None]  # (agent, reason)
@@ -93,6 +94,26 @@ class Directory:
                     return False
                 self._changed.wait(min(left, self.period))
 
+    def wait_until_ready(self, names: Iterable[str], timeout: float) -> dict[str, list[str]]:
+        """Block until all ``names`` are alive and have heard every input they follow.
+
+        Returns what is still missing after ``timeout`` [s], ``{agent: [key, ...]}`` (an agent
+        not alive waits for ``["alive"]``); empty when all are ready.
+        """
+        wanted = sorted(set(names))
+        deadline = time.monotonic() + timeout
+        with self._changed:
+            while True:
+                missing = {
+                    name: list(m.waiting_for) if m is not None and m.alive else ["alive"]
+                    for name in wanted
+                    if (m := self._members.get(name)) is None or not m.alive or m.waiting_for
+                }
+                left = deadline - time.monotonic()
+                if not missing or left <= 0:
+                    return missing
+                self._changed.wait(min(left, self.period))
+
     def close(self) -> None:
         """Stop the silence check (the bus owns the subscriptions)."""
         self._stop.set()
@@ -113,6 +134,9 @@ class Directory:
             member = self._members.setdefault(beat.agent, Member(beat.agent))
             member.last_beat = time.monotonic()
             member.state = beat.state
+            if tuple(beat.waiting_for) != member.waiting_for:
+                member.waiting_for = tuple(beat.waiting_for)
+                self._changed.notify_all()
         self._update(beat.agent, "heartbeat")
 
     def _watch(self) -> None:

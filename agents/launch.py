@@ -178,10 +178,16 @@ class LaunchSummary:
 
     agents: list[str]
     alive_after: float | None = None  # [s] from the first start until all alive
+    ready_after: float | None = None  # [s] from the first start until all heard their inputs
+    waiting: dict[str, list[str]] = field(default_factory=dict)  # agent: inputs not heard
     stopped_after: float | None = None  # [s] from the stop request until all exited
     exit_codes: dict[str, int | None] = field(default_factory=dict)
     killed: list[str] = field(default_factory=list)  # needed SIGKILL
     lost: list[tuple[str, str]] = field(default_factory=list)  # (agent, reason) while running
+
+    def waiting_text(self) -> str:
+        """The missing inputs in a line: ``sa (mm/robot/lmra/odom); vsa (...)``."""
+        return "; ".join(f"{name} ({', '.join(keys)})" for name, keys in self.waiting.items())
 
 
 class Swarm:
@@ -219,7 +225,11 @@ class Swarm:
         self.before_close: list[Callable[[], None]] = []  # run once they have all exited
 
     def start(self, timeout: float = 10.0) -> LaunchSummary:
-        """Start every agent and wait until the directory sees them all (``timeout`` [s])."""
+        """Start every agent; wait (``timeout`` [s] in all) until all are alive and ready.
+
+        Ready: each has heard every stream it follows; ``summary.waiting`` names the inputs
+        still missing when the time is up.
+        """
         if not self.spec.connect:
             self._hub = open_hub(self.endpoint, self.spec.profile)
             self.bus = ZenohBus(self.spec.robot, "launcher", session=self._hub, now=self._now)
@@ -256,6 +266,10 @@ class Swarm:
                 )
         if self.directory.wait_for(self.summary.agents, timeout):
             self.summary.alive_after = time.monotonic() - started
+            left = timeout - self.summary.alive_after
+            self.summary.waiting = self.directory.wait_until_ready(self.summary.agents, left)
+            if not self.summary.waiting:
+                self.summary.ready_after = time.monotonic() - started
         return self.summary
 
     def alive(self) -> set[str]:

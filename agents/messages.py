@@ -153,6 +153,7 @@ class Heartbeat(Content):
     state: str
     beat: int = Field(ge=0)
     activity: str = ""  # what the agent is doing, in its own words (e.g. a mission phase)
+    waiting_for: list[str] = Field(default_factory=list)  # followed keys not heard from yet
     received: int = 0
     sent: int = 0
     rejected: int = 0

@@ -84,7 +84,8 @@ class MissionReport:
     arm_travel_rad: float = 0.0  # sum over joints of the ground-truth joint travel
     vision_correction_m: float | None = None  # how far the camera moved the target
     final_q: list[float] | None = None  # [rad] the grasp's joints
-    alive_after_s: float | None = None
+    alive_after_s: float | None = None  # [s] from launch until every agent is alive
+    ready_after_s: float | None = None  # [s] ... and has heard every stream it follows
     bus_messages: int = 0  # every message on the robot's keys during the mission
     hri: dict[str, Any] = field(default_factory=dict)  # collaborative: loop and latency figures
     lost: list[tuple[str, str]] = field(default_factory=list)
@@ -129,6 +130,7 @@ class _Truth:
         self.gripper = state
 
 
+START_TIMEOUT = 20.0  # [s] for the swarm to come alive and hear its inputs
 LOST_AFTER_BEATS = 30  # the launcher's directory: 1.5 s of silence at 20 Hz (SA's patience too)
 
 TRACE_COLUMNS = (
@@ -311,13 +313,17 @@ class MissionRun:
         )
         if self.log_path is not None:
             swarm.on_bus.append(self._record)
-        summary = swarm.start(timeout=20.0)
+        summary = swarm.start(timeout=START_TIMEOUT)
         bus = swarm.bus
         assert bus is not None and swarm.directory is not None
         swarm.directory.on_leave(lambda name, why: self._event(name, f"lost ({why})"))
         if summary.alive_after is None:
             missing = sorted(set(summary.agents) - swarm.alive())
-            raise RuntimeError(f"agents did not come alive within 20 s: {missing}")
+            raise RuntimeError(f"agents did not come alive within {START_TIMEOUT} s: {missing}")
+        if summary.waiting:
+            raise RuntimeError(
+                f"agents without their inputs after {START_TIMEOUT} s: {summary.waiting_text()}"
+            )
         self.clock.attach(bus)
         bus.subscribe(bus.key("sim", "truth"), GroundTruth, self.truth.on_pose)
         bus.subscribe(bus.key("sim", "joints"), JointState, self.truth.on_joints)
@@ -345,6 +351,7 @@ class MissionRun:
             self.start()
             assert self.swarm is not None
             report.alive_after_s = self.swarm.summary.alive_after
+            report.ready_after_s = self.swarm.summary.ready_after
             sim0, wall_mission = self.clock.now(), time.monotonic()
             try:
                 if self.idle:

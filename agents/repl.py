@@ -125,7 +125,10 @@ class Repl:
             self.print("no agents alive")
         for name in names:
             member = self.directory.member(name)
-            self.print(f"  {name:8s} {member.state if member else ''}")
+            state = member.state if member else ""
+            if member and member.waiting_for:
+                state += f" (waiting for {', '.join(member.waiting_for)})"
+            self.print(f"  {name:8s} {state}")
 
     def _grasp(self, args: list[str]) -> None:
         numbers, options = _split_options(args, {"--euler": 4, "--object": 1, "--size": 1})

@@ -33,12 +33,13 @@ def main() -> None:
     args = parser.parse_args()
     name, runs = ("grasp_near", 1) if args.quick else ("grasp_object", 3)
     mission = load_mission(ROOT / "missions" / f"{name}.yaml")
-    alive, wall, sim, inbox_rate, bus_rate, outcomes = [], [], [], [], [], []
+    alive, ready, wall, sim, inbox_rate, bus_rate, outcomes = [], [], [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(runs):
             result = MissionRun(mission, Path(tmp) / str(i), speed=5.0).run()
             outcomes.append(result.outcome)
             alive.append(result.alive_after_s or float("nan"))
+            ready.append(result.ready_after_s or float("nan"))
             wall.append(result.duration_s["wall"])
             sim.append(result.duration_s["sim"])
             inbox_rate.append(len(result.messages) / result.duration_s["wall"])
@@ -51,6 +52,7 @@ def main() -> None:
             "outcomes": outcomes,
             "alive_after_s": round(statistics.median(alive), 3),
             "alive_after_max_s": round(max(alive), 3),
+            "ready_after_s": round(statistics.median(ready), 3),
             "mission_wall_s": round(statistics.median(wall), 2),
             "mission_sim_s": round(statistics.median(sim), 2),
             "inbox_messages_per_s": round(statistics.median(inbox_rate), 2),
