@@ -34,10 +34,13 @@ def main() -> None:
     name, runs = ("grasp_near", 1) if args.quick else ("grasp_object", 3)
     mission = load_mission(ROOT / "missions" / f"{name}.yaml")
     alive, ready, wall, sim, inbox_rate, bus_rate, outcomes = [], [], [], [], [], [], []
+    reasons: list[str] = []  # of the runs that did not accomplish the mission
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(runs):
             result = MissionRun(mission, Path(tmp) / str(i), speed=5.0).run()
             outcomes.append(result.outcome)
+            if result.outcome != "accomplished":
+                reasons.append(result.reason)
             alive.append(result.alive_after_s or float("nan"))
             ready.append(result.ready_after_s or float("nan"))
             wall.append(result.duration_s["wall"])
@@ -50,6 +53,7 @@ def main() -> None:
             "mission": name,
             "runs": runs,
             "outcomes": outcomes,
+            "reasons": reasons,
             "alive_after_s": round(statistics.median(alive), 3),
             "alive_after_max_s": round(max(alive), 3),
             "ready_after_s": round(statistics.median(ready), 3),
