@@ -11,12 +11,14 @@ import time
 
 import numpy as np
 import pytest
+import yaml
 
 from agents.directory import Directory
 from agents.errors import NoReply
 from agents.examples import Echo, Relay, Slow
 from agents.launch import Swarm, load_swarm
 from agents.messages import Performative, Ping, StatusRequest
+from agents.robot_messages import OdometryReading
 from tests.procs import ROOT, hub, spawn, stop, write_swarm
 
 
@@ -363,3 +365,36 @@ def test_a_bad_swarm_file_names_the_agent_and_the_setting(tmp_path):
     path.write_text("robot: r\nagents:\n  - {name: a, kind: nosuch}\n")
     with pytest.raises(ConfigError, match="unknown agent kind 'nosuch'"):
         load_swarm(path)
+
+
+def test_the_launcher_waits_until_each_agent_has_heard_the_streams_it_follows(tmp_path):
+    """Alive is not ready: SA follows LMRA's odometry; with no LMRA the summary names it."""
+    robot_config = ROOT / "configs" / "robuter_ulm.yaml"
+    spec_path = tmp_path / "lonely.yaml"
+    spec_path.write_text(
+        yaml.safe_dump(
+            {
+                "robot": "lonely",
+                "agents": [
+                    {"name": "sa", "kind": "sa", "settings": {"robot_config": str(robot_config)}},
+                    {"name": "alice", "kind": "echo"},
+                ],
+            }
+        )
+    )
+    swarm = Swarm(load_swarm(spec_path), spec_path)
+    try:
+        summary = swarm.start(timeout=8.0)
+        assert summary.alive_after is not None, f"alive: {swarm.alive()}"
+        assert summary.ready_after is None
+        assert summary.waiting == {"sa": ["mm/lonely/lmra/odom"]}, summary.waiting
+        assert summary.waiting_text() == "sa (mm/lonely/lmra/odom)"
+        bus, directory = swarm.bus, swarm.directory
+        assert bus is not None and directory is not None
+        odometry = bus.key("lmra", "odom")
+        bus.publish_raw(odometry, b'{"kind": "OdometryReading", "stamp": 0, "x": 0, "y": 0}')
+        assert directory.wait_until_ready(["sa"], 0.5) != {}  # no heading: not a reading
+        bus.publish(odometry, OdometryReading(stamp=1, x=0.0, y=0.0, theta=0.0))
+        assert directory.wait_until_ready(["sa", "alice"], 5.0) == {}
+    finally:
+        swarm.stop()
