@@ -139,10 +139,10 @@ def _die_with_parent() -> None:
 def _no_transparent_hugepages() -> None:
     """Linux: no transparent huge pages for this process (PR_SET_THP_DISABLE).
 
-    NumPy asks for huge pages on arrays of 4 MiB or more (the navigation grids). The kernel's
-    khugepaged then takes the process's memory lock to collapse pages: seen here, an agent
-    stalled in that lock for up to 1.4 s, alive but silent, and a killed one could not finish
-    dying (its sockets, so its liveliness token, outlived it by as long).
+    NumPy asks for huge pages on arrays of 4 MiB or more (the navigation grids), and the
+    kernel's khugepaged then takes the process's memory lock to collapse pages. Seen here: a
+    killed agent waited up to 1.4 s in ``__khugepaged_exit`` before it could exit, and its
+    sockets, so its liveliness token, outlived it by as long (docs/runtime.md, Directory).
     """
     with contextlib.suppress(OSError, AttributeError):
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(41, 1, 0, 0, 0)
