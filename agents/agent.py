@@ -101,7 +101,7 @@ class Perception:
         self.agent = agent
         self.values: dict[str, Any] = {}
         self._followed: list[str] = []
-        self._heard: set[str] = set()  # added to on the bus's threads (set.add holds the GIL)
+        self._heard: set[str] = set()
 
     def follow(
         self, key_expr: str, model: type[M], callback: Callable[[str, M], None] | None = None
@@ -113,9 +113,13 @@ class Perception:
         """
         self._followed.append(key_expr)
 
-        def deliver(key: str, message: M) -> None:
+        def handle(key: str, message: M) -> None:  # on the agent's thread: heard once handled
             self._heard.add(key_expr)
-            self.agent.communication.queue.put(("stream", key, message, callback))
+            if callback is not None:
+                callback(key, message)
+
+        def deliver(key: str, message: M) -> None:
+            self.agent.communication.queue.put(("stream", key, message, handle))
 
         return self.agent.bus.subscribe(key_expr, model, deliver)
 

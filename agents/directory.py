@@ -97,22 +97,28 @@ class Directory:
     def wait_until_ready(self, names: Iterable[str], timeout: float) -> dict[str, list[str]]:
         """Block until all ``names`` are alive and have heard every input they follow.
 
-        Returns what is still missing after ``timeout`` [s], ``{agent: [key, ...]}`` (an agent
-        not alive waits for ``["alive"]``); empty when all are ready.
+        Returns what is still missing after ``timeout`` [s], ``{agent: [key, ...]}``: an agent
+        not alive waits for ``["alive"]``, one alive by its token but not heard beating yet for
+        ``["heartbeat"]``; empty when all are ready.
         """
         wanted = sorted(set(names))
         deadline = time.monotonic() + timeout
         with self._changed:
             while True:
-                missing = {
-                    name: list(m.waiting_for) if m is not None and m.alive else ["alive"]
-                    for name in wanted
-                    if (m := self._members.get(name)) is None or not m.alive or m.waiting_for
-                }
+                missing = {name: keys for name in wanted if (keys := self._missing(name))}
                 left = deadline - time.monotonic()
                 if not missing or left <= 0:
                     return missing
                 self._changed.wait(min(left, self.period))
+
+    def _missing(self, name: str) -> list[str]:
+        """What ``name`` still lacks to be ready (hold the lock)."""
+        member = self._members.get(name)
+        if member is None or not member.alive:
+            return ["alive"]
+        if not member.state:  # set by a heartbeat, cleared by a new token
+            return ["heartbeat"]
+        return list(member.waiting_for)
 
     def close(self) -> None:
         """Stop the silence check (the bus owns the subscriptions)."""
@@ -127,6 +133,7 @@ class Directory:
             if present:
                 member.last_beat = time.monotonic()  # grace until its first beat
                 member.state = ""
+                member.waiting_for = ()
         self._update(name, "token gone" if not present else "token")
 
     def _beat(self, _key: str, beat: Heartbeat) -> None:

@@ -151,14 +151,19 @@ def test_an_agent_waits_for_each_input_it_follows_until_a_valid_message_arrives(
     hub, clock, client, replies = world
     directory = Directory(LocalBus(hub, "r", "watcher"), period=0.05).start()
     agent = start(hub, clock, Follower, "follower")
+    assert directory.wait_until_ready(["follower"], 0.0) == {"follower": ["heartbeat"]}
     agent.supervision.heartbeat()
     waiting = {"follower": ["mm/r/src/data"]}
     assert directory.wait_until_ready(["follower"], 0.0) == waiting
     assert directory.wait_until_ready(["follower", "ghost"], 0.0) == {**waiting, "ghost": ["alive"]}
     client.publish_raw("mm/r/src/data", b'{"kind": "Note", "text": 3}')  # invalid: not heard
+    agent.step()
     agent.supervision.heartbeat()
     assert directory.wait_until_ready(["follower"], 0.0) == waiting
     client.publish("mm/r/src/data", Note(text="first"))
+    agent.supervision.heartbeat()  # heard only once the agent has handled it
+    assert directory.wait_until_ready(["follower"], 0.0) == waiting
+    agent.step()
     agent.supervision.heartbeat()
     assert directory.wait_until_ready(["follower"], 0.0) == {}
     assert directory.member("follower").waiting_for == ()
