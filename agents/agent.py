@@ -57,9 +57,9 @@ log = logging.getLogger("mobman.agent")
 class Communication:
     """Inbox to agent: one item at a time, in arrival order, never two at once.
 
-    While the agent runs, a message that finds it idle (nothing queued, its turn free) is
-    handled at once on the transport thread that brought it, which saves a hand-over between
-    threads (40-80 us on these machines, about a third of a request's round trip); otherwise
+    While the agent runs, a message that finds it idle (nothing queued or in hand, its turn
+    free) is handled at once on the transport thread that brought it, which saves a hand-over
+    between threads (40-80 us on these machines, a third of a request's round trip); otherwise
     it is queued for the agent's own thread. The turn lock serialises handlers and timers, so
     handlers need no locks of their own, but they must not block: a handler that needs an
     answer uses ``action.ask`` with callbacks (a blocking ``bus.ask`` from a handler raises).
@@ -69,6 +69,10 @@ class Communication:
         self.agent = agent
         self.queue: queue.SimpleQueue[Any] = queue.SimpleQueue()
         self.turn = threading.Lock()
+        # items put and not yet handled: queued, or taken by the agent's thread and not yet
+        # handled (an empty queue alone would let a message overtake the one in hand)
+        self._unhandled = 0
+        self._count = threading.Lock()
 
     def open(self, bus: Bus) -> None:
         """Start receiving on the agent's inbox."""
@@ -76,18 +80,28 @@ class Communication:
 
     def deliver(self, item: Any) -> None:
         """Handle ``item`` now if the agent is idle, else queue it."""
-        if (
-            self.agent.state == "running"
-            and self.queue.empty()
-            and self.turn.acquire(blocking=False)
-        ):
+        if self.agent.state == "running" and self.turn.acquire(blocking=False):
             try:
-                with in_handler():
-                    self.agent._handle(item)  # noqa: SLF001 - the agent's own module
+                idle = self._unhandled == 0
+                if idle:
+                    with in_handler():
+                        self.agent._handle(item)  # noqa: SLF001 - the agent's own module
             finally:
                 self.turn.release()
-            return
+            if idle:
+                return
+        self.put(item)
+
+    def put(self, item: Any) -> None:
+        """Queue ``item`` for the agent's thread."""
+        with self._count:
+            self._unhandled += 1
         self.queue.put(item)
+
+    def handled(self) -> None:
+        """The agent's thread is done with an item it took from the queue."""
+        with self._count:
+            self._unhandled -= 1
 
     def wake(self) -> None:
         """Make the agent's loop look at its timers now."""
@@ -119,7 +133,7 @@ class Perception:
                 callback(key, message)
 
         def deliver(key: str, message: M) -> None:
-            self.agent.communication.queue.put(("stream", key, message, handle))
+            self.agent.communication.put(("stream", key, message, handle))
 
         return self.agent.bus.subscribe(key_expr, model, deliver)
 
@@ -201,7 +215,7 @@ class Action:
         future = agent.bus.ask_async(receiver, content, timeout, conversation_id)
 
         def done(f: Future[Envelope]) -> None:
-            agent.communication.queue.put(("done", f, on_reply, on_failure))
+            agent.communication.put(("done", f, on_reply, on_failure))
 
         future.add_done_callback(done)
         return future
@@ -392,9 +406,9 @@ class Agent:
         def done(f: Future[Any]) -> None:
             error = f.exception()
             if error is None:
-                self.communication.queue.put(("call", on_done, (f.result(),)))
+                self.communication.put(("call", on_done, (f.result(),)))
             elif on_error is not None:
-                self.communication.queue.put(("call", on_error, (error,)))
+                self.communication.put(("call", on_error, (error,)))
             else:
                 self.supervision.count("background_errors")
                 log.error("%s: background work failed: %r", self.name, error)
@@ -414,7 +428,7 @@ class Agent:
             missed = Directory.MISSED_BEATS + round(grace / period)
             self._directory = Directory(self.bus, period, missed).start()
         self._directory.on_leave(
-            lambda name, reason: self.communication.queue.put(("call", on_lost, (name, reason)))
+            lambda name, reason: self.communication.put(("call", on_lost, (name, reason)))
         )
         return self._directory
 
@@ -449,8 +463,11 @@ class Agent:
             )
             while True:
                 if item is not None:
-                    with self.communication.turn, in_handler():
-                        self._handle(item)
+                    try:
+                        with self.communication.turn, in_handler():
+                            self._handle(item)
+                    finally:
+                        self.communication.handled()
                     handled += 1
                 item = self.communication.queue.get_nowait()
         except queue.Empty:

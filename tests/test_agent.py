@@ -142,6 +142,27 @@ def test_heartbeats_and_directory(world):
     directory.close()
 
 
+def test_a_message_does_not_overtake_the_one_the_agent_has_in_hand(world):
+    """The agent's thread has taken an item but not yet its turn: a message arriving then on a
+    transport thread is queued behind it, not handled first."""
+    hub, clock, client, replies = world
+    agent = start(hub, clock, EchoAgent, "echo")
+    agent.state = "running"
+    order: list[str] = []
+    communication = agent.communication
+    communication.put(("call", order.append, ("first",)))
+    in_hand = communication.queue.get_nowait()  # taken, not handled: the queue is empty now
+    communication.deliver(("call", order.append, ("second",)))
+    assert order == []
+    with communication.turn:
+        agent._handle(in_hand)
+    communication.handled()
+    agent.step()
+    assert order == ["first", "second"]
+    communication.deliver(("call", order.append, ("third",)))  # idle again: handled at once
+    assert order == ["first", "second", "third"]
+
+
 class Follower(Agent):
     def on_setup(self):
         self.perception.follow(self.bus.key("src", "data"), Note)
