@@ -122,8 +122,8 @@ class Perception:
     ) -> Handle:
         """Keep the last message of each key under ``key_expr``.
 
-        The stream is an input the agent waits for (:meth:`waiting_for`) until a valid message
-        has arrived. ``callback(key, message)``, if given, runs on the agent's thread.
+        The stream is an input the agent waits for (:meth:`waiting_for`) until it has handled a
+        valid message from it. ``callback(key, message)``, if given, runs on the agent's thread.
         """
         self._followed.append(key_expr)
 
@@ -138,7 +138,7 @@ class Perception:
         return self.agent.bus.subscribe(key_expr, model, deliver)
 
     def waiting_for(self) -> list[str]:
-        """The followed key expressions that have not delivered a message yet."""
+        """The followed key expressions with no message handled yet."""
         return [key for key in self._followed if key not in self._heard]
 
 

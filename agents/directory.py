@@ -12,6 +12,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import TypeVar
 
 from .bus import Bus
 from .messages import Heartbeat
@@ -30,6 +31,7 @@ class Member:
 
 
 Event = Callable[[str, str], None]  # (agent, reason)
+_P = TypeVar("_P", set[str], dict[str, list[str]])  # what a wait still lacks; empty: done
 
 
 class Directory:
@@ -83,16 +85,12 @@ class Directory:
     def wait_for(self, names: Iterable[str], timeout: float, alive: bool = True) -> bool:
         """Block until all ``names`` are alive (or all gone, ``alive=False``); False on timeout."""
         wanted = set(names)
-        deadline = time.monotonic() + timeout
-        with self._changed:
-            while True:
-                current = {m.name for m in self._members.values() if m.alive}
-                if (wanted <= current) if alive else not (wanted & current):
-                    return True
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return False
-                self._changed.wait(min(left, self.period))
+
+        def pending() -> set[str]:
+            current = {m.name for m in self._members.values() if m.alive}
+            return wanted - current if alive else wanted & current
+
+        return not self._wait(pending, timeout)
 
     def wait_until_ready(self, names: Iterable[str], timeout: float) -> dict[str, list[str]]:
         """Block until all ``names`` are alive and have heard every input they follow.
@@ -102,13 +100,22 @@ class Directory:
         ``["heartbeat"]``; empty when all are ready.
         """
         wanted = sorted(set(names))
+        return self._wait(
+            lambda: {name: keys for name in wanted if (keys := self._missing(name))}, timeout
+        )
+
+    def _wait(self, pending: Callable[[], _P], timeout: float) -> _P:
+        """Wait until ``pending()`` (run under the lock at each change) is empty; its last value.
+
+        Gives up after ``timeout`` [s].
+        """
         deadline = time.monotonic() + timeout
         with self._changed:
             while True:
-                missing = {name: keys for name in wanted if (keys := self._missing(name))}
+                left_over = pending()
                 left = deadline - time.monotonic()
-                if not missing or left <= 0:
-                    return missing
+                if not left_over or left <= 0:
+                    return left_over
                 self._changed.wait(min(left, self.period))
 
     def _missing(self, name: str) -> list[str]:
@@ -141,8 +148,9 @@ class Directory:
             member = self._members.setdefault(beat.agent, Member(beat.agent))
             member.last_beat = time.monotonic()
             member.state = beat.state
-            if tuple(beat.waiting_for) != member.waiting_for:
-                member.waiting_for = tuple(beat.waiting_for)
+            waiting = tuple(beat.waiting_for)
+            if waiting != member.waiting_for:
+                member.waiting_for = waiting
                 self._changed.notify_all()
         self._update(beat.agent, "heartbeat")
 

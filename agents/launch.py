@@ -128,24 +128,26 @@ def free_port() -> int:
         return int(sock.getsockname()[1])
 
 
+def _prctl(option: int, arg: int) -> None:
+    """Linux ``prctl(option, arg)`` for this process; nothing where there is no libc.so.6."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(option, arg, 0, 0, 0)
+
+
 def _die_with_parent() -> None:
     """Linux: SIGTERM this process when its parent dies (no orphans)."""
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except OSError:
-        pass
+    _prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
 
 
 def _no_transparent_hugepages() -> None:
-    """Linux: no transparent huge pages for this process (PR_SET_THP_DISABLE).
+    """Linux: no transparent huge pages for this process.
 
     NumPy asks for huge pages on arrays of 4 MiB or more (the navigation grids), and the
     kernel's khugepaged then takes the process's memory lock to collapse pages. Seen here: a
     killed agent waited up to 1.4 s in ``__khugepaged_exit`` before it could exit, and its
     sockets, so its liveliness token, outlived it by as long (docs/runtime.md, Directory).
     """
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(41, 1, 0, 0, 0)
+    _prctl(41, 1)  # PR_SET_THP_DISABLE
 
 
 def run_agent(spec: SwarmSpec, name: str, connect: list[str] | None = None) -> int:
