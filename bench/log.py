@@ -24,11 +24,11 @@ sys.path.insert(1, str(ROOT / "bench"))
 
 from _report import report  # noqa: E402
 
-from agents.bus import ZenohBus, open_hub  # noqa: E402
-from agents.launch import free_port  # noqa: E402
-from agents.recorder import Recorder, log_info  # noqa: E402
-from agents.replay import Replayer  # noqa: E402
-from agents.robot_messages import OdometryReading  # noqa: E402
+from agents.logs.recorder import Recorder, log_info  # noqa: E402
+from agents.logs.replay import Replayer  # noqa: E402
+from agents.robot.streams import OdometryReading  # noqa: E402
+from agents.runtime.bus import ZenohBus, open_hub  # noqa: E402
+from agents.runtime.swarm import free_port  # noqa: E402
 
 
 def publish(endpoint: str, n: int) -> None:

@@ -26,10 +26,10 @@ sys.path.insert(1, str(ROOT / "bench"))
 
 from _report import report  # noqa: E402
 
-from agents.bus import ZenohBus, open_hub  # noqa: E402
-from agents.launch import Swarm, free_port, load_swarm  # noqa: E402
-from agents.messages import StatusRequest  # noqa: E402
-from agents.robot_messages import MoveTo  # noqa: E402
+from agents.robot.streams import MoveTo  # noqa: E402
+from agents.runtime.bus import ZenohBus, open_hub  # noqa: E402
+from agents.runtime.envelope import StatusRequest  # noqa: E402
+from agents.runtime.swarm import Swarm, free_port, load_swarm  # noqa: E402
 from agents.virtual.sim import SimAgent  # noqa: E402
 
 WORLD = {

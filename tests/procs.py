@@ -11,8 +11,8 @@ from pathlib import Path
 
 import yaml
 
-from agents.bus import ZenohBus, open_hub
-from agents.launch import free_port
+from agents.runtime.bus import ZenohBus, open_hub
+from agents.runtime.swarm import free_port
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -45,7 +45,7 @@ def spawn(
         *prefix,
         sys.executable,
         "-m",
-        "agents.cli",
+        "agents.tools.cli",
         "agent",
         name,
         "--config",

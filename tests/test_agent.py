@@ -2,12 +2,11 @@ from typing import Literal
 
 import pytest
 
-from agents.agent import Agent
-from agents.bus import LocalBus, LocalHub
-from agents.clock import SimClock
-from agents.directory import Directory
-from agents.examples import Echo, EchoAgent, Note, Relay, Slow
-from agents.messages import (
+from agents.runtime.agent import Agent
+from agents.runtime.bus import LocalBus, LocalHub
+from agents.runtime.clock import SimClock
+from agents.runtime.directory import Directory
+from agents.runtime.envelope import (
     ClockTick,
     Content,
     Envelope,
@@ -17,6 +16,7 @@ from agents.messages import (
     Pong,
     StatusRequest,
 )
+from agents.runtime.testing import Echo, EchoAgent, Note, Relay, Slow
 
 
 class Boom(Content):

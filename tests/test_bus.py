@@ -1,8 +1,8 @@
 import pytest
 
-from agents.bus import LocalBus, LocalHub, check_key, key_matches
 from agents.errors import KeyGuardError, NoReply
-from agents.messages import Envelope, Failure, Heartbeat, Performative, Ping, Pong
+from agents.runtime.bus import LocalBus, LocalHub, check_key, key_matches
+from agents.runtime.envelope import Envelope, Failure, Heartbeat, Performative, Ping, Pong
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 from typer.testing import CliRunner
 
-from agents.cli import app
+from agents.tools.cli import app
 from tests.conftest import ROBOT
 
 runner = CliRunner()

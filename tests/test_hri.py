@@ -15,10 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from agents.agent import Agent
-from agents.bus import LocalBus, LocalHub
-from agents.clock import SimClock
-from agents.hri import (
+from agents.control.hri import (
     PI,
     HRIController,
     OrientationHold,
@@ -27,11 +24,14 @@ from agents.hri import (
     ZRotation,
     at_mechanical_stop,
 )
-from agents.hri_loop import STALE_GRACE, HRILoop
-from agents.messages import ClockTick
-from agents.mission import load_mission
-from agents.mission_run import MissionRun
-from agents.robot_messages import HRIState, SEAReading
+from agents.mission.file import load_mission
+from agents.mission.run import MissionRun
+from agents.robot.hri_loop import STALE_GRACE, HRILoop
+from agents.robot.streams import HRIState, SEAReading
+from agents.runtime.agent import Agent
+from agents.runtime.bus import LocalBus, LocalHub
+from agents.runtime.clock import SimClock
+from agents.runtime.envelope import ClockTick
 from agents.virtual.person import Person, Segment
 from agents.virtual.sea import VirtualSEADelta
 from kinematics import DeltaKinematics
@@ -281,7 +281,7 @@ def launch_hri(name: str, tmp_path: Path) -> tuple[dict, dict[str, np.ndarray]]:
         [
             sys.executable,
             "-m",
-            "agents.cli",
+            "agents.tools.cli",
             "launch",
             str(MISSIONS / f"{name}.yaml"),
             "--json",
@@ -358,7 +358,7 @@ def test_orientation_hold_mission_turns_to_minus_90_while_sliding(tmp_path):
         [
             sys.executable,
             "-m",
-            "agents.cli",
+            "agents.tools.cli",
             "plot",
             "hri",
             str(tmp_path / "hri_orientation_hold.csv"),

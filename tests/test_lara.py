@@ -8,9 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from agents.launch import Swarm, load_swarm
-from agents.messages import Performative
-from agents.robot_messages import (
+from agents.robot.streams import (
     CloseGripper,
     HumanForce,
     JointState,
@@ -18,6 +16,8 @@ from agents.robot_messages import (
     OpenGripper,
     SEAReading,
 )
+from agents.runtime.envelope import Performative
+from agents.runtime.swarm import Swarm, load_swarm
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, matrix_to_euler
 from tests.conftest import ROBOT, ROOT
 
@@ -119,7 +119,7 @@ def test_the_gripper_camera_sees_the_held_cube(arm_swarm):
 
     import cv2
 
-    from agents.robot_messages import CameraImage
+    from agents.robot.streams import CameraImage
 
     swarm, joints = arm_swarm
     assert swarm.bus.ask("lara", MoveArm(q=GRASP_Q), timeout=30.0).content.kind == "ArmInPosition"

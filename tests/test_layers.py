@@ -23,5 +23,5 @@ def test_kinematics_imports_no_agents_and_no_zenoh():
 
 def test_only_bus_imports_zenoh():
     for path in ROOT.glob("agents/**/*.py"):
-        if path.relative_to(ROOT).as_posix() != "agents/bus.py":
+        if path.relative_to(ROOT).as_posix() != "agents/runtime/bus/_base.py":
             assert "zenoh" not in imported_modules(path), path

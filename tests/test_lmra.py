@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
-from agents.clock import SimClock
-from agents.launch import Swarm, load_swarm
-from agents.messages import Performative
-from agents.robot_messages import GroundTruth, MoveTo, OdometryReading, VelocityCommand
+from agents.robot.streams import GroundTruth, MoveTo, OdometryReading, VelocityCommand
+from agents.runtime.clock import SimClock
+from agents.runtime.envelope import Performative
+from agents.runtime.swarm import Swarm, load_swarm
 from kinematics import Pose2D
 from kinematics.geometry import footprint_clearance, rectangle
 from tests.conftest import ROBOT
@@ -61,7 +61,7 @@ def swarm(tmp_path_factory):
 def clearance(samples):
     obstacles = [
         o.obstacle()
-        for o in __import__("agents.virtual.world", fromlist=["WorldSpec"])
+        for o in __import__("agents.robot.world", fromlist=["WorldSpec"])
         .WorldSpec.model_validate({"obstacles": FIG8})
         .obstacles
     ]
@@ -145,7 +145,7 @@ def test_bad_commands_move_nothing(swarm):
 
 
 def test_cancel_stops_a_move(swarm):
-    from agents.robot_messages import CancelMove
+    from agents.robot.streams import CancelMove
 
     swarm, truth, odom, clock = swarm
     pending = swarm.bus.ask_async("lmra", MoveTo(x=0.0, y=-3.0, theta=0.0), timeout=60.0)
@@ -158,7 +158,7 @@ def test_cancel_stops_a_move(swarm):
 
 
 def test_lockstep_runs_the_mission_with_no_late_loop(tmp_path):
-    from agents.messages import StatusRequest
+    from agents.runtime.envelope import StatusRequest
 
     path = tmp_path / "lockstep.yaml"
     path.write_text(

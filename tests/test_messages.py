@@ -5,7 +5,7 @@ from typing import Literal
 import pytest
 from pydantic import ValidationError
 
-from agents.messages import (
+from agents.runtime.envelope import (
     Content,
     Envelope,
     Failure,

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from agents.mission import load_mission, swarm_for
-from agents.mission_run import MissionRun
-from agents.recorder import iter_log
+from agents.logs.recorder import iter_log
+from agents.mission.file import load_mission, swarm_for
+from agents.mission.run import MissionRun
 from kinematics.errors import ConfigError
 from tests.procs import at_rest_after, kill_while_driving
 
@@ -27,7 +27,7 @@ def launch(mission: Path, run_dir: Path, *args: str, timeout: float = 240) -> tu
         [
             sys.executable,
             "-m",
-            "agents.cli",
+            "agents.tools.cli",
             "launch",
             str(mission),
             "--json",

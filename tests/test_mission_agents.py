@@ -10,12 +10,9 @@ from typing import Any
 
 import pytest
 
-from agents.agent import Agent
-from agents.bus import LocalBus, LocalHub
-from agents.hara import HARA
-from agents.hmra import HMRA
-from agents.messages import Content, Envelope, Failure, Performative
-from agents.mission_messages import (
+from agents.robot.hara import HARA
+from agents.robot.hmra import HMRA
+from agents.robot.protocol import (
     GraspMission,
     GraspObject,
     LocateObject,
@@ -25,7 +22,8 @@ from agents.mission_messages import (
     ObjectLocated,
     Pose3D,
 )
-from agents.robot_messages import (
+from agents.robot.sa import SA
+from agents.robot.streams import (
     ArmInPosition,
     CloseGripper,
     GripperClosed,
@@ -35,7 +33,9 @@ from agents.robot_messages import (
     OdometryReading,
     OpenGripper,
 )
-from agents.sa import SA
+from agents.runtime.agent import Agent
+from agents.runtime.bus import LocalBus, LocalHub
+from agents.runtime.envelope import Content, Envelope, Failure, Performative
 from kinematics import euler_to_matrix
 from kinematics.frames import homogeneous
 from tests.conftest import ROBOT

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from agents.limits import TwistLimiter
-from agents.navigation import DynamicWindow, Navigator, free_distance, points_from_ranges
+from agents.control.limits import TwistLimiter
+from agents.control.navigation import DynamicWindow, Navigator, free_distance, points_from_ranges
+from agents.robot.world import WorldSpec
 from agents.virtual.robot import VirtualRobot
-from agents.virtual.world import WorldSpec
 from kinematics import Odometry, Pose2D
 from tests.conftest import ROBOT
 

@@ -13,13 +13,13 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from agents.bus import ZenohBus
-from agents.messages import Envelope, Heartbeat, Status, StatusRequest, content_class
-from agents.mission import load_mission
-from agents.mission_run import MissionRun
-from agents.recorder import LogMessage, Recorder, iter_log, log_info, read_log
-from agents.replay import Replayer
-from agents.robot_messages import OdometryReading
+from agents.logs.recorder import LogMessage, Recorder, iter_log, log_info, read_log
+from agents.logs.replay import Replayer
+from agents.mission.file import load_mission
+from agents.mission.run import MissionRun
+from agents.robot.streams import OdometryReading
+from agents.runtime.bus import ZenohBus
+from agents.runtime.envelope import Envelope, Heartbeat, Status, StatusRequest, content_class
 from tests.procs import hub
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -95,7 +95,7 @@ def test_a_log_cut_short_reads_up_to_its_last_chunk(mission_log, tmp_path):
     assert not whole["truncated"] and part["truncated"]
     assert 0 < part["messages"] < whole["messages"]
     done = subprocess.run(
-        [sys.executable, "-m", "agents.cli", "log", "info", str(cut)],
+        [sys.executable, "-m", "agents.tools.cli", "log", "info", str(cut)],
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -107,7 +107,16 @@ def test_a_log_cut_short_reads_up_to_its_last_chunk(mission_log, tmp_path):
 def test_log_echo_filters_by_kind(mission_log):
     log, _ = mission_log
     done = subprocess.run(
-        [sys.executable, "-m", "agents.cli", "log", "echo", str(log), "--kind", "GraspObject"],
+        [
+            sys.executable,
+            "-m",
+            "agents.tools.cli",
+            "log",
+            "echo",
+            str(log),
+            "--kind",
+            "GraspObject",
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -148,7 +157,7 @@ def test_replay_delivers_every_message_in_order(tmp_path, rate):
             [
                 sys.executable,
                 "-m",
-                "agents.cli",
+                "agents.tools.cli",
                 "replay",
                 str(log),
                 "--rate",
@@ -180,7 +189,7 @@ def test_a_paused_replay_steps_with_n_and_resumes_with_space_in_a_terminal(tmp_p
         got: list[int] = []
         bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda _k, m: got.append(m.stamp))
         terminal, child_side = pty.openpty()
-        command = [sys.executable, "-m", "agents.cli", "replay", str(log), "--paused"]
+        command = [sys.executable, "-m", "agents.tools.cli", "replay", str(log), "--paused"]
         replay = subprocess.Popen(
             [*command, "--rate", "0", "--connect", endpoint, "--json"],
             cwd=ROOT,
@@ -219,7 +228,7 @@ def test_a_paused_replay_steps_with_n_and_resumes_with_space_in_a_terminal(tmp_p
 def test_paused_without_a_terminal_is_refused_and_a_missing_log_named(tmp_path):
     log = synthetic_log(tmp_path / "odom.mcap", n=5)
     missing = subprocess.run(
-        [sys.executable, "-m", "agents.cli", "replay", str(tmp_path / "none.mcap")],
+        [sys.executable, "-m", "agents.tools.cli", "replay", str(tmp_path / "none.mcap")],
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -227,7 +236,7 @@ def test_paused_without_a_terminal_is_refused_and_a_missing_log_named(tmp_path):
     )
     assert missing.returncode == 2 and "none.mcap" in missing.stdout
     done = subprocess.run(
-        [sys.executable, "-m", "agents.cli", "replay", str(log), "--paused"],
+        [sys.executable, "-m", "agents.tools.cli", "replay", str(log), "--paused"],
         cwd=ROOT,
         stdin=subprocess.DEVNULL,
         capture_output=True,
@@ -269,9 +278,9 @@ def test_recording_from_a_thread_stops_cleanly(tmp_path):
 
 def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
     """--replace lara on a recorded HRI run: the same SEA samples give the same twists."""
-    from agents.launch import Swarm, SwarmSpec
-    from agents.mission import swarm_for
-    from agents.robot_messages import HRIState, VelocityCommand
+    from agents.mission.file import swarm_for
+    from agents.robot.streams import HRIState, VelocityCommand
+    from agents.runtime.swarm import Swarm, SwarmSpec
 
     mission = load_mission(ROOT / "missions" / "hri_switched_pi.yaml")
     log = tmp_path / "hri.mcap"

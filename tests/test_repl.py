@@ -9,9 +9,9 @@ import sys
 import time
 from pathlib import Path
 
-from agents.bus import LocalBus, LocalHub
-from agents.launch import free_port
-from agents.repl import COMMANDS, Completions, Repl
+from agents.runtime.bus import LocalBus, LocalHub
+from agents.runtime.swarm import free_port
+from agents.tools.repl import COMMANDS, Completions, Repl
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -65,7 +65,7 @@ def test_a_scripted_session_injects_a_grasp_into_an_idle_swarm(tmp_path):
         [
             sys.executable,
             "-m",
-            "agents.cli",
+            "agents.tools.cli",
             "launch",
             str(ROOT / "missions" / "grasp_near.yaml"),
             "--idle",
@@ -88,7 +88,7 @@ def test_a_scripted_session_injects_a_grasp_into_an_idle_swarm(tmp_path):
             seen += swarm.stdout.readline()
         assert "idle:" in seen, seen
         done = subprocess.run(
-            [sys.executable, "-m", "agents.cli", "repl", "--connect", endpoint],
+            [sys.executable, "-m", "agents.tools.cli", "repl", "--connect", endpoint],
             input=SCRIPT,
             cwd=ROOT,
             capture_output=True,

@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 import yaml
 
-from agents.directory import Directory
 from agents.errors import NoReply
-from agents.examples import Echo, Relay, Slow
-from agents.launch import Swarm, load_swarm
-from agents.messages import Performative, Ping, StatusRequest
-from agents.robot_messages import OdometryReading
+from agents.robot.streams import OdometryReading
+from agents.runtime.directory import Directory
+from agents.runtime.envelope import Performative, Ping, StatusRequest
+from agents.runtime.swarm import Swarm, load_swarm
+from agents.runtime.testing import Echo, Relay, Slow
 from tests.procs import ROOT, hub, spawn, stop, write_swarm
 
 
@@ -205,7 +205,7 @@ def test_launcher_starts_six_and_stops_them_twenty_times(tmp_path):
 def test_ctrl_c_stops_a_swarm_command_within_2_s(tmp_path):
     spec = write_swarm(tmp_path / "cc.yaml", "ctrlc", {f"b{i}": "idle" for i in range(6)})
     proc = subprocess.Popen(
-        [sys.executable, "-m", "agents.cli", "swarm", str(spec), "--json"],
+        [sys.executable, "-m", "agents.tools.cli", "swarm", str(spec), "--json"],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
@@ -236,8 +236,8 @@ def can_make_namespaces() -> str | None:
 
 NEAR = """
 import time
-from agents.bus import ZenohBus
-from agents.examples import Echo
+from agents.runtime.bus import ZenohBus
+from agents.runtime.testing import Echo
 bus = ZenohBus("netns", "near", profile="client", connect=["{endpoint}"])
 deadline = time.monotonic() + 20
 while True:
@@ -281,7 +281,7 @@ def test_agents_in_two_network_namespaces_talk_through_the_router(tmp_path):
             [
                 sys.executable,
                 "-m",
-                "agents.cli",
+                "agents.tools.cli",
                 "router",
                 "--listen",
                 f"tcp/10.231.1.1:{port}",
@@ -327,8 +327,8 @@ def test_agents_in_two_network_namespaces_talk_through_the_router(tmp_path):
 
 
 def test_latest_value_on_zenoh_keeps_only_the_newest_command():
-    from agents.bus import ZenohBus
-    from agents.messages import Heartbeat
+    from agents.runtime.bus import ZenohBus
+    from agents.runtime.envelope import Heartbeat
 
     with hub("ring", "producer") as (producer, endpoint):
         consumer = ZenohBus("ring", "consumer", connect=[endpoint])

@@ -2,8 +2,8 @@
 
 import pytest
 
-from agents.bus import zenoh_config
-from agents.launch import load_swarm
+from agents.runtime.bus import zenoh_config
+from agents.runtime.swarm import load_swarm
 from kinematics import MobileManipulatorConfig, SEADeltaAMRConfig, load_yaml
 from tests.conftest import ROOT
 
@@ -41,7 +41,7 @@ def test_unknown_profile_names_the_known_ones():
 
 @pytest.mark.parametrize("path", sorted((ROOT / "missions").glob("*.yaml")), ids=lambda p: p.name)
 def test_mission_files(path):
-    from agents.mission import load_mission, swarm_for
+    from agents.mission.file import load_mission, swarm_for
 
     mission = load_mission(path)
     assert swarm_for(mission).agents
@@ -55,7 +55,7 @@ def test_mobman_validate_checks_every_shipped_file():
         str(p) for d in ("configs", "configs/swarms", "missions") for p in (ROOT / d).glob("*.yaml")
     ]
     done = subprocess.run(
-        [sys.executable, "-m", "agents.cli", "validate", *files],
+        [sys.executable, "-m", "agents.tools.cli", "validate", *files],
         capture_output=True,
         text=True,
         cwd=ROOT,

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from agents.robot.world import ObjectSpec, WorldSpec
 from agents.virtual.arm import VirtualArm, VirtualGripper
 from agents.virtual.camera import CameraRenderer, PinholeCamera
 from agents.virtual.sea import VirtualSEADelta
-from agents.virtual.world import ObjectSpec, WorldSpec
 from kinematics import Circle, DeltaKinematics, MDHArm, Polygon
 from kinematics.frames import homogeneous
 from tests.conftest import ROBOT, ROOT

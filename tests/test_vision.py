@@ -12,12 +12,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from agents.bus import LocalBus, LocalHub
-from agents.mission_messages import LocateObject, ObjectLocated
-from agents.robot_messages import CameraImage, JointState, OdometryReading
-from agents.virtual.camera import CameraRenderer
-from agents.virtual.world import ObjectSpec
-from agents.vision import (
+from agents.control.vision import (
     PinholeCamera,
     VisionError,
     binarise,
@@ -27,7 +22,12 @@ from agents.vision import (
     nearest_blob,
     segment,
 )
-from agents.vsa import VSA
+from agents.robot.protocol import LocateObject, ObjectLocated
+from agents.robot.streams import CameraImage, JointState, OdometryReading
+from agents.robot.vsa import VSA
+from agents.robot.world import ObjectSpec
+from agents.runtime.bus import LocalBus, LocalHub
+from agents.virtual.camera import CameraRenderer
 from kinematics import MobileManipulator, Pose2D, euler_to_matrix
 from kinematics.config import load_yaml
 from kinematics.frames import homogeneous

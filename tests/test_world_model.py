@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from agents.world_model import ObstacleMap
+from agents.control.world_model import ObstacleMap
 from kinematics import Circle, Pose2D
 
 

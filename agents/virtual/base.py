@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agents.drivers import BaseDriver
+from agents.robot.drivers import BaseDriver
 from kinematics import Pose2D, WheeledBase, integrate_twist
 
 

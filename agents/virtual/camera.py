@@ -11,10 +11,9 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from agents.vision import BOX_CORNERS, PinholeCamera
+from agents.control.vision import BOX_CORNERS, PinholeCamera
+from agents.robot.world import ObjectSpec
 from kinematics.frames import inverse
-
-from .world import ObjectSpec
 
 _FACES = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
 

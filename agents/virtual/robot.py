@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.robot.world import WorldSpec
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, drive_from_config
 from kinematics.config import ANGLE_SCALE, LENGTH_SCALE, SEADeltaAMRConfig, load_robot
 from kinematics.frames import homogeneous
@@ -17,7 +18,6 @@ from .arm import VirtualArm, VirtualGripper
 from .base import VirtualBase, WheelModel
 from .raycast import RangeSensorRing, Scene2D, sensor_rings
 from .sea import VirtualSEADelta
-from .world import WorldSpec
 
 
 @dataclass

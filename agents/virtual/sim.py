@@ -17,10 +17,8 @@ import cv2
 import numpy as np
 from pydantic import Field
 
-from agents.agent import Agent
-from agents.clock import percentile_us
-from agents.messages import ClockAck, ClockTick, Content, Envelope, Status
-from agents.robot_messages import (
+from agents.control.vision import PinholeCamera
+from agents.robot.streams import (
     CameraImage,
     EncoderReading,
     GripperCommand,
@@ -36,14 +34,16 @@ from agents.robot_messages import (
     WheelCommand,
     YokeCommand,
 )
-from agents.vision import PinholeCamera
+from agents.robot.world import WorldSpec
+from agents.runtime.agent import Agent
+from agents.runtime.clock import percentile_us
+from agents.runtime.envelope import ClockAck, ClockTick, Content, Envelope, Status
 from kinematics import Pose2D
 from kinematics.config import MobileManipulatorConfig, load_robot
 
 from .camera import CameraRenderer
 from .person import Person, Segment
 from .robot import VirtualRobot
-from .world import WorldSpec
 
 STREAM_RATES = {
     "camera": 2.0,

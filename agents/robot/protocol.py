@@ -11,9 +11,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from agents.runtime.envelope import Content
 from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_matrix
-
-from .messages import Content
 
 
 class Pose3D(BaseModel):

@@ -16,14 +16,14 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from agents.runtime.agent import Agent
+from agents.runtime.envelope import Content, Envelope, Failure, Performative, Status
 from kinematics import DeltaKinematics, JointLimitError, MDHArm, UnreachableError
 from kinematics.config import ANGLE_SCALE, HRIConfig, SEADeltaAMRConfig, load_robot
 
-from .agent import Agent
 from .bus_drivers import BusArmDriver, BusGripperDriver, BusSEADriver
 from .hri_loop import HRILoop
-from .messages import Content, Envelope, Failure, Performative, Status
-from .robot_messages import (
+from .streams import (
     ArmInPosition,
     CloseGripper,
     GripperClosed,

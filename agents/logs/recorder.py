@@ -28,11 +28,10 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
+from agents.runtime.bus import Bus, Handle
+from agents.runtime.envelope import Content, Envelope
 from kinematics import MDHArm, Pose2D
 from kinematics.frames import matrix_to_quaternion
-
-from .bus import Bus, Handle
-from .messages import Content, Envelope
 
 _KIND = re.compile(rb'"kind":"([A-Za-z0-9_]+)"')
 _CONTENT_KIND = re.compile(rb'"content":\{"kind":"([A-Za-z0-9_]+)"')

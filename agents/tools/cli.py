@@ -209,7 +209,7 @@ def agent_command(
     ] = None,
 ) -> None:
     """Run one agent in this process until Ctrl-C or SIGTERM (for multi-machine setups)."""
-    from agents.launch import load_swarm, run_agent
+    from agents.runtime.swarm import load_swarm, run_agent
 
     try:
         spec = load_swarm(config)
@@ -228,7 +228,7 @@ def swarm_command(
     json_out: JsonOption = False,
 ) -> None:
     """Start every agent of a swarm file, one process each, until Ctrl-C."""
-    from agents.launch import Swarm, load_swarm
+    from agents.runtime.swarm import Swarm, load_swarm
 
     try:
         spec = load_swarm(config)
@@ -279,7 +279,7 @@ def router_command(
     import signal
     import threading
 
-    from agents.bus import open_router
+    from agents.runtime.bus import open_router
 
     endpoints = listen or ["tcp/0.0.0.0:7447"]
     session = open_router(endpoints)
@@ -324,8 +324,8 @@ def launch_command(
     import signal
     import time
 
-    from agents.mission import load_mission
-    from agents.mission_run import MessageRecord, MissionRun
+    from agents.mission.file import load_mission
+    from agents.mission.run import MessageRecord, MissionRun
 
     out = Console(stderr=True) if json_out else console
     try:
@@ -397,8 +397,8 @@ def validate_command(
     """Validate files against their schemas; errors name the file, the line and the field."""
     import yaml
 
-    from agents.launch import load_swarm
-    from agents.mission import load_mission
+    from agents.mission.file import load_mission
+    from agents.runtime.swarm import load_swarm
     from kinematics.config import load_robot
 
     failed = 0
@@ -429,9 +429,10 @@ def repl_command(
     """Talk to a running swarm: missions, moves, any message (commands from stdin if piped)."""
     import time
 
-    from agents.bus import ZenohBus
-    from agents.clock import SimClock
-    from agents.repl import run
+    from agents.runtime.bus import ZenohBus
+    from agents.runtime.clock import SimClock
+
+    from .repl import run
 
     clock = SimClock()  # stamps on the robot's clock when there is a simulator, else wall time
     try:
@@ -462,7 +463,7 @@ def log_info_command(
     json_out: JsonOption = False,
 ) -> None:
     """Channels, kinds, counts and time span of a log (a cut-short log: up to its last chunk)."""
-    from agents.recorder import log_info
+    from agents.logs.recorder import log_info
 
     try:
         info = log_info(log)
@@ -498,8 +499,8 @@ def log_echo_command(
     """One JSON message a line (envelopes as the REPL's ``send`` takes them)."""
     import sys
 
-    from agents.bus import key_matches
-    from agents.recorder import LogReading, iter_log
+    from agents.logs.recorder import LogReading, iter_log
+    from agents.runtime.bus import key_matches
 
     reading = LogReading()
     try:
@@ -574,9 +575,9 @@ def replay_command(
     import signal
     import threading
 
-    from agents.bus import ZenohBus
-    from agents.recorder import iter_log
-    from agents.replay import Replayer
+    from agents.logs.recorder import iter_log
+    from agents.logs.replay import Replayer
+    from agents.runtime.bus import ZenohBus
 
     if robot is None:
         try:
@@ -644,8 +645,8 @@ def record_command(
     import signal
     import threading
 
-    from agents.bus import ZenohBus
-    from agents.recorder import Recorder
+    from agents.logs.recorder import Recorder
+    from agents.runtime.bus import ZenohBus
 
     bus = ZenohBus(robot, "recorder", profile=profile, connect=connect or None)
     stop = threading.Event()
@@ -669,7 +670,7 @@ def plot_hri_command(
     title: Annotated[str | None, typer.Option(help="Figure title.")] = None,
 ) -> None:
     """Velocity command and displacement against time, the releases marked (Figs. 7-10)."""
-    from agents.plots import plot_hri
+    from .plots import plot_hri
 
     try:
         written = plot_hri(trace, out, title)
@@ -683,10 +684,10 @@ def schema_command(
     kind: Annotated[str | None, typer.Argument(help="One content kind (default: all).")] = None,
 ) -> None:
     """Print the JSON schemas of the envelope and of every content kind."""
-    import agents.examples  # noqa: F401 - registers its contents
-    import agents.mission_messages  # noqa: F401
-    import agents.robot_messages  # noqa: F401
-    from agents.messages import Content, Envelope, content_class
+    import agents.robot.protocol  # noqa: F401
+    import agents.robot.streams  # noqa: F401
+    import agents.runtime.testing  # noqa: F401 - registers its contents
+    from agents.runtime.envelope import Content, Envelope, content_class
 
     if kind is not None:
         try:

@@ -29,11 +29,11 @@ from typing import Any, Protocol, TypeVar
 import zenoh
 from pydantic import BaseModel, ValidationError
 
-from .errors import AgentError, BusClosedError, KeyGuardError, NoReply
-from .messages import NAME, Content, Envelope, Failure, Performative, describe_error
+from agents.errors import AgentError, BusClosedError, KeyGuardError, NoReply
+from agents.runtime.envelope import NAME, Content, Envelope, Failure, Performative, describe_error
 
 M = TypeVar("M", bound=BaseModel)
-PROFILES = Path(__file__).resolve().parents[1] / "configs" / "zenoh"
+PROFILES = Path(__file__).resolve().parents[3] / "configs" / "zenoh"
 _FORBIDDEN = set("*$?#")
 
 

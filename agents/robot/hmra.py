@@ -14,16 +14,16 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from agents.control.world_model import ObstacleMap
+from agents.runtime.agent import Agent
+from agents.runtime.envelope import Content, Envelope, Failure, Performative
 from kinematics import MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
 from kinematics.mobile import BasePlacement
 
-from .agent import Agent
-from .messages import Content, Envelope, Failure, Performative
-from .mission_messages import AbortMission, MoveBase, ObstaclePoints
-from .robot_messages import CancelMove, MoveTo, OdometryReading, PositionReached
-from .virtual.world import ObstacleSpec
-from .world_model import ObstacleMap
+from .protocol import AbortMission, MoveBase, ObstaclePoints
+from .streams import CancelMove, MoveTo, OdometryReading, PositionReached
+from .world import ObstacleSpec
 
 
 class HMRA(Agent):

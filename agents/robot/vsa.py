@@ -16,15 +16,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from kinematics import MobileManipulator, Pose2D
-from kinematics.config import MobileManipulatorConfig, load_yaml
-from kinematics.frames import quaternion_to_matrix
-
-from .agent import Agent
-from .messages import Content, Envelope, Failure, Performative
-from .mission_messages import LocateObject, ObjectLocated
-from .robot_messages import CameraImage, JointState, OdometryReading
-from .vision import (
+from agents.control.vision import (
     PinholeCamera,
     VisionError,
     binarise,
@@ -33,6 +25,14 @@ from .vision import (
     nearest_blob,
     segment,
 )
+from agents.runtime.agent import Agent
+from agents.runtime.envelope import Content, Envelope, Failure, Performative
+from kinematics import MobileManipulator, Pose2D
+from kinematics.config import MobileManipulatorConfig, load_yaml
+from kinematics.frames import quaternion_to_matrix
+
+from .protocol import LocateObject, ObjectLocated
+from .streams import CameraImage, JointState, OdometryReading
 
 
 class VSA(Agent):

@@ -20,12 +20,12 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from agents.runtime.agent import Agent
+from agents.runtime.envelope import Content, Envelope, Failure, Performative
 from kinematics import IKResult, MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
 
-from .agent import Agent
-from .messages import Content, Envelope, Failure, Performative
-from .mission_messages import (
+from .protocol import (
     AbortMission,
     GraspObject,
     LocateObject,
@@ -34,7 +34,7 @@ from .mission_messages import (
     ObjectLocated,
     Pose3D,
 )
-from .robot_messages import (
+from .streams import (
     ArmInPosition,
     CancelMove,
     CloseGripper,

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import TypeVar
 
 from .bus import Bus
-from .messages import Heartbeat
+from .envelope import Heartbeat
 
 
 @dataclass

@@ -33,18 +33,18 @@ from .agent import Agent
 from .bus import ZenohBus, open_hub
 from .clock import Clock, SimClock, WallClock
 from .directory import Directory
-from .messages import NAME
+from .envelope import NAME
 
 KINDS: dict[str, str] = {
-    "echo": "agents.examples:EchoAgent",
-    "idle": "agents.examples:IdleAgent",
+    "echo": "agents.runtime.testing:EchoAgent",
+    "idle": "agents.runtime.testing:IdleAgent",
     "sim": "agents.virtual.sim:SimAgent",
-    "lmra": "agents.lmra:LMRA",
-    "lara": "agents.lara:LARA",
-    "sa": "agents.sa:SA",
-    "hmra": "agents.hmra:HMRA",
-    "hara": "agents.hara:HARA",
-    "vsa": "agents.vsa:VSA",
+    "lmra": "agents.robot.lmra:LMRA",
+    "lara": "agents.robot.lara:LARA",
+    "sa": "agents.robot.sa:SA",
+    "hmra": "agents.robot.hmra:HMRA",
+    "hara": "agents.robot.hara:HARA",
+    "vsa": "agents.robot.vsa:VSA",
 }
 
 
@@ -254,7 +254,13 @@ class Swarm:
         started = time.monotonic()
         env = dict(os.environ, MOBMAN_LAUNCHED="1", PYTHONUNBUFFERED="1")
         for entry in self.spec.agents:
-            command = [sys.executable, "-m", "agents.launch", entry.name, str(self.spec_path)]
+            command = [
+                sys.executable,
+                "-m",
+                "agents.runtime.swarm",
+                entry.name,
+                str(self.spec_path),
+            ]
             for endpoint in self.endpoint:
                 command += ["--connect", endpoint]
             log = (
@@ -331,12 +337,15 @@ def load_swarm(path: str | Path) -> SwarmSpec:
 
 
 def main(argv: list[str]) -> int:
-    """``python -m agents.launch NAME SPEC [--connect ENDPOINT ...]``: the launcher's child.
+    """``python -m agents.runtime.swarm NAME SPEC [--connect ENDPOINT ...]``: the launcher's child.
 
     The same as ``mobman agent``, without loading the command line's dependencies.
     """
     if len(argv) < 2:
-        print("usage: python -m agents.launch NAME SPEC [--connect ENDPOINT ...]", file=sys.stderr)
+        print(
+            "usage: python -m agents.runtime.swarm NAME SPEC [--connect ENDPOINT ...]",
+            file=sys.stderr,
+        )
         return 2
     name, spec_path, rest = argv[0], argv[1], argv[2:]
     connect = [rest[i + 1] for i in range(0, len(rest) - 1, 2) if rest[i] == "--connect"]

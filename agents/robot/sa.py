@@ -17,12 +17,12 @@ from typing import Any
 
 from pydantic import Field
 
+from agents.runtime.agent import Agent
+from agents.runtime.envelope import Content, Envelope, Failure, Performative
 from kinematics import MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
 
-from .agent import Agent
-from .messages import Content, Envelope, Failure, Performative
-from .mission_messages import (
+from .protocol import (
     AbortMission,
     GraspMission,
     GraspObject,
@@ -30,8 +30,8 @@ from .mission_messages import (
     MissionImpossible,
     ObjectGrasped,
 )
-from .robot_messages import CancelMove, OdometryReading
-from .virtual.world import ObstacleSpec
+from .streams import CancelMove, OdometryReading
+from .world import ObstacleSpec
 
 MISSION_AGENTS = ("hmra", "hara", "vsa", "lmra", "lara")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Literal
 
 from .agent import Agent
-from .messages import Content, Envelope, Failure, Performative
+from .envelope import Content, Envelope, Failure, Performative
 
 
 class Echo(Content):

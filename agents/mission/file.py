@@ -16,6 +16,10 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from agents.robot.protocol import GraspMission, Pose3D
+from agents.robot.world import EulerSpec, WorldSpec
+from agents.runtime.swarm import SwarmSpec
+from agents.virtual.person import Segment
 from kinematics import MDHArm, euler_to_matrix
 from kinematics.config import (
     ANGLE_SCALE,
@@ -31,11 +35,6 @@ from kinematics.config import (
 )
 from kinematics.errors import ConfigError
 from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_matrix
-
-from .launch import SwarmSpec
-from .mission_messages import GraspMission, Pose3D
-from .virtual.person import Segment
-from .virtual.world import EulerSpec, WorldSpec
 
 EXIT_CODES = {
     "accomplished": 0,

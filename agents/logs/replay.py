@@ -17,7 +17,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bus import Bus, key_matches
+from agents.runtime.bus import Bus, key_matches
+
 from .recorder import TF_TOPIC, LogMessage, LogReading, iter_log
 
 _SENDER = re.compile(rb'"sender":"([a-z][a-z0-9_]*)"')

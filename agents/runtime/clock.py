@@ -11,7 +11,7 @@ from collections import deque
 from collections.abc import Callable, Iterable
 
 from .bus import Bus, Handle
-from .messages import ClockTick
+from .envelope import ClockTick
 
 log = logging.getLogger("mobman.clock")
 

@@ -21,17 +21,9 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from kinematics import MDHArm
-from kinematics.config import MobileManipulatorConfig, load_robot
-
-from .bus import NoReply, ZenohBus
-from .clock import SimClock
-from .launch import Swarm
-from .messages import Envelope, Heartbeat, StatusRequest
-from .mission import EXIT_CODES, CollaborateTask, GraspTask, Mission, swarm_for
-from .mission_messages import FIG6, MissionAccomplished, MissionImpossible
-from .recorder import Recorder, Transforms
-from .robot_messages import (
+from agents.logs.recorder import Recorder, Transforms
+from agents.robot.protocol import FIG6, MissionAccomplished, MissionImpossible
+from agents.robot.streams import (
     GripperState,
     GroundTruth,
     HRIState,
@@ -41,6 +33,14 @@ from .robot_messages import (
     PersonStarted,
     StartPerson,
 )
+from agents.runtime.bus import NoReply, ZenohBus
+from agents.runtime.clock import SimClock
+from agents.runtime.envelope import Envelope, Heartbeat, StatusRequest
+from agents.runtime.swarm import Swarm
+from kinematics import MDHArm
+from kinematics.config import MobileManipulatorConfig, load_robot
+
+from .file import EXIT_CODES, CollaborateTask, GraspTask, Mission, swarm_for
 
 
 def transforms_for(mission: Mission) -> Transforms:

@@ -21,15 +21,14 @@ from typing import Any, TextIO
 
 from pydantic import ValidationError
 
+from agents.robot.protocol import AbortMission, GraspMission, Pose3D
+from agents.robot.streams import CloseGripper, MoveArm, MoveTo, OpenGripper
+from agents.runtime.bus import Bus, NoReply
+from agents.runtime.directory import Directory
+from agents.runtime.envelope import Content, Envelope, Performative, StatusRequest, content_class
 from kinematics import euler_to_matrix
 from kinematics.errors import KinematicsError
 from kinematics.frames import homogeneous
-
-from .bus import Bus, NoReply
-from .directory import Directory
-from .messages import Content, Envelope, Performative, StatusRequest, content_class
-from .mission_messages import AbortMission, GraspMission, Pose3D
-from .robot_messages import CloseGripper, MoveArm, MoveTo, OpenGripper
 
 COMMANDS = {
     "agents": "who is alive, with their state and activity",

@@ -26,13 +26,13 @@ from collections import deque
 
 import numpy as np
 
+from agents.control.hri import HRIController, at_mechanical_stop
+from agents.runtime.agent import Agent
+from agents.runtime.clock import RateLoop, SimClock
 from kinematics import DeltaKinematics, UnreachableError
 from kinematics.config import HRIConfig
 
-from .agent import Agent
-from .clock import RateLoop, SimClock
-from .hri import HRIController, at_mechanical_stop
-from .robot_messages import HRIState, OdometryReading, SEAReading, VelocityCommand
+from .streams import HRIState, OdometryReading, SEAReading, VelocityCommand
 
 HEADING_DELAY = 20_000_000  # [ns] odometry used is at least this much older than the sample
 # [s] of wall time without a sample before the clock alone says they are stale: zenoh-python

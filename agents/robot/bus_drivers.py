@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .agent import Agent
+from agents.runtime.agent import Agent
+
 from .drivers import ArmDriver, BaseDriver, GripperDriver, RangeDriver, SEADriver
-from .robot_messages import (
+from .streams import (
     EncoderReading,
     GripperCommand,
     GripperState,

@@ -18,23 +18,23 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from agents.control.limits import TwistLimiter
+from agents.control.navigation import DynamicWindow, Navigator, WindowLimits, points_from_ranges
+from agents.runtime.agent import Agent
+from agents.runtime.envelope import Content, Envelope, Failure, Performative
+from agents.virtual.raycast import sensor_rings
 from kinematics import Odometry, Pose2D, drive_from_config
 from kinematics.config import load_robot
 
-from .agent import Agent
 from .bus_drivers import BusBaseDriver, BusRangeDriver
-from .limits import TwistLimiter
-from .messages import Content, Envelope, Failure, Performative
-from .mission_messages import ObstaclePoints
-from .navigation import DynamicWindow, Navigator, WindowLimits, points_from_ranges
-from .robot_messages import (
+from .protocol import ObstaclePoints
+from .streams import (
     CancelMove,
     MoveTo,
     OdometryReading,
     PositionReached,
     VelocityCommand,
 )
-from .virtual.raycast import sensor_rings
 
 
 class LMRA(Agent):

@@ -10,7 +10,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from .messages import Content
+from agents.runtime.envelope import Content
 
 # -- commands to the robot's parts (virtual or physical) --------------------------------------
 

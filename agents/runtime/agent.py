@@ -35,7 +35,7 @@ from pydantic import BaseModel, ConfigDict
 from .bus import Bus, Handle, in_handler
 from .clock import Clock, SimClock, WallClock, percentile_us
 from .directory import Directory
-from .messages import (
+from .envelope import (
     ClockAck,
     Content,
     Envelope,

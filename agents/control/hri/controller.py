@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agents.limits import TwistLimiter
+from agents.control.limits import TwistLimiter
 from kinematics import DeltaKinematics
 from kinematics.config import HRIConfig
 from kinematics.frames import wrap_angle
