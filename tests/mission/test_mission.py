@@ -14,9 +14,9 @@ from agents.logs.recorder import iter_log
 from agents.mission.file import load_mission, swarm_for
 from agents.mission.run import MissionRun
 from kinematics.errors import ConfigError
+from tests.conftest import ROOT
 from tests.procs import at_rest_after, kill_while_driving
 
-ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = ROOT / "missions"
 FIG6 = ["M1", "M2", "M3", "M4", "M4", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
 

@@ -7,13 +7,11 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 from agents.runtime.bus import LocalBus, LocalHub
 from agents.runtime.swarm import free_port
 from agents.tools.repl import COMMANDS, Completions, Repl
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.conftest import ROOT
 
 
 class _Repl:

@@ -20,9 +20,8 @@ from agents.mission.run import MissionRun
 from agents.robot.streams import OdometryReading
 from agents.runtime.bus import ZenohBus
 from agents.runtime.envelope import Envelope, Heartbeat, Status, StatusRequest, content_class
+from tests.conftest import ROOT
 from tests.procs import hub
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")

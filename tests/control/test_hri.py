@@ -36,9 +36,9 @@ from agents.virtual.person import Person, Segment
 from agents.virtual.sea import VirtualSEADelta
 from kinematics import DeltaKinematics
 from kinematics.config import HRIConfig, SEADeltaAMRConfig, load_yaml
+from tests.conftest import ROOT
 from tests.procs import at_rest_after, kill_while_driving
 
-ROOT = Path(__file__).resolve().parents[1]
 AMR = ROOT / "configs" / "sea_delta_amr.yaml"
 MISSIONS = ROOT / "missions"
 
