@@ -29,9 +29,9 @@ sys.path.insert(1, str(ROOT / "bench"))
 
 from _report import report  # noqa: E402
 
+from agents.runtime import Content, Ping  # noqa: E402
 from agents.runtime.agent import Agent  # noqa: E402
 from agents.runtime.bus import ZenohBus, open_hub  # noqa: E402
-from agents.runtime.envelope import Content, Ping  # noqa: E402
 from agents.runtime.swarm import free_port  # noqa: E402
 
 ROBOT = "bench"

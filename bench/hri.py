@@ -24,9 +24,9 @@ sys.path.insert(1, str(ROOT / "bench"))
 
 from _report import report  # noqa: E402
 
-from agents.mission.file import load_mission, swarm_for  # noqa: E402
-from agents.robot.streams import StartPerson  # noqa: E402
-from agents.runtime.envelope import StatusRequest  # noqa: E402
+from agents.mission import load_mission, swarm_for  # noqa: E402
+from agents.robot.protocol import StartPerson  # noqa: E402
+from agents.runtime import StatusRequest  # noqa: E402
 from agents.runtime.swarm import Swarm, SwarmSpec  # noqa: E402
 
 

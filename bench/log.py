@@ -24,7 +24,7 @@ sys.path.insert(1, str(ROOT / "bench"))
 
 from _report import report  # noqa: E402
 
-from agents.logs.recorder import Recorder, log_info  # noqa: E402
+from agents.logs import Recorder, log_info  # noqa: E402
 from agents.logs.replay import Replayer  # noqa: E402
 from agents.robot.streams import OdometryReading  # noqa: E402
 from agents.runtime.bus import ZenohBus, open_hub  # noqa: E402

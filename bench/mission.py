@@ -22,7 +22,7 @@ sys.path.insert(1, str(ROOT / "bench"))
 
 from _report import report  # noqa: E402
 
-from agents.mission.file import load_mission  # noqa: E402
+from agents.mission import load_mission  # noqa: E402
 from agents.mission.run import MissionRun  # noqa: E402
 
 

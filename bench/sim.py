@@ -26,9 +26,9 @@ sys.path.insert(1, str(ROOT / "bench"))
 
 from _report import report  # noqa: E402
 
-from agents.robot.streams import MoveTo  # noqa: E402
+from agents.robot.protocol import MoveTo  # noqa: E402
+from agents.runtime import StatusRequest  # noqa: E402
 from agents.runtime.bus import ZenohBus, open_hub  # noqa: E402
-from agents.runtime.envelope import StatusRequest  # noqa: E402
 from agents.runtime.swarm import Swarm, free_port, load_swarm  # noqa: E402
 from agents.virtual.sim import SimAgent  # noqa: E402
 

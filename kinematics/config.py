@@ -227,6 +227,38 @@ class CameraConfig(Schema):
     rate: float = Field(default=2.0, gt=0, description="[Hz] frames")
 
 
+class UltrasonicRingConfig(Schema):
+    """Ultrasonic rangers evenly spaced in bearing on the footprint's border, facing out."""
+
+    length_unit: LengthUnit = "m"
+    angle_unit: AngleUnit = "deg"
+    count: int = Field(default=24, ge=1, description="rangers (RobuTER: 24)")
+    max_range: float = Field(default=3.0, gt=0, description="reading when nothing is nearer")
+    min_range: float = Field(default=0.02, ge=0, description="readings below read as this")
+    beam_width: float = Field(default=25.0, gt=0, description="full cone of one ranger")
+    rays: int = Field(default=5, ge=1, description="rays cast per cone by a simulator")
+
+
+class LaserConfig(Schema):
+    """A planar laser scanner: beams from -fov/2 to +fov/2 every ``step`` (LMS200: 181)."""
+
+    length_unit: LengthUnit = "m"
+    angle_unit: AngleUnit = "deg"
+    fov: float = Field(default=180.0, gt=0, le=360)
+    step: float = Field(default=1.0, gt=0)
+    max_range: float = Field(default=8.0, gt=0)
+    mount: tuple[float, float, float] | None = Field(
+        default=None, description="x, y, heading in R_B (default: mid front edge, ahead)"
+    )
+
+
+class SensorsConfig(Schema):
+    """The base's range sensors (defaults: RobuTER's 24 ultrasonic rangers and a front laser)."""
+
+    ultrasonic: UltrasonicRingConfig = UltrasonicRingConfig()
+    laser: LaserConfig = LaserConfig()
+
+
 class MobileManipulatorConfig(Schema):
     """A mobile manipulator file such as ``configs/robuter_ulm.yaml``."""
 
@@ -236,6 +268,7 @@ class MobileManipulatorConfig(Schema):
     base: DifferentialBaseConfig
     gripper: GripperConfig
     camera: CameraConfig = CameraConfig()
+    sensors: SensorsConfig = SensorsConfig()
 
     @model_validator(mode="after")
     def _footprint(self) -> Self:
@@ -319,6 +352,7 @@ class SEADeltaAMRConfig(Schema):
     base: WheeledBaseConfig
     mount: Mount
     hri: HRIConfig = HRIConfig()
+    sensors: SensorsConfig = SensorsConfig()
 
 
 def _node_line(node: yaml.Node | None, loc: tuple[int | str, ...]) -> int | None:

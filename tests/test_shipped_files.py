@@ -2,6 +2,7 @@
 
 import pytest
 
+from agents.errors import UnknownNameError
 from agents.runtime.bus import zenoh_config
 from agents.runtime.swarm import load_swarm
 from kinematics import MobileManipulatorConfig, SEADeltaAMRConfig, load_yaml
@@ -35,13 +36,13 @@ def test_zenoh_profiles(profile):
 
 
 def test_unknown_profile_names_the_known_ones():
-    with pytest.raises(ValueError, match=r"known: \['client', 'local', 'router'\]"):
+    with pytest.raises(UnknownNameError, match=r"known: client, local, router"):
         zenoh_config("nope")
 
 
 @pytest.mark.parametrize("path", sorted((ROOT / "missions").glob("*.yaml")), ids=lambda p: p.name)
 def test_mission_files(path):
-    from agents.mission.file import load_mission, swarm_for
+    from agents.mission import load_mission, swarm_for
 
     mission = load_mission(path)
     assert swarm_for(mission).agents

@@ -8,6 +8,7 @@ circumscribed radius plus a margin); arcs that would touch a point are discarded
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
@@ -16,23 +17,30 @@ import numpy as np
 from kinematics import Pose2D
 from kinematics.frames import wrap_angle
 
+from .limits import MotionLimits
 
-@dataclass(frozen=True)
-class WindowLimits:
-    """What the base can do [m/s, rad/s, m/s^2, rad/s^2]."""
 
-    max_speed: float = 0.5
-    max_reverse: float = 0.1
-    max_turn: float = 1.0
-    max_acceleration: float = 0.5
-    max_angular_acceleration: float = 2.0
+class NavigationStatus(enum.StrEnum):
+    """Where a :class:`Navigator` is with its goal."""
+
+    IDLE = "idle"  # no goal
+    MOVING = "moving"  # on the way
+    TURNING = "turning"  # at the goal's position, turning to its heading
+    REACHED = "reached"  # at the goal within both tolerances
+    FAILED = "failed"  # given up: ``reason`` says why
+
+    @property
+    def done(self) -> bool:
+        """The goal is reached or given up."""
+        return self in (NavigationStatus.REACHED, NavigationStatus.FAILED)
 
 
 @dataclass(frozen=True)
 class DynamicWindow:
     """The planner's settings."""
 
-    limits: WindowLimits = WindowLimits()
+    limits: MotionLimits = MotionLimits()
+    max_reverse: float = 0.1  # [m/s] the window may back up this fast
     radius: float = 0.6  # [m] footprint circle
     margin: float = 0.05  # [m] kept free around it
     horizon: float = 2.0  # [s] simulated ahead
@@ -67,7 +75,7 @@ class DynamicWindow:
         v0, w0 = velocity
         dv, dw = lim.max_acceleration * self.period, lim.max_angular_acceleration * self.period
         speeds = np.linspace(
-            max(-lim.max_reverse, v0 - dv), min(lim.max_speed, v0 + dv), self.speed_samples
+            max(-self.max_reverse, v0 - dv), min(lim.max_speed, v0 + dv), self.speed_samples
         )
         turns = np.linspace(
             max(-lim.max_turn, w0 - dw), min(lim.max_turn, w0 + dw), self.turn_samples
@@ -136,7 +144,7 @@ def rectangle_clearance(
     px, py = c * dx + s * dy, -s * dx + c * dy  # the points in each arc pose's frame
     ex = np.maximum(np.maximum(x0 - px, px - x1), 0.0)
     ey = np.maximum(np.maximum(y0 - py, py - y1), 0.0)
-    return np.hypot(ex, ey).min(axis=(1, 2))
+    return np.asarray(np.hypot(ex, ey).min(axis=(1, 2)), dtype=float)
 
 
 def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: float) -> np.ndarray:
@@ -181,7 +189,7 @@ def free_distance(points: np.ndarray, bearings: np.ndarray, half_width: float) -
     across = np.abs(-s * points[None, :, 0] + c * points[None, :, 1])
     inside = (across < half_width) & (along > -half_width)
     reach = along - np.sqrt(np.maximum(half_width**2 - across**2, 0.0))
-    return np.where(inside, np.maximum(reach, 0.0), np.inf).min(axis=1)
+    return np.asarray(np.where(inside, np.maximum(reach, 0.0), np.inf).min(axis=1), dtype=float)
 
 
 def heading_error(pose: Pose2D, goal: Pose2D) -> float:
@@ -208,25 +216,25 @@ class Navigator:
     near: float = 1.2  # [m] closer to the goal than this, arcs are checked with the rectangle
     lookahead: float = 1.5  # [m] how far along a free corridor a detour aims
     goal: Pose2D | None = None
-    status: str = "idle"  # idle, moving, turning, reached, failed
+    status: NavigationStatus = NavigationStatus.IDLE
     reason: str = ""
     _progress: GoalProgress | None = None
 
     def start(self, goal: Pose2D, now: float) -> None:
         """Head for ``goal``; ``now`` [s] starts the progress watch."""
-        self.goal, self.status, self.reason = goal, "moving", ""
+        self.goal, self.status, self.reason = goal, NavigationStatus.MOVING, ""
         self._progress = GoalProgress(self.progress_patience)
         self._progress.stuck(math.inf, now)
 
     def cancel(self) -> None:
         """Stop heading anywhere."""
-        self.goal, self.status = None, "idle"
+        self.goal, self.status = None, NavigationStatus.IDLE
 
     def step(
         self, pose: Pose2D, velocity: tuple[float, float], obstacles: np.ndarray, now: float
     ) -> tuple[float, float]:
         """The (v, w) command for this period; updates ``status``."""
-        if self.goal is None or self.status in ("reached", "failed", "idle"):
+        if self.goal is None or self.status.done or self.status is NavigationStatus.IDLE:
             return 0.0, 0.0
         goal_in_base = pose.inverse() @ self.goal
         distance = math.hypot(goal_in_base.x, goal_in_base.y)
@@ -238,12 +246,12 @@ class Navigator:
             )
         lim = self.window.limits
         if distance <= self.position_tolerance or (
-            self.status == "turning" and distance < 2 * self.position_tolerance
+            self.status is NavigationStatus.TURNING and distance < 2 * self.position_tolerance
         ):
-            self.status = "turning"
+            self.status = NavigationStatus.TURNING
             error = heading_error(pose, self.goal)
             if abs(error) <= self.heading_tolerance:
-                self.status = "reached"
+                self.status = NavigationStatus.REACHED
                 return 0.0, 0.0
             return 0.0, float(np.clip(self.gain * error, -lim.max_turn, lim.max_turn))
         bearing = math.atan2(goal_in_base.y, goal_in_base.x)
@@ -273,13 +281,14 @@ class Navigator:
         The point is ``lookahead`` away along the free corridor whose bearing is nearest the
         goal's: the dynamic window alone stalls in front of an obstacle between it and the goal.
         """
+        assert self.goal is not None
         bearing = math.atan2(goal_in_base.y, goal_in_base.x)
         needed = min(distance, self.lookahead)
         bearings = bearing + np.radians(np.arange(-180, 180, 5))
         free = free_distance(obstacles, bearings, self.window.radius + self.window.margin)
         open_ = free >= needed
         if not open_.any() or open_[36]:  # index 36: the goal's own bearing
-            return self.goal  # type: ignore[return-value]
+            return self.goal
         choice = bearings[int(np.argmin(np.where(open_, np.abs(bearings - bearing), np.inf)))]
         reach = min(needed, float(free[int(np.argmin(np.abs(bearings - choice)))]))
         return pose @ Pose2D(reach * math.cos(choice), reach * math.sin(choice), 0.0)
@@ -306,5 +315,17 @@ class Navigator:
         return bool((ahead & (np.abs(obstacles[:, 1]) < half + window.margin)).any())
 
     def _fail(self, reason: str) -> tuple[float, float]:
-        self.status, self.reason = "failed", reason
+        self.status, self.reason = NavigationStatus.FAILED, reason
         return 0.0, 0.0
+
+
+__all__ = [
+    "DynamicWindow",
+    "GoalProgress",
+    "NavigationStatus",
+    "Navigator",
+    "free_distance",
+    "heading_error",
+    "points_from_ranges",
+    "rectangle_clearance",
+]

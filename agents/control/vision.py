@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from agents.errors import VisionError
 from kinematics.config import CameraConfig
 from kinematics.frames import inverse
 
@@ -54,13 +55,13 @@ class PinholeCamera:
                 self.fy * camera[:, 1] / camera[:, 2] + self.cy,
             ]
         uv[camera[:, 2] <= 1e-6] = np.nan
-        return uv
+        return np.asarray(uv, dtype=float)
 
     def ray(self, worldMcamera: np.ndarray, pixel: np.ndarray) -> np.ndarray:  # noqa: N803
         """Unit direction (3,) in the world of the ray through ``pixel`` (u, v)."""
         d = np.array([(pixel[0] - self.cx) / self.fx, (pixel[1] - self.cy) / self.fy, 1.0])
         d = worldMcamera[:3, :3] @ d
-        return d / np.linalg.norm(d)
+        return np.asarray(d / np.linalg.norm(d), dtype=float)
 
 
 @dataclass(frozen=True)
@@ -80,10 +81,6 @@ class Located:
     uncertainty: float
     blob: Blob
     iterations: int
-
-
-class VisionError(ValueError):
-    """Nothing to locate: no blob, a ray that misses the plane, an unreadable image."""
 
 
 def decode_png(png_base64: str) -> np.ndarray:
@@ -117,7 +114,7 @@ def segment(binary: np.ndarray, min_area: int = 20) -> list[Blob]:
     blobs = [
         Blob(
             (float(centroids[i, 0]), float(centroids[i, 1])),
-            tuple(int(v) for v in stats[i, :4]),  # type: ignore[arg-type]
+            (int(stats[i, 0]), int(stats[i, 1]), int(stats[i, 2]), int(stats[i, 3])),
             int(stats[i, cv2.CC_STAT_AREA]),
         )
         for i in range(1, count)
@@ -140,7 +137,7 @@ def silhouette_centroid(
     hull = cv2.convexHull(pixels.astype(np.float32))
     m = cv2.moments(hull)
     if m["m00"] <= 0:
-        return np.nanmean(pixels, axis=0)
+        return np.asarray(np.nanmean(pixels, axis=0), dtype=float)
     return np.array([m["m10"] / m["m00"], m["m01"] / m["m00"]])
 
 
@@ -151,7 +148,7 @@ def intersect_plane(origin: np.ndarray, direction: np.ndarray, height: float) ->
     t = (height - origin[2]) / direction[2]
     if t <= 0:
         raise VisionError("the object's plane is behind the camera along that ray")
-    return origin + t * direction
+    return np.asarray(origin + t * direction, dtype=float)
 
 
 def locate_box(

@@ -52,3 +52,6 @@ class ObstacleMap:
     ) -> list[Circle | Polygon]:
         """The known obstacles and the sensed cells near ``near``."""
         return [*self.known, *self.sensed(near, radius)]
+
+
+__all__ = ["ObstacleMap"]

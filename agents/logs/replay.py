@@ -10,18 +10,16 @@ those names can run against their recorded peers. Every message is counted in an
 
 from __future__ import annotations
 
-import re
 import threading
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from agents.runtime.bus import Bus, key_matches
+from agents.runtime import Bus, Key, key_matches
 
-from .recorder import TF_TOPIC, LogMessage, LogReading, iter_log
-
-_SENDER = re.compile(rb'"sender":"([a-z][a-z0-9_]*)"')
+from .foxglove import TF_TOPIC
+from .reader import LogMessage, LogReading, iter_log
 
 
 @dataclass
@@ -62,13 +60,12 @@ class Replayer:
         if any(key_matches(k, key) for k in self.exclude):
             return False
         if self.replace:
-            owner = key[len(self.bus.prefix) + 1 :].split("/", 1)[0]
-            if owner in self.replace and not key.endswith("/inbox"):
-                return False  # a replaced agent's own stream (its inbox it gets, live)
-            if key.endswith("/inbox"):
-                sender = _SENDER.search(message.data)
-                if sender is not None and sender.group(1).decode() in self.replace:
-                    return False
+            if message.inbox:  # what a replaced agent sent is left out; its inbox it gets, live
+                header = message.header()
+                return header is None or header.sender not in self.replace
+            parsed = Key.try_parse(key)
+            if parsed is not None and parsed.agent in self.replace:
+                return False  # a replaced agent's own stream
         return True
 
     def run(self, stop: threading.Event | None = None) -> ReplayStats:
@@ -116,3 +113,6 @@ class Replayer:
             self.bus.publish_raw(message.key, message.data)
             stats.published += 1
             stats.per_key[message.key] = stats.per_key.get(message.key, 0) + 1
+
+
+__all__ = ["ReplayStats", "Replayer"]

@@ -1,10 +1,11 @@
-"""Mission files: their schema, loading, and the swarm that runs them.
+"""Mission files: their schema, and loading one into a resolved :class:`Mission`.
 
 A mission file (YAML, :class:`MissionFile`) names the robot file, the world (floor obstacles,
 objects), the initial state (base pose, arm joints or an arm pose solved by IK), the task (a
 grasp, or the collaborative mode with a scripted person) and its timing. :func:`load_mission`
-validates it (errors name the file, the line and the field); :func:`swarm_for` turns it into a
-swarm spec. :mod:`agents.mission_run` runs it.
+validates it (errors name the file, the line and the field); :func:`find_mission` takes a path
+or the name of a shipped mission. :mod:`agents.mission.swarm` turns one into a swarm spec and
+:mod:`agents.mission.run` runs it.
 """
 
 from __future__ import annotations
@@ -16,11 +17,12 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from agents import shipped
+from agents.errors import FileError, InvalidValueError, MissionFileError, UnknownNameError
 from agents.robot.protocol import GraspMission, Pose3D
 from agents.robot.world import EulerSpec, WorldSpec
-from agents.runtime.swarm import SwarmSpec
 from agents.virtual.person import Segment
-from kinematics import MDHArm, euler_to_matrix
+from kinematics import JointLimitError, MDHArm, euler_to_matrix
 from kinematics.config import (
     ANGLE_SCALE,
     LENGTH_SCALE,
@@ -35,15 +37,6 @@ from kinematics.config import (
 )
 from kinematics.errors import ConfigError
 from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_matrix
-
-EXIT_CODES = {
-    "accomplished": 0,
-    "idle": 0,
-    "bad_input": 2,
-    "impossible": 3,
-    "failed": 4,
-    "aborted": 4,
-}
 
 
 class _Schema(BaseModel):
@@ -61,7 +54,7 @@ class PoseSpec(_Schema):
     @model_validator(mode="after")
     def _one_orientation(self) -> PoseSpec:
         if self.euler is not None and self.quaternion is not None:
-            raise ValueError("give euler or quaternion, not both")
+            raise InvalidValueError("give euler or quaternion, not both")
         return self
 
     def matrix(self) -> np.ndarray:
@@ -96,7 +89,9 @@ class ArmStart(_Schema):
     @model_validator(mode="after")
     def _exactly_one(self) -> ArmStart:
         if (self.q is None) == (self.pose is None):
-            raise ValueError("give exactly one of q (joint angles) or pose (in the arm frame)")
+            raise InvalidValueError(
+                "give exactly one of q (joint angles) or pose (in the arm frame)"
+            )
         return self
 
 
@@ -179,34 +174,63 @@ class Mission:
         )
 
 
+def mission_file_error(path: Path, loc: tuple[int | str, ...], problem: str) -> MissionFileError:
+    """A MissionFileError for the entry at ``loc`` of ``path`` (its line looked up)."""
+    return MissionFileError.from_config(field_error(path, loc, problem))
+
+
+def find_mission(name_or_path: str | Path) -> Path:
+    """A mission file: a path that exists, else the shipped mission of that name.
+
+    Raises:
+        MissionFileError: neither a file nor a shipped mission (the message lists those).
+    """
+    path = Path(name_or_path)
+    if path.is_file() or path.suffix in (".yaml", ".yml") or len(path.parts) > 1:
+        return path  # a path: load_mission names it if it cannot be read
+    try:
+        return shipped.mission(str(name_or_path))
+    except UnknownNameError as exc:
+        raise MissionFileError(str(path), None, None, f"no such file, and {exc}") from None
+
+
 def load_mission(path: str | Path) -> Mission:
     """Read, validate and resolve a mission file.
 
     Raises:
-        ConfigError: naming the file, the line and the field.
+        MissionFileError: naming the file, the line and the field.
+        FileError: the robot file it names is invalid (naming that file's line and field).
     """
     path = Path(path)
-    spec = load_yaml(path, MissionFile)
+    try:
+        spec = load_yaml(path, MissionFile)
+    except ConfigError as exc:
+        raise MissionFileError.from_config(exc) from None
     robot_path = (path.parent / spec.robot).resolve()
     if not robot_path.is_file():
-        raise field_error(path, ("robot",), f"no robot file at {robot_path}")
-    config = load_robot(robot_path)
+        raise mission_file_error(path, ("robot",), f"no robot file at {robot_path}")
+    try:
+        config = load_robot(robot_path)
+    except ConfigError as exc:
+        raise FileError.from_config(exc) from None
     task = spec.mission
     if isinstance(task, CollaborateTask):
         if not isinstance(config, SEADeltaAMRConfig):
-            raise field_error(path, ("robot",), "a collaborative mission needs the SEA delta AMR")
+            raise mission_file_error(
+                path, ("robot",), "a collaborative mission needs the SEA delta AMR"
+            )
         try:
             hri = HRIConfig.model_validate({**config.hri.model_dump(), **task.hri})
         except ValidationError as exc:
             first = exc.errors(include_url=False)[0]
             where = ("mission", "hri", *first["loc"])
-            raise field_error(path, where, first["msg"]) from None
+            raise mission_file_error(path, where, first["msg"]) from None
         return Mission(spec, path, robot_path, config.name, hri=hri)
     if not isinstance(config, MobileManipulatorConfig):
-        raise field_error(path, ("robot",), "a grasp mission needs an arm on a base")
+        raise mission_file_error(path, ("robot",), "a grasp mission needs an arm on a base")
     names = [o.name for o in spec.world.objects]
     if task.object not in names:
-        raise field_error(
+        raise mission_file_error(
             path, ("mission", "object"), f"no object {task.object!r} in world.objects {names}"
         )
     obj = spec.world.objects[names.index(task.object)]
@@ -216,14 +240,14 @@ def load_mission(path: str | Path) -> Mission:
         if spec.start.arm.q is not None:
             q = np.asarray(spec.start.arm.q) * ANGLE_SCALE[spec.start.arm.angle_unit]
             if len(q) != arm.nq:
-                raise field_error(
+                raise mission_file_error(
                     path, ("start", "arm", "q"), f"needs {arm.nq} joint angles, got {len(q)}"
                 )
         else:
             assert spec.start.arm.pose is not None
             result = arm.ik(spec.start.arm.pose.matrix())
             if not result.success:
-                raise field_error(
+                raise mission_file_error(
                     path,
                     ("start", "arm", "pose"),
                     f"the arm cannot reach this pose (IK residual {result.position_error:.3g} m)",
@@ -231,8 +255,8 @@ def load_mission(path: str | Path) -> Mission:
             q = result.q
         try:
             arm.check_limits(q)
-        except ValueError as exc:
-            raise field_error(path, ("start", "arm"), str(exc)) from None
+        except JointLimitError as exc:
+            raise mission_file_error(path, ("start", "arm"), str(exc)) from None
         arm_start = [float(v) for v in q]
     object_quaternion = tuple(matrix_to_quaternion(obj.pose()[:3, :3]).tolist())
     return Mission(
@@ -247,85 +271,15 @@ def load_mission(path: str | Path) -> Mission:
     )
 
 
-def swarm_for(mission: Mission, speed: float | None = None, profile: str = "local") -> SwarmSpec:
-    """The swarm of a mission: the simulator and the six agents on the robot's clock."""
-    spec = mission.file
-    robot = str(mission.robot_path)
-    obstacles = [o.model_dump() for o in spec.world.obstacles]
-    start = spec.start.base.pose()
-    defaults: dict[str, tuple[str, dict[str, Any]]] = {
-        "sim": (
-            "sim",
-            {
-                "robot_config": robot,
-                "world": spec.world.model_dump(),
-                "start": start,
-                "arm_start": mission.arm_start,
-                "speed": spec.speed if speed is None else speed,
-                "command_timeout": 0.2,
-            },
-        ),
-        "lmra": ("lmra", {"robot_config": robot, "start": start}),
-        "lara": ("lara", {"robot_config": robot}),
-        "hmra": ("hmra", {"robot_config": robot, "obstacles": obstacles}),
-        "hara": ("hara", {"robot_config": robot}),
-        "vsa": ("vsa", {"robot_config": robot}),
-        "sa": ("sa", {"robot_config": robot, "obstacles": obstacles}),
-    }
-    if mission.hri is not None:  # collaborative: the simulator, LMRA, LARA and the person
-        assert isinstance(spec.mission, CollaborateTask)
-        hri = mission.hri
-        sim = defaults["sim"][1]
-        sim.update(
-            person=[segment.model_dump() for segment in spec.mission.person],
-            rates={"truth": hri.rate},
-        )
-        del sim["arm_start"]
-        defaults = {
-            "sim": defaults["sim"],
-            "lmra": (
-                "lmra",
-                {
-                    "robot_config": robot,
-                    "start": start,
-                    "control_rate": hri.rate,  # the loop's twists reach the wheels at once
-                    "max_speed": hri.max_speed,
-                    "max_turn": hri.max_angular_speed,
-                    "max_acceleration": hri.max_acceleration,
-                    "max_angular_acceleration": 2.0 * hri.max_angular_speed,
-                },
-            ),
-            "lara": ("lara", {"robot_config": robot, "hri": spec.mission.hri}),
-        }
-    unknown = sorted(set(spec.agents) - set(defaults))
-    if unknown:
-        raise field_error(
-            mission.path, ("agents", unknown[0]), f"no such agent; known: {sorted(defaults)}"
-        )
-    agents = [
-        {"name": name, "kind": kind, "settings": {**settings, **spec.agents.get(name, {})}}
-        for name, (kind, settings) in defaults.items()
-    ]
-    try:
-        return SwarmSpec.model_validate(
-            {"robot": mission.robot_name, "profile": profile, "clock": "sim", "agents": agents}
-        )
-    except ValidationError as exc:
-        first = exc.errors(include_url=False)[0]
-        index = first["loc"][1] if len(first["loc"]) > 1 else 0
-        name = agents[int(index)]["name"] if isinstance(index, int) else "?"
-        raise field_error(
-            mission.path, ("agents", str(name)), first["msg"].removeprefix("Value error, ")
-        ) from None
-
-
 __all__ = [
-    "EXIT_CODES",
+    "ArmStart",
+    "BaseStart",
     "CollaborateTask",
-    "ConfigError",
     "GraspTask",
     "Mission",
     "MissionFile",
+    "PoseSpec",
+    "Start",
+    "find_mission",
     "load_mission",
-    "swarm_for",
 ]

@@ -3,26 +3,30 @@
 :class:`MissionRun` starts the virtual robot and the agents (one process each), records every
 message (MCAP), hands a grasp to SA (or plays a collaborative mission's scripted person, or
 waits idle for a REPL), watches every message into an inbox and the simulator's ground truth,
-and returns a :class:`MissionReport`; a collaborative run also keeps its HRI :class:`Trace`.
+and returns a :class:`~agents.mission.report.MissionReport`; a collaborative run also keeps
+its HRI :class:`~agents.mission.trace.Trace`.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Future
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from pydantic import ValidationError
 
-from agents.logs.recorder import Recorder, Transforms
-from agents.robot.protocol import FIG6, MissionAccomplished, MissionImpossible
+from agents.errors import NoReply, ReplyError, SwarmStartError
+from agents.logs import Recorder, Transforms
+from agents.robot.protocol import (
+    FIG6,
+    MissionAccomplished,
+    MissionImpossible,
+    PersonStarted,
+    StartPerson,
+)
 from agents.robot.streams import (
     GripperState,
     GroundTruth,
@@ -30,179 +34,43 @@ from agents.robot.streams import (
     HumanForce,
     JointState,
     OdometryReading,
-    PersonStarted,
-    StartPerson,
 )
-from agents.runtime.bus import NoReply, ZenohBus
-from agents.runtime.clock import SimClock
-from agents.runtime.envelope import Envelope, Heartbeat, StatusRequest
-from agents.runtime.swarm import Swarm
+from agents.runtime import (
+    Bus,
+    Envelope,
+    Heartbeat,
+    SimClock,
+    Status,
+    StatusRequest,
+    Swarm,
+    expect_reply,
+)
 from kinematics import MDHArm
 from kinematics.config import MobileManipulatorConfig, load_robot
 
-from .file import EXIT_CODES, CollaborateTask, GraspTask, Mission, swarm_for
+from .file import CollaborateTask, GraspTask, Mission
+from .report import MessageRecord, MissionReport, Outcome
+from .swarm import swarm_for
+from .trace import Trace
+from .truth import Truth
 
-
-def transforms_for(mission: Mission) -> Transforms:
-    """The Foxglove transforms of the mission's robot (world -> base -> arm_base -> links)."""
-    config = load_robot(mission.robot_path)
-    if isinstance(config, MobileManipulatorConfig):
-        base = config.base
-        return Transforms(
-            MDHArm.from_schema(config), config.mount.homogeneous(), base.si(base.height)
-        )
-    return Transforms(None, None, config.base.si(config.base.height))
-
-
-@dataclass
-class MessageRecord:
-    """One message into an inbox, as the launcher saw it."""
-
-    label: str  # M1..M9 for the messages of Fig. 6, "" for the others
-    kind: str
-    performative: str
-    sender: str
-    receiver: str
-    stamp: int  # [ns] on the sender's clock (the robot's)
-    conversation_id: str
-    clock: int = 0  # Lamport clock: the report is sorted on it, a causal order
-
-
-@dataclass
-class MissionReport:
-    """What happened (the ``--json`` summary)."""
-
-    mission: str
-    outcome: str  # accomplished, impossible, failed, aborted
-    reason: str
-    messages: list[MessageRecord] = field(default_factory=list)
-    duration_s: dict[str, float] = field(default_factory=dict)  # sim and wall
-    final_base_pose: dict[str, float] = field(default_factory=dict)  # ground truth [m, rad]
-    object_grasped: bool = False  # ground truth: the object is between the fingers
-    held: str | None = None
-    base_travel_m: float = 0.0  # ground truth path length
-    arm_travel_rad: float = 0.0  # sum over joints of the ground-truth joint travel
-    vision_correction_m: float | None = None  # how far the camera moved the target
-    final_q: list[float] | None = None  # [rad] the grasp's joints
-    alive_after_s: float | None = None  # [s] from launch until every agent is alive
-    ready_after_s: float | None = None  # [s] ... and has heard every stream it follows
-    bus_messages: int = 0  # every message on the robot's keys during the mission
-    hri: dict[str, Any] = field(default_factory=dict)  # collaborative: loop and latency figures
-    lost: list[tuple[str, str]] = field(default_factory=list)
-
-    @property
-    def exit_code(self) -> int:
-        """0 accomplished, 3 impossible, 4 failed or aborted."""
-        return EXIT_CODES[self.outcome]
-
-    def to_json(self) -> str:
-        """One line of JSON."""
-        return json.dumps(asdict(self), separators=(",", ":"))
-
-
-class _Truth:
-    """Ground truth from the simulator's streams, for the report (never for control)."""
-
-    def __init__(self) -> None:
-        self.pose: GroundTruth | None = None
-        self.travel = 0.0
-        self.q: np.ndarray | None = None
-        self.arm_travel = 0.0
-        self.gripper: GripperState | None = None
-        self.speeds: list[tuple[int, float]] = []  # (stamp [ns], speed [m/s])
-        self.lock = threading.Lock()
-
-    def on_pose(self, _key: str, truth: GroundTruth) -> None:
-        with self.lock:
-            if self.pose is not None:
-                self.travel += math.hypot(truth.x - self.pose.x, truth.y - self.pose.y)
-            self.pose = truth
-            self.speeds.append((truth.stamp, truth.speed))
-
-    def on_joints(self, _key: str, joints: JointState) -> None:
-        q = np.array(joints.q)
-        with self.lock:
-            if self.q is not None and len(q) == len(self.q):
-                self.arm_travel += float(np.abs(q - self.q).sum())
-            self.q = q
-
-    def on_gripper(self, _key: str, state: GripperState) -> None:
-        self.gripper = state
-
-
+SIM = "sim"  # the simulator's name in a mission's swarm (its streams: mm/<robot>/sim/*)
 START_TIMEOUT = 20.0  # [s] for the swarm to come alive and hear its inputs
 LOST_AFTER_BEATS = 30  # the launcher's directory: 1.5 s of silence at 20 Hz (SA's patience too)
 
-TRACE_COLUMNS = (
-    "t dx dy dz fx fy fz vx vy wz base_x base_y base_theta human_fx human_fy human_fz".split()
-)
 
+def transforms_for(mission: Mission, bus: Bus) -> Transforms:
+    """The Foxglove transforms of the mission's robot (world -> base -> arm_base -> links).
 
-class Trace:
-    """The HRI loop's steps joined with the ground truth and the person's force (SI units).
-
-    One row per step, ``t`` [s] from the person's start; the base pose is the simulator's
-    truth, the human force the person's, in the world frame.
+    From the simulator's ground truth and joints on ``bus``'s robot.
     """
-
-    def __init__(self, truth: _Truth) -> None:
-        """``truth``: where the run keeps the simulator's newest ground truth."""
-        self.truth = truth
-        self.rows: list[tuple[float, ...]] = []
-        self.releases: list[float] = []
-        self._start: int | None = None
-        self._human = (0.0, 0.0, 0.0)
-        self._stops = 0
-        self._stopped = False
-        self._lock = threading.Lock()
-
-    def start(self, started: PersonStarted) -> None:
-        """The person started: rows from now on."""
-        self.releases = list(started.releases)
-        self._start = started.stamp
-
-    def on_person(self, _key: str, person: HumanForce) -> None:
-        """The person's newest force."""
-        self._human = person.force
-
-    def on_step(self, _key: str, step: HRIState) -> None:
-        """One HRI step: a row."""
-        if self._start is None or step.stamp < self._start:
-            return
-        truth = self.truth.pose
-        pose = (0.0, 0.0, 0.0) if truth is None else (truth.x, truth.y, truth.theta)
-        row = (
-            (step.stamp - self._start) * 1e-9,
-            *step.displacement,
-            *step.force,
-            *step.twist,
-            *pose,
-            *self._human,
-        )
-        with self._lock:
-            self.rows.append(row)
-            if step.stopped and not self._stopped:
-                self._stops += 1
-            self._stopped = step.stopped
-
-    def peak_speed(self) -> float:
-        """The largest commanded planar speed [m/s]."""
-        with self._lock:
-            return max((math.hypot(r[7], r[8]) for r in self.rows), default=0.0)
-
-    def stops(self) -> int:
-        """Protective stops seen."""
-        return self._stops
-
-    def write(self, path: Path) -> None:
-        """CSV with a header row (:data:`TRACE_COLUMNS`)."""
-        import csv
-
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with self._lock, open(path, "w", newline="", encoding="utf-8") as out:
-            writer = csv.writer(out)
-            writer.writerow(TRACE_COLUMNS)
-            writer.writerows([f"{v:.9g}" for v in row] for row in self.rows)
+    config = load_robot(mission.robot_path)
+    truth, joints = bus.key(SIM, "truth"), bus.key(SIM, "joints")
+    height = config.base.si(config.base.height)
+    if isinstance(config, MobileManipulatorConfig):
+        arm = MDHArm.from_schema(config)
+        return Transforms(arm, config.mount.homogeneous(), height, truth, joints)
+    return Transforms(None, None, height, truth, joints)
 
 
 class MissionRun:
@@ -235,7 +103,7 @@ class MissionRun:
         self.idle, self.endpoint = idle, endpoint
         self.on_message, self.on_event = on_message, on_event
         self.clock = SimClock()
-        self.truth = _Truth()
+        self.truth = Truth()
         self.trace = Trace(self.truth)
         self.records: list[MessageRecord] = []
         self.bus_messages = 0  # everything on mm/<robot>/** while the mission ran
@@ -280,11 +148,11 @@ class MissionRun:
         if self.on_message is not None:
             self.on_message(record)
 
-    def _record(self, bus: ZenohBus) -> None:
+    def _record(self, bus: Bus) -> None:
         """Record every message from before the agents start until after they have exited."""
         assert self.log_path is not None and self.swarm is not None
         self.recorder = Recorder(
-            bus, self.log_path, transforms=transforms_for(self.mission)
+            bus, self.log_path, transforms=transforms_for(self.mission, bus)
         ).start()
         self.swarm.before_close.append(self.recorder.stop)
 
@@ -296,7 +164,7 @@ class MissionRun:
         if self.running and self.on_event is not None:
             self.on_event(agent, text)
 
-    def _beat(self, _key: str, beat: Any) -> None:
+    def _beat(self, _key: str, beat: Heartbeat) -> None:
         if beat.activity and self._activity.get(beat.agent) != beat.activity:
             self._activity[beat.agent] = beat.activity
             self._event(beat.agent, beat.activity)
@@ -319,23 +187,23 @@ class MissionRun:
         swarm.directory.on_leave(lambda name, why: self._event(name, f"lost ({why})"))
         if summary.alive_after is None:
             missing = sorted(set(summary.agents) - swarm.alive())
-            raise RuntimeError(f"agents did not come alive within {START_TIMEOUT} s: {missing}")
+            raise SwarmStartError(f"agents did not come alive within {START_TIMEOUT} s: {missing}")
         if summary.waiting:
-            raise RuntimeError(
+            raise SwarmStartError(
                 f"agents without their inputs after {START_TIMEOUT} s: {summary.waiting_text()}"
             )
         self.clock.attach(bus)
-        bus.subscribe(bus.key("sim", "truth"), GroundTruth, self.truth.on_pose)
-        bus.subscribe(bus.key("sim", "joints"), JointState, self.truth.on_joints)
-        bus.subscribe(bus.key("sim", "gripper"), GripperState, self.truth.on_gripper)
+        bus.subscribe(bus.key(SIM, "truth"), GroundTruth, self.truth.on_pose)
+        bus.subscribe(bus.key(SIM, "joints"), JointState, self.truth.on_joints)
+        bus.subscribe(bus.key(SIM, "gripper"), GripperState, self.truth.on_gripper)
         bus.subscribe(bus.key("*", "status"), Heartbeat, self._beat)
         if self.mission.collaborative:
             bus.subscribe(bus.key("lara", "hri"), HRIState, self.trace.on_step)
-            bus.subscribe(bus.key("sim", "person"), HumanForce, self.trace.on_person)
+            bus.subscribe(bus.key(SIM, "person"), HumanForce, self.trace.on_person)
         odom = threading.Event()
         bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda *_: odom.set())
-        bus.subscribe_raw(bus.key("*", "inbox"), self._inbox)
-        bus.subscribe_raw(bus.key("**"), self._count)
+        bus.subscribe_raw(bus.inbox_of("*"), self._inbox)
+        bus.subscribe_raw(bus.all_keys, self._count)
         deadline = time.monotonic() + 10.0
         arm = not self.mission.collaborative
         while time.monotonic() < deadline and not (
@@ -346,7 +214,7 @@ class MissionRun:
     def run(self) -> MissionReport:
         """Start, run the mission to its outcome, stop; the report."""
         wall0 = time.monotonic()
-        report = MissionReport(self.mission.file.name, "failed", "")
+        report = MissionReport(self.mission.file.name, Outcome.FAILED, "")
         try:
             self.start()
             assert self.swarm is not None
@@ -418,7 +286,7 @@ class MissionRun:
                 return f"{name} lost ({why})"
         return None
 
-    def _wait_idle(self) -> tuple[str, str]:
+    def _wait_idle(self) -> tuple[Outcome, str]:
         """No mission of its own: run until stopped (missions come from a REPL)."""
         self.running = True
         assert self.swarm is not None
@@ -427,20 +295,20 @@ class MissionRun:
             self.on_event("launcher", f"idle: missions from `mobman repl --connect {where}`")
         while not self.stop_requested.wait(0.1):
             if (dead := self._dead_agent()) is not None:
-                return "failed", dead
-        return "idle", "stopped by the user"
+                return Outcome.FAILED, dead
+        return Outcome.IDLE, "stopped by the user"
 
-    def _collaborate(self) -> tuple[str, str]:
+    def _collaborate(self) -> tuple[Outcome, str]:
         """Start the scripted person; wait (robot clock) until it is done and the base rests."""
         swarm = self.swarm
         assert swarm is not None and swarm.bus is not None
         task = self.mission.file.mission
         assert isinstance(task, CollaborateTask)
         self.running = True
-        reply = swarm.bus.ask("sim", StartPerson(), 10.0)
-        started = reply.content
-        if not isinstance(started, PersonStarted):
-            return "failed", f"the simulator did not start the person: {started}"
+        try:
+            started = expect_reply(swarm.bus.ask(SIM, StartPerson(), 10.0), PersonStarted)
+        except (ReplyError, NoReply) as exc:
+            return Outcome.FAILED, f"the simulator did not start the person: {exc}"
         self.trace.start(started)
         end = started.stamp + int((started.duration + task.settle) * 1e9)
         wall_limit = (
@@ -448,14 +316,14 @@ class MissionRun:
         )
         while self.clock.now() < end:
             if self.stop_requested.is_set():
-                return "aborted", "stopped by the user"
+                return Outcome.ABORTED, "stopped by the user"
             if (dead := self._dead_agent()) is not None:
-                return "failed", dead
+                return Outcome.FAILED, dead
             if time.monotonic() > wall_limit:
-                return "failed", "the robot's clock stopped advancing"
+                return Outcome.FAILED, "the robot's clock stopped advancing"
             time.sleep(0.01)
         peak = self.trace.peak_speed()
-        return "accomplished", (
+        return Outcome.ACCOMPLISHED, (
             f"the person's profile played ({started.duration:.1f} s); peak speed {peak:.3f} m/s, "
             f"{self.trace.stops()} protective stop(s)"
         )
@@ -469,13 +337,12 @@ class MissionRun:
             "stops": self.trace.stops(),
             "releases": self.trace.releases,
         }
-        for name in ("lara", "sim"):
+        for name in ("lara", SIM):
             try:
-                status = self.swarm.bus.ask(name, StatusRequest(), 5.0).content
-            except NoReply:
+                status = expect_reply(self.swarm.bus.ask(name, StatusRequest(), 5.0), Status)
+            except (ReplyError, NoReply):
                 continue
-            counters = getattr(status, "counters", {})
-            figures.update({k: v for k, v in counters.items() if k.startswith("hri_")})
+            figures.update({k: v for k, v in status.counters.items() if k.startswith("hri_")})
         return figures
 
     def _settle(self, timeout: float = 3.0) -> None:
@@ -489,7 +356,7 @@ class MissionRun:
                 return
             time.sleep(0.02)
 
-    def _hand_over(self) -> tuple[str, str]:
+    def _hand_over(self) -> tuple[Outcome, str]:
         swarm = self.swarm
         assert swarm is not None and swarm.bus is not None
         bus = swarm.bus
@@ -500,22 +367,22 @@ class MissionRun:
         )
         while not future.done():
             if self.stop_requested.is_set():
-                return "aborted", "stopped by the user"
+                return Outcome.ABORTED, "stopped by the user"
             if (dead := self._dead_agent(("sa",))) is not None:
-                return "aborted", f"{dead}: the mission has no supervisor"
+                return Outcome.ABORTED, f"{dead}: the mission has no supervisor"
             bus.expire(self.clock.now())
             time.sleep(0.01)
         try:
             reply = future.result()
         except NoReply as exc:
-            return "failed", f"no outcome within the timeout: {exc}"
+            return Outcome.FAILED, f"no outcome within the timeout: {exc}"
         content = reply.content
         if isinstance(content, MissionAccomplished):
             self.accomplished = content
-            return "accomplished", "Mission accomplished"
+            return Outcome.ACCOMPLISHED, "Mission accomplished"
         if isinstance(content, MissionImpossible):
-            return "impossible", content.reason
-        return "failed", str(getattr(content, "reason", content.kind))
+            return Outcome.IMPOSSIBLE, content.reason
+        return Outcome.FAILED, content.explanation()
 
     def stop(self) -> None:
         """Stop every process (the log is finished once they have exited); write the trace."""
@@ -525,4 +392,4 @@ class MissionRun:
             self.swarm.stop()
 
 
-__all__ = ["MessageRecord", "MissionReport", "MissionRun", "Trace", "transforms_for"]
+__all__ = ["MissionRun", "transforms_for"]

@@ -2,16 +2,28 @@
 
 Commands go on the agent's own streams, readings come from the robot process's streams (the
 virtual robot's ``mm/<robot>/sim/*`` by default). A physical robot either publishes the same
-streams or gives in-process drivers of the same interfaces (:mod:`agents.drivers`).
+streams or gives in-process drivers of the same interfaces (:mod:`agents.robot.drivers`).
 """
 
 from __future__ import annotations
 
+from typing import TypeVar
+
 import numpy as np
+from pydantic import BaseModel
 
-from agents.runtime.agent import Agent
+from agents.runtime import Agent, Latest
 
-from .drivers import ArmDriver, BaseDriver, GripperDriver, RangeDriver, SEADriver
+from .drivers import (
+    ArmDriver,
+    BaseDriver,
+    GripperAction,
+    GripperDriver,
+    GripperReading,
+    RangeDriver,
+    SEAAngles,
+    SEADriver,
+)
 from .streams import (
     EncoderReading,
     GripperCommand,
@@ -24,12 +36,16 @@ from .streams import (
     YokeCommand,
 )
 
+M = TypeVar("M", bound=BaseModel)
+
 
 class _BusPart:
+    """A part read from ``source``'s streams and commanded on ``agent``'s."""
+
     def __init__(self, agent: Agent, source: str) -> None:
         self.agent, self.source = agent, source
 
-    def _latest(self, stream: str, model: type) -> object:
+    def _latest(self, stream: str, model: type[M]) -> Latest[M]:
         return self.agent.bus.latest(self.agent.bus.key(self.source, stream), model)
 
 
@@ -54,7 +70,7 @@ class BusBaseDriver(_BusPart, BaseDriver):
 
     def encoder_counts(self) -> np.ndarray | None:
         """The newest counts (None before the first reading)."""
-        reading = self._encoders.get()  # type: ignore[attr-defined]
+        reading = self._encoders.get()
         if reading is not None:
             self._counts = np.array(reading.counts, dtype=np.int64)
         return self._counts
@@ -76,7 +92,7 @@ class BusRangeDriver(_BusPart, RangeDriver):
         self._last: dict[str, np.ndarray] = {}
 
     def _read(self, name: str) -> np.ndarray:
-        scan = self._streams[name].get()  # type: ignore[attr-defined]
+        scan = self._streams[name].get()
         if scan is not None:
             self._last[name] = np.array(scan.ranges)
         return self._last.get(name, np.zeros(0))
@@ -106,7 +122,7 @@ class BusArmDriver(_BusPart, ArmDriver):
 
     def positions(self) -> np.ndarray | None:
         """The newest joint angles."""
-        state = self._joints.get()  # type: ignore[attr-defined]
+        state = self._joints.get()
         if state is not None:
             self._state = state
         return None if self._state is None else np.array(self._state.q)
@@ -122,20 +138,21 @@ class BusGripperDriver(_BusPart, GripperDriver):
     def __init__(self, agent: Agent, source: str = "sim") -> None:
         super().__init__(agent, source)
         self._state_stream = self._latest("gripper", GripperState)
-        self._state: tuple[float, bool, str | None, bool] | None = None
+        self._state: GripperReading | None = None
 
-    def command(self, action: str) -> None:
+    def command(self, action: GripperAction) -> None:
         """Publish ``open`` or ``close``."""
-        if action not in ("open", "close"):
-            raise ValueError(f"gripper action must be open or close, not {action!r}")
-        command = GripperCommand.model_validate({"stamp": self.agent.clock.now(), "action": action})
-        self.agent.action.publish("gripper_cmd", command)
+        self.agent.action.publish(
+            "gripper_cmd", GripperCommand(stamp=self.agent.clock.now(), action=action)
+        )
 
-    def state(self) -> tuple[float, bool, str | None, bool] | None:
-        """The newest (opening, moving, held, opening commanded)."""
-        reading = self._state_stream.get()  # type: ignore[attr-defined]
+    def state(self) -> GripperReading | None:
+        """The newest reading."""
+        reading = self._state_stream.get()
         if reading is not None:
-            self._state = (reading.opening, reading.moving, reading.held, reading.opening_commanded)
+            self._state = GripperReading(
+                reading.opening, reading.moving, reading.held, reading.opening_commanded
+            )
         return self._state
 
 
@@ -145,13 +162,15 @@ class BusSEADriver(_BusPart, SEADriver):
     def __init__(self, agent: Agent, source: str = "sim") -> None:
         super().__init__(agent, source)
         self._sea = self._latest("sea", SEAReading)
-        self._angles: tuple[np.ndarray, np.ndarray, int] | None = None
+        self._angles: SEAAngles | None = None
 
-    def angles(self) -> tuple[np.ndarray, np.ndarray, int] | None:
-        """The newest (yoke, proximal, stamp)."""
-        reading = self._sea.get()  # type: ignore[attr-defined]
+    def angles(self) -> SEAAngles | None:
+        """The newest reading."""
+        reading = self._sea.get()
         if reading is not None:
-            self._angles = (np.array(reading.yoke), np.array(reading.proximal), reading.stamp)
+            self._angles = SEAAngles(
+                np.array(reading.yoke), np.array(reading.proximal), reading.stamp
+            )
         return self._angles
 
     def command_yoke(self, theta: np.ndarray) -> None:
@@ -159,3 +178,6 @@ class BusSEADriver(_BusPart, SEADriver):
         self.agent.action.publish(
             "yoke_cmd", YokeCommand(stamp=self.agent.clock.now(), theta=list(map(float, theta)))
         )
+
+
+__all__ = ["BusArmDriver", "BusBaseDriver", "BusGripperDriver", "BusRangeDriver", "BusSEADriver"]

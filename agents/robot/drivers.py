@@ -7,8 +7,28 @@ physical robot's driver implements the same methods (units SI, times in ns).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Literal, NamedTuple
 
 import numpy as np
+
+GripperAction = Literal["open", "close"]
+
+
+class GripperReading(NamedTuple):
+    """What the gripper reports."""
+
+    opening: float  # [m] between the fingers
+    moving: bool
+    held: str | None  # the object between the fingers, if any
+    opening_commanded: bool  # the last command it took was open (True) or close
+
+
+class SEAAngles(NamedTuple):
+    """One reading of the SEA delta's encoders."""
+
+    yoke: np.ndarray  # (3,) [rad]
+    proximal: np.ndarray  # (3,) [rad]
+    stamp: int  # [ns]
 
 
 class BaseDriver(ABC):
@@ -63,21 +83,33 @@ class GripperDriver(ABC):
     """The two-finger gripper."""
 
     @abstractmethod
-    def command(self, action: str) -> None:
+    def command(self, action: GripperAction) -> None:
         """``open`` or ``close``."""
 
     @abstractmethod
-    def state(self) -> tuple[float, bool, str | None, bool] | None:
-        """Latest (opening [m], moving, held object, last command was open), or None."""
+    def state(self) -> GripperReading | None:
+        """The latest reading, None before the first."""
 
 
 class SEADriver(ABC):
     """The SEA delta's encoders (yoke and proximal) and yoke servos."""
 
     @abstractmethod
-    def angles(self) -> tuple[np.ndarray, np.ndarray, int] | None:
-        """Latest (yoke (3,), proximal (3,) [rad], stamp [ns]), None before the first reading."""
+    def angles(self) -> SEAAngles | None:
+        """The latest reading, None before the first."""
 
     @abstractmethod
     def command_yoke(self, theta: np.ndarray) -> None:
         """Yoke targets (3,) [rad]."""
+
+
+__all__ = [
+    "ArmDriver",
+    "BaseDriver",
+    "GripperAction",
+    "GripperDriver",
+    "GripperReading",
+    "RangeDriver",
+    "SEAAngles",
+    "SEADriver",
+]

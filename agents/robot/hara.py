@@ -13,38 +13,39 @@ reason; :class:`AbortMission` or a lost peer stops the arm and the base.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from pydantic import Field
 
-from agents.runtime.agent import Agent
-from agents.runtime.envelope import Content, Envelope, Failure, Performative
+from agents.errors import AgentError, NoReply
+from agents.runtime import Agent, Content, Envelope
 from kinematics import IKResult, MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
 
 from .protocol import (
     AbortMission,
-    GraspObject,
-    LocateObject,
-    MoveBase,
-    ObjectGrasped,
-    ObjectLocated,
-    Pose3D,
-)
-from .streams import (
     ArmInPosition,
     CancelMove,
     CloseGripper,
+    GraspObject,
     GripperClosed,
-    JointState,
+    GripperOpened,
+    LocateObject,
     MoveArm,
-    OdometryReading,
+    MoveBase,
+    ObjectGrasped,
+    ObjectLocated,
     OpenGripper,
+    Pose3D,
     PositionReached,
 )
+from .streams import JointState, OdometryReading
+
+T = TypeVar("T")
 
 
 @dataclass
@@ -112,18 +113,16 @@ class HARA(Agent):
 
     # -- the mission -----------------------------------------------------------------------
 
-    def _grasp(self, request: Envelope) -> Content | None:
-        goal: GraspObject = request.content  # type: ignore[assignment]
+    def _grasp(self, request: Envelope, goal: GraspObject) -> None:
         if self.grasp is not None:
-            self._reply_failure(request, "busy with another grasp", "busy")
-            return None
+            self.action.fail(request, "busy with another grasp", "busy")
+            return
         if self.odometry is None or self.joints is None:
-            self._reply_failure(request, "no odometry or joint state yet", "not_ready")
-            return None
+            self.action.fail(request, "no odometry or joint state yet", "not_ready")
+            return
         self.grasp = _Grasp(request, goal.target.matrix(), goal)
         o = self.odometry
         self._plan(Pose2D(o.x, o.y, o.theta))
-        return None
 
     def pregrasp(self, target: np.ndarray) -> np.ndarray:
         """The target backed off by ``approach`` along its approach (z) axis (4, 4)."""
@@ -177,18 +176,12 @@ class HARA(Agent):
                 target=Pose3D.from_matrix(g.target),
                 approach=self.config.approach if self.config.vision else 0.0,
             ),
+            PositionReached,
             self.config.base_timeout,
-            on_reply=self._guarded(g, self._base_moved),
-            on_failure=self._guarded(g, lambda exc: self._fail(f"hmra did not answer: {exc}")),
+            on_reply=self._guarded(g, lambda at: self._plan(Pose2D(at.x, at.y, at.theta))),
+            on_failure=self._guarded(g, self._failed),
             conversation_id=g.request.conversation_id,
         )
-
-    def _base_moved(self, reply: Envelope) -> None:
-        content = reply.content
-        if not isinstance(content, PositionReached):
-            self._fail(f"hmra: {getattr(content, 'reason', content.kind)}")
-            return
-        self._plan(Pose2D(content.x, content.y, content.theta))
 
     def _look(self, pose: Pose2D, q_pre: np.ndarray) -> None:
         """Camera to the pre-grasp pose, then ask the VSA where the object is."""
@@ -197,56 +190,63 @@ class HARA(Agent):
         self.activity = "pre-grasp"
         look = g.request.conversation_id + ".look"  # not an arrow of Fig. 6: its own dialogue
 
-        def at_pregrasp(reply: Envelope) -> None:
-            if not isinstance(reply.content, ArmInPosition):
-                self._fail(f"lara: {getattr(reply.content, 'reason', reply.content.kind)}")
-                return
+        def at_pregrasp(_arm: ArmInPosition) -> None:
             self.activity = "locating"
+            x, y, z = (float(v) for v in g.target[:3, 3])
             self.action.ask(
                 "vsa",
                 LocateObject(
                     object=g.goal.object,
-                    prior=tuple(float(v) for v in g.target[:3, 3]),  # type: ignore[arg-type]
+                    prior=(x, y, z),
                     size=g.goal.size,
                     object_quaternion=g.goal.object_quaternion,
                 ),
+                ObjectLocated,
                 self.config.vision_timeout,
-                on_reply=self._guarded(g, lambda r: self._located(pose, r)),
-                on_failure=self._guarded(g, lambda exc: self._fail(f"vsa did not answer: {exc}")),
+                on_reply=self._guarded(g, lambda found: self._located(pose, found)),
+                on_failure=self._guarded(g, lambda error: self._not_located(pose, error)),
                 conversation_id=look,
             )
 
         self.action.ask(
             "lara",
             MoveArm(q=q_pre.tolist()),
+            ArmInPosition,
             self.config.arm_timeout,
             on_reply=self._guarded(g, at_pregrasp),
-            on_failure=self._guarded(g, lambda exc: self._fail(f"lara did not answer: {exc}")),
+            on_failure=self._guarded(g, self._failed),
             conversation_id=look,
         )
 
-    def _located(self, pose: Pose2D, reply: Envelope) -> None:
+    def _not_located(self, pose: Pose2D, error: AgentError) -> None:
+        """The camera did not find it: a search fails; otherwise grasp at the given target.
+
+        A VSA that does not answer at all fails the grasp.
+        """
         g = self.grasp
         assert g is not None
-        content = reply.content
-        if not isinstance(content, ObjectLocated):
-            reason = getattr(content, "reason", content.kind)
-            if g.goal.search:
-                self._fail(f"the camera did not find {g.goal.object}: {reason}")
-                return
-            self.supervision.count("vision_misses")  # grasp at the given target
-            g.located = True
-            self._plan(pose)
+        if isinstance(error, NoReply):
+            self._fail(str(error))
             return
-        found = np.array(content.position)
-        g.correction = float(np.linalg.norm(found - g.target[:3, 3]))
+        if g.goal.search:
+            self._fail(f"the camera did not find {g.goal.object}: {error}")
+            return
+        self.supervision.count("vision_misses")
+        g.located = True
+        self._plan(pose)
+
+    def _located(self, pose: Pose2D, found: ObjectLocated) -> None:
+        g = self.grasp
+        assert g is not None
+        position = np.array(found.position)
+        g.correction = float(np.linalg.norm(position - g.target[:3, 3]))
         if g.correction > self.config.max_correction:
             self._fail(
                 f"vision puts {g.goal.object} {g.correction:.3f} m from the target "
                 f"(more than max_correction {self.config.max_correction} m)"
             )
             return
-        g.target[:3, 3] = found
+        g.target[:3, 3] = position
         g.located = True
         self._plan(pose)
 
@@ -257,22 +257,22 @@ class HARA(Agent):
         g.q, g.waiting = q, {"ArmInPosition", "GripperOpened"}
         self.activity = "moving the arm"
 
-        def done(reply: Envelope) -> None:
-            kind = reply.content.kind
-            if kind not in g.waiting:
-                self._fail(f"lara: {getattr(reply.content, 'reason', kind)}")
-                return
-            g.waiting.discard(kind)
+        def done(reply: Content) -> None:
+            g.waiting.discard(reply.kind)
             if not g.waiting:
                 self._close(pose)
 
-        for content in (MoveArm(q=q.tolist()), OpenGripper()):
+        for content, expect in (
+            (MoveArm(q=q.tolist()), ArmInPosition),
+            (OpenGripper(), GripperOpened),
+        ):
             self.action.ask(
                 "lara",
                 content,
+                expect,
                 self.config.arm_timeout,
                 on_reply=self._guarded(g, done),
-                on_failure=self._guarded(g, lambda exc: self._fail(f"lara did not answer: {exc}")),
+                on_failure=self._guarded(g, self._failed),
                 conversation_id=g.request.conversation_id,
             )
 
@@ -281,41 +281,39 @@ class HARA(Agent):
         assert g is not None
         self.activity = "closing the gripper"
 
-        def closed(reply: Envelope) -> None:
-            content = reply.content
-            if not isinstance(content, GripperClosed):
-                self._fail(f"lara: {getattr(content, 'reason', content.kind)}")
-            elif content.held is None or (g.goal.object and content.held != g.goal.object):
+        def closed(content: GripperClosed) -> None:
+            if content.held is None or (g.goal.object and content.held != g.goal.object):
                 self._fail(f"the gripper closed on {content.held or 'nothing'}")
-            else:
-                assert g.q is not None
-                self.grasp = None
-                self.activity = "idle"
-                self.action.reply(
-                    g.request,
-                    ObjectGrasped(
-                        object=content.held,
-                        base=(pose.x, pose.y, pose.theta),
-                        q=g.q.tolist(),
-                        correction=g.correction,
-                    ),
-                )
+                return
+            assert g.q is not None
+            self.grasp = None
+            self.activity = "idle"
+            self.action.reply(
+                g.request,
+                ObjectGrasped(
+                    object=content.held,
+                    base=(pose.x, pose.y, pose.theta),
+                    q=g.q.tolist(),
+                    correction=g.correction,
+                ),
+            )
 
         self.action.ask(
             "lara",
             CloseGripper(),
+            GripperClosed,
             self.config.arm_timeout,
             on_reply=self._guarded(g, closed),
-            on_failure=self._guarded(g, lambda exc: self._fail(f"lara did not answer: {exc}")),
+            on_failure=self._guarded(g, self._failed),
             conversation_id=g.request.conversation_id,
         )
 
     # -- failures and aborts ---------------------------------------------------------------
 
-    def _guarded(self, g: _Grasp, callback: Any) -> Any:
+    def _guarded(self, g: _Grasp, callback: Callable[[T], None]) -> Callable[[T], None]:
         """``callback`` only while ``g`` is still the grasp being served (late replies drop)."""
 
-        def run(arg: Any) -> None:
+        def run(arg: T) -> None:
             if self.grasp is g:
                 callback(arg)
             else:
@@ -323,27 +321,27 @@ class HARA(Agent):
 
         return run
 
-    def _reply_failure(self, request: Envelope, reason: str, error: str) -> None:
-        self.action.reply(request, Failure(reason=reason, error=error), Performative.FAILURE)
+    def _failed(self, error: AgentError) -> None:
+        """A peer did not do what was asked (its answer, or its silence, says why)."""
+        self._fail(str(error))
 
     def _fail(self, reason: str, error: str = "grasp_failed") -> None:
         g, self.grasp = self.grasp, None
         self.activity = "idle"
         if g is not None:
             self.supervision.count("failures")
-            self._reply_failure(g.request, reason, error)
+            self.action.fail(g.request, reason, error)
 
     def _hold(self) -> None:
         """Bring the arm to rest where it is and stop the base."""
         if self.joints is not None:
-            self.action.ask("lara", MoveArm(q=self.joints.q, tolerance=0.05), 5.0)
+            self.action.ask("lara", MoveArm(q=self.joints.q, tolerance=0.05), ArmInPosition, 5.0)
         self.bus.tell("hmra", CancelMove())
 
-    def _abort(self, request: Envelope) -> Content | None:
+    def _abort(self, _request: Envelope, abort: AbortMission) -> None:
         if self.grasp is not None:
             self._hold()
-            self._fail(f"aborted: {request.content.reason}", "aborted")  # type: ignore[attr-defined]
-        return None
+            self._fail(f"aborted: {abort.reason}", "aborted")
 
     def _lost(self, name: str, reason: str) -> None:
         if self.grasp is not None and name in ("sa", "hmra", "lara", "lmra", "vsa"):

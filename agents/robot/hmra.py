@@ -15,14 +15,14 @@ import numpy as np
 from pydantic import Field
 
 from agents.control.world_model import ObstacleMap
-from agents.runtime.agent import Agent
-from agents.runtime.envelope import Content, Envelope, Failure, Performative
+from agents.errors import AgentError
+from agents.runtime import Agent, Envelope
 from kinematics import MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
 from kinematics.mobile import BasePlacement
 
-from .protocol import AbortMission, MoveBase, ObstaclePoints
-from .streams import CancelMove, MoveTo, OdometryReading, PositionReached
+from .protocol import AbortMission, CancelMove, MoveBase, MoveTo, PositionReached
+from .streams import ObstaclePoints, OdometryReading
 from .world import ObstacleSpec
 
 
@@ -83,15 +83,14 @@ class HMRA(Agent):
 
     # -- decision --------------------------------------------------------------------------
 
-    def _move_base(self, request: Envelope) -> Content | None:
-        move: MoveBase = request.content  # type: ignore[assignment]
+    def _move_base(self, request: Envelope, move: MoveBase) -> None:
         current = self.base_pose()
         if current is None:
             self._fail(request, "no odometry from lmra yet", "no_odometry")
-            return None
+            return
         if self.request is not None:
             self._fail(request, "busy: already moving the base", "busy")
-            return None
+            return
         target = move.target.matrix()
         obstacles = self.world.obstacles(
             (float(target[0, 3]), float(target[1, 3])), self.config.sensed_radius
@@ -105,7 +104,6 @@ class HMRA(Agent):
             lambda placement: self._placed(request, placement),
             lambda exc: self._moved_failed(f"base placement failed: {exc!r}"),
         )
-        return None
 
     def _placed(self, request: Envelope, placement: BasePlacement) -> None:
         """M3: the New Position to LMRA (or the reason there is none)."""
@@ -128,24 +126,21 @@ class HMRA(Agent):
                 position_tolerance=self.config.position_tolerance,
                 heading_tolerance=self.config.heading_tolerance,
             ),
+            PositionReached,
             self.config.move_timeout,
             on_reply=self._reached,
-            on_failure=lambda exc: self._moved_failed(f"lmra did not answer: {exc}"),
+            on_failure=self._not_reached,
             conversation_id=request.conversation_id,
         )
 
-    def _reached(self, reply: Envelope) -> None:
+    def _reached(self, reached: PositionReached) -> None:
         request, self.request = self.request, None
         self.activity = ""
-        if request is None:
-            return
-        if isinstance(reply.content, PositionReached):
-            self.action.reply(request, reply.content)  # M4, relayed to HARA
-            return
-        reason = getattr(reply.content, "reason", reply.content.kind)
-        self.action.reply(
-            request, Failure(reason=f"lmra: {reason}", error="move_failed"), Performative.FAILURE
-        )
+        if request is not None:
+            self.action.reply(request, reached)  # M4, relayed to HARA
+
+    def _not_reached(self, error: AgentError) -> None:
+        self._moved_failed(str(error))
 
     def _moved_failed(self, reason: str) -> None:
         request, self.request = self.request, None
@@ -155,20 +150,18 @@ class HMRA(Agent):
 
     def _fail(self, request: Envelope, reason: str, error: str) -> None:
         self.supervision.count("failures")
-        self.action.reply(request, Failure(reason=reason, error=error), Performative.FAILURE)
+        self.action.fail(request, reason, error)
 
     def _stop_base(self, reason: str) -> None:
         self.bus.tell("lmra", CancelMove())
         self._moved_failed(reason)
 
-    def _cancel(self, request: Envelope) -> Content | None:
+    def _cancel(self, _request: Envelope, cancel: CancelMove) -> CancelMove:
         self._stop_base("cancelled")
-        return CancelMove()
+        return cancel
 
-    def _abort(self, request: Envelope) -> Content | None:
-        reason: str = request.content.reason  # type: ignore[attr-defined]
-        self._stop_base(f"aborted: {reason}")
-        return None
+    def _abort(self, _request: Envelope, abort: AbortMission) -> None:
+        self._stop_base(f"aborted: {abort.reason}")
 
     def _lost(self, name: str, reason: str) -> None:
         """The agent that asked for the move is gone: stop the base rather than drive blind."""

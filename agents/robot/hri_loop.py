@@ -27,12 +27,11 @@ from collections import deque
 import numpy as np
 
 from agents.control.hri import HRIController, at_mechanical_stop
-from agents.runtime.agent import Agent
-from agents.runtime.clock import RateLoop, SimClock
+from agents.runtime import Agent, RateLoop, SimClock
 from kinematics import DeltaKinematics, UnreachableError
 from kinematics.config import HRIConfig
 
-from .streams import HRIState, OdometryReading, SEAReading, VelocityCommand
+from .streams import HRIState, OdometryReading, SEAReading, VelocityCommand, vector3
 
 HEADING_DELAY = 20_000_000  # [ns] odometry used is at least this much older than the sample
 # [s] of wall time without a sample before the clock alone says they are stale: zenoh-python
@@ -210,9 +209,11 @@ class HRILoop:
         agent.action.publish(
             "cmd_vel", VelocityCommand(stamp=now, vx=vx, vy=vy, wz=wz, source_stamp=stamp)
         )
-        finite = np.isfinite(displacement).all() and np.isfinite(force).all()
-        d = tuple(float(v) for v in (displacement if finite else np.zeros(3)))
-        f = tuple(float(v) for v in (force if finite else np.zeros(3)))
+        finite = bool(np.isfinite(displacement).all() and np.isfinite(force).all())
+        d, f = (
+            vector3(displacement if finite else np.zeros(3)),
+            vector3(force if finite else np.zeros(3)),
+        )
         if finite:
             self.last = reading.model_copy(update={"displacement": d, "force": f})
         agent.action.publish(
@@ -220,8 +221,8 @@ class HRILoop:
             HRIState(
                 stamp=now,
                 source_stamp=stamp,
-                displacement=d,  # type: ignore[arg-type]
-                force=f,  # type: ignore[arg-type]
+                displacement=d,
+                force=f,
                 heading=heading,
                 twist=(vx, vy, wz),
                 stopped=result.stopped,

@@ -11,28 +11,43 @@ AMR ``sea`` (:class:`SEAReading`: both encoders, the displacement and the spring
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from pydantic import Field
 
-from agents.runtime.agent import Agent
-from agents.runtime.envelope import Content, Envelope, Failure, Performative, Status
+from agents.runtime import Agent, Envelope, Status
 from kinematics import DeltaKinematics, JointLimitError, MDHArm, UnreachableError
 from kinematics.config import ANGLE_SCALE, HRIConfig, SEADeltaAMRConfig, load_robot
 
 from .bus_drivers import BusArmDriver, BusGripperDriver, BusSEADriver
+from .drivers import GripperAction
 from .hri_loop import HRILoop
-from .streams import (
+from .protocol import (
     ArmInPosition,
     CloseGripper,
     GripperClosed,
     GripperOpened,
-    JointState,
     MoveArm,
     OpenGripper,
-    SEAReading,
 )
+from .streams import JointState, SEAReading, vector3
+
+
+class _ArmMove(NamedTuple):
+    """A MoveArm being served."""
+
+    request: Envelope
+    target: np.ndarray  # (n,) [rad]
+    tolerance: float  # [rad] per joint
+
+
+class _GripperMove(NamedTuple):
+    """An OpenGripper or CloseGripper being served."""
+
+    request: Envelope
+    action: GripperAction
+    since: int  # [ns] on the agent's clock
 
 
 class LARA(Agent):
@@ -65,10 +80,8 @@ class LARA(Agent):
         self.period = 1.0 / self.config.rate
         self.sea_period = 1.0 / self.config.sea_rate
         self.driver = self.config.driver
-        self._arm_request: tuple[Envelope, np.ndarray, float] | None = None
-        self._gripper_request: tuple[Envelope, str, int] | None = (
-            None  # (request, action, since [ns])
-        )
+        self._arm_request: _ArmMove | None = None
+        self._gripper_request: _GripperMove | None = None
         self.hri: HRILoop | None = None
 
     def on_setup(self) -> None:
@@ -101,36 +114,30 @@ class LARA(Agent):
 
     # -- arm ----------------------------------------------------------------------------------
 
-    def _move_arm(self, request: Envelope) -> Content | None:
-        move: MoveArm = request.content  # type: ignore[assignment]
+    def _move_arm(self, request: Envelope, move: MoveArm) -> None:
         assert self.arm is not None
         if len(move.q) != self.arm.nq:
             self._refuse(request, f"MoveArm needs {self.arm.nq} joint angles, got {len(move.q)}")
-            return None
+            return
         try:
             q = self.arm.check_limits(np.array(move.q))
         except JointLimitError as exc:
             self._refuse(request, str(exc))
-            return None
+            return
         if self._arm_request is not None:
-            self.action.reply(
-                self._arm_request[0],
-                Failure(reason="replaced by a new MoveArm", error="cancelled"),
-                Performative.FAILURE,
-            )
+            self.action.fail(self._arm_request.request, "replaced by a new MoveArm", "cancelled")
         self.joints.command_positions(q)
-        self._arm_request = (request, q, move.tolerance)
-        return None
+        self._arm_request = _ArmMove(request, q, move.tolerance)
 
-    def _open(self, request: Envelope) -> Content | None:
-        self.gripper.command("open")
-        self._gripper_request = (request, "open", self.clock.now())
-        return None
+    def _open(self, request: Envelope, _open: OpenGripper) -> None:
+        self._grip(request, "open")
 
-    def _close(self, request: Envelope) -> Content | None:
-        self.gripper.command("close")
-        self._gripper_request = (request, "close", self.clock.now())
-        return None
+    def _close(self, request: Envelope, _close: CloseGripper) -> None:
+        self._grip(request, "close")
+
+    def _grip(self, request: Envelope, action: GripperAction) -> None:
+        self.gripper.command(action)
+        self._gripper_request = _GripperMove(request, action, self.clock.now())
 
     def _watch(self) -> None:
         q = self.joints.positions()
@@ -140,26 +147,26 @@ class LARA(Agent):
             v = self.joints.velocities()
             assert v is not None  # read together with q
             self.action.publish("joints", JointState(stamp=now, q=q.tolist(), v=v.tolist()))
-            if self._arm_request is not None:
-                request, target, tolerance = self._arm_request
-                error = float(np.abs(q - target).max())
-                if error <= tolerance:
+            if (move := self._arm_request) is not None:
+                error = float(np.abs(q - move.target).max())
+                if error <= move.tolerance:
                     self._arm_request = None
-                    self.action.reply(request, ArmInPosition(q=q.tolist(), error=error))
-        if state is not None and self._gripper_request is not None:
-            opening, moving, held, opening_commanded = state
-            request, action, _since = self._gripper_request
-            if not moving and opening_commanded == (action == "open"):  # it took our command
-                if action == "open" and opening > 0:
+                    self.action.reply(move.request, ArmInPosition(q=q.tolist(), error=error))
+        if state is not None and (grip := self._gripper_request) is not None:
+            opening = grip.action == "open"
+            if not state.moving and state.opening_commanded == opening:  # it took our command
+                if opening and state.opening > 0:
                     self._gripper_request = None
-                    self.action.reply(request, GripperOpened(opening=opening))
-                elif action == "close":
+                    self.action.reply(grip.request, GripperOpened(opening=state.opening))
+                elif not opening:
                     self._gripper_request = None
-                    self.action.reply(request, GripperClosed(opening=opening, held=held))
+                    self.action.reply(
+                        grip.request, GripperClosed(opening=state.opening, held=state.held)
+                    )
 
     def _refuse(self, request: Envelope, reason: str) -> None:
         self.supervision.count("refused_targets")
-        self.action.reply(request, Failure(reason=reason, error="refused"), Performative.FAILURE)
+        self.action.fail(request, reason, "refused")
 
     def on_shutdown(self) -> None:
         """Stop the HRI loop."""
@@ -207,11 +214,7 @@ class LARA(Agent):
                 stamp=stamp,
                 yoke=yoke.tolist(),
                 proximal=proximal.tolist(),
-                displacement=(
-                    float(displacement[0]),
-                    float(displacement[1]),
-                    float(displacement[2]),
-                ),
-                force=(float(force[0]), float(force[1]), float(force[2])),
+                displacement=vector3(displacement),
+                force=vector3(force),
             ),
         )

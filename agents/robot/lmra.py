@@ -18,23 +18,18 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from agents.control.limits import TwistLimiter
-from agents.control.navigation import DynamicWindow, Navigator, WindowLimits, points_from_ranges
-from agents.runtime.agent import Agent
-from agents.runtime.envelope import Content, Envelope, Failure, Performative
-from agents.virtual.raycast import sensor_rings
+from agents.control.limits import MotionLimits, TwistLimiter
+from agents.control.navigation import DynamicWindow, NavigationStatus, Navigator, points_from_ranges
+from agents.runtime import Agent, Envelope
 from kinematics import Odometry, Pose2D, drive_from_config
 from kinematics.config import load_robot
 
 from .bus_drivers import BusBaseDriver, BusRangeDriver
-from .protocol import ObstaclePoints
-from .streams import (
-    CancelMove,
-    MoveTo,
-    OdometryReading,
-    PositionReached,
-    VelocityCommand,
-)
+from .protocol import CancelMove, MoveTo, PositionReached
+from .sensors import RangeSensors
+from .streams import ObstaclePoints, OdometryReading, VelocityCommand
+
+LIMITS = MotionLimits()  # the defaults of the settings
 
 
 class LMRA(Agent):
@@ -56,10 +51,14 @@ class LMRA(Agent):
         )
         control_rate: float = Field(default=20.0, gt=0, description="[Hz]")
         odom_rate: float = Field(default=50.0, gt=0, description="[Hz]")
-        max_speed: float = Field(default=0.5, gt=0, description="[m/s]")
-        max_turn: float = Field(default=1.0, gt=0, description="[rad/s]")
-        max_acceleration: float = Field(default=0.5, gt=0, description="[m/s^2]")
-        max_angular_acceleration: float = Field(default=2.0, gt=0, description="[rad/s^2]")
+        max_speed: float = Field(default=LIMITS.max_speed, gt=0, description="[m/s]")
+        max_turn: float = Field(default=LIMITS.max_turn, gt=0, description="[rad/s]")
+        max_acceleration: float = Field(
+            default=LIMITS.max_acceleration, gt=0, description="[m/s^2]"
+        )
+        max_angular_acceleration: float = Field(
+            default=LIMITS.max_angular_acceleration, gt=0, description="[rad/s^2]"
+        )
         driver: str = Field(default="sim", description="the robot process whose streams it reads")
         obstacle_rate: float = Field(default=5.0, gt=0, description="[Hz] obstacle points out")
         start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m, m, rad] odometry's first pose
@@ -73,9 +72,10 @@ class LMRA(Agent):
         self.watchdog = int(c.watchdog * 1e9)
         self.control_period = 1.0 / c.control_rate
         self.odom_period = 1.0 / c.odom_rate
-        self.limiter = TwistLimiter(
+        self.limits = MotionLimits(
             c.max_speed, c.max_turn, c.max_acceleration, c.max_angular_acceleration
         )
+        self.limiter = TwistLimiter(self.limits)
         self.driver = c.driver
         self.goal_request: Envelope | None = None
         self.twist = np.zeros(3)
@@ -83,21 +83,16 @@ class LMRA(Agent):
     def on_setup(self) -> None:
         """Load the base's geometry; subscribe; register handlers and loops."""
         c = self.config
-        base = load_robot(self.config.robot_config).base
+        robot = load_robot(self.config.robot_config)
+        base = robot.base
         self.drive = drive_from_config(base)
         self.odometry = Odometry(self.drive, Pose2D(*c.start), counts_per_rev=base.encoder_counts)
         fp = base.footprint_m()
         radius = max(math.hypot(x, y) for x in fp[0] for y in fp[1])
-        self.ultrasonic_ring, self.laser_ring = sensor_rings(fp)
-        limits = WindowLimits(
-            self.limiter.max_speed,
-            0.1,
-            self.limiter.max_turn,
-            self.limiter.max_acceleration,
-            self.limiter.max_angular_acceleration,
-        )
+        self.sensors = RangeSensors.from_config(robot.sensors, fp)
         self.navigator = Navigator(
-            DynamicWindow(limits, radius=radius + 0.02, period=self.control_period), footprint=fp
+            DynamicWindow(self.limits, radius=radius + 0.02, period=self.control_period),
+            footprint=fp,
         )
         bus = self.bus
         self.base = BusBaseDriver(self, self.driver)
@@ -130,8 +125,8 @@ class LMRA(Agent):
     def _obstacles(self) -> np.ndarray:
         parts = []
         for ranges, ring in (
-            (self.ranges.laser(), self.laser_ring),
-            (self.ranges.ultrasonic(), self.ultrasonic_ring),
+            (self.ranges.laser(), self.sensors.laser),
+            (self.ranges.ultrasonic(), self.sensors.ultrasonic),
         ):
             if len(ranges) == len(ring.mounts):
                 parts.append(points_from_ranges(ranges, list(ring.mounts), ring.max_range))
@@ -152,27 +147,17 @@ class LMRA(Agent):
 
     # -- decision --------------------------------------------------------------------------
 
-    def _move_to(self, request: Envelope) -> Content | None:
-        goal: MoveTo = request.content  # type: ignore[assignment]
+    def _move_to(self, request: Envelope, goal: MoveTo) -> None:
         if self.goal_request is not None:
-            self.action.reply(
-                self.goal_request,
-                Failure(reason="replaced by a new MoveTo", error="cancelled"),
-                Performative.FAILURE,
-            )
+            self.action.fail(self.goal_request, "replaced by a new MoveTo", "cancelled")
         self.navigator.position_tolerance = goal.position_tolerance
         self.navigator.heading_tolerance = goal.heading_tolerance
         self.navigator.start(Pose2D(goal.x, goal.y, goal.theta), self.clock.now() * 1e-9)
-        self.goal_request = request
-        return None  # answered when the base arrives or gives up
+        self.goal_request = request  # answered when the base arrives or gives up
 
-    def _cancel(self, request: Envelope) -> Content | None:
+    def _cancel(self, _request: Envelope, cancel: CancelMove) -> CancelMove:
         if self.goal_request is not None:
-            self.action.reply(
-                self.goal_request,
-                Failure(reason="cancelled", error="cancelled"),
-                Performative.FAILURE,
-            )
+            self.action.fail(self.goal_request, "cancelled", "cancelled")
             self.goal_request = None
         self.navigator.cancel()
         if self.twist.any():  # a protective stop: full braking, not the comfortable ramp
@@ -180,7 +165,7 @@ class LMRA(Agent):
             self.limiter.reset()
             self.twist = np.zeros(3)
             self.base.command_wheel_rates(self.drive.inverse(self.twist))
-        return CancelMove()
+        return cancel
 
     # -- action ----------------------------------------------------------------------------
 
@@ -194,7 +179,7 @@ class LMRA(Agent):
                 self.odometry.pose, (self.twist[0], self.twist[2]), self._obstacles(), now * 1e-9
             )
             wanted = np.array([v, 0.0, w])
-            if self.navigator.status in ("reached", "failed"):
+            if self.navigator.status.done:
                 self._finish()
                 wanted = np.zeros(3)
         elif velocity is not None and now - velocity.stamp <= self.watchdog:
@@ -211,7 +196,7 @@ class LMRA(Agent):
     def _finish(self) -> None:
         request, self.goal_request = self.goal_request, None
         assert request is not None
-        if self.navigator.status == "reached":
+        if self.navigator.status is NavigationStatus.REACHED:
             pose, goal = self.odometry.pose, self.navigator.goal
             assert goal is not None
             self.action.reply(
@@ -225,8 +210,4 @@ class LMRA(Agent):
                 ),
             )
         else:
-            self.action.reply(
-                request,
-                Failure(reason=self.navigator.reason, error="blocked"),
-                Performative.FAILURE,
-            )
+            self.action.fail(request, self.navigator.reason, "blocked")

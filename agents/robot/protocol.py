@@ -1,7 +1,9 @@
-"""Messages of the grasp mission (Hentout et al., Fig. 6) between SA, HARA, HMRA and VSA.
+"""The agents' protocol: every request and answer of the grasp mission (Hentout et al., Fig. 6).
 
-The low-level requests (``MoveTo``, ``MoveArm``, the gripper) live in
-:mod:`agents.robot_messages`; ``PositionReached`` (M4) is relayed by HMRA as it came.
+A mission for SA (:class:`GraspMission`) and its outcomes; M1 to M9 between SA, HARA, HMRA,
+LMRA and LARA (:data:`FIG6` names each kind's arrow); HARA's dialogue with the VSA; the abort;
+and the simulator's scripted person. ``PositionReached`` (M4) is relayed by HMRA as it came.
+What streams out of the robot's parts is in :mod:`agents.robot.streams`.
 """
 
 from __future__ import annotations
@@ -11,7 +13,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from agents.runtime.envelope import Content
+from agents.errors import InvalidValueError
+from agents.runtime import Content
 from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_matrix
 
 
@@ -27,7 +30,7 @@ class Pose3D(BaseModel):
     def _unit(cls, q: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
         norm = float(np.linalg.norm(q))
         if not 0.5 < norm < 1.5:
-            raise ValueError(f"quaternion norm {norm:.3g} is far from 1")
+            raise InvalidValueError(f"quaternion norm {norm:.3g} is far from 1")
         return (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
 
     @classmethod
@@ -72,6 +75,10 @@ class MissionImpossible(Content):
 
     kind: Literal["MissionImpossible"] = "MissionImpossible"
     reason: str
+
+    def explanation(self) -> str:
+        """The reason."""
+        return self.reason
 
 
 class GraspObject(Content):
@@ -132,14 +139,98 @@ class AbortMission(Content):
     kind: Literal["AbortMission"] = "AbortMission"
     reason: str
 
+    def explanation(self) -> str:
+        """The reason."""
+        return self.reason
 
-class ObstaclePoints(Content):
-    """LMRA's range readings as points in the base frame [m], with the odometry pose."""
 
-    kind: Literal["ObstaclePoints"] = "ObstaclePoints"
+# -- the low-level requests (Fig. 6: M3 to M8) and the simulator's person ------------------
+
+
+class MoveTo(Content):
+    """M3, HMRA to LMRA: drive the base to (x, y, theta) in the world [m, rad]."""
+
+    kind: Literal["MoveTo"] = "MoveTo"
+    x: float
+    y: float
+    theta: float
+    position_tolerance: float = Field(default=0.02, gt=0)
+    heading_tolerance: float = Field(default=0.0349, gt=0)
+
+
+class PositionReached(Content):
+    """M4, LMRA to HMRA: the base is at the goal (odometry), with the residual errors."""
+
+    kind: Literal["PositionReached"] = "PositionReached"
+    x: float
+    y: float
+    theta: float
+    position_error: float
+    heading_error: float
+
+
+class CancelMove(Content):
+    """Stop the current MoveTo (it then fails with reason 'cancelled')."""
+
+    kind: Literal["CancelMove"] = "CancelMove"
+
+
+class MoveArm(Content):
+    """M5, HARA to LARA: move the arm to joint angles q [rad]."""
+
+    kind: Literal["MoveArm"] = "MoveArm"
+    q: list[float]
+    tolerance: float = Field(default=0.005, gt=0, description="[rad] per joint")
+
+
+class ArmInPosition(Content):
+    """M6, LARA to HARA: the arm is at q [rad] within tolerance."""
+
+    kind: Literal["ArmInPosition"] = "ArmInPosition"
+    q: list[float]
+    error: float  # [rad] largest joint error
+
+
+class OpenGripper(Content):
+    """M5, HARA to LARA."""
+
+    kind: Literal["OpenGripper"] = "OpenGripper"
+
+
+class GripperOpened(Content):
+    """M6, LARA to HARA."""
+
+    kind: Literal["GripperOpened"] = "GripperOpened"
+    opening: float  # [m]
+
+
+class CloseGripper(Content):
+    """M7, HARA to LARA."""
+
+    kind: Literal["CloseGripper"] = "CloseGripper"
+
+
+class GripperClosed(Content):
+    """M8, LARA to HARA: closed, and on what."""
+
+    kind: Literal["GripperClosed"] = "GripperClosed"
+    opening: float  # [m]
+    held: str | None = None
+
+
+class StartPerson(Content):
+    """To the simulator: start the scripted person's profile now (answered with the time)."""
+
+    kind: Literal["StartPerson"] = "StartPerson"
+
+
+class PersonStarted(Content):
+    """The simulator's answer: the profile started at ``stamp`` [ns] and lasts ``duration``."""
+
+    kind: Literal["PersonStarted"] = "PersonStarted"
     stamp: int
-    pose: tuple[float, float, float]  # [m, m, rad] odometry at the reading
-    points: list[tuple[float, float]]
+    duration: float  # [s]
+    releases: list[float] = Field(default_factory=list)  # [s] after the start
 
 
 FIG6 = {
@@ -155,3 +246,29 @@ FIG6 = {
     "GripperClosed": "M8",
     "ObjectGrasped": "M9",
 }  # content kind -> its arrow in Fig. 6
+
+
+__all__ = [
+    "AbortMission",
+    "ArmInPosition",
+    "CancelMove",
+    "CloseGripper",
+    "FIG6",
+    "GraspMission",
+    "GraspObject",
+    "GripperClosed",
+    "GripperOpened",
+    "LocateObject",
+    "MissionAccomplished",
+    "MissionImpossible",
+    "MoveArm",
+    "MoveBase",
+    "MoveTo",
+    "ObjectGrasped",
+    "ObjectLocated",
+    "OpenGripper",
+    "PersonStarted",
+    "Pose3D",
+    "PositionReached",
+    "StartPerson",
+]

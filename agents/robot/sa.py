@@ -17,20 +17,20 @@ from typing import Any
 
 from pydantic import Field
 
-from agents.runtime.agent import Agent
-from agents.runtime.envelope import Content, Envelope, Failure, Performative
+from agents.runtime import Agent, Envelope, Failure, Performative
 from kinematics import MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
 
 from .protocol import (
     AbortMission,
+    CancelMove,
     GraspMission,
     GraspObject,
     MissionAccomplished,
     MissionImpossible,
     ObjectGrasped,
 )
-from .streams import CancelMove, OdometryReading
+from .streams import OdometryReading
 from .world import ObstacleSpec
 
 MISSION_AGENTS = ("hmra", "hara", "vsa", "lmra", "lara")
@@ -95,22 +95,21 @@ class SA(Agent):
         )
         return None if placement.success else placement.reason
 
-    def _grasp_mission(self, request: Envelope) -> Content | None:
-        mission: GraspMission = request.content  # type: ignore[assignment]
+    def _grasp_mission(self, request: Envelope, mission: GraspMission) -> None:
         if self.mission is not None:
             self.action.reply(
                 request,
                 Failure(reason="busy: a mission is running", error="busy"),
                 Performative.REFUSE,
             )
-            return None
+            return
         missing = sorted(set(self.config.watch) - self._alive())
         if missing:
             self._refuse(request, f"agents not alive: {', '.join(missing)}")
-            return None
+            return
         if self.odometry is None:
             self._refuse(request, "no odometry from lmra: the base's pose is unknown")
-            return None
+            return
         o = self.odometry
         self.mission = request
         self.activity = "feasibility"
@@ -119,7 +118,6 @@ class SA(Agent):
             lambda reason: self._decided(request, mission, reason),
             lambda exc: self._end(request, f"feasibility check failed: {exc!r}"),
         )
-        return None
 
     def _refuse(self, request: Envelope, reason: str) -> None:
         self.supervision.count("impossible")
@@ -146,31 +144,28 @@ class SA(Agent):
                 object_quaternion=mission.object_quaternion,
                 search=mission.search,
             ),
+            ObjectGrasped,
             self.config.mission_timeout,
-            on_reply=lambda reply: self._grasped(request, reply),
-            on_failure=lambda exc: self._end(request, f"hara did not answer: {exc}"),
+            on_reply=lambda grasped: self._grasped(request, grasped),
+            on_failure=lambda error: self._end(request, str(error)),
             conversation_id=request.conversation_id,
         )
 
-    def _grasped(self, request: Envelope, reply: Envelope) -> None:
+    def _grasped(self, request: Envelope, grasped: ObjectGrasped) -> None:
         if self.mission is not request:
             return  # already aborted
-        content = reply.content
-        if isinstance(content, ObjectGrasped):
-            self.mission = None
-            self.activity = "idle"
-            self.supervision.count("accomplished")
-            self.action.reply(
-                request,
-                MissionAccomplished(
-                    object=content.object,
-                    base=content.base,
-                    q=content.q,
-                    correction=content.correction,
-                ),
-            )
-            return
-        self._end(request, f"hara: {getattr(content, 'reason', content.kind)}")
+        self.mission = None
+        self.activity = "idle"
+        self.supervision.count("accomplished")
+        self.action.reply(
+            request,
+            MissionAccomplished(
+                object=grasped.object,
+                base=grasped.base,
+                q=grasped.q,
+                correction=grasped.correction,
+            ),
+        )
 
     def _end(self, request: Envelope, reason: str) -> None:
         if self.mission is not request:
@@ -178,9 +173,7 @@ class SA(Agent):
         self.mission = None
         self.activity = "idle"
         self.supervision.count("failed")
-        self.action.reply(
-            request, Failure(reason=reason, error="mission_failed"), Performative.FAILURE
-        )
+        self.action.fail(request, reason, "mission_failed")
 
     # -- supervision -----------------------------------------------------------------------
 
@@ -198,9 +191,8 @@ class SA(Agent):
             self.bus.tell(name, AbortMission(reason=reason))
         self._end(request, f"aborted: {reason}")
 
-    def _abort_request(self, request: Envelope) -> Content | None:
-        self.abort(f"requested by {request.sender}: {request.content.reason}")  # type: ignore[attr-defined]
-        return None
+    def _abort_request(self, request: Envelope, abort: AbortMission) -> None:
+        self.abort(f"requested by {request.sender}: {abort.reason}")
 
     def _lost(self, name: str, reason: str) -> None:
         if name in self.config.watch:

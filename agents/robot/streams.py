@@ -1,16 +1,25 @@
-"""Messages of the robot's parts: commands and telemetry streams, and the low-level requests.
+"""The streams of the robot: commands to its parts, their readings, and the agents' telemetry.
 
 Streams (published on ``mm/<robot>/<agent>/<stream>``) carry the time of the reading
-``stamp`` [ns] on the robot's clock. Requests follow the grasp mission's names (DESIGN.md).
+``stamp`` [ns] on the robot's clock. The requests between agents are in
+:mod:`agents.robot.protocol`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Literal
 
+import numpy as np
 from pydantic import Field
 
-from agents.runtime.envelope import Content
+from agents.runtime import Content
+
+
+def vector3(values: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
+    """Three numbers (an array (3,)) as the tuple of floats a message field takes."""
+    return float(values[0]), float(values[1]), float(values[2])
+
 
 # -- commands to the robot's parts (virtual or physical) --------------------------------------
 
@@ -142,80 +151,6 @@ class VelocityCommand(Content):
     source_stamp: int | None = None  # [ns] the sensor sample it came from (HRI latency)
 
 
-# -- low-level requests (Fig. 6) ----------------------------------------------------------------
-
-
-class MoveTo(Content):
-    """M3, HMRA to LMRA: drive the base to (x, y, theta) in the world [m, rad]."""
-
-    kind: Literal["MoveTo"] = "MoveTo"
-    x: float
-    y: float
-    theta: float
-    position_tolerance: float = Field(default=0.02, gt=0)
-    heading_tolerance: float = Field(default=0.0349, gt=0)
-
-
-class PositionReached(Content):
-    """M4, LMRA to HMRA: the base is at the goal (odometry), with the residual errors."""
-
-    kind: Literal["PositionReached"] = "PositionReached"
-    x: float
-    y: float
-    theta: float
-    position_error: float
-    heading_error: float
-
-
-class CancelMove(Content):
-    """Stop the current MoveTo (it then fails with reason 'cancelled')."""
-
-    kind: Literal["CancelMove"] = "CancelMove"
-
-
-class MoveArm(Content):
-    """M5, HARA to LARA: move the arm to joint angles q [rad]."""
-
-    kind: Literal["MoveArm"] = "MoveArm"
-    q: list[float]
-    tolerance: float = Field(default=0.005, gt=0, description="[rad] per joint")
-
-
-class ArmInPosition(Content):
-    """M6, LARA to HARA: the arm is at q [rad] within tolerance."""
-
-    kind: Literal["ArmInPosition"] = "ArmInPosition"
-    q: list[float]
-    error: float  # [rad] largest joint error
-
-
-class OpenGripper(Content):
-    """M5, HARA to LARA."""
-
-    kind: Literal["OpenGripper"] = "OpenGripper"
-
-
-class GripperOpened(Content):
-    """M6, LARA to HARA."""
-
-    kind: Literal["GripperOpened"] = "GripperOpened"
-    opening: float  # [m]
-
-
-class CloseGripper(Content):
-    """M7, HARA to LARA."""
-
-    kind: Literal["CloseGripper"] = "CloseGripper"
-
-
-class GripperClosed(Content):
-    """M8, LARA to HARA: closed, and on what."""
-
-    kind: Literal["GripperClosed"] = "GripperClosed"
-    opening: float  # [m]
-    held: str | None = None
-
-
 class CameraImage(Content):
     """A camera frame: PNG bytes in base64, with the camera's pose and intrinsics."""
 
@@ -247,16 +182,31 @@ class HRIState(Content):
     reason: str = ""
 
 
-class StartPerson(Content):
-    """To the simulator: start the scripted person's profile now (answered with the time)."""
+class ObstaclePoints(Content):
+    """LMRA's range readings as points in the base frame [m], with the odometry pose."""
 
-    kind: Literal["StartPerson"] = "StartPerson"
-
-
-class PersonStarted(Content):
-    """The simulator's answer: the profile started at ``stamp`` [ns] and lasts ``duration``."""
-
-    kind: Literal["PersonStarted"] = "PersonStarted"
+    kind: Literal["ObstaclePoints"] = "ObstaclePoints"
     stamp: int
-    duration: float  # [s]
-    releases: list[float] = Field(default_factory=list)  # [s] after the start
+    pose: tuple[float, float, float]  # [m, m, rad] odometry at the reading
+    points: list[tuple[float, float]]
+
+
+__all__ = [
+    "CameraImage",
+    "EncoderReading",
+    "GripperCommand",
+    "GripperState",
+    "GroundTruth",
+    "HRIState",
+    "HumanForce",
+    "JointCommand",
+    "JointState",
+    "ObstaclePoints",
+    "OdometryReading",
+    "RangeScan",
+    "SEAReading",
+    "VelocityCommand",
+    "WheelCommand",
+    "vector3",
+    "YokeCommand",
+]

@@ -11,28 +11,35 @@ odometry error cancels when HARA turns the answer back into the arm's frame.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from pydantic import Field
 
 from agents.control.vision import (
     PinholeCamera,
-    VisionError,
     binarise,
     decode_png,
     locate_box,
     nearest_blob,
     segment,
 )
-from agents.runtime.agent import Agent
-from agents.runtime.envelope import Content, Envelope, Failure, Performative
+from agents.errors import VisionError
+from agents.runtime import Agent, Envelope
 from kinematics import MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
 from kinematics.frames import quaternion_to_matrix
 
 from .protocol import LocateObject, ObjectLocated
-from .streams import CameraImage, JointState, OdometryReading
+from .streams import CameraImage, JointState, OdometryReading, vector3
+
+
+class _Query(NamedTuple):
+    """A LocateObject waiting for a frame."""
+
+    request: Envelope
+    query: LocateObject
+    received: int  # [ns] on the agent's clock
 
 
 class VSA(Agent):
@@ -57,7 +64,7 @@ class VSA(Agent):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         """Configure only."""
         super().__init__(*args, **kwargs)
-        self.pending: list[tuple[Envelope, int]] = []  # (request, received at [ns])
+        self.pending: list[_Query] = []  # answered with the first frame after each
         self.odometry: OdometryReading | None = None
         self.joints: JointState | None = None
 
@@ -79,10 +86,9 @@ class VSA(Agent):
     def _joints(self, _key: str, reading: JointState) -> None:
         self.joints = reading
 
-    def _locate(self, request: Envelope) -> Content | None:
-        self.pending.append((request, self.clock.now()))
-        self.activity = "waiting for a frame"
-        return None  # answered with the next frame
+    def _locate(self, request: Envelope, query: LocateObject) -> None:
+        self.pending.append(_Query(request, query, self.clock.now()))
+        self.activity = "waiting for a frame"  # answered with the next frame
 
     def world_M_camera(self) -> np.ndarray | None:
         """The camera's pose (4, 4) from odometry and joints (None before both are known)."""
@@ -95,22 +101,20 @@ class VSA(Agent):
     def _frame(self, _key: str, image: CameraImage) -> None:
         if not self.pending:
             return
-        due = [(r, t) for r, t in self.pending if image.stamp > t]
+        due = [q for q in self.pending if image.stamp > q.received]
         if not due:
             return
-        self.pending = [(r, t) for r, t in self.pending if image.stamp <= t]
+        self.pending = [q for q in self.pending if image.stamp <= q.received]
         self.activity = "processing"
-        for request, _ in due:
+        for pending in due:
             try:
-                answer = self.locate(request.content, image)  # type: ignore[arg-type]
+                answer = self.locate(pending.query, image)
             except VisionError as exc:
                 self.supervision.count("not_found")
-                self.action.reply(
-                    request, Failure(reason=str(exc), error="not_found"), Performative.FAILURE
-                )
+                self.action.fail(pending.request, str(exc), "not_found")
                 continue
             self.supervision.count("located")
-            self.action.reply(request, answer)
+            self.action.reply(pending.request, answer)
         self.activity = ""
 
     def locate(self, query: LocateObject, image: CameraImage) -> ObjectLocated:
@@ -135,7 +139,7 @@ class VSA(Agent):
         p = found.position
         return ObjectLocated(
             object=query.object,
-            position=(float(p[0]), float(p[1]), float(p[2])),
+            position=vector3(p),
             uncertainty=found.uncertainty,
             centroid=blob.centroid,
             bbox=blob.bbox,

@@ -1,19 +1,16 @@
-"""The agent base: lifecycle, the paper's five modules, handlers, periodic behaviours.
+"""The agent base: lifecycle, the paper's five modules wired together, periodic behaviours.
 
-Hentout et al. (Fig. 5) give every agent five modules; here each is a small object with one
-job, and :class:`Agent` wires them:
+Hentout et al. (Fig. 5) give every agent five modules (:mod:`agents.runtime.modules`);
+:class:`Agent` wires them, runs the timers and owns the lifecycle (py_trees style):
+``__init__`` configures (no I/O), :meth:`Agent.setup` opens the bus and declares liveliness,
+:meth:`Agent.run` loops (steps never block on the bus), :meth:`Agent.shutdown` releases
+everything. A subclass registers its handlers and behaviours in :meth:`Agent.on_setup`::
 
-- :class:`Communication` receives from the inbox (a transport thread) and queues envelopes for
-  the agent's own thread; rejected input is answered and counted by the bus.
-- :class:`Perception` keeps the agent's view of the streams it subscribes to.
-- :class:`Decision` maps content kinds to handlers.
-- :class:`Action` sends: tell, ask, reply, publish.
-- :class:`Supervision` counts, tracks conversations (an open request past its ``reply_by``
-  gets a ``failure``), expires the agent's own requests, beats the heartbeat.
+    class Greeter(Agent):
+        kind = "greeter"
 
-Lifecycle (py_trees style): ``__init__`` configures (no I/O), :meth:`Agent.setup` opens the bus
-and declares liveliness, :meth:`Agent.run` loops (steps never block on the bus),
-:meth:`Agent.shutdown` releases everything.
+        def on_setup(self) -> None:
+            self.decision.on(Ping, lambda envelope, ping: Pong(payload=ping.payload))
 """
 
 from __future__ import annotations
@@ -24,7 +21,6 @@ import logging
 import queue
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -32,270 +28,26 @@ from typing import Any, ClassVar, TypeVar
 
 from pydantic import BaseModel, ConfigDict
 
-from .bus import Bus, Handle, in_handler
-from .clock import Clock, SimClock, WallClock, percentile_us
+from agents.errors import NotSetUpError
+
+from .bus import Bus, in_handler
+from .clock import Clock, SimClock, WallClock
+from .contents import AgentState, ClockAck, Ping, Pong, Shutdown, Status, StatusRequest
 from .directory import Directory
-from .envelope import (
-    ClockAck,
-    Content,
-    Envelope,
-    Failure,
-    Heartbeat,
-    Performative,
-    Ping,
-    Pong,
-    Shutdown,
-    Status,
-    StatusRequest,
+from .envelope import Content, Envelope, Performative
+from .modules import (
+    Action,
+    CallItem,
+    Communication,
+    Decision,
+    Item,
+    Perception,
+    StreamItem,
+    Supervision,
 )
 
-M = TypeVar("M", bound=BaseModel)
-Handler = Callable[[Envelope], Content | None]
+T = TypeVar("T")
 log = logging.getLogger("mobman.agent")
-
-
-class Communication:
-    """Inbox to agent: one item at a time, in arrival order, never two at once.
-
-    While the agent runs, a message that finds it idle (nothing queued or in hand, its turn
-    free) is handled at once on the transport thread that brought it, which saves a hand-over
-    between threads (40-80 us on these machines, a third of a request's round trip); otherwise
-    it is queued for the agent's own thread. The turn lock serialises handlers and timers, so
-    handlers need no locks of their own, but they must not block: a handler that needs an
-    answer uses ``action.ask`` with callbacks (a blocking ``bus.ask`` from a handler raises).
-    """
-
-    def __init__(self, agent: Agent) -> None:
-        self.agent = agent
-        self.queue: queue.SimpleQueue[Any] = queue.SimpleQueue()
-        self.turn = threading.Lock()
-        # items put and not yet handled: queued, or taken by the agent's thread and not yet
-        # handled (an empty queue alone would let a message overtake the one in hand)
-        self._unhandled = 0
-        self._count = threading.Lock()
-
-    def open(self, bus: Bus) -> None:
-        """Start receiving on the agent's inbox."""
-        bus.open_inbox(self.deliver)
-
-    def deliver(self, item: Any) -> None:
-        """Handle ``item`` now if the agent is idle, else queue it."""
-        if self.agent.state == "running" and self.turn.acquire(blocking=False):
-            try:
-                idle = self._unhandled == 0
-                if idle:
-                    with in_handler():
-                        self.agent._handle(item)  # noqa: SLF001 - the agent's own module
-            finally:
-                self.turn.release()
-            if idle:
-                return
-        self.put(item)
-
-    def put(self, item: Any) -> None:
-        """Queue ``item`` for the agent's thread."""
-        with self._count:
-            self._unhandled += 1
-        self.queue.put(item)
-
-    def handled(self) -> None:
-        """The agent's thread is done with an item it took from the queue."""
-        with self._count:
-            self._unhandled -= 1
-
-    def wake(self) -> None:
-        """Make the agent's loop look at its timers now."""
-        self.queue.put(None)
-
-
-class Perception:
-    """The agent's view of the streams it follows."""
-
-    def __init__(self, agent: Agent) -> None:
-        self.agent = agent
-        self.values: dict[str, Any] = {}
-        self._followed: list[str] = []
-        self._heard: set[str] = set()
-
-    def follow(
-        self, key_expr: str, model: type[M], callback: Callable[[str, M], None] | None = None
-    ) -> Handle:
-        """Keep the last message of each key under ``key_expr``.
-
-        The stream is an input the agent waits for (:meth:`waiting_for`) until it has handled a
-        valid message from it. ``callback(key, message)``, if given, runs on the agent's thread.
-        """
-        self._followed.append(key_expr)
-
-        def handle(key: str, message: M) -> None:  # on the agent's thread: heard once handled
-            self._heard.add(key_expr)
-            if callback is not None:
-                callback(key, message)
-
-        def deliver(key: str, message: M) -> None:
-            self.agent.communication.put(("stream", key, message, handle))
-
-        return self.agent.bus.subscribe(key_expr, model, deliver)
-
-    def waiting_for(self) -> list[str]:
-        """The followed key expressions with no message handled yet."""
-        return [key for key in self._followed if key not in self._heard]
-
-
-class Decision:
-    """Which handler decides on which content kind."""
-
-    def __init__(self, agent: Agent) -> None:
-        self.agent = agent
-        self.handlers: dict[str, Handler] = {}
-
-    def on(self, content: type[Content], handler: Handler) -> None:
-        """Handle envelopes carrying ``content``; a returned content answers a request."""
-        kind = content.model_fields["kind"].default
-        self.handlers[kind] = handler
-
-    def decide(self, envelope: Envelope) -> None:
-        """Run the handler of ``envelope``'s kind; reply for requests; never raise."""
-        agent = self.agent
-        handler = self.handlers.get(envelope.content.kind)
-        request = envelope.performative == Performative.REQUEST
-        if handler is None:
-            agent.supervision.count("unhandled")
-            if request:
-                agent.action.reply(
-                    envelope,
-                    Failure(
-                        reason=f"{agent.name} does not handle {envelope.content.kind}",
-                        error="refused",
-                    ),
-                    Performative.REFUSE,
-                )
-            return
-        try:
-            answer = handler(envelope)
-        except Exception as exc:  # noqa: BLE001 - a handler error must not kill the agent
-            agent.supervision.count("handler_errors")
-            log.exception("%s: handler for %s failed", agent.name, envelope.content.kind)
-            if request:
-                agent.action.reply(
-                    envelope,
-                    Failure(reason=f"{type(exc).__name__}: {exc}"[:500]),
-                    Performative.FAILURE,
-                )
-            return
-        if answer is not None and request:
-            agent.action.reply(envelope, answer)
-
-
-class Action:
-    """What the agent sends."""
-
-    def __init__(self, agent: Agent) -> None:
-        self.agent = agent
-
-    def tell(self, receiver: str, content: Content, conversation_id: str | None = None) -> Envelope:
-        """Inform ``receiver``."""
-        return self.agent.bus.tell(receiver, content, conversation_id)
-
-    def ask(
-        self,
-        receiver: str,
-        content: Content,
-        timeout: float,
-        on_reply: Callable[[Envelope], None] | None = None,
-        on_failure: Callable[[Exception], None] | None = None,
-        conversation_id: str | None = None,
-    ) -> Future[Envelope]:
-        """Request without blocking; ``on_reply``/``on_failure`` run on the agent's thread.
-
-        The deadline is ``timeout`` [s] on the agent's clock; past it the request fails with
-        NoReply.
-        """
-        agent = self.agent
-        future = agent.bus.ask_async(receiver, content, timeout, conversation_id)
-
-        def done(f: Future[Envelope]) -> None:
-            agent.communication.put(("done", f, on_reply, on_failure))
-
-        future.add_done_callback(done)
-        return future
-
-    def reply(
-        self, request: Envelope, content: Content, performative: Performative = Performative.INFORM
-    ) -> Envelope:
-        """Answer ``request`` (and close it for the conversation tracker)."""
-        self.agent.supervision.answered(request.id)
-        return self.agent.bus.reply(request, content, performative)
-
-    def publish(self, stream: str, message: BaseModel) -> None:
-        """Publish on ``mm/<robot>/<agent>/<stream>``."""
-        self.agent.bus.publish(self.agent.bus.key(self.agent.name, stream), message)
-
-
-@dataclass
-class Supervision:
-    """Counters, open conversations and the heartbeat."""
-
-    agent: Agent
-    counts: dict[str, int] = field(default_factory=dict)
-    open_requests: dict[str, Envelope] = field(default_factory=dict)
-    beat: int = 0
-    lateness: deque[int] = field(default_factory=lambda: deque(maxlen=4096))  # [ns] of clock timers
-
-    def late_percentile(self, q: float) -> int:
-        """The q-th percentile [0, 100] of the periodic behaviours' lateness [us]."""
-        return percentile_us(self.lateness, q)
-
-    def count(self, name: str, by: int = 1) -> None:
-        """Add to a counter."""
-        self.counts[name] = self.counts.get(name, 0) + by
-
-    def opened(self, request: Envelope) -> None:
-        """Track a request until it is answered or its ``reply_by`` passes."""
-        if request.reply_by is not None:
-            self.open_requests[request.id] = request
-
-    def answered(self, request_id: str) -> None:
-        """The request was answered."""
-        self.open_requests.pop(request_id, None)
-
-    def check_deadlines(self) -> None:
-        """Answer ``failure`` to requests left open past their deadline; expire own asks."""
-        agent = self.agent
-        now = agent.clock.now()
-        for request in [
-            r for r in self.open_requests.values() if r.reply_by is not None and r.reply_by <= now
-        ]:
-            self.count("deadline_failures")
-            agent.action.reply(
-                request,
-                Failure(
-                    reason=f"{agent.name} did not finish "
-                    f"{request.content.kind} before its deadline",
-                    error="deadline",
-                ),
-                Performative.FAILURE,
-            )
-        agent.bus.expire(now)
-
-    def heartbeat(self) -> None:
-        """Publish a :class:`Heartbeat` with the counters."""
-        agent = self.agent
-        counters = agent.bus.counters
-        agent.action.publish(
-            "status",
-            Heartbeat(
-                agent=agent.name,
-                state=agent.state,
-                beat=self.beat,
-                activity=agent.activity,
-                waiting_for=agent.perception.waiting_for(),
-                received=counters.received,
-                sent=counters.sent,
-                rejected=counters.rejected,
-            ),
-        )
-        self.beat += 1
 
 
 @dataclass(order=True)
@@ -312,7 +64,9 @@ class Agent:
 
     Attributes:
         name: the agent's name (its inbox is ``mm/<robot>/<name>/inbox``).
-        robot: the robot it belongs to. state: configured, ready, running, stopping, stopped.
+        robot: the robot it belongs to.
+        state: where it is in its lifecycle (:class:`AgentState`).
+        config: its validated settings (the subclass's :class:`Agent.Settings`).
     """
 
     class Settings(BaseModel):
@@ -323,6 +77,7 @@ class Agent:
     kind: ClassVar[str] = "agent"
     clock_owner: ClassVar[bool] = False  # the simulator advances its own clock
     heartbeat_hz: ClassVar[float] = 20.0
+    lockstep_followers: list[str]  # a clock owner in lock-step waits for these agents
 
     def __init__(
         self,
@@ -336,7 +91,7 @@ class Agent:
         self.settings = dict(settings or {})
         self.config = self.Settings.model_validate(self.settings)  # ValidationError names the field
         self.clock = SimClock() if self.clock_owner else (clock or WallClock())
-        self.state = "configured"
+        self.state = AgentState.CONFIGURED
         self.activity = ""  # shown in the heartbeat: what the agent is doing
         self.communication = Communication(self)
         self.perception = Perception(self)
@@ -350,15 +105,16 @@ class Agent:
         self._bus: Bus | None = None
         self._directory: Directory | None = None
         self._worker: ThreadPoolExecutor | None = None
-        self.decision.on(Ping, lambda envelope: Pong(payload=envelope.content.payload))  # type: ignore[attr-defined]
+        self.lockstep_followers = []
+        self.decision.on(Ping, lambda _envelope, ping: Pong(payload=ping.payload))
         self.decision.on(Shutdown, self._on_shutdown)
-        self.decision.on(StatusRequest, lambda _envelope: self.status())
+        self.decision.on(StatusRequest, lambda _envelope, _request: self.status())
 
     @property
     def bus(self) -> Bus:
         """The bus (after :meth:`setup`)."""
         if self._bus is None:
-            raise RuntimeError(f"{self.name}: setup() has not been called")
+            raise NotSetUpError(f"{self.name}: setup() has not been called: no bus yet")
         return self._bus
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -372,7 +128,7 @@ class Agent:
         bus.declare_token()
         self.every(1.0 / self.heartbeat_hz, self.supervision.heartbeat, wall=True)
         self.every(0.01, self.supervision.check_deadlines, wall=True)
-        self.state = "ready"
+        self.state = AgentState.READY
 
     def on_setup(self) -> None:
         """Register handlers (``self.decision.on``) and behaviours (``self.every``)."""
@@ -388,10 +144,10 @@ class Agent:
 
     def background(
         self,
-        work: Callable[[], Any],
-        on_done: Callable[[Any], None],
-        on_error: Callable[[Exception], None] | None = None,
-    ) -> Future[Any]:
+        work: Callable[[], T],
+        on_done: Callable[[T], None],
+        on_error: Callable[[BaseException], None] | None = None,
+    ) -> Future[T]:
         """Run ``work()`` on the agent's worker thread; ``on_done(result)`` on the agent's thread.
 
         For computations that would hold the agent's loop too long (IK searches, base
@@ -403,12 +159,12 @@ class Agent:
             self._worker = ThreadPoolExecutor(1, thread_name_prefix=f"{self.name}-work")
         future = self._worker.submit(work)
 
-        def done(f: Future[Any]) -> None:
+        def done(f: Future[T]) -> None:
             error = f.exception()
             if error is None:
-                self.communication.put(("call", on_done, (f.result(),)))
+                self.communication.call(on_done, f.result())
             elif on_error is not None:
-                self.communication.put(("call", on_error, (error,)))
+                self.communication.call(on_error, error)
             else:
                 self.supervision.count("background_errors")
                 log.error("%s: background work failed: %r", self.name, error)
@@ -428,18 +184,20 @@ class Agent:
             missed = Directory.MISSED_BEATS + round(grace / period)
             self._directory = Directory(self.bus, period, missed).start()
         self._directory.on_leave(
-            lambda name, reason: self.communication.put(("call", on_lost, (name, reason)))
+            lambda name, reason: self.communication.call(on_lost, name, reason)
         )
         return self._directory
 
     def stop(self) -> None:
         """Ask :meth:`run` to return (thread- and signal-safe)."""
+        if self.state is AgentState.RUNNING:
+            self.state = AgentState.STOPPING
         self._stop.set()
         self.communication.wake()
 
     def run(self, stop: threading.Event | None = None) -> None:
         """Process messages and timers until :meth:`stop` (or ``stop`` is set)."""
-        self.state = "running"
+        self.state = AgentState.RUNNING
         stop_flags = [self._stop] + ([stop] if stop is not None else [])
         lockstep = isinstance(self.clock, SimClock) and self.clock.lockstep and not self.clock_owner
         acked = -1
@@ -465,7 +223,7 @@ class Agent:
                 if item is not None:
                     try:
                         with self.communication.turn, in_handler():
-                            self._handle(item)
+                            self.handle(item)
                     finally:
                         self.communication.handled()
                     handled += 1
@@ -478,7 +236,7 @@ class Agent:
 
     def shutdown(self) -> None:
         """Say goodbye (a last heartbeat, state stopped) and release the bus."""
-        self.state = "stopped"
+        self.state = AgentState.STOPPED
         if self._directory is not None:
             self._directory.close()
         if self._worker is not None:
@@ -496,27 +254,17 @@ class Agent:
 
     # -- internals ---------------------------------------------------------------------------
 
-    def _handle(self, item: Any) -> None:
+    def handle(self, item: Item) -> None:
+        """Handle one item of the queue (the caller holds the turn)."""
         if isinstance(item, Envelope):
             self.supervision.count("handled")
-            if item.performative == Performative.REQUEST:
+            if item.performative is Performative.REQUEST:
                 self.supervision.opened(item)
             self.decision.decide(item)
-        elif item[0] == "stream":
-            _, key, message, callback = item
-            self.perception.values[key] = message
-            if callback is not None:
-                self._guard(callback, key, message)
-        elif item[0] == "call":
-            _, callback, args = item
-            self._guard(callback, *args)
-        elif item[0] == "done":
-            _, future, on_reply, on_failure = item
-            error = future.exception()
-            if error is None and on_reply is not None:
-                self._guard(on_reply, future.result())
-            elif error is not None and on_failure is not None:
-                self._guard(on_failure, error)
+        elif isinstance(item, StreamItem):
+            self._guard(item.callback, item.key, item.message)
+        elif isinstance(item, CallItem):
+            self._guard(item.callback, *item.args)
 
     def _guard(self, callback: Callable[..., Any], *args: Any) -> None:
         try:
@@ -554,9 +302,9 @@ class Agent:
         }
         return Status(agent=self.name, state=self.state, counters=counters)
 
-    def _on_shutdown(self, envelope: Envelope) -> Content | None:
+    def _on_shutdown(self, _envelope: Envelope, _shutdown: Shutdown) -> Content | None:
         self.stop()
         return None
 
 
-__all__ = ["Action", "Agent", "Communication", "Decision", "Perception", "Supervision"]
+__all__ = ["Agent"]

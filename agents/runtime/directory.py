@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import TypeVar
 
 from .bus import Bus
-from .envelope import Heartbeat
+from .contents import AgentState, Heartbeat
 
 
 @dataclass
@@ -25,7 +25,7 @@ class Member:
     name: str
     token: bool = False
     last_beat: float = 0.0  # time.monotonic() of the last heartbeat
-    state: str = ""
+    state: AgentState | None = None  # from its last heartbeat; None before the first
     alive: bool = False
     waiting_for: tuple[str, ...] = ()  # inputs its last heartbeat said it has not heard yet
 
@@ -123,7 +123,7 @@ class Directory:
         member = self._members.get(name)
         if member is None or not member.alive:
             return ["alive"]
-        if not member.state:  # set by a heartbeat, cleared by a new token
+        if member.state is None:  # set by a heartbeat, cleared by a new token
             return ["heartbeat"]
         return list(member.waiting_for)
 
@@ -139,7 +139,7 @@ class Directory:
             member.token = present
             if present:
                 member.last_beat = time.monotonic()  # grace until its first beat
-                member.state = ""
+                member.state = None
                 member.waiting_for = ()
         self._update(name, "token gone" if not present else "token")
 
@@ -166,7 +166,7 @@ class Directory:
         with self._lock:
             member = self._members[name]
             silent = now - member.last_beat > self.missed_beats * self.period
-            alive = member.token and not silent and member.state != "stopped"
+            alive = member.token and not silent and member.state is not AgentState.STOPPED
             changed = alive != member.alive
             member.alive = alive
             if changed:
@@ -185,3 +185,6 @@ class Directory:
             reason = f"state {member.state}"
         for callback in self._on_leave:
             callback(name, reason)
+
+
+__all__ = ["Directory", "Member"]

@@ -4,18 +4,30 @@ An envelope (DESIGN.md, "Bus conventions") carries FIPA-style performatives and 
 content, a pydantic model discriminated by its ``kind`` field. Each content class registers
 itself by subclassing :class:`Content` with a ``kind`` literal; ``Envelope`` validates the
 content against the class registered for its kind. JSON goes through pydantic-core.
+
+:class:`EnvelopeHeader` and :class:`StreamHeader` read the few fields a monitor needs (who sent
+it, its kind, its stamp) without knowing the content's class: recorders, replays and log tools
+use them instead of matching patterns in the JSON bytes.
 """
 
 from __future__ import annotations
 
 import enum
-import re
 import uuid
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar
 
-from pydantic import BaseModel, ConfigDict, Field, SerializeAsAny, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializeAsAny,
+    ValidationError,
+    field_validator,
+)
 
-NAME = re.compile(r"^[a-z][a-z0-9_]{0,31}$")  # agent and robot names: safe in key expressions
+from agents.errors import ContentDefinitionError, InvalidValueError, UnknownNameError
+
+from .keys import check_name
 
 
 class Performative(enum.StrEnum):
@@ -36,29 +48,47 @@ class Content(BaseModel):
     registry: ClassVar[dict[str, type[Content]]] = {}
     kind: str
 
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        super().__init_subclass__(**kwargs)
-
     @classmethod
     def __pydantic_init_subclass__(cls, **kwargs: Any) -> None:
         field = cls.model_fields.get("kind")
         kind = None if field is None else field.default
         if not isinstance(kind, str) or not kind:
-            raise TypeError(f"{cls.__name__} needs a default kind, e.g. kind: Literal['X'] = 'X'")
+            raise ContentDefinitionError(
+                f"{cls.__name__} needs a default kind, e.g. kind: Literal['X'] = 'X'"
+            )
         known = Content.registry.get(kind)
         if known is not None and known.__qualname__ != cls.__qualname__:
-            raise TypeError(f"content kind {kind!r} is already registered by {known.__name__}")
+            raise ContentDefinitionError(
+                f"content kind {kind!r} is already registered by {known.__name__}"
+            )
         Content.registry[kind] = cls
+
+    @classmethod
+    def kind_name(cls) -> str:
+        """The kind this class registers (its ``kind`` field's default)."""
+        kind = cls.model_fields["kind"].default
+        assert isinstance(kind, str)
+        return kind
+
+    def explanation(self) -> str:
+        """What this content says, in words, when it answers a request it does not grant.
+
+        Contents that carry a reason (a failure, a refusal) return it; others, their kind.
+        """
+        return self.kind
 
 
 def content_class(kind: str) -> type[Content]:
-    """The content class registered for ``kind``; KeyError lists the known kinds."""
+    """The content class registered for ``kind``; UnknownNameError lists the known kinds."""
     try:
         return Content.registry[kind]
     except KeyError:
-        raise KeyError(
-            f"unknown content kind {kind!r}; known: {sorted(Content.registry)}"
-        ) from None
+        raise UnknownNameError("content kind", kind, sorted(Content.registry)) from None
+
+
+def _agent_name(value: str) -> str:
+    check_name(value, "agent name")
+    return value
 
 
 class Envelope(BaseModel):
@@ -83,9 +113,7 @@ class Envelope(BaseModel):
     @field_validator("sender", "receiver")
     @classmethod
     def _name(cls, value: str) -> str:
-        if not NAME.match(value):
-            raise ValueError(f"{value!r} is not an agent name ([a-z][a-z0-9_]*, at most 32)")
-        return value
+        return _agent_name(value)
 
     @field_validator("content", mode="before")
     @classmethod
@@ -93,12 +121,17 @@ class Envelope(BaseModel):
         if isinstance(value, Content):
             return value
         if not isinstance(value, dict) or not isinstance(value.get("kind"), str):
-            raise ValueError("content must be an object with a string 'kind'")
+            raise InvalidValueError("content must be an object with a string 'kind'")
         try:
             model = content_class(value["kind"])
-        except KeyError as exc:
-            raise ValueError(str(exc.args[0])) from None
+        except UnknownNameError as exc:
+            raise InvalidValueError(str(exc)) from None
         return model.model_validate(value)
+
+    @property
+    def refused(self) -> bool:
+        """The act is a ``failure`` or a ``refuse``: the request was not granted."""
+        return self.performative in (Performative.FAILURE, Performative.REFUSE)
 
     def to_json(self) -> bytes:
         """Encode (pydantic-core), content included with all its fields."""
@@ -108,6 +141,58 @@ class Envelope(BaseModel):
     def from_json(cls, data: bytes | str) -> Envelope:
         """Decode and validate; raises pydantic.ValidationError."""
         return cls.model_validate_json(data)
+
+
+class _Lenient(BaseModel):
+    model_config = ConfigDict(extra="ignore", frozen=True)
+
+
+class ContentHeader(_Lenient):
+    """A content's kind alone."""
+
+    kind: str
+
+
+class EnvelopeHeader(_Lenient):
+    """The parts of an envelope a monitor needs, read from JSON without knowing its content.
+
+    Every field may be missing from a bad message, so every field is optional.
+    """
+
+    id: str | None = None
+    sender: str | None = None
+    receiver: str | None = None
+    performative: str | None = None
+    stamp: int | None = None
+    content: ContentHeader | None = None
+
+    @property
+    def kind(self) -> str | None:
+        """The content's kind, if it has one."""
+        return None if self.content is None else self.content.kind
+
+    @classmethod
+    def read(cls, payload: bytes) -> EnvelopeHeader | None:
+        """The header of ``payload``; None if it is not a JSON object or a field is mistyped."""
+        try:
+            return cls.model_validate_json(payload)
+        except ValidationError:
+            return None
+
+
+class StreamHeader(_Lenient):
+    """The kind and stamp of a stream message, read without knowing its class."""
+
+    kind: str | None = None
+    stamp: int | None = None
+
+    @classmethod
+    def read(cls, payload: bytes) -> StreamHeader:
+        """The header of ``payload``; empty if it is not a JSON object with these fields."""
+        try:
+            return cls.model_validate_json(payload)
+        except ValidationError:
+            return cls()
 
 
 def describe_error(exc: Exception) -> str:
@@ -120,77 +205,13 @@ def describe_error(exc: Exception) -> str:
     return f"invalid message: {exc}"
 
 
-# -- contents of the runtime itself -----------------------------------------------------------
-
-
-class Failure(Content):
-    """Why a request failed (performative ``failure``), or why a message was rejected."""
-
-    kind: Literal["Failure"] = "Failure"
-    reason: str
-    error: str = "error"  # a short class: invalid, unknown_kind, deadline, refused, error
-
-
-class Ping(Content):
-    """Are you there? Answered by :class:`Pong` with the same payload."""
-
-    kind: Literal["Ping"] = "Ping"
-    payload: str = ""
-
-
-class Pong(Content):
-    """Answer to :class:`Ping`."""
-
-    kind: Literal["Pong"] = "Pong"
-    payload: str = ""
-
-
-class Heartbeat(Content):
-    """Published by every agent on ``mm/<robot>/<agent>/status``."""
-
-    kind: Literal["Heartbeat"] = "Heartbeat"
-    agent: str
-    state: str
-    beat: int = Field(ge=0)
-    activity: str = ""  # what the agent is doing, in its own words (e.g. a mission phase)
-    waiting_for: list[str] = Field(default_factory=list)  # followed keys not heard from yet
-    received: int = 0
-    sent: int = 0
-    rejected: int = 0
-
-
-class ClockTick(Content):
-    """Simulation time [ns], published on ``mm/<robot>/clock`` by the clock owner."""
-
-    kind: Literal["ClockTick"] = "ClockTick"
-    time: int = Field(ge=0)
-
-
-class StatusRequest(Content):
-    """Ask an agent for its :class:`Status`."""
-
-    kind: Literal["StatusRequest"] = "StatusRequest"
-
-
-class Status(Content):
-    """An agent's state and counters."""
-
-    kind: Literal["Status"] = "Status"
-    agent: str
-    state: str
-    counters: dict[str, int]
-
-
-class ClockAck(Content):
-    """Lock-step: an agent has handled everything up to ``time`` [ns] of simulation time."""
-
-    kind: Literal["ClockAck"] = "ClockAck"
-    agent: str
-    time: int = Field(ge=0)
-
-
-class Shutdown(Content):
-    """Ask an agent to stop (the launcher's polite path before a signal)."""
-
-    kind: Literal["Shutdown"] = "Shutdown"
-    reason: str = ""
+__all__ = [
+    "Content",
+    "ContentHeader",
+    "Envelope",
+    "EnvelopeHeader",
+    "Performative",
+    "StreamHeader",
+    "content_class",
+    "describe_error",
+]

@@ -1,18 +1,16 @@
-"""Start a swarm of agents, one process each; wait until all are alive; stop them all.
+"""Swarms: a swarm file's schema, and starting its agents one process each.
 
 A swarm spec (YAML, pydantic-validated) names the robot, the Zenoh profile and the agents
-(name, kind, settings). :class:`Swarm` starts each agent as ``mobman agent NAME --config SPEC``
-in its own process, with the launcher's own peer session as the rendezvous the agents connect
-to, watches them through a :class:`~agents.directory.Directory`, forwards SIGINT/SIGTERM, and
+(name, kind, settings). :class:`Swarm` starts each agent as ``python -m agents.runtime.process
+NAME SPEC`` in its own process, with the launcher's own peer session as the rendezvous the
+agents connect to, watches them through a :class:`~agents.runtime.directory.Directory`, and
 stops everything within ``stop_timeout`` (SIGTERM, then SIGKILL), leaving no orphans: each
-child also asks the kernel to kill it if the launcher dies (PR_SET_PDEATHSIG).
+child also asks the kernel to end it if the launcher dies (:mod:`agents.runtime.process`).
 """
 
 from __future__ import annotations
 
 import contextlib
-import ctypes
-import importlib
 import os
 import signal
 import socket
@@ -27,37 +25,16 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from agents.errors import InvalidValueError, SwarmFileError, UnknownNameError
 from kinematics.config import load_yaml
+from kinematics.errors import ConfigError
 
-from .agent import Agent
 from .bus import ZenohBus, open_hub
-from .clock import Clock, SimClock, WallClock
+from .clock import Clock, WallClock
 from .directory import Directory
-from .envelope import NAME
-
-KINDS: dict[str, str] = {
-    "echo": "agents.runtime.testing:EchoAgent",
-    "idle": "agents.runtime.testing:IdleAgent",
-    "sim": "agents.virtual.sim:SimAgent",
-    "lmra": "agents.robot.lmra:LMRA",
-    "lara": "agents.robot.lara:LARA",
-    "sa": "agents.robot.sa:SA",
-    "hmra": "agents.robot.hmra:HMRA",
-    "hara": "agents.robot.hara:HARA",
-    "vsa": "agents.robot.vsa:VSA",
-}
-
-
-def agent_class(kind: str) -> type[Agent]:
-    """The class registered for an agent kind (or a ``module:Class`` path)."""
-    path = KINDS.get(kind, kind)
-    module, _, name = path.partition(":")
-    if not name:
-        raise ValueError(f"unknown agent kind {kind!r}; known: {sorted(KINDS)} or module:Class")
-    cls = getattr(importlib.import_module(module), name)
-    if not (isinstance(cls, type) and issubclass(cls, Agent)):
-        raise ValueError(f"{path} is not an Agent subclass")
-    return cls
+from .keys import check_name
+from .process import LAUNCHED, on_signals
+from .registry import agent_class
 
 
 class AgentSpec(BaseModel):
@@ -71,23 +48,21 @@ class AgentSpec(BaseModel):
     @field_validator("name")
     @classmethod
     def _name(cls, value: str) -> str:
-        if not NAME.match(value):
-            raise ValueError(f"{value!r} is not an agent name ([a-z][a-z0-9_]*)")
-        return value
+        return check_name(value)
 
     @model_validator(mode="after")
     def _settings(self) -> AgentSpec:
         """The kind exists and its settings validate (so a bad file fails before any start)."""
         try:
             cls = agent_class(self.kind)
-        except (ValueError, ImportError, AttributeError) as exc:
-            raise ValueError(str(exc)) from None
+        except UnknownNameError as exc:
+            raise InvalidValueError(str(exc)) from None
         try:
             cls.Settings.model_validate(self.settings)
         except ValidationError as exc:
             first = exc.errors(include_url=False)[0]
             where = ".".join(str(part) for part in first["loc"])
-            raise ValueError(f"settings.{where}: {first['msg']}") from None
+            raise InvalidValueError(f"settings.{where}: {first['msg']}") from None
         return self
 
 
@@ -100,25 +75,40 @@ class SwarmSpec(BaseModel):
     connect: list[str] = Field(
         default_factory=list, description="endpoints (default: the launcher)"
     )
-    clock: Literal["wall", "sim", "lockstep"] = (
-        "wall"  # lockstep: the simulator waits for the agents
-    )
+    clock: Literal["wall", "sim", "lockstep"] = "wall"  # lockstep: the simulator waits
     agents: list[AgentSpec] = Field(min_length=1)
+
+    @field_validator("robot")
+    @classmethod
+    def _robot(cls, value: str) -> str:
+        return check_name(value, "robot name")
 
     @field_validator("agents")
     @classmethod
     def _unique(cls, agents: list[AgentSpec]) -> list[AgentSpec]:
         names = [a.name for a in agents]
         if len(set(names)) != len(names):
-            raise ValueError(f"agent names repeat: {names}")
+            raise InvalidValueError(f"agent names repeat: {names}")
         return agents
 
     def agent(self, name: str) -> AgentSpec:
-        """The spec of ``name``; KeyError lists the known ones."""
+        """The spec of ``name``; UnknownNameError lists the known ones."""
         for spec in self.agents:
             if spec.name == name:
                 return spec
-        raise KeyError(f"no agent {name!r} in the swarm; known: {[a.name for a in self.agents]}")
+        raise UnknownNameError("agent", name, [a.name for a in self.agents], " in the swarm")
+
+
+def load_swarm(path: str | Path) -> SwarmSpec:
+    """Read and validate a swarm file.
+
+    Raises:
+        SwarmFileError: naming the file, the line and the field.
+    """
+    try:
+        return load_yaml(path, SwarmSpec)
+    except ConfigError as exc:
+        raise SwarmFileError.from_config(exc) from None
 
 
 def free_port() -> int:
@@ -126,52 +116,6 @@ def free_port() -> int:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
         return int(sock.getsockname()[1])
-
-
-def _prctl(option: int, arg: int) -> None:
-    """Linux ``prctl(option, arg)`` for this process; nothing where there is no libc.so.6."""
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(option, arg, 0, 0, 0)
-
-
-def _die_with_parent() -> None:
-    """Linux: SIGTERM this process when its parent dies (no orphans)."""
-    _prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-
-
-def _no_transparent_hugepages() -> None:
-    """Linux: no transparent huge pages for this process.
-
-    NumPy asks for huge pages on arrays of 4 MiB or more (the navigation grids), and the
-    kernel's khugepaged then takes the process's memory lock to collapse pages. Seen here: a
-    killed agent waited up to 1.4 s in ``__khugepaged_exit`` before it could exit, and its
-    sockets, so its liveliness token, outlived it by as long (docs/runtime.md, Directory).
-    """
-    _prctl(41, 1)  # PR_SET_THP_DISABLE
-
-
-def run_agent(spec: SwarmSpec, name: str, connect: list[str] | None = None) -> int:
-    """Body of ``mobman agent NAME``: configure, setup, run until a signal, shut down."""
-    _no_transparent_hugepages()
-    if os.environ.get("MOBMAN_LAUNCHED") == "1":
-        _die_with_parent()
-    entry = spec.agent(name)
-    clock = WallClock() if spec.clock == "wall" else SimClock(lockstep=spec.clock == "lockstep")
-    agent = agent_class(entry.kind)(name, spec.robot, entry.settings, clock)
-    if agent.clock_owner and spec.clock == "lockstep":
-        agent.followers = [a.name for a in spec.agents if a.name != name]  # type: ignore[attr-defined]
-    endpoints = connect if connect is not None else (spec.connect or None)
-    bus = ZenohBus(spec.robot, name, profile=spec.profile, connect=endpoints, now=clock.now)
-    if isinstance(clock, SimClock):
-        clock.attach(bus)
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: agent.stop())
-    try:
-        agent.setup(bus)
-        agent.run()
-    finally:
-        agent.shutdown()
-    return 0
 
 
 @dataclass
@@ -252,12 +196,12 @@ class Swarm:
             )
         )
         started = time.monotonic()
-        env = dict(os.environ, MOBMAN_LAUNCHED="1", PYTHONUNBUFFERED="1")
+        env = dict(os.environ, PYTHONUNBUFFERED="1", **{LAUNCHED: "1"})
         for entry in self.spec.agents:
             command = [
                 sys.executable,
                 "-m",
-                "agents.runtime.swarm",
+                "agents.runtime.process",
                 entry.name,
                 str(self.spec_path),
             ]
@@ -320,8 +264,7 @@ class Swarm:
 
     def forward_signals(self) -> None:
         """Stop the swarm on SIGINT/SIGTERM to this process (main thread only)."""
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: self._stopped.set())
+        on_signals(self._stopped.set)
 
     def __enter__(self) -> Swarm:
         self.start()
@@ -331,26 +274,4 @@ class Swarm:
         self.stop()
 
 
-def load_swarm(path: str | Path) -> SwarmSpec:
-    """Read and validate a swarm file (errors name file, line and field)."""
-    return load_yaml(path, SwarmSpec)
-
-
-def main(argv: list[str]) -> int:
-    """``python -m agents.runtime.swarm NAME SPEC [--connect ENDPOINT ...]``: the launcher's child.
-
-    The same as ``mobman agent``, without loading the command line's dependencies.
-    """
-    if len(argv) < 2:
-        print(
-            "usage: python -m agents.runtime.swarm NAME SPEC [--connect ENDPOINT ...]",
-            file=sys.stderr,
-        )
-        return 2
-    name, spec_path, rest = argv[0], argv[1], argv[2:]
-    connect = [rest[i + 1] for i in range(0, len(rest) - 1, 2) if rest[i] == "--connect"]
-    return run_agent(load_swarm(spec_path), name, connect or None)
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+__all__ = ["AgentSpec", "LaunchSummary", "Swarm", "SwarmSpec", "free_port", "load_swarm"]

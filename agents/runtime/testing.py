@@ -1,11 +1,19 @@
-"""Small agents that exercise the runtime (the real six come with the mission issues)."""
+"""Test doubles of the runtime: agents that exercise it, and the contents they speak.
+
+``kind: echo`` answers :class:`Echo`, late or never with :class:`Slow`, counts :class:`Note`
+and relays through another agent (:class:`Relay`); ``kind: idle`` only lives (heartbeats,
+Ping, Shutdown). Tests and ``configs/swarms/demo.yaml`` use them; the in-memory bus
+(:class:`~agents.runtime.bus.LocalBus`) is the other double.
+"""
 
 from __future__ import annotations
 
 from typing import Literal
 
+from agents.errors import AgentError
+
 from .agent import Agent
-from .envelope import Content, Envelope, Failure, Performative
+from .envelope import Content, Envelope
 
 
 class Echo(Content):
@@ -46,43 +54,43 @@ class EchoAgent(Agent):
 
     def on_setup(self) -> None:
         """Register the handlers."""
-        self.decision.on(Echo, lambda envelope: envelope.content)
+        self.decision.on(Echo, lambda _envelope, echo: echo)
         self.decision.on(Slow, self._slow)
         self.decision.on(Note, self._note)
         self.decision.on(Relay, self._relay)
 
-    def _note(self, envelope: Envelope) -> None:
+    def _note(self, _envelope: Envelope, _note: Note) -> None:
         self.supervision.count("notes")
 
-    def _relay(self, request: Envelope) -> None:
-        relay: Relay = request.content  # type: ignore[assignment]
+    def _relay(self, request: Envelope, relay: Relay) -> None:
         if relay.note:
             self.action.tell(relay.target, Note(text=relay.text))
 
-        def forward(reply: Envelope) -> None:
-            self.action.reply(request, reply.content, reply.performative)
+        def answered(echo: Echo) -> None:
+            self.action.reply(request, echo)
 
-        def failed(error: Exception) -> None:
-            self.action.reply(
-                request, Failure(reason=str(error), error="deadline"), Performative.FAILURE
-            )
+        def failed(error: AgentError) -> None:
+            self.action.fail(request, str(error), "deadline")
 
-        self.action.ask(relay.target, Echo(text=relay.text), 1.0, forward, failed)
+        self.action.ask(
+            relay.target, Echo(text=relay.text), Echo, 1.0, on_reply=answered, on_failure=failed
+        )
 
-    def _slow(self, request: Envelope) -> Content | None:
-        delay = request.content.delay  # type: ignore[attr-defined]
-        if delay >= 0:
-            due = self.clock.now() + int(delay * 1e9)
+    def _slow(self, request: Envelope, slow: Slow) -> None:
+        if slow.delay >= 0:
+            due = self.clock.now() + int(slow.delay * 1e9)
 
             def answer() -> None:
                 if request.id in self.supervision.open_requests and self.clock.now() >= due:
                     self.action.reply(request, Echo(text="late"))
 
-            self.every(max(delay / 4, 0.001), answer)
-        return None
+            self.every(max(slow.delay / 4, 0.001), answer)
 
 
 class IdleAgent(Agent):
     """Does nothing but live: heartbeats, Ping, Shutdown (the launcher's dummy)."""
 
     kind = "idle"
+
+
+__all__ = ["Echo", "EchoAgent", "IdleAgent", "Note", "Relay", "Slow"]

@@ -1,12 +1,24 @@
-"""Figures from traces: the HRI loop's velocity command and displacement against time."""
+"""``mobman plot``: figures from traces, the HRI loop's command and displacement over time.
+
+matplotlib is an extra (``pip install 'mobman[plot]'``): it is imported here, when a figure is
+drawn, and its absence is a clear error naming the extra.
+"""
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+import typer
+
+from agents.errors import MissingExtraError
+from agents.mission.trace import read_trace
+
+from ._common import ERRORS, app, console, fail
+
+plot_app = typer.Typer(help="Figures from traces.", no_args_is_help=True)
+app.add_typer(plot_app, name="plot")
 
 
 def _pyplot() -> Any:
@@ -16,20 +28,10 @@ def _pyplot() -> Any:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        raise ImportError(
+        raise MissingExtraError(
             "plotting needs matplotlib: pip install 'mobman[plot]' (or the dev extra)"
         ) from None
     return plt
-
-
-def read_trace(path: str | Path) -> dict[str, np.ndarray]:
-    """A trace CSV (``mobman launch --trace``) as columns."""
-    with open(path, newline="", encoding="utf-8") as f:
-        rows = list(csv.reader(f))
-    if len(rows) < 2:
-        raise ValueError(f"{path}: no rows in the trace")
-    header, data = rows[0], np.array(rows[1:], dtype=float)
-    return {name: data[:, i] for i, name in enumerate(header)}
 
 
 def releases(trace: dict[str, np.ndarray], threshold: float = 0.5) -> list[float]:
@@ -79,3 +81,20 @@ def plot_hri(path: str | Path, out: str | Path, title: str | None = None) -> Pat
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+@plot_app.command("hri")
+def plot_hri_command(
+    trace: Annotated[Path, typer.Argument(help="A trace from mobman launch --trace.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="The PNG to write.")],
+    title: Annotated[str | None, typer.Option(help="Figure title.")] = None,
+) -> None:
+    """Velocity command and displacement against time, the releases marked (Figs. 7-10)."""
+    try:
+        written = plot_hri(trace, out, title)
+    except ERRORS as exc:
+        raise fail(exc) from None
+    console.print(f"wrote {written}", highlight=False)
+
+
+__all__ = ["plot_hri", "plot_hri_command", "releases"]

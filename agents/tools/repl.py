@@ -17,18 +17,37 @@ import shlex
 import sys
 import time
 from collections.abc import Callable, Iterable
-from typing import Any, TextIO
+from typing import Annotated, Any, TextIO
 
+import typer
 from pydantic import ValidationError
 
-from agents.robot.protocol import AbortMission, GraspMission, Pose3D
-from agents.robot.streams import CloseGripper, MoveArm, MoveTo, OpenGripper
-from agents.runtime.bus import Bus, NoReply
-from agents.runtime.directory import Directory
-from agents.runtime.envelope import Content, Envelope, Performative, StatusRequest, content_class
+from agents.errors import AgentError, NoReply, ReplError, SwarmStartError
+from agents.robot.protocol import (
+    AbortMission,
+    CloseGripper,
+    GraspMission,
+    MissionAccomplished,
+    MoveArm,
+    MoveTo,
+    OpenGripper,
+    Pose3D,
+)
+from agents.runtime import (
+    Bus,
+    Content,
+    Directory,
+    Envelope,
+    Status,
+    StatusRequest,
+    content_class,
+    expect_reply,
+)
 from kinematics import euler_to_matrix
 from kinematics.errors import KinematicsError
 from kinematics.frames import homogeneous
+
+from ._common import DEFAULT_CONNECT, ERRORS, ProfileOption, app, fail
 
 COMMANDS = {
     "agents": "who is alive, with their state and activity",
@@ -45,10 +64,6 @@ COMMANDS = {
 }
 
 
-class ReplError(ValueError):
-    """A bad command: the message says what is wrong and how to write it."""
-
-
 class Repl:
     """Executes REPL commands on a bus; prints to ``out``."""
 
@@ -56,6 +71,18 @@ class Repl:
         """``timeout`` [s, wall] for a mission's outcome."""
         self.bus, self.out, self.timeout = bus, out or sys.stdout, timeout
         self.directory = Directory(bus).start()
+        self._commands: dict[str, Callable[[list[str]], None]] = {
+            "agents": self._agents,
+            "grasp": self._grasp,
+            "goto": self._goto,
+            "arm": self._arm,
+            "gripper": self._gripper,
+            "send": self._send,
+            "status": self._status,
+            "watch": self._watch,
+            "abort": self._abort,
+            "help": self._help,
+        }  # "quit" ends the session before any of these
 
     def print(self, text: str) -> None:
         """One line of output."""
@@ -100,16 +127,16 @@ class Repl:
         command, args = words[0], words[1:]
         if command in ("quit", "exit"):
             return False
-        handler: Callable[[list[str]], None] | None = getattr(self, f"_{command}", None)
-        if handler is None or command not in COMMANDS:
+        handler = self._commands.get(command)
+        if handler is None:
             self.print(f"error: unknown command {command!r}; known: {', '.join(COMMANDS)}")
             return True
         try:
             handler(args)
-        except (ReplError, KinematicsError, ValidationError, KeyError) as exc:
-            self.print(f"error: {_describe(exc)}")
         except NoReply as exc:
             self.print(f"error: no answer: {exc}")
+        except (AgentError, KinematicsError, ValidationError) as exc:
+            self.print(f"error: {_describe(exc)}")
         return True
 
     # -- commands ----------------------------------------------------------------------------
@@ -124,7 +151,7 @@ class Repl:
             self.print("no agents alive")
         for name in names:
             member = self.directory.member(name)
-            state = member.state if member else ""
+            state = "" if member is None or member.state is None else str(member.state)
             if member and member.waiting_for:
                 state += f" (waiting for {', '.join(member.waiting_for)})"
             self.print(f"  {name:8s} {state}")
@@ -177,15 +204,14 @@ class Repl:
 
     def _status(self, args: list[str]) -> None:
         for name in args or self.agents():
-            reply = self._ask(name, StatusRequest(), 5.0)
-            counters = getattr(reply.content, "counters", {})
-            shown = {k: v for k, v in counters.items() if v}
-            self.print(f"  {name}: {getattr(reply.content, 'state', '?')} {json.dumps(shown)}")
+            status = expect_reply(self._ask(name, StatusRequest(), 5.0), Status)
+            shown = {k: v for k, v in status.counters.items() if v}
+            self.print(f"  {name}: {status.state} {json.dumps(shown)}")
 
     def _watch(self, args: list[str]) -> None:
         if not args:
             raise ReplError("watch KEY [SECONDS], e.g. watch mm/robot/lmra/odom 1")
-        key = args[0] if args[0].startswith("mm/") else self.bus.key(args[0])
+        key = args[0] if args[0].startswith("mm/") else f"{self.bus.prefix}/{args[0]}"
         (seconds,) = _floats(args[1:] or ["2"], 1, "watch KEY [SECONDS]")
         if "//" in key or key.endswith("/"):
             raise ReplError(f"{key!r} is not a key expression (an empty chunk)")
@@ -209,10 +235,10 @@ class Repl:
     def _request(self, agent: str, content: Content, timeout: float) -> None:
         reply = self._ask(agent, content, timeout)
         body = reply.content.model_dump(exclude={"kind"})
-        reason = body.get("reason")
-        if reply.performative in (Performative.FAILURE, Performative.REFUSE):
-            self.print(f"{agent}: {reply.content.kind} ({reply.performative.value}): {reason}")
-        elif reply.content.kind == "MissionAccomplished":
+        if reply.refused:
+            why = reply.content.explanation()
+            self.print(f"{agent}: {reply.content.kind} ({reply.performative.value}): {why}")
+        elif isinstance(reply.content, MissionAccomplished):
             self.print(f"{agent}: Mission accomplished: {json.dumps(body)}")
         else:
             self.print(f"{agent}: {reply.content.kind} {json.dumps(body)}")
@@ -227,8 +253,6 @@ def _describe(exc: Exception) -> str:
         first = exc.errors(include_url=False)[0]
         where = ".".join(str(p) for p in first["loc"]) or "(content)"
         return f"{exc.title}.{where}: {first['msg']} (got {first.get('input')!r})"
-    if isinstance(exc, KeyError):
-        return str(exc.args[0]) if exc.args else str(exc)
     return str(exc)
 
 
@@ -305,7 +329,7 @@ class Completions:
         return [o for o in options if o.startswith(prefix)]
 
 
-def run(bus: Bus, stream: TextIO | None = None, out: TextIO | None = None) -> int:
+def repl_session(bus: Bus, stream: TextIO | None = None, out: TextIO | None = None) -> int:
     """The REPL's loop: a prompt on a terminal, else one command a line from ``stream``."""
     stream = stream or sys.stdin
     repl = Repl(bus, out)
@@ -349,3 +373,38 @@ def _interactive(repl: Repl) -> int:
             return 0
         if not repl.execute(line):
             return 0
+
+
+@app.command("repl")
+def repl_command(
+    robot: Annotated[str, typer.Option(help="The robot's name.")] = "robuter_ulm",
+    profile: ProfileOption = "local",
+    connect: Annotated[
+        list[str] | None, typer.Option(help=f"Endpoint (default: {DEFAULT_CONNECT}).")
+    ] = None,
+) -> None:
+    """Talk to a running swarm: missions, moves, any message (commands from stdin if piped)."""
+    from agents.runtime import SimClock, ZenohBus
+
+    clock = SimClock()  # stamps on the robot's clock when there is a simulator, else wall time
+    try:
+        bus = ZenohBus(
+            robot,
+            "repl",
+            profile=profile,
+            connect=connect or [DEFAULT_CONNECT],
+            now=lambda: clock.now() or time.time_ns(),
+        )
+        clock.attach(bus)
+    except ERRORS as exc:
+        raise fail(exc) from None
+    except Exception as exc:  # noqa: BLE001 - zenoh's error when the swarm is not there
+        raise fail(SwarmStartError(f"cannot reach the swarm: {exc}")) from None
+    try:
+        code = repl_session(bus)
+    finally:
+        bus.close()
+    raise typer.Exit(code)
+
+
+__all__ = ["COMMANDS", "Completions", "Repl", "repl_command", "repl_session"]

@@ -14,6 +14,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from agents.errors import InvalidValueError
+
 
 class Segment(BaseModel):
     """One part of the profile. ``force`` [N]; ``direction`` (push only, world frame)."""
@@ -28,11 +30,13 @@ class Segment(BaseModel):
     @model_validator(mode="after")
     def _meaningful(self) -> Segment:
         if self.action in ("push", "press", "lift") and self.force <= 0:
-            raise ValueError(f"a {self.action} needs a force > 0 [N]")
+            raise InvalidValueError(f"a {self.action} needs a force > 0 [N]")
         if self.action == "push" and np.linalg.norm(self.direction) < 1e-9:
-            raise ValueError("a push needs a non-zero direction")
+            raise InvalidValueError("a push needs a non-zero direction")
         if self.ramp > self.duration:
-            raise ValueError(f"ramp {self.ramp} s is longer than the segment ({self.duration} s)")
+            raise InvalidValueError(
+                f"ramp {self.ramp} s is longer than the segment ({self.duration} s)"
+            )
         return self
 
 

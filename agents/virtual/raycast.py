@@ -1,4 +1,4 @@
-"""Ray casting against planar obstacles: the virtual ultrasonic rangers and laser scanner.
+"""Ray casting against planar obstacles: what the robot's range sensors read in the simulator.
 
 All rays of a scan are cast at once: (R,) origins and unit directions against every circle
 (a quadratic per ray) and every polygon edge (a 2x2 solve per ray and edge), vectorised.
@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agents.robot.sensors import RangeSensorRing
 from kinematics import Circle, Polygon, Pose2D
 
 
@@ -77,94 +78,24 @@ class Scene2D:
             best = np.minimum(best, np.where(hit, t, np.inf).min(axis=1))
         return np.minimum(best, max_range)
 
-
-@dataclass(frozen=True)
-class RangeSensorRing:
-    """Rangers at fixed poses on the base, each a cone of ``rays`` rays over ``beam_width``.
-
-    A ranger reads the nearest return in its cone (an ultrasonic echo); with ``rays = 1`` and no
-    width it is one beam of a laser scanner.
-    """
-
-    mounts: tuple[Pose2D, ...]  # sensor poses in the base frame
-    max_range: float  # [m]
-    beam_width: float = 0.0  # [rad] full cone
-    rays: int = 1
-    min_range: float = 0.0  # [m] readings below are reported as min_range
-
-    @classmethod
-    def ultrasonic_ring(
-        cls,
-        count: int,
-        footprint: tuple[tuple[float, float], tuple[float, float]],
-        max_range: float = 3.0,
-        beam_width: float = math.radians(25),
-        rays: int = 5,
-    ) -> RangeSensorRing:
-        """``count`` rangers evenly spaced in bearing around a rectangular footprint.
-
-        Each sits on the footprint's border and points outward (RobuTER: 24 around the base).
-        """
-        (x0, x1), (y0, y1) = footprint
-        mounts = []
-        for i in range(count):
-            bearing = 2 * math.pi * i / count
-            c, s = math.cos(bearing), math.sin(bearing)
-            scale = min(
-                x1 / c if c > 0 else x0 / c if c < 0 else math.inf,
-                y1 / s if s > 0 else y0 / s if s < 0 else math.inf,
-            )
-            mounts.append(Pose2D(scale * c, scale * s, bearing))
-        return cls(tuple(mounts), max_range, beam_width, rays, 0.02)
-
-    @classmethod
-    def laser(
-        cls,
-        mount: Pose2D,
-        fov: float = math.pi,
-        step: float = math.radians(1),
-        max_range: float = 8.0,
-    ) -> RangeSensorRing:
-        """A scanner at ``mount``: beams from -fov/2 to +fov/2 every ``step`` (LMS200: 181)."""
-        count = int(round(fov / step)) + 1
-        beams = tuple(mount @ Pose2D(0.0, 0.0, -fov / 2 + i * step) for i in range(count))
-        return cls(beams, max_range)
-
-    def read(self, scene: Scene2D, base: Pose2D) -> np.ndarray:
-        """Ranges (S,) [m] of every sensor with the base at ``base`` in the world."""
+    def read(self, ring: RangeSensorRing, base: Pose2D) -> np.ndarray:
+        """Ranges (S,) [m] of every sensor of ``ring`` with the base at ``base`` in the world."""
         offsets = (
-            np.linspace(-self.beam_width / 2, self.beam_width / 2, self.rays)
-            if self.rays > 1
+            np.linspace(-ring.beam_width / 2, ring.beam_width / 2, ring.rays)
+            if ring.rays > 1
             else np.zeros(1)
         )
-        mounts = self._mount_array  # (S, 3) x, y, theta in the base frame
+        mounts = ring.mount_array  # (S, 3) x, y, theta in the base frame
         c, s = math.cos(base.theta), math.sin(base.theta)
         x = base.x + c * mounts[:, 0] - s * mounts[:, 1]
         y = base.y + s * mounts[:, 0] + c * mounts[:, 1]
         angles = (base.theta + mounts[:, 2])[:, None] + offsets[None, :]  # (S, rays)
         origins = np.repeat(np.stack([x, y], axis=1), len(offsets), axis=0)
         directions = np.stack([np.cos(angles).ravel(), np.sin(angles).ravel()], axis=1)
-        ranges = scene.cast(origins, directions, self.max_range)
+        ranges = self.cast(origins, directions, ring.max_range)
         return np.maximum(
-            ranges.reshape(len(self.mounts), len(offsets)).min(axis=1), self.min_range
+            ranges.reshape(len(ring.mounts), len(offsets)).min(axis=1), ring.min_range
         )
 
-    @property
-    def _mount_array(self) -> np.ndarray:
-        cached = self.__dict__.get("_mounts_xyt")
-        if cached is None:
-            cached = np.array([m.as_tuple() for m in self.mounts])
-            object.__setattr__(self, "_mounts_xyt", cached)
-        return cached
 
-
-def sensor_rings(
-    footprint: tuple[tuple[float, float], tuple[float, float]],
-) -> tuple[RangeSensorRing, RangeSensorRing]:
-    """The range sensors of a base with this footprint (RobuTER's layout).
-
-    24 ultrasonic rangers on its border and a laser at the middle of its front edge.
-    """
-    return RangeSensorRing.ultrasonic_ring(24, footprint), RangeSensorRing.laser(
-        Pose2D(footprint[0][1], 0.0, 0.0)
-    )
+__all__ = ["Scene2D"]

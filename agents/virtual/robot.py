@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.robot.sensors import Footprint, RangeSensorRing, RangeSensors
 from agents.robot.world import WorldSpec
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, drive_from_config
 from kinematics.config import ANGLE_SCALE, LENGTH_SCALE, SEADeltaAMRConfig, load_robot
@@ -16,7 +17,7 @@ from kinematics.geometry import footprint_clearance
 
 from .arm import VirtualArm, VirtualGripper
 from .base import VirtualBase, WheelModel
-from .raycast import RangeSensorRing, Scene2D, sensor_rings
+from .raycast import Scene2D
 from .sea import VirtualSEADelta
 
 
@@ -26,7 +27,7 @@ class VirtualRobot:
 
     base: VirtualBase
     world: WorldSpec
-    footprint: tuple[tuple[float, float], tuple[float, float]]
+    footprint: Footprint
     ultrasonic: RangeSensorRing
     laser: RangeSensorRing
     arm: VirtualArm | None = None
@@ -78,7 +79,7 @@ class VirtualRobot:
         drive = drive_from_config(base_config)
         model = WheelModel(**{"counts_per_rev": base_config.encoder_counts, **(wheels or {})})
         footprint = base_config.footprint_m()
-        ultrasonic, laser = sensor_rings(footprint)
+        ultrasonic, laser = RangeSensors.from_config(config.sensors, footprint)
         return cls(
             base=VirtualBase(drive, model, start or Pose2D()),
             world=world,
@@ -163,11 +164,11 @@ class VirtualRobot:
 
     def read_ultrasonic(self) -> np.ndarray:
         """The ring's ranges [m] at the true pose."""
-        return self.ultrasonic.read(self._scene, self.base.pose)
+        return self._scene.read(self.ultrasonic, self.base.pose)
 
     def read_laser(self) -> np.ndarray:
         """The laser's ranges [m] at the true pose."""
-        return self.laser.read(self._scene, self.base.pose)
+        return self._scene.read(self.laser, self.base.pose)
 
     def clearance(self) -> float:
         """Smallest distance from the true footprint to any obstacle [m] (negative: inside)."""

@@ -18,6 +18,7 @@ import numpy as np
 from pydantic import Field
 
 from agents.control.vision import PinholeCamera
+from agents.robot.protocol import PersonStarted, StartPerson
 from agents.robot.streams import (
     CameraImage,
     EncoderReading,
@@ -27,17 +28,22 @@ from agents.robot.streams import (
     HumanForce,
     JointCommand,
     JointState,
-    PersonStarted,
     RangeScan,
     SEAReading,
-    StartPerson,
     WheelCommand,
     YokeCommand,
 )
 from agents.robot.world import WorldSpec
-from agents.runtime.agent import Agent
-from agents.runtime.clock import percentile_us
-from agents.runtime.envelope import ClockAck, ClockTick, Content, Envelope, Status
+from agents.runtime import (
+    Agent,
+    AgentState,
+    ClockAck,
+    ClockTick,
+    Envelope,
+    SimClock,
+    Status,
+    percentile_us,
+)
 from kinematics import Pose2D
 from kinematics.config import MobileManipulatorConfig, load_robot
 
@@ -97,12 +103,13 @@ class SimAgent(Agent):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         """Configure; the simulator owns its clock whatever it is given."""
         super().__init__(*args, **kwargs)
+        assert isinstance(self.clock, SimClock)  # a clock owner's, whatever it was given
+        self.sim_clock = self.clock
         c = self.config
         self.dt, self.speed = c.dt, c.speed
         self.command_timeout = int(c.command_timeout * 1e9)
         self.rates = {**STREAM_RATES, **c.rates}
         self.sim: VirtualRobot | None = None
-        self.followers: list[str] = []  # lock-step: agents whose acknowledgements it waits for
         self._acks: dict[str, int] = {}
         self._acked = threading.Condition()
         self.person = Person(c.person)
@@ -143,14 +150,14 @@ class SimAgent(Agent):
     def run(self, stop: threading.Event | None = None) -> None:
         """Step, publish, pace to ``speed`` times real time, until stopped."""
         assert self.sim is not None
-        self.state = "running"
+        self.state = AgentState.RUNNING
         flags = [self._stop] + ([stop] if stop is not None else [])
         wall0, sim0, k = time.monotonic(), self.sim.time, 0
         while not any(flag.is_set() for flag in flags):
             self.step(0.0)
             self.advance()
             k += 1
-            if self.followers:
+            if self.lockstep_followers:
                 self._wait_for_followers(self.sim.time)
             if self.speed > 0:
                 lag = wall0 + (self.sim.time - sim0) * 1e-9 / self.speed - time.monotonic()
@@ -159,7 +166,7 @@ class SimAgent(Agent):
             elif k % 50 == 0:
                 time.sleep(0)  # let the agents' threads in
 
-    def _start_person(self, _request: Envelope) -> Content:
+    def _start_person(self, _request: Envelope, _start: StartPerson) -> PersonStarted:
         assert self.sim is not None
         self.person_start = self.sim.time
         return PersonStarted(
@@ -198,7 +205,8 @@ class SimAgent(Agent):
         """
         deadline = time.monotonic() + timeout
         with self._acked:
-            while any(0 <= self._acks.get(name, -1) < now for name in self.followers):
+            followers = self.lockstep_followers
+            while any(0 <= self._acks.get(name, -1) < now for name in followers):
                 left = deadline - time.monotonic()
                 if left <= 0:
                     self.supervision.count("lockstep_timeouts")
@@ -212,8 +220,8 @@ class SimAgent(Agent):
         self._apply_commands()
         sim.step(self.dt)
         now = sim.time
-        self.clock.advance(now)  # type: ignore[attr-defined]
-        self.bus.publish(self.bus.key("clock"), ClockTick(time=now))
+        self.sim_clock.advance(now)
+        self.bus.publish(self.bus.clock_key, ClockTick(time=now))
         step = now // int(round(self.dt * 1e9))
         due = {name for name, every in self._every.items() if step % every == 0}
         publish = self.action.publish

@@ -24,14 +24,14 @@ from agents.control.hri import (
     ZRotation,
     at_mechanical_stop,
 )
-from agents.mission.file import load_mission
+from agents.mission import load_mission
 from agents.mission.run import MissionRun
 from agents.robot.hri_loop import STALE_GRACE, HRILoop
 from agents.robot.streams import HRIState, SEAReading
+from agents.runtime import ClockTick
 from agents.runtime.agent import Agent
 from agents.runtime.bus import LocalBus, LocalHub
 from agents.runtime.clock import SimClock
-from agents.runtime.envelope import ClockTick
 from agents.virtual.person import Person, Segment
 from agents.virtual.sea import VirtualSEADelta
 from kinematics import DeltaKinematics
@@ -227,7 +227,7 @@ def sample_loop(amr):
         sim.publish(sim.key("sim", "sea"), reading)
 
     def tick(ms: int) -> None:
-        sim.publish(sim.key("clock"), ClockTick(time=ms * 1_000_000))
+        sim.publish(sim.clock_key, ClockTick(time=ms * 1_000_000))
 
     loop.start()
     yield steps, sample, tick

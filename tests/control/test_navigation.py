@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 
-from agents.control.limits import TwistLimiter
 from agents.control.navigation import DynamicWindow, Navigator, free_distance, points_from_ranges
 from agents.robot.world import WorldSpec
 from agents.virtual.robot import VirtualRobot
@@ -82,18 +81,3 @@ def test_free_distance_along_a_corridor():
     assert math.isclose(free[0], 1.5)  # the point dead ahead, less the corridor's half width
     assert math.isclose(free[1], math.sqrt(2) - 0.5)
     assert free[2] == math.inf
-
-
-def test_twist_limiter_never_exceeds_its_limits():
-    limiter = TwistLimiter(
-        max_speed=0.5, max_turn=1.0, max_acceleration=0.5, max_angular_acceleration=2.0
-    )
-    rng = np.random.default_rng(3)
-    previous = np.zeros(3)
-    for _ in range(500):
-        out = limiter(rng.normal(0, 3, 3), 0.05)
-        assert math.hypot(out[0], out[1]) <= 0.5 + 1e-12 and abs(out[2]) <= 1.0 + 1e-12
-        assert math.hypot(*(out[:2] - previous[:2])) <= 0.5 * 0.05 + 1e-12
-        assert abs(out[2] - previous[2]) <= 2.0 * 0.05 + 1e-12
-        previous = out
-    assert np.array_equal(limiter(np.array([math.nan, 0.0, 0.0]), 10.0), np.zeros(3))

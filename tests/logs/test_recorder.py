@@ -13,13 +13,13 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from agents.logs.recorder import LogMessage, Recorder, iter_log, log_info, read_log
+from agents.logs import LogMessage, Recorder, iter_log, log_info, read_log
 from agents.logs.replay import Replayer
-from agents.mission.file import load_mission
+from agents.mission import load_mission
 from agents.mission.run import MissionRun
 from agents.robot.streams import OdometryReading
+from agents.runtime import Envelope, Heartbeat, Status, StatusRequest, content_class
 from agents.runtime.bus import ZenohBus
-from agents.runtime.envelope import Envelope, Heartbeat, Status, StatusRequest, content_class
 from tests.conftest import ROOT
 from tests.procs import hub
 
@@ -277,7 +277,7 @@ def test_recording_from_a_thread_stops_cleanly(tmp_path):
 
 def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
     """--replace lara on a recorded HRI run: the same SEA samples give the same twists."""
-    from agents.mission.file import swarm_for
+    from agents.mission import swarm_for
     from agents.robot.streams import HRIState, VelocityCommand
     from agents.runtime.swarm import Swarm, SwarmSpec
 

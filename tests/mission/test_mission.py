@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from agents.logs.recorder import iter_log
-from agents.mission.file import load_mission, swarm_for
+from agents.errors import MissionFileError
+from agents.logs import iter_log
+from agents.mission import load_mission, swarm_for
 from agents.mission.run import MissionRun
-from kinematics.errors import ConfigError
 from tests.conftest import ROOT
 from tests.procs import at_rest_after, kill_while_driving
 
@@ -167,7 +167,7 @@ def test_a_bad_mission_file_exits_2_naming_line_and_field(tmp_path, fields, wher
     assert code == 2
     assert f"{path}{where}" in " ".join(error.split()), error
     assert not run_dir.exists()  # nothing started
-    with pytest.raises(ConfigError):
+    with pytest.raises(MissionFileError):
         load_mission(path)
 
 

@@ -8,15 +8,9 @@ import numpy as np
 import pytest
 import yaml
 
-from agents.robot.streams import (
-    CloseGripper,
-    HumanForce,
-    JointState,
-    MoveArm,
-    OpenGripper,
-    SEAReading,
-)
-from agents.runtime.envelope import Performative
+from agents.robot.protocol import CloseGripper, MoveArm, OpenGripper
+from agents.robot.streams import HumanForce, JointState, SEAReading
+from agents.runtime import Performative
 from agents.runtime.swarm import Swarm, load_swarm
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, matrix_to_euler
 from tests.conftest import ROBOT, ROOT

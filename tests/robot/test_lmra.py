@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
-from agents.robot.streams import GroundTruth, MoveTo, OdometryReading, VelocityCommand
+from agents.robot.protocol import MoveTo
+from agents.robot.streams import GroundTruth, OdometryReading, VelocityCommand
+from agents.runtime import Performative
 from agents.runtime.clock import SimClock
-from agents.runtime.envelope import Performative
 from agents.runtime.swarm import Swarm, load_swarm
 from kinematics import Pose2D
 from kinematics.geometry import footprint_clearance, rectangle
@@ -145,7 +146,7 @@ def test_bad_commands_move_nothing(swarm):
 
 
 def test_cancel_stops_a_move(swarm):
-    from agents.robot.streams import CancelMove
+    from agents.robot.protocol import CancelMove
 
     swarm, truth, odom, clock = swarm
     pending = swarm.bus.ask_async("lmra", MoveTo(x=0.0, y=-3.0, theta=0.0), timeout=60.0)
@@ -158,7 +159,7 @@ def test_cancel_stops_a_move(swarm):
 
 
 def test_lockstep_runs_the_mission_with_no_late_loop(tmp_path):
-    from agents.runtime.envelope import StatusRequest
+    from agents.runtime import StatusRequest
 
     path = tmp_path / "lockstep.yaml"
     path.write_text(

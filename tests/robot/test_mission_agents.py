@@ -13,29 +13,26 @@ import pytest
 from agents.robot.hara import HARA
 from agents.robot.hmra import HMRA
 from agents.robot.protocol import (
+    ArmInPosition,
+    CloseGripper,
     GraspMission,
     GraspObject,
+    GripperClosed,
+    GripperOpened,
     LocateObject,
     MissionImpossible,
+    MoveArm,
     MoveBase,
     ObjectGrasped,
     ObjectLocated,
+    OpenGripper,
     Pose3D,
 )
 from agents.robot.sa import SA
-from agents.robot.streams import (
-    ArmInPosition,
-    CloseGripper,
-    GripperClosed,
-    GripperOpened,
-    JointState,
-    MoveArm,
-    OdometryReading,
-    OpenGripper,
-)
+from agents.robot.streams import JointState, OdometryReading
+from agents.runtime import Content, Envelope, Failure, Performative
 from agents.runtime.agent import Agent
 from agents.runtime.bus import LocalBus, LocalHub
-from agents.runtime.envelope import Content, Envelope, Failure, Performative
 from kinematics import euler_to_matrix
 from kinematics.frames import homogeneous
 from tests.conftest import ROBOT
@@ -60,15 +57,15 @@ class FakeLara(Agent):
         self.decision.on(OpenGripper, self._open)
         self.decision.on(CloseGripper, self._close)
 
-    def _move(self, e: Envelope) -> Content:
+    def _move(self, _e: Envelope, move: MoveArm) -> Content:
         self.log.append("MoveArm")
-        return ArmInPosition(q=e.content.q, error=0.0)  # type: ignore[attr-defined]
+        return ArmInPosition(q=move.q, error=0.0)
 
-    def _open(self, _e: Envelope) -> Content:
+    def _open(self, _e: Envelope, _open: OpenGripper) -> Content:
         self.log.append("OpenGripper")
         return GripperOpened(opening=0.08)
 
-    def _close(self, _e: Envelope) -> Content:
+    def _close(self, _e: Envelope, _close: CloseGripper) -> Content:
         self.log.append("CloseGripper")
         return GripperClosed(opening=0.04 if self.held else 0.0, held=self.held)
 
@@ -82,15 +79,14 @@ class FakeVsa(Agent):
         self.asked: list[LocateObject] = []
         self.decision.on(LocateObject, self._locate)
 
-    def _locate(self, e: Envelope) -> Content:
-        query: LocateObject = e.content  # type: ignore[assignment]
+    def _locate(self, _e: Envelope, query: LocateObject) -> Content:
         self.asked.append(query)
         if self.offset is None:
             return Failure(reason="no object in the image", error="not_found")
-        p = tuple(a + b for a, b in zip(query.prior, self.offset, strict=True))
+        x, y, z = (a + b for a, b in zip(query.prior, self.offset, strict=True))
         return ObjectLocated(
             object=query.object,
-            position=p,  # type: ignore[arg-type]
+            position=(x, y, z),
             uncertainty=0.001,
             centroid=(160.0, 120.0),
             bbox=(140, 100, 40, 40),

@@ -2,11 +2,8 @@ from typing import Literal
 
 import pytest
 
-from agents.runtime.agent import Agent
-from agents.runtime.bus import LocalBus, LocalHub
-from agents.runtime.clock import SimClock
-from agents.runtime.directory import Directory
-from agents.runtime.envelope import (
+from agents.runtime import (
+    AgentState,
     ClockTick,
     Content,
     Envelope,
@@ -16,6 +13,11 @@ from agents.runtime.envelope import (
     Pong,
     StatusRequest,
 )
+from agents.runtime.agent import Agent
+from agents.runtime.bus import LocalBus, LocalHub
+from agents.runtime.clock import SimClock
+from agents.runtime.directory import Directory
+from agents.runtime.modules import CallItem
 from agents.runtime.testing import Echo, EchoAgent, Note, Relay, Slow
 
 
@@ -31,7 +33,7 @@ class Fragile(Agent):
     def on_setup(self):
         self.decision.on(Boom, self._boom)
 
-    def _boom(self, envelope):
+    def _boom(self, envelope, boom):
         raise RuntimeError("kaboom")
 
 
@@ -147,19 +149,19 @@ def test_a_message_does_not_overtake_the_one_the_agent_has_in_hand(world):
     transport thread is queued behind it, not handled first."""
     hub, clock, client, replies = world
     agent = start(hub, clock, EchoAgent, "echo")
-    agent.state = "running"
+    agent.state = AgentState.RUNNING
     order: list[str] = []
     communication = agent.communication
-    communication.put(("call", order.append, ("first",)))
+    communication.call(order.append, "first")
     in_hand = communication.queue.get_nowait()  # taken, not handled: the queue is empty now
-    communication.deliver(("call", order.append, ("second",)))
+    communication.deliver(CallItem(order.append, ("second",)))
     assert order == []
     with communication.turn:
-        agent._handle(in_hand)
+        agent.handle(in_hand)
     communication.handled()
     agent.step()
     assert order == ["first", "second"]
-    communication.deliver(("call", order.append, ("third",)))  # idle again: handled at once
+    communication.deliver(CallItem(order.append, ("third",)))  # idle again: handled at once
     assert order == ["first", "second", "third"]
 
 
@@ -193,7 +195,7 @@ def test_an_agent_waits_for_each_input_it_follows_until_a_valid_message_arrives(
 
 class Impatient(Agent):
     def on_setup(self):
-        self.decision.on(Boom, lambda envelope: self.bus.ask("anyone", Ping(), 1.0))
+        self.decision.on(Boom, lambda envelope, boom: self.bus.ask("anyone", Ping(), 1.0))
 
 
 def test_a_blocking_ask_from_a_handler_is_refused(world):

@@ -1,8 +1,8 @@
 import pytest
 
 from agents.errors import KeyGuardError, NoReply
+from agents.runtime import Envelope, Failure, Heartbeat, Performative, Ping, Pong
 from agents.runtime.bus import LocalBus, LocalHub, check_key, key_matches
-from agents.runtime.envelope import Envelope, Failure, Heartbeat, Performative, Ping, Pong
 
 
 @pytest.fixture
@@ -38,7 +38,7 @@ def test_typed_subscribe_drops_invalid_and_survives_callback_errors(hub):
     got = []
     b.subscribe("mm/r/*/status", Heartbeat, lambda key, beat: got.append((key, beat.beat)))
     b.subscribe("mm/r/*/status", Heartbeat, lambda key, beat: 1 / 0)
-    a.publish("mm/r/a/status", Heartbeat(agent="a", state="ok", beat=3))
+    a.publish("mm/r/a/status", Heartbeat(agent="a", state="running", beat=3))
     hub.put("mm/r/a/status", b'{"kind": "Heartbeat"}')
     assert got == [("mm/r/a/status", 3)]
     assert b.counters.stream_rejected == 2 and b.counters.callback_errors == 1
@@ -49,7 +49,7 @@ def test_latest_keeps_only_the_newest(hub):
     latest = b.latest("mm/r/a/cmd", Heartbeat)
     assert latest.get() is None
     for beat in range(5):
-        a.publish("mm/r/a/cmd", Heartbeat(agent="a", state="ok", beat=beat))
+        a.publish("mm/r/a/cmd", Heartbeat(agent="a", state="running", beat=beat))
     assert latest.get().beat == 4 and latest.get().beat == 4
 
 

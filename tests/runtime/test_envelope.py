@@ -5,15 +5,9 @@ from typing import Literal
 import pytest
 from pydantic import ValidationError
 
-from agents.runtime.envelope import (
-    Content,
-    Envelope,
-    Failure,
-    Performative,
-    Ping,
-    content_class,
-    describe_error,
-)
+from agents.errors import ContentDefinitionError, UnknownNameError
+from agents.runtime import Content, Envelope, Failure, Performative, Ping, content_class
+from agents.runtime.envelope import describe_error
 
 
 def envelope(**overrides):
@@ -39,9 +33,9 @@ def test_round_trip_keeps_the_typed_content():
 
 def test_registry_and_duplicate_kinds():
     assert content_class("Failure") is Failure
-    with pytest.raises(KeyError, match="unknown content kind 'Nope'; known:"):
+    with pytest.raises(UnknownNameError, match="unknown content kind 'Nope'; known:"):
         content_class("Nope")
-    with pytest.raises(TypeError, match="already registered"):
+    with pytest.raises(ContentDefinitionError, match="already registered"):
 
         class Another(Content):  # noqa: F841 - the definition is the test
             kind: Literal["Ping"] = "Ping"

@@ -15,8 +15,8 @@ import yaml
 
 from agents.errors import NoReply
 from agents.robot.streams import OdometryReading
+from agents.runtime import Performative, Ping, StatusRequest
 from agents.runtime.directory import Directory
-from agents.runtime.envelope import Performative, Ping, StatusRequest
 from agents.runtime.swarm import Swarm, load_swarm
 from agents.runtime.testing import Echo, Relay, Slow
 from tests.procs import ROOT, hub, spawn, stop, write_swarm
@@ -327,8 +327,8 @@ def test_agents_in_two_network_namespaces_talk_through_the_router(tmp_path):
 
 
 def test_latest_value_on_zenoh_keeps_only_the_newest_command():
+    from agents.runtime import Heartbeat
     from agents.runtime.bus import ZenohBus
-    from agents.runtime.envelope import Heartbeat
 
     with hub("ring", "producer") as (producer, endpoint):
         consumer = ZenohBus("ring", "consumer", connect=[endpoint])
@@ -337,7 +337,7 @@ def test_latest_value_on_zenoh_keeps_only_the_newest_command():
             time.sleep(0.5)  # let the subscription reach the producer
             for beat in range(200):
                 producer.publish(
-                    "mm/ring/producer/cmd", Heartbeat(agent="producer", state="go", beat=beat)
+                    "mm/ring/producer/cmd", Heartbeat(agent="producer", state="running", beat=beat)
                 )
             deadline = time.monotonic() + 3
             seen = []
@@ -352,18 +352,18 @@ def test_latest_value_on_zenoh_keeps_only_the_newest_command():
 
 
 def test_a_bad_swarm_file_names_the_agent_and_the_setting(tmp_path):
-    from kinematics import ConfigError
+    from agents.errors import SwarmFileError
 
     path = tmp_path / "bad.yaml"
     entry = "{name: lmra, kind: lmra, settings: {robot_config: x.yaml, watchdog: -1}}"
     path.write_text(f"robot: r\nagents:\n  - {entry}\n")
     with pytest.raises(
-        ConfigError,
+        SwarmFileError,
         match=r"bad.yaml:3: agents\[0\]: settings.watchdog: Input should be greater than 0",
     ):
         load_swarm(path)
     path.write_text("robot: r\nagents:\n  - {name: a, kind: nosuch}\n")
-    with pytest.raises(ConfigError, match="unknown agent kind 'nosuch'"):
+    with pytest.raises(SwarmFileError, match="unknown agent kind 'nosuch'; known: echo, hara"):
         load_swarm(path)
 
 

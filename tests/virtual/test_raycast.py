@@ -4,7 +4,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from agents.virtual.raycast import RangeSensorRing, Scene2D
+from agents.robot.sensors import RangeSensorRing
+from agents.virtual.raycast import Scene2D
 from kinematics import Circle, Polygon, Pose2D
 
 
@@ -28,7 +29,7 @@ def test_laser_is_an_lms200_and_sees_a_wall():
     laser = RangeSensorRing.laser(Pose2D(0.4, 0.0, 0.0))
     assert len(laser.mounts) == 181
     wall = Polygon([(3.0, -10.0), (3.2, -10.0), (3.2, 10.0), (3.0, 10.0)])
-    ranges = laser.read(Scene2D.of([wall]), Pose2D())
+    ranges = Scene2D.of([wall]).read(laser, Pose2D())
     bearings = np.radians(np.arange(-90, 91))
     front = np.abs(bearings) < math.radians(80)
     assert np.allclose(ranges[front], np.minimum(2.6 / np.cos(bearings[front]), 8.0), atol=1e-9)
@@ -38,7 +39,7 @@ def test_laser_is_an_lms200_and_sees_a_wall():
 def test_ultrasonic_ring_faces_outward_and_takes_the_nearest_echo_in_its_cone():
     ring = RangeSensorRing.ultrasonic_ring(24, ((-0.5, 0.5), (-0.34, 0.34)))
     assert len(ring.mounts) == 24 and ring.mounts[0] == Pose2D(0.5, 0.0, 0.0)
-    ranges = ring.read(Scene2D.of([Circle(2.0, 0.3, 0.2)]), Pose2D())
+    ranges = Scene2D.of([Circle(2.0, 0.3, 0.2)]).read(ring, Pose2D())
     expected = math.hypot(1.5, 0.3) - 0.2  # inside the 25 deg cone of the front ranger
     assert ranges[0] < 1.5 and math.isclose(ranges[0], expected, rel_tol=0.05)
     assert (ranges[6:18] == 3.0).all()  # the side and rear see nothing within range
@@ -47,5 +48,5 @@ def test_ultrasonic_ring_faces_outward_and_takes_the_nearest_echo_in_its_cone():
 def test_readings_follow_the_base_pose():
     ring = RangeSensorRing.laser(Pose2D(0.0, 0.0, 0.0))
     scene = Scene2D.of([Circle(0.0, 5.0, 0.5)])
-    turned = ring.read(scene, Pose2D(0.0, 0.0, math.pi / 2))  # facing the circle
+    turned = scene.read(ring, Pose2D(0.0, 0.0, math.pi / 2))  # facing the circle
     assert math.isclose(turned[90], 4.5)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agents.control.limits import TwistLimiter
+from agents.control.limits import MotionLimits, TwistLimiter
 from kinematics import DeltaKinematics
 from kinematics.config import HRIConfig
 from kinematics.frames import wrap_angle
@@ -94,10 +94,7 @@ class HRIController:
         c = self.config
         self.translation = translation_law(c)
         self.rotation = rotation_law(c)
-        # accelerations: the configured linear one; turning as fast as it may, in a second
-        self.limiter = TwistLimiter(
-            c.max_speed, c.max_angular_speed, c.max_acceleration, 2.0 * c.max_angular_speed
-        )
+        self.limiter = TwistLimiter(MotionLimits.of_hri(c))
 
     def step(
         self,

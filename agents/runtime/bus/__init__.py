@@ -1,21 +1,13 @@
-"""The bus: typed publish/subscribe and inbox messaging, over Zenoh or in memory."""
+"""The bus: typed publish/subscribe and inbox messaging, over Zenoh or in memory.
 
-from ._base import (
-    Bus,
-    Counters,
-    Handle,
-    Latest,
-    LocalBus,
-    LocalHub,
-    NoReply,
-    ZenohBus,
-    check_key,
-    in_handler,
-    key_matches,
-    open_hub,
-    open_router,
-    zenoh_config,
-)
+Agents and tools see :class:`Bus`; :class:`ZenohBus` is the transport of real processes
+(``_zenoh.py`` is the only module of mobman that imports zenoh), :class:`LocalBus` the
+in-memory one for unit tests of agent logic.
+"""
+
+from ._base import Bus, Counters, Handle, Latest, Release, check_key, in_handler, key_matches
+from ._local import LocalBus, LocalHub
+from ._zenoh import ZenohBus, open_hub, open_router, zenoh_config
 
 __all__ = [
     "Bus",
@@ -24,7 +16,7 @@ __all__ = [
     "Latest",
     "LocalBus",
     "LocalHub",
-    "NoReply",
+    "Release",
     "ZenohBus",
     "check_key",
     "in_handler",

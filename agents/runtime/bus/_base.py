@@ -1,19 +1,15 @@
-"""The bus: typed publish/subscribe and inbox messaging, over Zenoh or in memory.
-
-The only module of mobman that imports zenoh. Key scheme (DESIGN.md): ``mm/<robot>/<agent>/inbox``
-for messages to an agent, ``mm/<robot>/<agent>/<stream>`` for telemetry, ``mm/<robot>/clock``,
-liveliness tokens at ``mm/<robot>/alive/<agent>``.
+"""The bus without its transport: typed streams, inbox conversations, replies, bad input.
 
 :class:`Bus` holds everything but the transport: typed publish/subscribe of pydantic models,
 ``tell``/``ask``/``reply`` over inboxes with envelopes, replies matched to pending requests,
-latest-value subscriptions, the wildcard guard, and the rejection path for bad input.
-:class:`ZenohBus` and :class:`LocalBus` give the transport (five primitives).
+latest-value subscriptions, the wildcard guard, and the rejection path for bad input. A
+transport (:class:`~agents.runtime.bus.LocalBus`, :class:`~agents.runtime.bus.ZenohBus`)
+gives six primitives.
 """
 
 from __future__ import annotations
 
 import itertools
-import json
 import queue
 import threading
 import time
@@ -23,20 +19,23 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import Future
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Protocol, TypeVar
+from typing import Generic, NamedTuple, Protocol, TypeVar
 
-import zenoh
 from pydantic import BaseModel, ValidationError
 
-from agents.errors import AgentError, BusClosedError, KeyGuardError, NoReply
-from agents.runtime.envelope import NAME, Content, Envelope, Failure, Performative, describe_error
+from agents.errors import (
+    BlockingCallError,
+    BusClosedError,
+    InvalidValueError,
+    KeyGuardError,
+    NoReply,
+)
+from agents.runtime.contents import Failure
+from agents.runtime.envelope import Content, Envelope, EnvelopeHeader, Performative, describe_error
+from agents.runtime.keys import ANY, Key, check_name
 
 M = TypeVar("M", bound=BaseModel)
-PROFILES = Path(__file__).resolve().parents[3] / "configs" / "zenoh"
 _FORBIDDEN = set("*$?#")
-
-
 _context = threading.local()
 
 
@@ -78,6 +77,9 @@ def key_matches(expr: str, key: str) -> bool:
     return match(expr.split("/"), key.split("/"))
 
 
+COUNTER_NAMES = ("received", "sent", "published", "rejected", "stream_rejected", "callback_errors")
+
+
 @dataclass
 class Counters:
     """Message counters of one bus endpoint."""
@@ -99,17 +101,7 @@ class Counters:
     def snapshot(self) -> dict[str, int]:
         """The counts, consistent with each other."""
         with self.lock:
-            return {
-                name: getattr(self, name)
-                for name in (
-                    "received",
-                    "sent",
-                    "published",
-                    "rejected",
-                    "stream_rejected",
-                    "callback_errors",
-                )
-            }
+            return {name: int(getattr(self, name)) for name in COUNTER_NAMES}
 
 
 class _Waiter(Protocol):
@@ -120,36 +112,49 @@ class _Waiter(Protocol):
     def set_exception(self, exception: BaseException) -> None: ...
 
 
+class _Pending(NamedTuple):
+    """A request sent and not yet answered."""
+
+    waiter: _Waiter
+    deadline: int  # [ns] on the bus's clock
+    receiver: str
+    kind: str
+
+    def expired(self) -> NoReply:
+        """The error of a request whose deadline has passed."""
+        return NoReply(f"{self.receiver} did not answer {self.kind} before its deadline")
+
+
 class _Slot:
     """A one-reply mailbox for a blocking ask: a C-level queue wakes faster than a Future."""
 
     def __init__(self) -> None:
-        self._queue: queue.SimpleQueue[tuple[bool, Any]] = queue.SimpleQueue()
+        self._queue: queue.SimpleQueue[Envelope | BaseException] = queue.SimpleQueue()
 
     def set_result(self, result: Envelope) -> None:
-        self._queue.put((True, result))
+        self._queue.put(result)
 
     def set_exception(self, exception: BaseException) -> None:
-        self._queue.put((False, exception))
+        self._queue.put(exception)
 
     def wait(self, timeout: float) -> Envelope:
         """The reply; raises what :meth:`set_exception` was given, or queue.Empty."""
-        ok, value = self._queue.get(timeout=timeout)
-        if not ok:
+        value = self._queue.get(timeout=timeout)
+        if isinstance(value, BaseException):
             raise value
         return value
 
 
-class Latest:
+class Latest(Generic[M]):
     """The newest value on a key: a slow consumer never acts on a stale command."""
 
     def __init__(
         self, pull: Callable[[], bytes | None], model: type[M], counters: Counters, handle: Handle
     ) -> None:
         self._pull, self._model, self._counters, self._handle = pull, model, counters, handle
-        self._value: Any = None
+        self._value: M | None = None
 
-    def get(self) -> Any:
+    def get(self) -> M | None:
         """The newest valid value received so far (None before the first)."""
         payload = self._pull()
         if payload is not None:
@@ -169,19 +174,19 @@ class Bus(ABC):
 
     def __init__(self, robot: str, name: str, now: Callable[[], int] = time.time_ns) -> None:
         """Args: robot, name: [a-z][a-z0-9_]* names; now: the clock stamping envelopes [ns]."""
-        for label, value in (("robot", robot), ("name", name)):
-            if not NAME.match(value):
-                raise ValueError(f"{label} {value!r} must match [a-z][a-z0-9_]*")
-        self.robot, self.name, self.now = robot, name, now
+        self.robot = check_name(robot, "robot name")
+        self.name = check_name(name)
+        self.now = now
         self.prefix = f"mm/{robot}"
-        self.inbox_key = f"{self.prefix}/{name}/inbox"
+        self.inbox_key = str(Key.inbox(robot, name))
+        self.clock_key = str(Key.clock(robot))
         self.counters = Counters()
         self._seq = itertools.count()
         self._lamport = 0  # the logical clock: past every envelope sent or received
         self._id_prefix = f"{name}-{uuid.uuid4().hex[:12]}-"  # ids: unique per bus, then a count
         self._ids = itertools.count()
         self._checked_keys: set[str] = set()
-        self._pending: dict[str, tuple[_Waiter, int | None]] = {}
+        self._pending: dict[str, _Pending] = {}
         self._lock = threading.Lock()
         self._handles: list[Handle] = []
         self._inbox: Handle | None = None
@@ -216,20 +221,32 @@ class Bus(ABC):
 
     # -- keys ------------------------------------------------------------------------------
 
-    def key(self, *parts: str) -> str:
-        """``mm/<robot>/<parts...>``."""
-        return "/".join((self.prefix, *parts))
+    def key(self, agent: str, stream: str) -> str:
+        """The key of ``agent``'s ``stream`` on this robot (agent ``*``: of every agent)."""
+        return str(Key.of_stream(self.robot, agent, stream))
+
+    def inbox_of(self, agent: str) -> str:
+        """The key of ``agent``'s inbox (``*``: every inbox)."""
+        return str(Key.inbox(self.robot, agent))
+
+    @property
+    def all_keys(self) -> str:
+        """``mm/<robot>/**``: every key of this robot."""
+        return Key.everything(self.robot)
 
     # -- streams ---------------------------------------------------------------------------
 
-    def publish(self, key: str, message: BaseModel) -> None:
-        """Publish a model as JSON on a concrete key of this robot."""
-        self._check_open()
+    def _check_publishable(self, key: str) -> None:
         if key not in self._checked_keys:
             if not check_key(key).startswith(self.prefix + "/"):
                 raise KeyGuardError(f"refusing to publish on {key!r}: outside {self.prefix}/")
             if len(self._checked_keys) < 4096:
                 self._checked_keys.add(key)
+
+    def publish(self, key: str, message: BaseModel) -> None:
+        """Publish a model as JSON on a concrete key of this robot."""
+        self._check_open()
+        self._check_publishable(key)
         self._put(key, message.__pydantic_serializer__.to_json(message))
         with self.counters.lock:
             self.counters.published += 1
@@ -237,11 +254,22 @@ class Bus(ABC):
     def publish_raw(self, key: str, payload: bytes) -> None:
         """Publish bytes as they are on a concrete key of this robot (replay)."""
         self._check_open()
-        if not check_key(key).startswith(self.prefix + "/"):
-            raise KeyGuardError(f"refusing to publish on {key!r}: outside {self.prefix}/")
+        self._check_publishable(key)
         self._put(key, payload)
         with self.counters.lock:
             self.counters.published += 1
+
+    def _guarded(self, callback: Callable[[str, bytes], None]) -> Callable[[str, bytes], None]:
+        """``callback`` with its exceptions caught and counted (``callback_errors``)."""
+
+        def deliver(key: str, payload: bytes) -> None:
+            try:
+                callback(key, payload)
+            except Exception as exc:  # noqa: BLE001 - a callback must never kill the transport
+                self.counters.bump("callback_errors")
+                self.counters.last_rejection = f"callback error on {key}: {exc!r}"
+
+        return deliver
 
     def subscribe(
         self, key_expr: str, model: type[M], callback: Callable[[str, M], None]
@@ -253,19 +281,15 @@ class Bus(ABC):
         """
         self._check_open()
 
-        def deliver(key: str, payload: bytes) -> None:
+        def decode(key: str, payload: bytes) -> None:
             try:
                 message = model.model_validate_json(payload)
             except ValidationError:
                 self.counters.bump("stream_rejected")
                 return
-            try:
-                callback(key, message)
-            except Exception as exc:  # noqa: BLE001 - a callback must never kill the transport
-                self.counters.bump("callback_errors")
-                self.counters.last_rejection = f"callback error on {key}: {exc!r}"
+            callback(key, message)
 
-        return self._keep(self._subscribe(key_expr, deliver))
+        return self._keep(self._subscribe(key_expr, self._guarded(decode)))
 
     def subscribe_raw(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
         """``callback(key, payload)`` for every payload on ``key_expr``, undecoded (monitors).
@@ -273,17 +297,9 @@ class Bus(ABC):
         Exceptions in ``callback`` are caught and counted (``callback_errors``).
         """
         self._check_open()
+        return self._keep(self._subscribe(key_expr, self._guarded(callback)))
 
-        def deliver(key: str, payload: bytes) -> None:
-            try:
-                callback(key, payload)
-            except Exception as exc:  # noqa: BLE001 - a callback must never kill the transport
-                self.counters.bump("callback_errors")
-                self.counters.last_rejection = f"callback error on {key}: {exc!r}"
-
-        return self._keep(self._subscribe(key_expr, deliver))
-
-    def latest(self, key_expr: str, model: type[M]) -> Latest:
+    def latest(self, key_expr: str, model: type[M]) -> Latest[M]:
         """A latest-value subscription (one-slot ring) for command streams."""
         self._check_open()
         pull, handle = self._subscribe_latest(key_expr)
@@ -291,14 +307,15 @@ class Bus(ABC):
 
     def declare_token(self) -> Handle:
         """Declare this endpoint alive at ``mm/<robot>/alive/<name>``."""
-        return self._keep(self._declare_token(self.key("alive", self.name)))
+        return self._keep(self._declare_token(str(Key.alive(self.robot, self.name))))
 
     def watch_tokens(self, callback: Callable[[str, bool], None]) -> Handle:
         """``callback(agent, alive)`` for every liveliness token of this robot."""
-        prefix = self.key("alive") + "/"
-        return self._keep(
-            self._watch_tokens(prefix + "*", lambda key, alive: callback(key[len(prefix) :], alive))
-        )
+
+        def on_token(key: str, alive: bool) -> None:
+            callback(Key.parse(key).agent, alive)
+
+        return self._keep(self._watch_tokens(str(Key.alive(self.robot, ANY)), on_token))
 
     # -- conversations ---------------------------------------------------------------------
 
@@ -310,6 +327,9 @@ class Bus(ABC):
         """
         self._check_open()
         self._on_message = on_message
+        self._listen()
+
+    def _listen(self) -> None:
         if self._inbox is None:
             self._inbox = self._keep(self._subscribe(self.inbox_key, self._receive))
 
@@ -327,10 +347,13 @@ class Bus(ABC):
         envelope = self._envelope(
             receiver, content, performative, conversation_id, in_reply_to, reply_by
         )
-        self._put(f"{self.prefix}/{receiver}/inbox", envelope.to_json())
+        self._deliver(envelope)
+        return envelope
+
+    def _deliver(self, envelope: Envelope) -> None:
+        self._put(str(Key.inbox(self.robot, envelope.receiver)), envelope.to_json())
         with self.counters.lock:
             self.counters.sent += 1
-        return envelope
 
     def _envelope(
         self,
@@ -343,10 +366,11 @@ class Bus(ABC):
         envelope_id: str | None = None,
     ) -> Envelope:
         """An envelope from this bus: the parts are checked here, so no full validation."""
-        if not NAME.match(receiver):
-            raise ValueError(f"receiver {receiver!r} is not an agent name ([a-z][a-z0-9_]*)")
+        check_name(receiver, "receiver")
         if not isinstance(content, Content):
-            raise TypeError(f"content must be a Content model, got {type(content).__name__}")
+            raise InvalidValueError(
+                f"content must be a Content model, not {type(content).__name__}"
+            )
         return Envelope.model_construct(
             id=envelope_id or self._id_prefix + str(next(self._ids)),
             performative=Performative(performative),
@@ -401,17 +425,14 @@ class Bus(ABC):
         deadline = self.now() + int(timeout * 1e9)
         request_id = self._id_prefix + str(next(self._ids))
         with self._lock:
-            self._pending[request_id] = (waiter, deadline)
+            self._pending[request_id] = _Pending(waiter, deadline, receiver, content.kind)
         try:
             self._check_open()
             envelope = self._envelope(
                 receiver, content, Performative.REQUEST, conversation_id, None, deadline, request_id
             )
-            if self._inbox is None:
-                self._inbox = self._keep(self._subscribe(self.inbox_key, self._receive))
-            self._put(f"{self.prefix}/{receiver}/inbox", envelope.to_json())
-            with self.counters.lock:
-                self.counters.sent += 1
+            self._listen()
+            self._deliver(envelope)
         except Exception:
             with self._lock:
                 self._pending.pop(request_id, None)
@@ -425,7 +446,7 @@ class Bus(ABC):
         ``agent.action.ask`` with callbacks there.
         """
         if getattr(_context, "handler", False):
-            raise AgentError(
+            raise BlockingCallError(
                 f"{self.name}: a blocking ask from a handler would stall the agent; "
                 "use agent.action.ask(..., on_reply=...) instead"
             )
@@ -442,15 +463,11 @@ class Bus(ABC):
         """Fail every pending request whose deadline has passed; returns how many."""
         now = self.now() if now is None else now
         with self._lock:
-            late = [
-                (rid, fut)
-                for rid, (fut, deadline) in self._pending.items()
-                if deadline is not None and deadline <= now
-            ]
+            late = [(rid, p) for rid, p in self._pending.items() if p.deadline <= now]
             for rid, _ in late:
                 del self._pending[rid]
-        for rid, future in late:
-            future.set_exception(NoReply(f"request {rid} got no answer before its deadline"))
+        for _, pending in late:
+            pending.waiter.set_exception(pending.expired())
         return len(late)
 
     @property
@@ -481,7 +498,7 @@ class Bus(ABC):
             with self._lock:
                 entry = self._pending.pop(envelope.in_reply_to, None)
             if entry is not None:
-                entry[0].set_result(envelope)
+                entry.waiter.set_result(envelope)
                 return
         if self._on_message is not None:
             self._on_message(envelope)
@@ -512,22 +529,15 @@ class Bus(ABC):
     @staticmethod
     def _salvage(payload: bytes) -> tuple[str | None, str | None, str | None]:
         """Sender, id and performative of a message that did not validate, if readable."""
+        header = EnvelopeHeader.read(payload)
+        if header is None or header.sender is None:
+            return None, None, None
         try:
-            data = json.loads(payload)
-        except (ValueError, UnicodeDecodeError, RecursionError):
+            sender = check_name(header.sender)
+        except ValueError:
             return None, None, None
-        if not isinstance(data, dict):
-            return None, None, None
-        sender = data.get("sender")
-        request_id = (
-            data.get("id") if isinstance(data.get("id"), str) and len(data["id"]) <= 64 else None
-        )
-        performative = (
-            data.get("performative") if isinstance(data.get("performative"), str) else None
-        )
-        if not isinstance(sender, str) or not NAME.match(sender):
-            return None, None, None
-        return sender, request_id, performative
+        request_id = header.id if header.id is not None and len(header.id) <= 64 else None
+        return sender, request_id, header.performative
 
     # -- lifecycle -------------------------------------------------------------------------
 
@@ -552,8 +562,8 @@ class Bus(ABC):
         self._handles.clear()
         with self._lock:
             pending, self._pending = list(self._pending.values()), {}
-        for future, _ in pending:
-            future.set_exception(NoReply("the bus was closed"))
+        for entry in pending:
+            entry.waiter.set_exception(NoReply("the bus was closed"))
         self._close_transport()
 
     def __enter__(self) -> Bus:
@@ -563,230 +573,12 @@ class Bus(ABC):
         self.close()
 
 
-# -- in memory ---------------------------------------------------------------------------------
+class Release:
+    """A :class:`Handle` that runs a function once closed."""
 
-
-class LocalHub:
-    """The shared medium of :class:`LocalBus` endpoints (one per test): synchronous delivery."""
-
-    def __init__(self) -> None:
-        self._subscribers: dict[int, tuple[str, Callable[[str, bytes], None]]] = {}
-        self._tokens: dict[int, str] = {}
-        self._watchers: dict[int, tuple[str, Callable[[str, bool], None]]] = {}
-        self._ids = itertools.count()
-        self._lock = threading.RLock()
-
-    def put(self, key: str, payload: bytes) -> None:
-        """Deliver to every matching subscriber, in the caller's thread."""
-        with self._lock:
-            targets = [cb for expr, cb in self._subscribers.values() if key_matches(expr, key)]
-        for callback in targets:
-            callback(key, payload)
-
-    def subscribe(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
-        """Register a subscriber."""
-        with self._lock:
-            ident = next(self._ids)
-            self._subscribers[ident] = (key_expr, callback)
-        return _Release(lambda: self._subscribers.pop(ident, None))
-
-    def declare_token(self, key: str) -> Handle:
-        """Register a liveliness token and tell the watchers."""
-        with self._lock:
-            ident = next(self._ids)
-            self._tokens[ident] = key
-            watchers = [cb for expr, cb in self._watchers.values() if key_matches(expr, key)]
-        for callback in watchers:
-            callback(key, True)
-
-        def release() -> None:
-            with self._lock:
-                gone = self._tokens.pop(ident, None)
-                watchers = [
-                    cb for expr, cb in self._watchers.values() if gone and key_matches(expr, gone)
-                ]
-            for callback in watchers:
-                callback(key, False)
-
-        return _Release(release)
-
-    def watch(self, key_expr: str, callback: Callable[[str, bool], None]) -> Handle:
-        """Register a liveliness watcher; it hears the current tokens first."""
-        with self._lock:
-            ident = next(self._ids)
-            self._watchers[ident] = (key_expr, callback)
-            current = [key for key in self._tokens.values() if key_matches(key_expr, key)]
-        for key in current:
-            callback(key, True)
-        return _Release(lambda: self._watchers.pop(ident, None))
-
-
-class _Release:
     def __init__(self, release: Callable[[], object]) -> None:
         self._release = release
 
     def close(self) -> None:
+        """Run the release."""
         self._release()
-
-
-class LocalBus(Bus):
-    """In-memory bus for unit tests of agent logic: endpoints sharing one :class:`LocalHub`."""
-
-    def __init__(
-        self, hub: LocalHub, robot: str, name: str, now: Callable[[], int] = time.time_ns
-    ) -> None:
-        """Args: hub: the shared medium; robot, name, now: as :class:`Bus`."""
-        super().__init__(robot, name, now)
-        self.hub = hub
-
-    def _put(self, key: str, payload: bytes) -> None:
-        self.hub.put(key, payload)
-
-    def _subscribe(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
-        return self.hub.subscribe(key_expr, callback)
-
-    def _subscribe_latest(self, key_expr: str) -> tuple[Callable[[], bytes | None], Handle]:
-        slot: list[bytes | None] = [None]
-
-        def keep(_key: str, payload: bytes) -> None:
-            slot[0] = payload
-
-        def pull() -> bytes | None:
-            value, slot[0] = slot[0], None
-            return value
-
-        return pull, self.hub.subscribe(key_expr, keep)
-
-    def _declare_token(self, key: str) -> Handle:
-        return self.hub.declare_token(key)
-
-    def _watch_tokens(self, key_expr: str, callback: Callable[[str, bool], None]) -> Handle:
-        return self.hub.watch(key_expr, callback)
-
-    def _close_transport(self) -> None:
-        pass
-
-
-# -- zenoh ------------------------------------------------------------------------------------
-
-
-def zenoh_config(
-    profile: str = "local", connect: list[str] | None = None, listen: list[str] | None = None
-) -> zenoh.Config:
-    """A Zenoh config from ``configs/zenoh/<profile>.json5`` with endpoints overridden."""
-    path = Path(profile) if profile.endswith(".json5") else PROFILES / f"{profile}.json5"
-    if not path.exists():
-        known = sorted(p.stem for p in PROFILES.glob("*.json5"))
-        raise ValueError(f"unknown Zenoh profile {profile!r}: no {path}; known: {known}")
-    config = zenoh.Config.from_file(str(path))
-    if connect is not None:
-        config.insert_json5("connect/endpoints", json.dumps(connect))
-    if listen is not None:
-        config.insert_json5("listen/endpoints", json.dumps(listen))
-    return config
-
-
-class _Undeclare:
-    def __init__(self, entity: Any) -> None:
-        self._entity = entity
-
-    def close(self) -> None:
-        self._entity.undeclare()
-
-
-class ZenohBus(Bus):
-    """A bus on a Zenoh session (peer, client or router mode, from a profile)."""
-
-    def __init__(
-        self,
-        robot: str,
-        name: str,
-        *,
-        profile: str = "local",
-        connect: list[str] | None = None,
-        listen: list[str] | None = None,
-        now: Callable[[], int] = time.time_ns,
-        session: zenoh.Session | None = None,
-    ) -> None:
-        """Open a session (or share ``session``).
-
-        Args:
-            robot: the robot's name.
-            name: this endpoint's name.
-            now: the clock stamping envelopes [ns].
-            profile: ``local``, ``client``, ``router`` or a path to a .json5 file.
-            connect: endpoints overriding the profile's (e.g. ``tcp/127.0.0.1:7447``).
-            listen: endpoints to listen on, overriding the profile's.
-            session: an open session to use instead (not closed by :meth:`close`).
-        """
-        super().__init__(robot, name, now)
-        self._own_session = session is None
-        self.session = (
-            session if session is not None else zenoh.open(zenoh_config(profile, connect, listen))
-        )
-        self._publishers: dict[str, zenoh.Publisher] = {}
-
-    def _put(self, key: str, payload: bytes) -> None:
-        publisher = self._publishers.get(key)
-        if publisher is None:
-            publisher = self.session.declare_publisher(
-                key,
-                congestion_control=zenoh.CongestionControl.BLOCK,
-                reliability=zenoh.Reliability.RELIABLE,
-            )
-            if len(self._publishers) < 1024:
-                self._publishers[key] = publisher
-        publisher.put(payload)
-
-    def _subscribe(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
-        def on_sample(sample: zenoh.Sample) -> None:
-            try:
-                callback(str(sample.key_expr), sample.payload.to_bytes())
-            except Exception as exc:  # noqa: BLE001 - zenoh would print and swallow it
-                self.counters.bump("callback_errors")
-                self.counters.last_rejection = f"callback error on {sample.key_expr}: {exc!r}"
-
-        return _Undeclare(self.session.declare_subscriber(key_expr, on_sample))
-
-    def _subscribe_latest(self, key_expr: str) -> tuple[Callable[[], bytes | None], Handle]:
-        subscriber = self.session.declare_subscriber(key_expr, zenoh.handlers.RingChannel(1))
-
-        def pull() -> bytes | None:
-            sample = subscriber.try_recv()
-            return None if sample is None else sample.payload.to_bytes()
-
-        return pull, _Undeclare(subscriber)
-
-    def _declare_token(self, key: str) -> Handle:
-        return _Undeclare(self.session.liveliness().declare_token(key))
-
-    def _watch_tokens(self, key_expr: str, callback: Callable[[str, bool], None]) -> Handle:
-        def on_sample(sample: zenoh.Sample) -> None:
-            try:
-                callback(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
-            except Exception:  # noqa: BLE001
-                self.counters.bump("callback_errors")
-
-        return _Undeclare(
-            self.session.liveliness().declare_subscriber(key_expr, on_sample, history=True)
-        )
-
-    def _close_transport(self) -> None:
-        for publisher in self._publishers.values():
-            try:
-                publisher.undeclare()
-            except Exception:  # noqa: BLE001
-                pass
-        self._publishers.clear()
-        if self._own_session:
-            self.session.close()
-
-
-def open_router(listen: list[str], profile: str = "router") -> zenoh.Session:
-    """A Zenoh session in router mode listening on ``listen`` (no zenohd binary needed)."""
-    return zenoh.open(zenoh_config(profile, connect=[], listen=listen))
-
-
-def open_hub(listen: list[str], profile: str = "local") -> zenoh.Session:
-    """A peer session that other peers of the same profile rendezvous on (the launcher's)."""
-    return zenoh.open(zenoh_config(profile, connect=[], listen=listen))

@@ -1,0 +1,93 @@
+"""One agent in this process: the body of ``mobman agent NAME`` and of a swarm's children.
+
+``python -m agents.runtime.process NAME SPEC [--connect ENDPOINT ...]`` is what a
+:class:`~agents.runtime.swarm.Swarm` starts, without the command line's dependencies. On Linux
+a launched child asks the kernel to end it when the launcher dies (no orphans) and runs
+without transparent huge pages (see :func:`no_transparent_hugepages`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import signal
+import sys
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from .bus import ZenohBus
+from .clock import SimClock, WallClock
+from .registry import agent_class
+
+if TYPE_CHECKING:
+    from .swarm import SwarmSpec
+
+LAUNCHED = "MOBMAN_LAUNCHED"  # set in a child's environment by the launcher
+
+
+def on_signals(callback: Callable[[], object]) -> None:
+    """Call ``callback()`` on SIGINT and SIGTERM to this process (main thread only)."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: callback())
+
+
+def _prctl(option: int, arg: int) -> None:
+    """Linux ``prctl(option, arg)`` for this process; nothing where there is no libc.so.6."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(option, arg, 0, 0, 0)
+
+
+def die_with_parent() -> None:
+    """Linux: SIGTERM this process when its parent dies (no orphans)."""
+    _prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+
+
+def no_transparent_hugepages() -> None:
+    """Linux: no transparent huge pages for this process.
+
+    NumPy asks for huge pages on arrays of 4 MiB or more (the navigation grids), and the
+    kernel's khugepaged then takes the process's memory lock to collapse pages. Seen here: a
+    killed agent waited up to 1.4 s in ``__khugepaged_exit`` before it could exit, and its
+    sockets, so its liveliness token, outlived it by as long (docs/runtime.md, Directory).
+    """
+    _prctl(41, 1)  # PR_SET_THP_DISABLE
+
+
+def run_agent(spec: SwarmSpec, name: str, connect: list[str] | None = None) -> int:
+    """Configure, set up and run agent ``name`` of ``spec`` until a signal; shut it down."""
+    no_transparent_hugepages()
+    if os.environ.get(LAUNCHED) == "1":
+        die_with_parent()
+    entry = spec.agent(name)
+    clock = WallClock() if spec.clock == "wall" else SimClock(lockstep=spec.clock == "lockstep")
+    agent = agent_class(entry.kind)(name, spec.robot, entry.settings, clock)
+    if agent.clock_owner and spec.clock == "lockstep":
+        agent.lockstep_followers = [a.name for a in spec.agents if a.name != name]
+    endpoints = connect if connect is not None else (spec.connect or None)
+    bus = ZenohBus(spec.robot, name, profile=spec.profile, connect=endpoints, now=clock.now)
+    if isinstance(clock, SimClock):
+        clock.attach(bus)
+    on_signals(agent.stop)
+    try:
+        agent.setup(bus)
+        agent.run()
+    finally:
+        agent.shutdown()
+    return 0
+
+
+def main(argv: list[str]) -> int:
+    """``python -m agents.runtime.process NAME SPEC [--connect ENDPOINT ...]``."""
+    from .swarm import load_swarm
+
+    if len(argv) < 2:
+        print("usage: python -m agents.runtime.process NAME SPEC [--connect ENDPOINT ...]")
+        return 2
+    name, spec_path, rest = argv[0], argv[1], argv[2:]
+    connect = [rest[i + 1] for i in range(0, len(rest) - 1, 2) if rest[i] == "--connect"]
+    return run_agent(load_swarm(spec_path), name, connect or None)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

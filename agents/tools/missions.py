@@ -1,0 +1,193 @@
+"""``mobman launch``, ``validate``, ``missions``, ``init``: running and writing missions.
+
+A mission is named by its file, or by the name of a shipped one (``mobman missions`` lists
+them; ``mobman init DIR`` copies them and the robot files, to edit).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from ._common import DEFAULT_CONNECT, ERRORS, JsonOption, ProfileOption, app, console, fail
+
+OUTCOME_COLOURS = {"accomplished": "green", "impossible": "yellow", "idle": "green"}
+
+
+@app.command("launch")
+def launch_command(
+    mission: Annotated[
+        str, typer.Argument(help="Mission file, or a shipped mission's name (mobman missions).")
+    ],
+    speed: Annotated[
+        float | None, typer.Option(help="x real time (0: as fast as it can); default: the file's.")
+    ] = None,
+    profile: ProfileOption = "local",
+    log: Annotated[
+        Path | None,
+        typer.Option(help="Record every message to this MCAP file (default: in the run dir)."),
+    ] = None,
+    no_log: Annotated[bool, typer.Option("--no-log", help="Record nothing.")] = False,
+    run_dir: Annotated[
+        Path | None, typer.Option(help="Where the agents' logs go (default: runs/<time>-<name>).")
+    ] = None,
+    trace: Annotated[
+        Path | None, typer.Option(help="Collaborative missions: the HRI loop's trace (CSV).")
+    ] = None,
+    idle: Annotated[
+        bool, typer.Option(help="Start the swarm and wait for missions from `mobman repl`.")
+    ] = False,
+    endpoint: Annotated[
+        str | None, typer.Option(help="Where the launcher listens (default with --idle: :7447).")
+    ] = None,
+    json_out: JsonOption = False,
+) -> None:
+    """Run a mission: the virtual robot and the six agents, live progress, the outcome.
+
+    Exit codes: 0 accomplished, 3 impossible, 4 failed or aborted, 2 bad input.
+    """
+    from agents.mission import MessageRecord, MissionRun, find_mission, load_mission
+    from agents.runtime import on_signals
+
+    out = Console(stderr=True) if json_out else console
+    try:
+        loaded = load_mission(find_mission(mission))
+    except ERRORS as exc:
+        raise fail(exc, out) from None
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    directory = run_dir or Path("runs") / f"{stamp}-{loaded.file.name}"
+    log = None if no_log else (log or directory / f"{loaded.file.name}.mcap")
+
+    def message(record: MessageRecord) -> None:
+        label = f"[bold cyan]{record.label:>3}[/bold cyan]" if record.label else "   "
+        style = "red" if record.performative in ("failure", "refuse") else "white"
+        out.print(
+            f"{record.stamp * 1e-9:8.2f} s {label} {record.sender:>8} -> {record.receiver:<8} "
+            f"[{style}]{record.kind}[/{style}] ({record.performative})",
+            highlight=False,
+        )
+
+    def event(agent: str, text: str) -> None:
+        out.print(f"           [dim]{agent}: {text}[/dim]", highlight=False)
+
+    try:
+        run = MissionRun(
+            loaded,
+            directory,
+            speed=speed,
+            profile=profile,
+            log=log,
+            trace=trace,
+            idle=idle,
+            endpoint=endpoint or (DEFAULT_CONNECT if idle else None),
+            on_message=message,
+            on_event=event,
+        )
+    except ERRORS as exc:
+        raise fail(exc, out) from None
+    on_signals(run.stop_requested.set)
+    out.print(
+        f"mission [bold]{loaded.file.name}[/bold]: {loaded.file.description} "
+        f"(speed {run.speed}x; logs in {directory}" + (f", messages to {log}" if log else "") + ")",
+        highlight=False,
+    )
+    report = run.run()
+    colour = OUTCOME_COLOURS.get(report.outcome, "red")
+    what = (
+        f"; {report.hri.get('steps', 0)} HRI steps" + (f", trace in {trace}" if trace else "")
+        if loaded.collaborative
+        else f"; object grasped: {report.object_grasped}"
+    )
+    out.print(
+        f"[{colour}]{report.outcome}[/{colour}]: {report.reason} "
+        f"({report.duration_s.get('sim', 0):.1f} s robot time, "
+        f"{report.duration_s.get('wall', 0):.1f} s wall{what})",
+        highlight=False,
+    )
+    if json_out:
+        print(report.to_json())
+    raise typer.Exit(report.exit_code)
+
+
+@app.command("validate")
+def validate_command(
+    files: Annotated[list[Path], typer.Argument(help="Mission, swarm or robot files.")],
+) -> None:
+    """Validate files against their schemas; errors name the file, the line and the field."""
+    import yaml
+
+    from agents.mission import load_mission
+    from agents.runtime import load_swarm
+    from kinematics.config import load_robot
+
+    failed = 0
+    for path in files:
+        try:
+            data = yaml.safe_load(path.read_text(encoding="utf-8")) if path.is_file() else None
+            if isinstance(data, dict) and "mission" in data:
+                load_mission(path)
+            elif isinstance(data, dict) and "agents" in data:
+                load_swarm(path)
+            else:
+                load_robot(path)
+            console.print(f"[green]ok[/green] {path}", highlight=False)
+        except (*ERRORS, yaml.YAMLError) as exc:
+            failed += 1
+            console.print(f"[red]error:[/red] {exc}", highlight=False)
+    raise typer.Exit(2 if failed else 0)
+
+
+@app.command("missions")
+def missions_command(json_out: JsonOption = False) -> None:
+    """List the shipped missions: ``mobman launch NAME`` runs one, ``mobman init`` copies them."""
+    from agents import shipped
+    from agents.mission import load_mission
+
+    rows = []
+    for name, path in shipped.mission_files().items():
+        try:
+            mission = load_mission(path)
+        except ERRORS as exc:  # a shipped file is tested, but say so rather than stop
+            rows.append({"name": name, "task": "?", "description": f"invalid: {exc}"})
+            continue
+        task = mission.file.mission.type
+        rows.append({"name": name, "task": task, "description": mission.file.description})
+    if json_out:
+        from ._common import print_json
+
+        print_json({"missions": rows, "directory": str(shipped.missions_dir())})
+        return
+    table = Table(title=f"shipped missions ({shipped.missions_dir()})")
+    for column in ("name", "task", "description"):
+        table.add_column(column)
+    for row in rows:
+        table.add_row(row["name"], row["task"], row["description"])
+    console.print(table)
+
+
+@app.command("init")
+def init_command(
+    directory: Annotated[Path, typer.Argument(help="Where to copy missions/ and configs/.")],
+) -> None:
+    """Copy the shipped missions and robot files into DIRECTORY, to edit and launch."""
+    from agents import shipped
+
+    try:
+        written = shipped.copy_to(directory)
+    except ERRORS as exc:
+        raise fail(exc) from None
+    missions = directory / "missions"
+    console.print(
+        f"wrote {len(written)} files to {directory}: missions in {missions}, robots and "
+        f"profiles in {directory / 'configs'}; run one with "
+        f"`mobman launch {missions / 'grasp_near.yaml'}`",
+        highlight=False,
+    )
+
+
+__all__ = ["init_command", "launch_command", "missions_command", "validate_command"]

@@ -1,0 +1,1 @@
+"""The shipped robot files, Zenoh profiles and swarm files: a data package (see agents.shipped)."""

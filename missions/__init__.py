@@ -1,0 +1,1 @@
+"""The shipped mission files: a data package (see agents.shipped)."""
