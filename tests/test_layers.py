@@ -27,6 +27,7 @@ from tests.conftest import ROOT
 # part of the house -> (floor, name); the longest matching prefix decides
 PARTS = {
     "kinematics": (0, "kinematics"),
+    "agents._lazy": (1, "ground"),
     "agents.errors": (1, "ground"),
     "agents.shipped": (1, "ground"),
     "agents.runtime": (2, "runtime"),
@@ -126,8 +127,17 @@ def test_imports_point_down_the_floors():
 
 def test_the_front_door_imports_no_floor_eagerly():
     path = ROOT / "agents" / "__init__.py"
-    eager = [t for _, t in imports(path, FRONT_DOOR) if part_of(t) is not None]
-    assert not eager, f"agents/__init__.py imports {eager}; name them lazily"
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in tree.body:  # what runs at import time: not the type checker's block
+        if isinstance(node, ast.If) and getattr(node.test, "id", "") == "TYPE_CHECKING":
+            continue
+        eager = [
+            node.module if isinstance(node, ast.ImportFrom) else alias.name
+            for alias in getattr(node, "names", [])
+            if isinstance(node, ast.Import | ast.ImportFrom)
+        ]
+        floors = [m for m in eager if m and (part_of(m) or (0, ""))[0] > 1]  # the ground: fine
+        assert not floors, f"agents/__init__.py:{node.lineno} imports {floors}; name them lazily"
 
 
 @pytest.mark.parametrize("library", sorted(ONLY_IN))

@@ -3,13 +3,36 @@
 No bus and no I/O: each part takes readings and returns commands or estimates, so it is
 tested on its own and reused by any agent. Imports kinematics and the ground floor
 (:mod:`agents.errors`) only, never :mod:`agents.runtime`.
+
+Names load on first use (:mod:`agents._lazy`).
 """
 
-from .hri import HRIController, HRIStep
-from .limits import MotionLimits, TwistLimiter
-from .navigation import DynamicWindow, NavigationStatus, Navigator, points_from_ranges
-from .vision import PinholeCamera, locate_box
-from .world_model import ObstacleMap
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from agents._lazy import lazy_exports
+
+_EXPORTS = {
+    "HRIController": ".hri",
+    "HRIStep": ".hri",
+    "MotionLimits": ".limits",
+    "TwistLimiter": ".limits",
+    "DynamicWindow": ".navigation",
+    "NavigationStatus": ".navigation",
+    "Navigator": ".navigation",
+    "points_from_ranges": ".navigation",
+    "PinholeCamera": ".vision",
+    "locate_box": ".vision",
+    "ObstacleMap": ".world_model",
+}
+
+if TYPE_CHECKING:
+    from .hri import HRIController, HRIStep
+    from .limits import MotionLimits, TwistLimiter
+    from .navigation import DynamicWindow, NavigationStatus, Navigator, points_from_ranges
+    from .vision import PinholeCamera, locate_box
+    from .world_model import ObstacleMap
 
 __all__ = [
     "DynamicWindow",
@@ -24,3 +47,4 @@ __all__ = [
     "locate_box",
     "points_from_ranges",
 ]
+__getattr__ = lazy_exports(__name__, _EXPORTS)

@@ -29,17 +29,22 @@ BOX_CORNERS = np.array(
 class PinholeCamera:
     """Intrinsics: resolution [px] and focal lengths / principal point [px]."""
 
-    width: int = 320
-    height: int = 240
-    fx: float = 300.0
-    fy: float = 300.0
-    cx: float = 160.0
-    cy: float = 120.0
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
 
     @classmethod
     def from_config(cls, config: CameraConfig) -> PinholeCamera:
         """From a robot file's ``camera`` section."""
         return cls(config.width, config.height, config.fx, config.fy, config.cx, config.cy)
+
+    @classmethod
+    def default(cls) -> PinholeCamera:
+        """The camera of a robot file that describes none (the ``camera`` section's defaults)."""
+        return cls.from_config(CameraConfig())
 
     @property
     def matrix(self) -> np.ndarray:

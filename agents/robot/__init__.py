@@ -7,31 +7,62 @@ agents reach the robot's parts through the interfaces of :mod:`.drivers`. The ag
 registered as ``mobman.agents`` entry points (``pyproject.toml``), so that the runtime below
 never names them. World specs (:mod:`.world`) and the range sensors' layout
 (:mod:`.sensors`) describe what the agents and the virtual robot both work with.
+
+Names load on first use (:mod:`agents._lazy`).
 """
 
-from .drivers import ArmDriver, BaseDriver, GripperDriver, RangeDriver, SEADriver
-from .hara import HARA
-from .hmra import HMRA
-from .lara import LARA
-from .lmra import LMRA
-from .protocol import FIG6, GraspMission, MissionAccomplished, MissionImpossible, Pose3D
-from .sa import SA
-from .sensors import RangeSensorRing, RangeSensors
-from .vsa import VSA
-from .world import ObjectSpec, ObstacleSpec, WorldSpec
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from agents._lazy import lazy_exports
+
+_EXPORTS = {
+    "ArmDriver": ".drivers",
+    "BaseDriver": ".drivers",
+    "GripperDriver": ".drivers",
+    "RangeDriver": ".drivers",
+    "SEADriver": ".drivers",
+    "HARA": ".hara",
+    "HMRA": ".hmra",
+    "LARA": ".lara",
+    "LMRA": ".lmra",
+    "FIG6": ".protocol",
+    "GraspMission": ".protocol",
+    "MissionAccomplished": ".protocol",
+    "MissionImpossible": ".protocol",
+    "Pose3D": ".protocol",
+    "SA": ".sa",
+    "RangeSensorRing": ".sensors",
+    "RangeSensors": ".sensors",
+    "VSA": ".vsa",
+    "ObjectSpec": ".world",
+    "ObstacleSpec": ".world",
+    "WorldSpec": ".world",
+}
+
+if TYPE_CHECKING:
+    from .drivers import ArmDriver, BaseDriver, GripperDriver, RangeDriver, SEADriver
+    from .hara import HARA
+    from .hmra import HMRA
+    from .lara import LARA
+    from .lmra import LMRA
+    from .protocol import FIG6, GraspMission, MissionAccomplished, MissionImpossible, Pose3D
+    from .sa import SA
+    from .sensors import RangeSensorRing, RangeSensors
+    from .vsa import VSA
+    from .world import ObjectSpec, ObstacleSpec, WorldSpec
 
 __all__ = [
+    "ArmDriver",
+    "BaseDriver",
     "FIG6",
+    "GraspMission",
+    "GripperDriver",
     "HARA",
     "HMRA",
     "LARA",
     "LMRA",
-    "SA",
-    "VSA",
-    "ArmDriver",
-    "BaseDriver",
-    "GripperDriver",
-    "GraspMission",
     "MissionAccomplished",
     "MissionImpossible",
     "ObjectSpec",
@@ -40,6 +71,9 @@ __all__ = [
     "RangeDriver",
     "RangeSensorRing",
     "RangeSensors",
+    "SA",
     "SEADriver",
+    "VSA",
     "WorldSpec",
 ]
+__getattr__ = lazy_exports(__name__, _EXPORTS)

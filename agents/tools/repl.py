@@ -159,10 +159,10 @@ class Repl:
     def _grasp(self, args: list[str]) -> None:
         numbers, options = _split_options(args, {"--euler": 4, "--object": 1, "--size": 1})
         x, y, z = _floats(numbers, 3, "grasp X Y Z")
-        seq, angles = "ZYX", (0.0, 0.0, 0.0)
+        seq, angles = "ZYX", [0.0, 0.0, 0.0]
         if "--euler" in options:
             seq, *rest = options["--euler"]
-            angles = tuple(_floats(rest, 3, "--euler SEQ A B C"))  # type: ignore[assignment]
+            angles = _floats(rest, 3, "--euler SEQ A B C")
         rotation = euler_to_matrix(seq, angles, degrees=True)
         (size,) = _floats(options.get("--size", ["0.04"]), 1, "--size S")
         mission = GraspMission(

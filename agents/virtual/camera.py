@@ -22,7 +22,7 @@ _FACES = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), 
 class CameraRenderer:
     """Renders RGB images (H, W, 3) uint8 of a world seen by a :class:`PinholeCamera`."""
 
-    camera: PinholeCamera = field(default_factory=PinholeCamera)
+    camera: PinholeCamera = field(default_factory=PinholeCamera.default)
     floor_color: tuple[int, int, int] = (110, 110, 110)
     wall_color: tuple[int, int, int] = (170, 175, 180)
     noise: float = 2.0  # [grey levels] standard deviation

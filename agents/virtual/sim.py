@@ -45,14 +45,14 @@ from agents.runtime import (
     percentile_us,
 )
 from kinematics import Pose2D
-from kinematics.config import MobileManipulatorConfig, load_robot
+from kinematics.config import CameraConfig, MobileManipulatorConfig, load_robot
 
 from .camera import CameraRenderer
 from .person import Person, Segment
 from .robot import VirtualRobot
 
 STREAM_RATES = {
-    "camera": 2.0,
+    "camera": CameraConfig().rate,  # the robot file's camera rate, where it has one
     "encoders": 100.0,
     "laser": 10.0,
     "ultrasonic": 10.0,
@@ -141,7 +141,8 @@ class SimAgent(Agent):
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
         self.decision.on(StartPerson, self._start_person)
         self.renderer = CameraRenderer(
-            PinholeCamera() if camera is None else PinholeCamera.from_config(camera), seed=c.seed
+            PinholeCamera.default() if camera is None else PinholeCamera.from_config(camera),
+            seed=c.seed,
         )
         self._every = {
             name: max(1, int(round(1.0 / (rate * self.dt)))) for name, rate in self.rates.items()

@@ -87,7 +87,7 @@ def test_sea_released_swings_back_past_rest():
 
 
 def test_camera_renders_an_object_at_its_pinhole_projection():
-    renderer = CameraRenderer(PinholeCamera(), noise=2.0)
+    renderer = CameraRenderer(PinholeCamera.default(), noise=2.0)
     worldMcamera = homogeneous(
         np.column_stack([[0, -1, 0], [0, 0, -1], [1, 0, 0]]), (0.0, 0.0, 1.0)
     )
