@@ -13,18 +13,12 @@ from typing import TYPE_CHECKING
 
 from agents._lazy import lazy_exports
 
-_EXPORTS = {
-    "HRIController": ".hri",
-    "HRIStep": ".hri",
-    "MotionLimits": ".limits",
-    "TwistLimiter": ".limits",
-    "DynamicWindow": ".navigation",
-    "NavigationStatus": ".navigation",
-    "Navigator": ".navigation",
-    "points_from_ranges": ".navigation",
-    "PinholeCamera": ".vision",
-    "locate_box": ".vision",
-    "ObstacleMap": ".world_model",
+_EXPORTS = {  # module: the names it gives
+    ".hri": ("HRIController", "HRIStep"),
+    ".limits": ("MotionLimits", "TwistLimiter"),
+    ".navigation": ("DynamicWindow", "NavigationStatus", "Navigator", "points_from_ranges"),
+    ".vision": ("PinholeCamera", "locate_box"),
+    ".world_model": ("ObstacleMap",),
 }
 
 if TYPE_CHECKING:

@@ -13,17 +13,11 @@ from typing import TYPE_CHECKING
 
 from agents._lazy import lazy_exports
 
-_EXPORTS = {
-    "TF_TOPIC": ".foxglove",
-    "Transforms": ".foxglove",
-    "LogMessage": ".reader",
-    "LogReading": ".reader",
-    "iter_log": ".reader",
-    "log_info": ".reader",
-    "read_log": ".reader",
-    "Recorder": ".recorder",
-    "Replayer": ".replay",
-    "ReplayStats": ".replay",
+_EXPORTS = {  # module: the names it gives
+    ".foxglove": ("TF_TOPIC", "Transforms"),
+    ".reader": ("LogMessage", "LogReading", "iter_log", "log_info", "read_log"),
+    ".recorder": ("Recorder",),
+    ".replay": ("Replayer", "ReplayStats"),
 }
 
 if TYPE_CHECKING:

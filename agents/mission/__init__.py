@@ -13,22 +13,19 @@ from typing import TYPE_CHECKING
 
 from agents._lazy import lazy_exports
 
-_EXPORTS = {
-    "CollaborateTask": ".file",
-    "GraspTask": ".file",
-    "Mission": ".file",
-    "MissionFile": ".file",
-    "find_mission": ".file",
-    "load_mission": ".file",
-    "BAD_INPUT": ".report",
-    "MessageRecord": ".report",
-    "MissionReport": ".report",
-    "Outcome": ".report",
-    "MissionRun": ".run",
-    "swarm_for": ".swarm",
-    "TRACE_COLUMNS": ".trace",
-    "Trace": ".trace",
-    "read_trace": ".trace",
+_EXPORTS = {  # module: the names it gives
+    ".file": (
+        "CollaborateTask",
+        "GraspTask",
+        "Mission",
+        "MissionFile",
+        "find_mission",
+        "load_mission",
+    ),
+    ".report": ("BAD_INPUT", "MessageRecord", "MissionReport", "Outcome"),
+    ".run": ("MissionRun",),
+    ".swarm": ("swarm_for",),
+    ".trace": ("TRACE_COLUMNS", "Trace", "read_trace"),
 }
 
 if TYPE_CHECKING:

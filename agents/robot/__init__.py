@@ -17,28 +17,17 @@ from typing import TYPE_CHECKING
 
 from agents._lazy import lazy_exports
 
-_EXPORTS = {
-    "ArmDriver": ".drivers",
-    "BaseDriver": ".drivers",
-    "GripperDriver": ".drivers",
-    "RangeDriver": ".drivers",
-    "SEADriver": ".drivers",
-    "HARA": ".hara",
-    "HMRA": ".hmra",
-    "LARA": ".lara",
-    "LMRA": ".lmra",
-    "FIG6": ".protocol",
-    "GraspMission": ".protocol",
-    "MissionAccomplished": ".protocol",
-    "MissionImpossible": ".protocol",
-    "Pose3D": ".protocol",
-    "SA": ".sa",
-    "RangeSensorRing": ".sensors",
-    "RangeSensors": ".sensors",
-    "VSA": ".vsa",
-    "ObjectSpec": ".world",
-    "ObstacleSpec": ".world",
-    "WorldSpec": ".world",
+_EXPORTS = {  # module: the names it gives
+    ".drivers": ("ArmDriver", "BaseDriver", "GripperDriver", "RangeDriver", "SEADriver"),
+    ".hara": ("HARA",),
+    ".hmra": ("HMRA",),
+    ".lara": ("LARA",),
+    ".lmra": ("LMRA",),
+    ".protocol": ("FIG6", "GraspMission", "MissionAccomplished", "MissionImpossible", "Pose3D"),
+    ".sa": ("SA",),
+    ".sensors": ("RangeSensorRing", "RangeSensors"),
+    ".vsa": ("VSA",),
+    ".world": ("ObjectSpec", "ObstacleSpec", "WorldSpec"),
 }
 
 if TYPE_CHECKING:

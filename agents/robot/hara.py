@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
@@ -43,6 +42,7 @@ from .protocol import (
     Pose3D,
     PositionReached,
 )
+from .settings import RobotSettings
 from .streams import JointState, OdometryReading
 
 T = TypeVar("T")
@@ -73,10 +73,9 @@ class HARA(Agent):
 
     kind = "hara"
 
-    class Settings(Agent.Settings):
+    class Settings(RobotSettings):
         """HARA's settings."""
 
-        robot_config: Path
         approach: float = Field(default=0.10, ge=0, description="[m] pre-grasp back-off")
         vision: bool = True
         max_correction: float = Field(default=0.15, gt=0, description="[m]")

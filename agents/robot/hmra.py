@@ -8,7 +8,6 @@ and :class:`AbortMission` stop the base. Streams in: ``lmra/odom``, ``lmra/obsta
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,8 +21,8 @@ from kinematics.config import MobileManipulatorConfig, load_yaml
 from kinematics.mobile import BasePlacement
 
 from .protocol import AbortMission, CancelMove, MoveBase, MoveTo, PositionReached
+from .settings import MapSettings
 from .streams import ObstaclePoints, OdometryReading
-from .world import ObstacleSpec
 
 
 class HMRA(Agent):
@@ -36,12 +35,9 @@ class HMRA(Agent):
 
     kind = "hmra"
 
-    class Settings(Agent.Settings):
+    class Settings(MapSettings):
         """HMRA's settings."""
 
-        robot_config: Path
-        obstacles: list[ObstacleSpec] = Field(default_factory=list)
-        clearance: float = Field(default=0.05, ge=0, description="[m]")
         move_timeout: float = Field(default=300.0, gt=0, description="[s]")
         sensed_radius: float = Field(default=2.0, ge=0, description="[m]")
         position_tolerance: float = Field(default=0.02, gt=0, description="[m]")

@@ -10,7 +10,6 @@ AMR ``sea`` (:class:`SEAReading`: both encoders, the displacement and the spring
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -31,6 +30,7 @@ from .protocol import (
     MoveArm,
     OpenGripper,
 )
+from .settings import RobotSettings
 from .streams import JointState, SEAReading, vector3
 
 
@@ -60,10 +60,9 @@ class LARA(Agent):
 
     kind = "lara"
 
-    class Settings(Agent.Settings):
+    class Settings(RobotSettings):
         """LARA's settings."""
 
-        robot_config: Path
         driver: str = Field(default="sim", description="the robot process whose streams it reads")
         rate: float = Field(default=50.0, gt=0, description="[Hz] joint watch and stream")
         sea_rate: float = Field(default=100.0, gt=0, description="[Hz] SEA readings")

@@ -12,7 +12,6 @@ or ``failure`` with a reason), :class:`CancelMove`. Streams in: :class:`Velocity
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,6 +26,7 @@ from kinematics.config import load_robot
 from .bus_drivers import BusBaseDriver, BusRangeDriver
 from .protocol import CancelMove, MoveTo, PositionReached
 from .sensors import RangeSensors
+from .settings import RobotSettings
 from .streams import ObstaclePoints, OdometryReading, VelocityCommand
 
 LIMITS = MotionLimits()  # the defaults of the settings
@@ -42,10 +42,9 @@ class LMRA(Agent):
 
     kind = "lmra"
 
-    class Settings(Agent.Settings):
+    class Settings(RobotSettings):
         """LMRA's settings."""
 
-        robot_config: Path
         watchdog: float = Field(
             default=0.2, gt=0, description="[s] without a fresh velocity command"
         )

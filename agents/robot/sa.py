@@ -12,7 +12,6 @@ the mission fails with the reason.
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 from pydantic import Field
@@ -30,8 +29,8 @@ from .protocol import (
     MissionImpossible,
     ObjectGrasped,
 )
+from .settings import MapSettings
 from .streams import OdometryReading
-from .world import ObstacleSpec
 
 MISSION_AGENTS = ("hmra", "hara", "vsa", "lmra", "lara")
 
@@ -46,12 +45,9 @@ class SA(Agent):
 
     kind = "sa"
 
-    class Settings(Agent.Settings):
+    class Settings(MapSettings):
         """SA's settings."""
 
-        robot_config: Path
-        obstacles: list[ObstacleSpec] = Field(default_factory=list)
-        clearance: float = Field(default=0.05, ge=0, description="[m]")
         approach: float = Field(default=0.10, ge=0, description="[m]")
         mission_timeout: float = Field(default=600.0, gt=0, description="[s]")
         watch: list[str] = Field(default_factory=lambda: list(MISSION_AGENTS))

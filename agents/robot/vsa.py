@@ -10,7 +10,6 @@ odometry error cancels when HARA turns the answer back into the arm's frame.
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -31,6 +30,7 @@ from kinematics.config import MobileManipulatorConfig, load_yaml
 from kinematics.frames import quaternion_to_matrix
 
 from .protocol import LocateObject, ObjectLocated
+from .settings import RobotSettings
 from .streams import CameraImage, JointState, OdometryReading, vector3
 
 
@@ -51,10 +51,9 @@ class VSA(Agent):
 
     kind = "vsa"
 
-    class Settings(Agent.Settings):
+    class Settings(RobotSettings):
         """VSA's settings."""
 
-        robot_config: Path
         driver: str = "sim"
         min_area: int = Field(default=20, gt=0, description="[px]")
         pixel_sigma: float = Field(default=0.5, gt=0, description="[px]")

@@ -50,6 +50,17 @@ class Key:
     agent: str = ""  # the inbox's, the stream's or the token's agent ("" for the clock)
     stream: str = ""  # a stream's name
 
+    def __post_init__(self) -> None:
+        """Every chunk a name (or ``*``); InvalidNameError says which is not."""
+        if self.robot != ANY:
+            check_name(self.robot, "robot name")
+        if self.kind is not KeyKind.CLOCK and self.agent != ANY:
+            check_name(self.agent)
+        if self.kind is KeyKind.STREAM and self.stream != ANY:
+            check_name(self.stream, "stream name")
+            if self.stream == "inbox":
+                raise InvalidNameError("'inbox' is a word of the key scheme, not a stream name")
+
     @classmethod
     def inbox(cls, robot: str, agent: str) -> Key:
         """``mm/<robot>/<agent>/inbox`` (agent ``*``: every inbox)."""
@@ -82,14 +93,17 @@ class Key:
         if len(parts) < 3 or parts[0] != PREFIX or not parts[1]:
             raise KeyGuardError(f"{text!r} is not a key of the scheme mm/<robot>/...")
         robot, rest = parts[1], parts[2:]
-        if rest == ["clock"]:
-            return cls.clock(robot)
-        if len(rest) == 2 and rest[0] == "alive":
-            return cls.alive(robot, rest[1])
-        if len(rest) == 2 and rest[1] == "inbox":
-            return cls.inbox(robot, rest[0])
-        if len(rest) == 2 and rest[0] not in RESERVED:
-            return cls.of_stream(robot, rest[0], rest[1])
+        try:
+            if rest == ["clock"]:
+                return cls.clock(robot)
+            if len(rest) == 2 and rest[0] == "alive":
+                return cls.alive(robot, rest[1])
+            if len(rest) == 2 and rest[1] == "inbox":
+                return cls.inbox(robot, rest[0])
+            if len(rest) == 2 and rest[0] not in RESERVED:
+                return cls.of_stream(robot, rest[0], rest[1])
+        except InvalidNameError as exc:
+            raise KeyGuardError(f"{text!r} is not a key of the scheme: {exc}") from None
         raise KeyGuardError(
             f"{text!r} is not a key of the scheme: mm/<robot>/<agent>/inbox, "
             "mm/<robot>/<agent>/<stream>, mm/<robot>/clock or mm/<robot>/alive/<agent>"

@@ -7,6 +7,7 @@ from typing import Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.table import Table
 
 from agents.errors import AgentError
 from kinematics.errors import KinematicsError
@@ -30,6 +31,15 @@ def fail(exc: BaseException, out: Console | None = None) -> typer.Exit:
     return typer.Exit(2)
 
 
+def table(title: str, *columns: str) -> Table:
+    """A rich table with these column headers (a header ending in ``>`` is right-aligned)."""
+    out = Table(title=title)
+    for column in columns:
+        right = column.endswith(">")
+        out.add_column(column.rstrip(">"), justify="right" if right else "left")
+    return out
+
+
 def print_json(summary: Any) -> None:
     """One line of JSON, the last of the output (``--json``)."""
     print(json.dumps(summary))
@@ -46,4 +56,5 @@ __all__ = [
     "console",
     "fail",
     "print_json",
+    "table",
 ]

@@ -16,7 +16,7 @@ from rich.table import Table
 from agents import shipped
 from agents.errors import UsageError
 
-from ._common import ERRORS, NUMBERS, JsonOption, app, console, fail, print_json
+from ._common import ERRORS, NUMBERS, JsonOption, app, console, fail, print_json, table
 
 if TYPE_CHECKING:
     from kinematics import MDHArm
@@ -43,15 +43,11 @@ def _load_arm(config: Path | None) -> MDHArm:
 def _pose_table(title: str, armMee: np.ndarray, seq: str, deg: bool) -> Table:  # noqa: N803
     from kinematics import matrix_to_euler
 
-    table = Table(title=title)
-    table.add_column("x [m]")
-    table.add_column("y [m]")
-    table.add_column("z [m]")
     unit = "deg" if deg else "rad"
-    table.add_column(f"{seq} [{unit}]")
+    pose = table(title, "x [m]", "y [m]", "z [m]", f"{seq} [{unit}]")
     angles = matrix_to_euler(seq, armMee[:3, :3], degrees=deg)
-    table.add_row(*(f"{v:.5f}" for v in armMee[:3, 3]), " ".join(f"{a:.3f}" for a in angles))
-    return table
+    pose.add_row(*(f"{v:.5f}" for v in armMee[:3, 3]), " ".join(f"{a:.3f}" for a in angles))
+    return pose
 
 
 @arm_app.command("fk", context_settings=NUMBERS)
@@ -123,11 +119,10 @@ def ik_command(
     if json_out:
         print_json(summary)
     else:
-        table = Table(title=f"IK of ({x}, {y}, {z}) m, {seq} {angles} {'deg' if deg else 'rad'}")
-        for name in arm.joint_names:
-            table.add_column(f"{name} [{summary['unit']}]")
-        table.add_row(*(f"{v:.4f}" for v in q_out))
-        console.print(table)
+        title = f"IK of ({x}, {y}, {z}) m, {seq} {angles} {'deg' if deg else 'rad'}"
+        joints = table(title, *(f"{name} [{summary['unit']}]" for name in arm.joint_names))
+        joints.add_row(*(f"{v:.4f}" for v in q_out))
+        console.print(joints)
         colour = "green" if result.success else "red"
         console.print(
             f"[{colour}]success={result.success}[/{colour}] position error "
@@ -174,12 +169,10 @@ def workspace_command(
     if json_out:
         print_json(summary)
         return
-    table = Table(title=f"workspace in R_M from {samples} samples")
-    table.add_column("z band [m]")
-    table.add_column("radial reach [m]")
+    bands = table(f"workspace in R_M from {samples} samples", "z band [m]", "radial reach [m]")
     for i in range(0, len(workspace.radial_min), 4):
         rmin, rmax = workspace.radial_min[i], workspace.radial_max[i]
         if not np.isnan(rmin):
-            table.add_row(f"{workspace.z_edges[i]:+.2f}", f"{rmin:.2f} .. {rmax:.2f}")
-    console.print(table)
+            bands.add_row(f"{workspace.z_edges[i]:+.2f}", f"{rmin:.2f} .. {rmax:.2f}")
+    console.print(bands)
     console.print(f"height {lo:.3f} .. {hi:.3f} m, reach {workspace.reach:.3f} m")

@@ -9,7 +9,6 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.table import Table
 
 from agents.errors import LogError, UsageError
 
@@ -22,6 +21,7 @@ from ._common import (
     console,
     fail,
     print_json,
+    table,
 )
 
 log_app = typer.Typer(help="Message logs (MCAP): info, echo.", no_args_is_help=True)
@@ -47,13 +47,15 @@ def log_info_command(log: LogArgument, json_out: JsonOption = False) -> None:
     if json_out:
         print_json(info)
         return
-    table = Table(title=f"{log}: {info['messages']} messages, {info['duration_s']:.2f} s")
-    table.add_column("channel (zenoh key)")
-    table.add_column("schema")
-    table.add_column("messages", justify="right")
+    channels = table(
+        f"{log}: {info['messages']} messages, {info['duration_s']:.2f} s",
+        "channel (zenoh key)",
+        "schema",
+        "messages>",
+    )
     for topic, channel in sorted(info["channels"].items()):
-        table.add_row(topic, channel["schema"], str(channel["count"]))
-    console.print(table)
+        channels.add_row(topic, channel["schema"], str(channel["count"]))
+    console.print(channels)
     console.print(
         "kinds: " + ", ".join(f"{k} {n}" for k, n in info["kinds"].items()), highlight=False
     )

@@ -12,9 +12,18 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.table import Table
 
-from ._common import DEFAULT_CONNECT, ERRORS, JsonOption, ProfileOption, app, console, fail
+from ._common import (
+    DEFAULT_CONNECT,
+    ERRORS,
+    JsonOption,
+    ProfileOption,
+    app,
+    console,
+    fail,
+    print_json,
+    table,
+)
 
 OUTCOME_COLOURS = {"accomplished": "green", "impossible": "yellow", "idle": "green"}
 
@@ -158,16 +167,12 @@ def missions_command(json_out: JsonOption = False) -> None:
         task = mission.file.mission.type
         rows.append({"name": name, "task": task, "description": mission.file.description})
     if json_out:
-        from ._common import print_json
-
         print_json({"missions": rows, "directory": str(shipped.missions_dir())})
         return
-    table = Table(title=f"shipped missions ({shipped.missions_dir()})")
-    for column in ("name", "task", "description"):
-        table.add_column(column)
+    listing = table(f"shipped missions ({shipped.missions_dir()})", "name", "task", "description")
     for row in rows:
-        table.add_row(row["name"], row["task"], row["description"])
-    console.print(table)
+        listing.add_row(row["name"], row["task"], row["description"])
+    console.print(listing)
 
 
 @app.command("init")

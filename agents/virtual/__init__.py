@@ -13,12 +13,10 @@ from typing import TYPE_CHECKING
 
 from agents._lazy import lazy_exports
 
-_EXPORTS = {
-    "Person": ".person",
-    "Segment": ".person",
-    "VirtualRobot": ".robot",
-    "STREAM_RATES": ".sim",
-    "SimAgent": ".sim",
+_EXPORTS = {  # module: the names it gives
+    ".person": ("Person", "Segment"),
+    ".robot": ("VirtualRobot",),
+    ".sim": ("STREAM_RATES", "SimAgent"),
 }
 
 if TYPE_CHECKING:

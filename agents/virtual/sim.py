@@ -10,7 +10,6 @@ import base64
 import threading
 import time
 from collections import deque
-from pathlib import Path
 from typing import Any
 
 import cv2
@@ -19,6 +18,7 @@ from pydantic import Field
 
 from agents.control.vision import PinholeCamera
 from agents.robot.protocol import PersonStarted, StartPerson
+from agents.robot.settings import RobotSettings
 from agents.robot.streams import (
     CameraImage,
     EncoderReading,
@@ -79,10 +79,9 @@ class SimAgent(Agent):
 
     clock_owner = True
 
-    class Settings(Agent.Settings):
+    class Settings(RobotSettings):
         """The simulator's settings."""
 
-        robot_config: Path
         world: WorldSpec = WorldSpec()
         start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m, m, rad]
         dt: float = Field(default=0.002, gt=0, le=0.05, description="[s] physics step")

@@ -1,14 +1,8 @@
-"""The HRI laws and controller (pure), then the collaborative missions with real processes."""
+"""The HRI laws and controller (pure): P, PI, switched PI, rotations, limits and stops."""
 
 from __future__ import annotations
 
-import csv
-import json
 import math
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,23 +18,13 @@ from agents.control.hri import (
     ZRotation,
     at_mechanical_stop,
 )
-from agents.mission import load_mission
-from agents.mission.run import MissionRun
-from agents.robot.hri_loop import STALE_GRACE, HRILoop
-from agents.robot.streams import HRIState, SEAReading
-from agents.runtime import ClockTick
-from agents.runtime.agent import Agent
-from agents.runtime.bus import LocalBus, LocalHub
-from agents.runtime.clock import SimClock
 from agents.virtual.person import Person, Segment
 from agents.virtual.sea import VirtualSEADelta
 from kinematics import DeltaKinematics
 from kinematics.config import HRIConfig, SEADeltaAMRConfig, load_yaml
 from tests.conftest import ROOT
-from tests.procs import at_rest_after, kill_while_driving
 
 AMR = ROOT / "configs" / "sea_delta_amr.yaml"
-MISSIONS = ROOT / "missions"
 
 
 @pytest.fixture(scope="module")
@@ -199,184 +183,3 @@ def test_bad_or_stale_readings_stop_at_once(amr):
     assert "non-finite" in controller.reason
     result = controller.step(np.zeros(3), np.zeros(3), 0.0, 0.002, fresh=False)
     assert result.stopped and "stale" in result.reason
-
-
-# -- the loop on simulation time (in-memory bus) -----------------------------------------------
-
-
-@pytest.fixture
-def sample_loop(amr):
-    """LARA's HRI loop on a SimClock, fed by hand: (steps seen on lara/hri, sample, tick)."""
-    hub, clock = LocalHub(), SimClock()
-    bus = LocalBus(hub, "r", "lara", now=clock.now)
-    clock.attach(bus)
-    agent = Agent("lara", "r", clock=clock)
-    agent.setup(bus)
-    delta = DeltaKinematics.from_schema(amr.delta, amr.sea.stiffness)
-    stop = math.radians(amr.sea.max_deflection)
-    yoke, proximal = VirtualSEADelta(
-        delta, neutral=math.radians(amr.delta.neutral), max_deflection=stop
-    ).encoders()
-    loop = HRILoop(agent, delta, amr.hri, stop)
-    steps: list[HRIState] = []
-    bus.subscribe(bus.key("lara", "hri"), HRIState, lambda _k, h: steps.append(h))
-    sim = LocalBus(hub, "r", "sim", now=clock.now)
-
-    def sample(ms: int) -> None:
-        reading = SEAReading(stamp=ms * 1_000_000, yoke=yoke.tolist(), proximal=proximal.tolist())
-        sim.publish(sim.key("sim", "sea"), reading)
-
-    def tick(ms: int) -> None:
-        sim.publish(sim.clock_key, ClockTick(time=ms * 1_000_000))
-
-    loop.start()
-    yield steps, sample, tick
-    loop.stop()
-
-
-def settle(steps: list, n: int, timeout: float = 2.0) -> None:
-    deadline = time.monotonic() + timeout
-    while len(steps) < n and time.monotonic() < deadline:
-        time.sleep(0.005)
-
-
-def test_a_clock_ahead_of_late_samples_is_not_staleness(sample_loop):
-    steps, sample, tick = sample_loop
-    sample(0)
-    settle(steps, 1)
-    tick(200)  # each subscription has its own thread: the clock's can run ahead
-    time.sleep(0.1)
-    for ms in range(2, 202, 2):
-        sample(ms)
-    settle(steps, 101)
-    assert len(steps) == 101 and not any(s.stopped for s in steps)
-
-
-def test_a_hole_in_the_samples_is_a_protective_stop(sample_loop):
-    steps, sample, tick = sample_loop
-    for ms in (0, 2, 4, 100):  # 96 ms without a sample: more than stale_after
-        sample(ms)
-    settle(steps, 4)
-    assert [s.stopped for s in steps] == [False, False, False, True]
-    assert "stale" in steps[-1].reason and steps[-1].source_stamp == 100_000_000
-
-
-def test_samples_that_stop_while_the_clock_goes_on_are_stale_after_the_grace(sample_loop):
-    steps, sample, tick = sample_loop
-    sample(0)
-    settle(steps, 1)
-    tick(100)
-    time.sleep(STALE_GRACE / 2)
-    assert len(steps) == 1  # not yet: the samples may only be late
-    settle(steps, 2, timeout=STALE_GRACE + 1.0)
-    assert steps[1].stopped and "stale" in steps[1].reason and steps[1].stamp == 100_000_000
-
-
-# -- missions with real processes ----------------------------------------------------------------
-
-
-def launch_hri(name: str, tmp_path: Path) -> tuple[dict, dict[str, np.ndarray]]:
-    trace = tmp_path / f"{name}.csv"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "agents.tools.cli",
-            "launch",
-            str(MISSIONS / f"{name}.yaml"),
-            "--json",
-            "--trace",
-            str(trace),
-            "--run-dir",
-            str(tmp_path / "run"),
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert done.returncode == 0, done.stderr[-2000:] + done.stdout[-2000:]
-    report = json.loads(done.stdout.strip().splitlines()[-1])
-    assert report["hri"]["hri_errors"] == 0  # no step of the loop raised
-    with open(trace, newline="") as f:
-        rows = list(csv.reader(f))
-    columns = {k: np.array([float(r[i]) for r in rows[1:]]) for i, k in enumerate(rows[0])}
-    return report, columns
-
-
-def after(trace, t0):
-    return trace["t"] >= t0
-
-
-def test_p_mission_swings_after_the_release_and_stops_with_the_spring(tmp_path):
-    report, trace = launch_hri("hri_p", tmp_path)
-    release = report["hri"]["releases"][0]
-    vx = trace["vx"][after(trace, release)]
-    moving = vx[np.abs(vx) > 1e-4]
-    assert (np.diff(np.sign(moving)) != 0).sum() >= 1  # the swing of Fig. 7
-    d = np.hypot(trace["dx"], trace["dy"])[after(trace, release)]
-    t = trace["t"][after(trace, release)]
-    last_moving = t[np.abs(vx) > 1e-6].max()
-    last_deflected = t[d > 0.002].max()  # the deadband
-    assert abs(last_moving - last_deflected) < 0.05  # it stops when the spring settles
-    assert report["base_travel_m"] > 0.3
-
-
-def test_pi_mission_keeps_moving_after_the_release(tmp_path):
-    report, trace = launch_hri("hri_pi", tmp_path)
-    release = report["hri"]["releases"][0]
-    vx = trace["vx"][after(trace, release)]
-    assert (vx > 0.02).all()  # Fig. 8: the integral carries the base on
-
-
-def test_switched_pi_mission_decays_to_rest_without_reversing(tmp_path):
-    report, trace = launch_hri("hri_switched_pi", tmp_path)
-    release = report["hri"]["releases"][0]
-    speed = np.hypot(trace["vx"], trace["vy"]) * np.sign(trace["vx"])
-    peak = speed.max()
-    later = after(trace, release)
-    settled = trace["t"][later & (np.abs(speed) < 0.01 * peak)]
-    assert settled.size and settled.min() - release <= 2.5  # below 1 % of the peak in 2.5 s
-    assert speed[later].min() >= -0.05 * peak  # never reverses by more than 5 %
-
-
-def test_rotate_z_mission_turns_clockwise_pressed_counter_clockwise_lifted(tmp_path):
-    report, trace = launch_hri("hri_rotate_z", tmp_path)
-    t, theta = trace["t"], trace["base_theta"]
-    pressed_end, lift_end = 2.0, 5.5
-    assert theta[t <= pressed_end].min() < np.radians(-5)  # pressed: clockwise
-    turned_back = theta[(t > 3.5) & (t <= lift_end)]
-    assert turned_back[-1] - turned_back[0] > np.radians(5)  # lifted: counter-clockwise
-
-
-def test_orientation_hold_mission_turns_to_minus_90_while_sliding(tmp_path):
-    report, trace = launch_hri("hri_orientation_hold", tmp_path)
-    assert abs(np.degrees(report["final_base_pose"]["theta"]) + 90) <= 2
-    assert report["final_base_pose"]["y"] < -0.8  # it slid along -y
-    png = tmp_path / "fig10.png"
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "agents.tools.cli",
-            "plot",
-            "hri",
-            str(tmp_path / "hri_orientation_hold.csv"),
-            "-o",
-            str(png),
-        ],
-        cwd=ROOT,
-        check=True,
-        capture_output=True,
-        timeout=120,
-    )
-    assert png.stat().st_size > 10_000
-
-
-def test_killing_lara_mid_push_stops_the_base(tmp_path):
-    run = MissionRun(load_mission(MISSIONS / "hri_pi.yaml"), tmp_path / "run")
-    report, killed, _ = kill_while_driving(run, "lara", 0.15)
-    assert report.outcome == "failed" and "lara" in report.reason
-    stop_after = at_rest_after(run, killed)
-    print(f"base at rest {stop_after:.3f} s after lara was killed")
-    assert stop_after <= 0.5

@@ -2,6 +2,7 @@ from typing import Literal
 
 import pytest
 
+from agents.errors import NoReply, ReplyError
 from agents.runtime import (
     AgentState,
     ClockTick,
@@ -246,3 +247,61 @@ def test_watch_peers_forgives_a_moment_of_silence_but_not_a_death():
     assert lost and lost[0][0] == "peer" and "silent" not in lost[0][1]
     stop_watcher.set()
     watcher.shutdown()
+
+
+class Asker(Agent):
+    """Asks ``echo`` for what a test says, expecting an Echo; records what came back."""
+
+    def on_setup(self):
+        self.outcomes: list[object] = []
+
+    def ask_for(self, content, timeout=1.0):
+        self.action.ask("echo", content, Echo, timeout, self.outcomes.append, self.outcomes.append)
+
+
+def test_a_reply_reaches_on_reply_typed_and_anything_else_on_failure_with_its_reason(world):
+    hub, clock, client, replies = world
+    asker, echo = start(hub, clock, Asker, "asker"), start(hub, clock, EchoAgent, "echo")
+
+    def settle():
+        for _ in range(3):
+            echo.step()
+            asker.step()
+
+    asker.ask_for(Echo(text="hi", value=1.5))
+    settle()
+    assert asker.outcomes == [Echo(text="hi", value=1.5)]
+    asker.ask_for(Ping(payload="x"))  # answered with a Pong: not what was asked for
+    asker.ask_for(Unhandled())  # refused, with the echo agent's reason
+    settle()
+    wrong, refused = asker.outcomes[1:]
+    assert isinstance(wrong, ReplyError) and str(wrong) == (
+        "echo: answered Pong (inform) where Echo was due"
+    )
+    assert (
+        isinstance(refused, ReplyError) and refused.reason == "echo does not handle TestUnhandled"
+    )
+    assert refused.sender == "echo" and refused.kind == "Failure"
+    asker.ask_for(Slow(delay=-1), timeout=0.5)  # never answered: NoReply on the agent's clock
+    settle()
+    clock.advance(int(0.6e9))
+    asker.supervision.check_deadlines()
+    settle()
+    assert isinstance(asker.outcomes[-1], NoReply)
+    assert str(asker.outcomes[-1]) == "echo did not answer Slow before its deadline"
+
+
+def test_handlers_get_the_content_typed_by_its_class():
+    seen = []
+
+    class Typed(Agent):
+        def on_setup(self):
+            self.decision.on(Echo, lambda envelope, echo: seen.append((envelope.sender, echo)))
+
+    hub = LocalHub()
+    client = LocalBus(hub, "r", "client")
+    agent = Typed("typed", "r")
+    agent.setup(LocalBus(hub, "r", "typed"))
+    client.tell("typed", Echo(text="x"))
+    agent.step()
+    assert seen == [("client", Echo(text="x"))] and isinstance(seen[0][1], Echo)

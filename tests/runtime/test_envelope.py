@@ -83,3 +83,27 @@ def test_performatives_are_fipa():
         "failure",
         "cancel",
     }
+
+
+def test_headers_read_sender_kind_and_stamp_without_the_content_class():
+    from agents.runtime import EnvelopeHeader, StreamHeader
+
+    message = envelope(content=Failure(reason="no", error="refused"))
+    header = EnvelopeHeader.read(message.to_json())
+    assert (header.sender, header.kind, header.stamp, header.id) == (
+        "alice",
+        "Failure",
+        123,
+        message.id,
+    )
+    unknown = b'{"sender": "bob", "content": {"kind": "NotRegistered", "x": 1}, "extra": 2}'
+    assert EnvelopeHeader.read(unknown).kind == "NotRegistered"  # no class needed
+    for bad in (b"not json", b"[1, 2]", b'{"sender": 5}', b"\xff\xfe"):
+        assert EnvelopeHeader.read(bad) is None
+    assert StreamHeader.read(b'{"kind": "OdometryReading", "stamp": 7, "x": 0}').stamp == 7
+    assert StreamHeader.read(b"garbage") == StreamHeader()
+
+
+def test_a_refusal_explains_itself_and_other_contents_name_their_kind():
+    assert Failure(reason="the arm is busy").explanation() == "the arm is busy"
+    assert Ping().explanation() == "Ping"
