@@ -38,7 +38,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(runs):
             result = MissionRun(mission, Path(tmp) / str(i), speed=5.0).run()
-            outcomes.append(result.outcome)
+            outcomes.append(str(result.outcome))
             if result.outcome != "accomplished":
                 reasons.append(result.reason)
             alive.append(result.alive_after_s or float("nan"))

@@ -4,8 +4,8 @@ Runs on its own thread, so that it keeps its rate whatever the agent's thread is
 publishes the twist on ``lara/cmd_vel`` (LMRA's watchdog stops the base if these stop) and the
 step on ``lara/hri``. Two ways of keeping time:
 
-- wall time (a physical robot): a :class:`~agents.clock.RateLoop` at the configured rate; each
-  step takes the newest SEA sample and the newest odometry;
+- wall time (a physical robot): a :class:`~agents.runtime.timing.RateLoop` at the configured
+  rate; each step takes the newest SEA sample and the newest odometry;
 - simulation time (the virtual robot, or a replayed log): one step per SEA sample, in order,
   at the sample's own stamp, with the heading of the newest odometry at least
   ``HEADING_DELAY`` older than the sample (waiting, briefly, until that one is known). The

@@ -5,7 +5,7 @@ out of limits), :class:`OpenGripper`, :class:`CloseGripper` (answered when the f
 Streams out on ``mm/<robot>/lara/``: ``joints`` (:class:`JointState`), and on the SEA-delta
 AMR ``sea`` (:class:`SEAReading`: both encoders, the displacement and the spring force from
 :class:`~kinematics.DeltaKinematics`). The HRI loop of the collaborative mode lives here too
-(:class:`~agents.hri_loop.HRILoop`, on its own thread at the configured rate).
+(:class:`~agents.robot.hri_loop.HRILoop`, on its own thread at the configured rate).
 """
 
 from __future__ import annotations

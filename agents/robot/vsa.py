@@ -1,8 +1,9 @@
 """VSA, the Vision System Agent: camera frames to the 2D and 3D coordinates of an object.
 
 On :class:`LocateObject` it takes the first camera frame stamped after the request (the arm
-is at rest by then), and runs :mod:`agents.vision`: filter, binarise, segment, the blob nearest
-the object's predicted image, its centroid and box, and the object's centre in the world. The
+is at rest by then), and runs :mod:`agents.control.vision`: filter, binarise, segment, the
+blob nearest the object's predicted image, its centroid and box, and the object's centre in
+the world. The
 camera's pose is the robot's own estimate, worldMbase (LMRA's odometry) . baseMarm .
 armMee (LARA's joints) . eeMcamera (the robot file), not the simulator's truth, so an
 odometry error cancels when HARA turns the answer back into the arm's frame.

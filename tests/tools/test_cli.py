@@ -90,3 +90,24 @@ def test_workspace_json():
     assert result.exit_code == 0, result.output
     out = last_json(result.output)
     assert 1.0 < out["reach"] < 1.4 and out["z_min"] < 0 < out["z_max"]
+
+
+def test_a_mission_by_a_name_that_is_not_shipped_is_a_clear_error():
+    result = runner.invoke(app, ["launch", "grasp_nowhere"])
+    assert result.exit_code == 2
+    assert "unknown shipped mission 'grasp_nowhere'; known: grasp_near" in " ".join(
+        result.output.split()
+    )
+
+
+def test_missions_lists_the_shipped_ones_with_their_task():
+    result = runner.invoke(app, ["missions", "--json"])
+    assert result.exit_code == 0, result.output
+    listed = {m["name"]: m["task"] for m in last_json(result.output)["missions"]}
+    assert listed["grasp_object"] == "grasp" and listed["hri_pi"] == "collaborate"
+
+
+def test_every_verb_group_is_on_the_command_line():
+    names = {c.name for c in app.registered_commands} | {g.name for g in app.registered_groups}
+    assert names >= {"launch", "missions", "init", "validate", "arm", "agent", "swarm", "router"}
+    assert names >= {"schema", "log", "replay", "record", "repl", "plot"}
