@@ -128,10 +128,10 @@ class LARA(Agent):
         self.joints.command_positions(q)
         self._arm_request = _ArmMove(request, q, move.tolerance)
 
-    def _open(self, request: Envelope, _open: OpenGripper) -> None:
+    def _open(self, request: Envelope, _command: OpenGripper) -> None:
         self._grip(request, "open")
 
-    def _close(self, request: Envelope, _close: CloseGripper) -> None:
+    def _close(self, request: Envelope, _command: CloseGripper) -> None:
         self._grip(request, "close")
 
     def _grip(self, request: Envelope, action: GripperAction) -> None:

@@ -186,6 +186,7 @@ class Bus(ABC):
         self._id_prefix = f"{name}-{uuid.uuid4().hex[:12]}-"  # ids: unique per bus, then a count
         self._ids = itertools.count()
         self._checked_keys: set[str] = set()
+        self._inboxes: dict[str, str] = {}  # receiver -> its inbox key
         self._pending: dict[str, _Pending] = {}
         self._lock = threading.Lock()
         self._handles: list[Handle] = []
@@ -351,7 +352,12 @@ class Bus(ABC):
         return envelope
 
     def _deliver(self, envelope: Envelope) -> None:
-        self._put(str(Key.inbox(self.robot, envelope.receiver)), envelope.to_json())
+        key = self._inboxes.get(envelope.receiver)
+        if key is None:
+            key = str(Key.inbox(self.robot, envelope.receiver))
+            if len(self._inboxes) < 1024:
+                self._inboxes[envelope.receiver] = key
+        self._put(key, envelope.to_json())
         with self.counters.lock:
             self.counters.sent += 1
 
