@@ -70,6 +70,11 @@ class Circle:
         """Bounding circle (x, y, radius) [m]."""
         return (self.x, self.y, self.radius)
 
+    def distance_to(self, points: np.ndarray) -> np.ndarray:
+        """Distance (N,) [m] from each of ``points`` (N, 2) to the circle (0 inside)."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        return np.maximum(np.hypot(pts[:, 0] - self.x, pts[:, 1] - self.y) - self.radius, 0.0)
+
     def intersects(self, polygon: np.ndarray) -> bool:
         """True if the circle overlaps the closed polygon (N, 2)."""
         centre = np.array([self.x, self.y])
@@ -103,6 +108,16 @@ class Polygon:
     def array(self) -> np.ndarray:
         """Vertices as an (N, 2) array."""
         return self._array  # type: ignore[attr-defined]
+
+    def distance_to(self, points: np.ndarray) -> np.ndarray:
+        """Distance (N,) [m] from each of ``points`` (N, 2) to the polygon (0 inside)."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        a, b = self.array, np.roll(self.array, -1, axis=0)  # (E, 2) edges
+        ab = b - a
+        rel = pts[:, None, :] - a[None, :, :]  # (N, E, 2)
+        t = np.clip(np.einsum("nek,ek->ne", rel, ab) / np.einsum("ek,ek->e", ab, ab), 0.0, 1.0)
+        gap = np.linalg.norm(rel - t[..., None] * ab[None, :, :], axis=2).min(axis=1)
+        return np.where(point_in_polygon(pts, self.array), 0.0, gap)
 
     def intersects(self, polygon: np.ndarray) -> bool:
         """True if this polygon overlaps the closed polygon (N, 2)."""

@@ -1,31 +1,55 @@
-"""Local planning for the base: a dynamic window over (v, w), scored on the sensed obstacles.
+"""Following a planned path with the base: regulated pure pursuit, live checks, recovery.
 
-Pure: given the pose, the current velocity, the goal and obstacle points (from the laser and
-the ultrasonic ring, in the base frame), it returns the next (v, w) command. Every candidate
-arc is simulated over the horizon with the base's footprint (a circle of the footprint's
-circumscribed radius plus a margin); arcs that would touch a point are discarded.
+Pure: given the pose (odometry), the points the range sensors see (base frame) and the time, a
+:class:`PathFollower` returns the next body twist and where it stands with its path.
+
+- **Tracking**: the carrot is the path point ``lookahead`` ahead of the nearest one. A
+  differential base turns in place toward it when it lies more than ``turn_in_place`` off its
+  heading (a path's corners, the start), else follows the arc through it (curvature
+  2 y / L^2); a holonomic base translates toward it and turns to the path's heading there.
+  Within ``approach`` of the goal it drives straight at it, then turns to its heading, and
+  meets it within ``position_tolerance`` and ``heading_tolerance``.
+- **Speed**: the limits' top speed, regulated down by the curvature and by nearness: from
+  ``slow_clearance`` to ``stop_clearance`` between the footprint rectangle and the nearest
+  point, to a quarter.
+- **Every command is checked**: the footprint rectangle moved along the commanded twist for
+  ``horizon`` seconds must stay ``stop_clearance`` clear of every sensed point; if not, the
+  command is cut to a half, a quarter, then to a stop (blocked).
+- **Recovery, then an honest failure** (as Nav2's behaviour tree): blocked for
+  ``blocked_patience`` or without ``min_gain`` of progress along the path for
+  ``progress_patience``, it turns in place by ``spin`` where that is safe, backs up ``backup``
+  where that is safe, and tries again; after ``recoveries`` rounds it fails, saying where it
+  stood, what blocked it and what it tried.
 """
 
 from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from agents.errors import InvalidValueError
 from kinematics import Pose2D
 from kinematics.frames import wrap_angle
 
 from .limits import MotionLimits
 
+Footprint = tuple[tuple[float, float], tuple[float, float]]  # ((x_min, x_max), (y_min, y_max))
+
+
+_Reach = tuple[float, float]  # what a command aims at: a distance [m] and a turn [rad]
+
 
 class NavigationStatus(enum.StrEnum):
-    """Where a :class:`Navigator` is with its goal."""
+    """Where a :class:`PathFollower` is with its path."""
 
-    IDLE = "idle"  # no goal
-    MOVING = "moving"  # on the way
+    IDLE = "idle"  # no path
+    MOVING = "moving"  # along the path
     TURNING = "turning"  # at the goal's position, turning to its heading
+    RECOVERING = "recovering"  # blocked or stuck: turning in place, backing up
     REACHED = "reached"  # at the goal within both tolerances
     FAILED = "failed"  # given up: ``reason`` says why
 
@@ -36,101 +60,39 @@ class NavigationStatus(enum.StrEnum):
 
 
 @dataclass(frozen=True)
-class DynamicWindow:
-    """The planner's settings."""
+class FollowerSettings:
+    """How a path is followed [m, rad, s]."""
 
-    limits: MotionLimits = MotionLimits()
-    max_reverse: float = 0.1  # [m/s] the window may back up this fast
-    radius: float = 0.6  # [m] footprint circle
-    margin: float = 0.05  # [m] kept free around it
-    horizon: float = 2.0  # [s] simulated ahead
-    period: float = 0.1  # [s] between commands (the window's width in time)
-    speed_samples: int = 9
-    turn_samples: int = 21
-    time_samples: int = 10  # points along each arc
-    distance_weight: float = 1.0  # progress toward the goal over the horizon, in [-1, 1]
-    heading_weight: float = 0.5  # facing the goal at the end of the arc, in [0, 1]
-    clearance_weight: float = 0.3  # free space along the arc, capped at clearance_cap
-    clearance_cap: float = 0.5  # [m] more room than this earns nothing more
-    speed_weight: float = 0.1
+    lookahead: float = 0.45
+    turn_in_place: float = math.radians(35)
+    aligned: float = math.radians(4)  # a turn in place goes on until this close
+    approach: float = 0.35  # below this distance from the goal, straight at it
+    gain: float = 1.5  # [1/s] of heading and of the final approach
+    slow_clearance: float = 0.5  # footprint to the nearest point: full speed beyond
+    stop_clearance: float = 0.02  # a command that would come closer than this is refused
+    horizon: float = 1.0  # [s] a command is checked this far ahead
+    curvature_speed: float = 0.5  # [m] v <= v_max / (1 + |curvature| this)
+    position_tolerance: float = 0.02
+    heading_tolerance: float = math.radians(2)
+    settle: float = 0.25  # [s] at rest this long within both tolerances before it counts
+    rest_speed: float = 0.01  # [m/s] and rest_speed x 2 [rad/s]: slower counts as at rest
+    progress_patience: float = 8.0
+    min_gain: float = 0.05
+    blocked_patience: float = 1.5
+    spin: float = math.radians(90)
+    backup: float = 0.2
+    recoveries: int = 2
 
-    def plan(
-        self,
-        pose: Pose2D,
-        velocity: tuple[float, float],
-        goal: Pose2D,
-        obstacles: np.ndarray,
-        footprint: tuple[tuple[float, float], tuple[float, float]] | None = None,
-    ) -> tuple[float, float, float]:
-        """The best (v, w) and the clearance [m] along its arc; (0, 0, -1) if every arc collides.
-
-        Args:
-            pose: the base in the world (odometry).
-            velocity: current (v, w).
-            goal: where to go (its heading is ignored here).
-            obstacles: (N, 2) points in the base frame [m].
-            footprint: check the arcs with this rectangle [m] instead of the circle.
-        """
-        lim = self.limits
-        v0, w0 = velocity
-        dv, dw = lim.max_acceleration * self.period, lim.max_angular_acceleration * self.period
-        speeds = np.linspace(
-            max(-self.max_reverse, v0 - dv), min(lim.max_speed, v0 + dv), self.speed_samples
-        )
-        turns = np.linspace(
-            max(-lim.max_turn, w0 - dw), min(lim.max_turn, w0 + dw), self.turn_samples
-        )
-        v, w = (grid.ravel() for grid in np.meshgrid(speeds, turns))
-        steps = np.linspace(self.horizon / self.time_samples, self.horizon, self.time_samples)
-        # arcs in the base frame, (K candidates, S steps)
-        t = steps[None, :]
-        theta = w[:, None] * t
-        with np.errstate(divide="ignore", invalid="ignore"):
-            straight = np.abs(w[:, None]) < 1e-6
-            x = np.where(straight, v[:, None] * t, v[:, None] / w[:, None] * np.sin(theta))
-            y = np.where(straight, 0.0, v[:, None] / w[:, None] * (1 - np.cos(theta)))
-        reach = lim.max_speed * self.horizon + self.radius + self.clearance_cap
-        obstacles = (
-            obstacles[np.hypot(obstacles[:, 0], obstacles[:, 1]) <= reach]
-            if len(obstacles)
-            else obstacles
-        )
-        if len(obstacles) and footprint is not None:
-            clearance = rectangle_clearance(footprint, x, y, theta, obstacles)
-        elif len(obstacles):
-            gaps = np.linalg.norm(
-                np.stack([x, y], -1)[:, :, None, :] - obstacles[None, None, :, :], axis=-1
-            )
-            clearance = gaps.min(axis=(1, 2)) - self.radius
-        else:
-            clearance = np.full(len(v), 10.0)
-        # also braking distance: the arc must stop before an obstacle
-        safe = clearance > self.margin
-        if not safe.any():
-            return 0.0, 0.0, -1.0
-        goal_in_base = pose.inverse() @ goal
-        end_x, end_y, end_theta = x[:, -1], y[:, -1], theta[:, -1]
-        to_goal = np.hypot(goal_in_base.x - end_x, goal_in_base.y - end_y)
-        bearing = np.arctan2(goal_in_base.y - end_y, goal_in_base.x - end_x) - end_theta
-        heading = (
-            1.0 - np.abs((bearing + math.pi) % (2 * math.pi) - math.pi) / math.pi
-        )  # 1: facing it
-        progress = (math.hypot(goal_in_base.x, goal_in_base.y) - to_goal) / (
-            lim.max_speed * self.horizon
-        )
-        score = (
-            self.distance_weight * progress
-            + self.heading_weight * heading
-            + self.clearance_weight * np.minimum(clearance, self.clearance_cap) / self.clearance_cap
-            + self.speed_weight * v / lim.max_speed
-        )
-        score[~safe] = -np.inf
-        best = int(np.argmax(score))
-        return float(v[best]), float(w[best]), float(clearance[best])
+    def __post_init__(self) -> None:
+        for name in ("lookahead", "approach", "gain", "horizon", "progress_patience"):
+            if not getattr(self, name) > 0:
+                raise InvalidValueError(f"follower {name} must be > 0, got {getattr(self, name)}")
+        if not 0 <= self.stop_clearance < self.slow_clearance or self.recoveries < 0:
+            raise InvalidValueError("0 <= stop_clearance < slow_clearance; recoveries >= 0")
 
 
 def rectangle_clearance(
-    footprint: tuple[tuple[float, float], tuple[float, float]],
+    footprint: Footprint,
     x: np.ndarray,
     y: np.ndarray,
     theta: np.ndarray,
@@ -138,6 +100,8 @@ def rectangle_clearance(
 ) -> np.ndarray:
     """Smallest distance (K,) from a rectangle moved along K arcs (K, S poses) to N points."""
     (x0, x1), (y0, y1) = footprint
+    if not len(obstacles):
+        return np.full(len(x), np.inf)
     dx = obstacles[None, None, :, 0] - x[:, :, None]  # (K, S, N)
     dy = obstacles[None, None, :, 1] - y[:, :, None]
     c, s = np.cos(theta)[:, :, None], np.sin(theta)[:, :, None]
@@ -160,9 +124,25 @@ def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: floa
     return np.array(points).reshape(-1, 2)
 
 
+def twist_poses(twist: np.ndarray, horizon: float, samples: int = 10) -> np.ndarray:
+    """Poses (samples, 3) in the base frame of holding ``twist`` (vx, vy, wz) for ``horizon`` [s].
+
+    Exact for a constant twist (the arc, or the line).
+    """
+    vx, vy, wz = (float(v) for v in twist)
+    t = np.linspace(horizon / samples, horizon, samples)
+    theta = wz * t
+    if abs(wz) < 1e-9:
+        return np.column_stack([vx * t, vy * t, theta])
+    sin, cos = np.sin(theta), np.cos(theta)
+    x = (vx * sin - vy * (1 - cos)) / wz
+    y = (vx * (1 - cos) + vy * sin) / wz
+    return np.column_stack([x, y, theta])
+
+
 @dataclass
 class GoalProgress:
-    """Watches the distance to a goal: stuck after ``patience`` [s] without ``min_gain`` [m]."""
+    """Watches a distance still to go: stuck after ``patience`` [s] without ``min_gain`` [m]."""
 
     patience: float = 8.0
     min_gain: float = 0.05
@@ -170,162 +150,381 @@ class GoalProgress:
     _since: float = 0.0
 
     def stuck(self, distance: float, now: float) -> bool:
-        """Feed the current distance [m] at time ``now`` [s]; True once progress has stalled."""
+        """Feed the distance [m] still to go at time ``now`` [s]; True once progress stalled."""
         if distance < self._best - self.min_gain or self._best == math.inf:
             self._best, self._since = distance, now
             return False
         return now - self._since > self.patience
 
-
-def free_distance(points: np.ndarray, bearings: np.ndarray, half_width: float) -> np.ndarray:
-    """How far (B,) [m] a corridor of ``half_width`` runs along each bearing before a point.
-
-    From the base origin, among ``points`` (M, 2) in the base frame; ``inf`` if none.
-    """
-    if not len(points):
-        return np.full(len(bearings), np.inf)
-    c, s = np.cos(bearings)[:, None], np.sin(bearings)[:, None]
-    along = c * points[None, :, 0] + s * points[None, :, 1]  # (B, M)
-    across = np.abs(-s * points[None, :, 0] + c * points[None, :, 1])
-    inside = (across < half_width) & (along > -half_width)
-    reach = along - np.sqrt(np.maximum(half_width**2 - across**2, 0.0))
-    return np.asarray(np.where(inside, np.maximum(reach, 0.0), np.inf).min(axis=1), dtype=float)
-
-
-def heading_error(pose: Pose2D, goal: Pose2D) -> float:
-    """Signed goal heading minus pose heading [rad], wrapped."""
-    return wrap_angle(goal.theta - pose.theta)
+    def reset(self) -> None:
+        """Start watching afresh (after a recovery)."""
+        self._best = math.inf
 
 
 @dataclass
-class Navigator:
-    """Drives a base to a goal pose and reports ``reached`` or ``failed`` with a reason.
+class _Track:
+    """A path resampled every ``spacing`` metres: positions, headings, travel directions."""
 
-    The dynamic window far away (arcs checked with the footprint's circle; within ``near``
-    of the goal with its rectangle, so that it can end beside an obstacle, a New Position next
-    to a table), a direct approach close in, a turn in place at the end.
-    """
+    xy: np.ndarray  # (N, 2) [m]
+    heading: np.ndarray  # (N,) [rad] the base's heading there
+    direction: np.ndarray  # (N,) +1 forward, -1 backing up (differential)
+    s: np.ndarray  # (N,) [m] along the path
+    goal: Pose2D
+    corners: np.ndarray  # indices where the path bends by more than a few degrees
 
-    window: DynamicWindow = DynamicWindow()
-    position_tolerance: float = 0.02  # [m]
-    heading_tolerance: float = math.radians(2)  # [rad]
-    approach: float = 0.4  # [m] below this distance, drive straight at the goal
-    gain: float = 1.5  # [1/s] of the approach and the final turn
-    progress_patience: float = 8.0  # [s]
-    footprint: tuple[tuple[float, float], tuple[float, float]] | None = None  # [m] rectangle
-    near: float = 1.2  # [m] closer to the goal than this, arcs are checked with the rectangle
-    lookahead: float = 1.5  # [m] how far along a free corridor a detour aims
-    goal: Pose2D | None = None
+    @classmethod
+    def of(cls, path: Sequence[Pose2D], holonomic: bool, spacing: float = 0.025) -> _Track:
+        xy, heading, direction = [np.array([path[0].x, path[0].y])], [path[0].theta], [1.0]
+        for a, b in zip(path, path[1:], strict=False):
+            dx, dy = b.x - a.x, b.y - a.y
+            length = math.hypot(dx, dy)
+            if length < 1e-9:
+                continue
+            n = max(1, int(math.ceil(length / spacing)))
+            t = np.linspace(1.0 / n, 1.0, n)
+            bearing = math.atan2(dy, dx)
+            if holonomic:
+                turn = wrap_angle(b.theta - a.theta)
+                headings = a.theta + t * turn
+                sign = 1.0
+            else:
+                sign = -1.0 if math.cos(wrap_angle(bearing - b.theta)) < 0 else 1.0
+                headings = np.full(n, bearing if sign > 0 else wrap_angle(bearing + math.pi))
+            xy.extend(np.column_stack([a.x + t * dx, a.y + t * dy]))
+            heading.extend(headings)
+            direction.extend([sign] * n)
+        points = np.array(xy).reshape(-1, 2)
+        steps = np.hypot(*np.diff(points, axis=0).T) if len(points) > 1 else np.zeros(0)
+        travel = np.arctan2(*np.diff(points, axis=0).T[::-1]) if len(points) > 1 else np.zeros(0)
+        bends = np.abs(np.angle(np.exp(1j * np.diff(travel)))) > math.radians(5)
+        return cls(
+            points,
+            np.array(heading),
+            np.array(direction),
+            np.concatenate([[0.0], np.cumsum(steps)]),
+            path[-1],
+            np.nonzero(bends)[0] + 1,
+        )
+
+    @property
+    def length(self) -> float:
+        return float(self.s[-1])
+
+
+@dataclass
+class PathFollower:
+    """Drives a base along a path to its goal pose (see the module's docstring)."""
+
+    limits: MotionLimits
+    footprint: Footprint
+    holonomic: bool
+    settings: FollowerSettings = field(default_factory=FollowerSettings)
     status: NavigationStatus = NavigationStatus.IDLE
     reason: str = ""
-    _progress: GoalProgress | None = None
+    recovered: int = 0  # recovery rounds done on this path
+    _track: _Track | None = None
+    _index: int = 0
+    _progress: GoalProgress = field(default_factory=GoalProgress)
+    _blocked_since: float | None = None
+    _aligning: bool = False
+    _blocked_by: float = math.inf  # [m] the clearance a refused command would have left
+    _phase: str = ""  # recovery: "spin", "backup"
+    _phase_target: Pose2D | None = None
+    _phase_started: float = 0.0
+    _last: tuple[float, Pose2D] | None = None  # the previous step's time [s] and pose
+    _still_since: float | None = None  # [s] when the base last came to rest
 
-    def start(self, goal: Pose2D, now: float) -> None:
-        """Head for ``goal``; ``now`` [s] starts the progress watch."""
-        self.goal, self.status, self.reason = goal, NavigationStatus.MOVING, ""
-        self._progress = GoalProgress(self.progress_patience)
+    @property
+    def goal(self) -> Pose2D | None:
+        """Where the path ends."""
+        return None if self._track is None else self._track.goal
+
+    def start(
+        self,
+        path: Sequence[Pose2D],
+        now: float,
+        position_tolerance: float | None = None,
+        heading_tolerance: float | None = None,
+    ) -> None:
+        """Follow ``path`` (waypoints from the current pose to the goal); ``now`` [s].
+
+        The tolerances [m, rad] at the goal replace the settings' for this path.
+        """
+        if not path:
+            raise InvalidValueError("a path needs at least its goal")
+        if position_tolerance is not None:
+            self.settings = replace(self.settings, position_tolerance=position_tolerance)
+        if heading_tolerance is not None:
+            self.settings = replace(self.settings, heading_tolerance=heading_tolerance)
+        self._track = _Track.of(path, self.holonomic)
+        self._index, self.recovered = 0, 0
+        self.status, self.reason = NavigationStatus.MOVING, ""
+        s = self.settings
+        self._progress = GoalProgress(s.progress_patience, s.min_gain)
         self._progress.stuck(math.inf, now)
+        self._blocked_since, self._phase = None, ""
+        self._last, self._still_since = None, None
 
     def cancel(self) -> None:
-        """Stop heading anywhere."""
-        self.goal, self.status = None, NavigationStatus.IDLE
+        """Stop following."""
+        self._track, self.status = None, NavigationStatus.IDLE
 
-    def step(
-        self, pose: Pose2D, velocity: tuple[float, float], obstacles: np.ndarray, now: float
-    ) -> tuple[float, float]:
-        """The (v, w) command for this period; updates ``status``."""
-        if self.goal is None or self.status.done or self.status is NavigationStatus.IDLE:
-            return 0.0, 0.0
-        goal_in_base = pose.inverse() @ self.goal
-        distance = math.hypot(goal_in_base.x, goal_in_base.y)
-        assert self._progress is not None
-        if distance > self.position_tolerance and self._progress.stuck(distance, now):
-            return self._fail(
-                f"no progress toward the goal for {self.progress_patience:.0f} s "
-                f"({distance:.2f} m away): blocked"
-            )
-        lim = self.window.limits
-        if distance <= self.position_tolerance or (
-            self.status is NavigationStatus.TURNING and distance < 2 * self.position_tolerance
+    def remaining(self, pose: Pose2D) -> float:
+        """[m] still to go along the path from ``pose``."""
+        track = self._track
+        if track is None:
+            return 0.0
+        return float(track.length - track.s[self._index]) + float(
+            np.hypot(*(track.xy[self._index] - (pose.x, pose.y)))
+        )
+
+    # -- one control period ----------------------------------------------------------------
+
+    def step(self, pose: Pose2D, points: np.ndarray, now: float) -> np.ndarray:
+        """The twist (vx, vy, wz) [m/s, m/s, rad/s] for this period; updates ``status``.
+
+        ``points`` (N, 2): what the range sensors see now, in the base frame.
+        """
+        track = self._track
+        if track is None or self.status.done or self.status is NavigationStatus.IDLE:
+            return np.zeros(3)
+        self._note_motion(pose, now)
+        if self.status is NavigationStatus.RECOVERING:
+            return self._recover(pose, points, now)
+        self._advance(pose)
+        goal = track.goal
+        to_goal = pose.inverse() @ goal
+        distance = math.hypot(to_goal.x, to_goal.y)
+        s = self.settings
+        if distance <= s.position_tolerance or (
+            self.status is NavigationStatus.TURNING and distance < 2 * s.position_tolerance
         ):
             self.status = NavigationStatus.TURNING
-            error = heading_error(pose, self.goal)
-            if abs(error) <= self.heading_tolerance:
-                self.status = NavigationStatus.REACHED
-                return 0.0, 0.0
-            return 0.0, float(np.clip(self.gain * error, -lim.max_turn, lim.max_turn))
-        bearing = math.atan2(goal_in_base.y, goal_in_base.x)
-        if distance < self.approach:
-            if self._blocked(obstacles, distance):
-                return 0.0, 0.0
-            if abs(bearing) > math.radians(30):
-                return 0.0, float(np.clip(self.gain * bearing, -lim.max_turn, lim.max_turn))
-            speed = min(lim.max_speed, self.gain * distance)
-            return speed * math.cos(bearing), float(
-                np.clip(self.gain * 2 * bearing, -lim.max_turn, lim.max_turn)
-            )
-        target = self._subgoal(pose, goal_in_base, distance, obstacles)
-        close = self.footprint if distance < self.near else None  # tight spots near the goal
-        v, w, clearance = self.window.plan(pose, velocity, target, obstacles, close)
-        if clearance < 0:
-            return 0.0, float(
-                np.clip(self.gain * bearing, -lim.max_turn, lim.max_turn)
-            )  # look around
-        return v, w
+            error = wrap_angle(goal.theta - pose.theta)
+            if abs(error) <= s.heading_tolerance:  # within both: stop, and count once at rest
+                if self._still_since is not None and now - self._still_since >= s.settle:
+                    self.status = NavigationStatus.REACHED
+                return np.zeros(3)
+            return self._checked(self._turn(error), (0.0, abs(error)), points, now, pose)
+        if self._progress.stuck(self.remaining(pose), now):
+            return self._begin_recovery(pose, points, now, "no progress along the path")
+        if distance < s.approach and self._index >= len(track.s) - 1 - int(s.approach / 0.025):
+            twist, reach = self._approach(to_goal, distance)
+        else:
+            twist, reach = self._pursue(pose, points)
+        return self._checked(twist, reach, points, now, pose)
 
-    def _subgoal(
-        self, pose: Pose2D, goal_in_base: Pose2D, distance: float, obstacles: np.ndarray
-    ) -> Pose2D:
-        """The goal if the corridor to it is free, else a point along the nearest free corridor.
+    def _advance(self, pose: Pose2D) -> None:
+        """Move the path index to the nearest point within a metre ahead (never back)."""
+        track = self._track
+        assert track is not None
+        window = np.searchsorted(track.s, track.s[self._index] + 1.0)
+        ahead = track.xy[self._index : window + 1]
+        if len(ahead):
+            nearest = int(np.argmin(np.hypot(ahead[:, 0] - pose.x, ahead[:, 1] - pose.y)))
+            self._index += nearest
 
-        The point is ``lookahead`` away along the free corridor whose bearing is nearest the
-        goal's: the dynamic window alone stalls in front of an obstacle between it and the goal.
+    def _note_motion(self, pose: Pose2D, now: float) -> None:
+        """Track whether the base is at rest, from its pose since the previous step."""
+        last, self._last = self._last, (now, pose)
+        if last is None or now <= last[0]:
+            return
+        dt = now - last[0]
+        moved = last[1].inverse() @ pose
+        rest = self.settings.rest_speed
+        if math.hypot(moved.x, moved.y) <= rest * dt and abs(moved.theta) <= 2 * rest * dt:
+            if self._still_since is None:
+                self._still_since = last[0]
+        else:
+            self._still_since = None
+
+    def _turn(self, error: float) -> np.ndarray:
+        """Turn in place by ``error`` [rad]: no faster than half the braking allows to stop."""
+        lim = self.limits
+        brake = math.sqrt(lim.max_angular_acceleration * abs(error))  # sqrt(2 (a/2) |e|)
+        w = min(self.settings.gain * 2 * abs(error), brake, lim.max_turn)
+        return np.array([0.0, 0.0, math.copysign(w, error)])
+
+    def _approach(self, to_goal: Pose2D, distance: float) -> tuple[np.ndarray, _Reach]:
+        """Straight at the goal, slowing as it nears (the last ``approach`` metres)."""
+        s, lim = self.settings, self.limits
+        brake = math.sqrt(lim.max_acceleration * distance)  # half the braking: room to stop
+        speed = min(lim.max_speed, s.gain * distance, brake)
+        bearing = math.atan2(to_goal.y, to_goal.x)
+        if self.holonomic:
+            heading = wrap_angle(to_goal.theta)
+            w = float(np.clip(s.gain * heading, -lim.max_turn, lim.max_turn))
+            twist = np.array([speed * math.cos(bearing), speed * math.sin(bearing), w])
+            return twist, (distance, abs(heading))
+        reverse = math.cos(bearing) < 0 and abs(wrap_angle(to_goal.theta)) < math.pi / 2
+        if reverse:  # the goal is behind and faces the way we face: back into it
+            bearing = wrap_angle(bearing + math.pi)
+        if abs(bearing) > math.radians(30):
+            return self._turn(bearing), (0.0, abs(bearing))
+        w = float(np.clip(s.gain * 2 * bearing, -lim.max_turn, lim.max_turn))
+        v = speed * math.cos(bearing)
+        return np.array([-v if reverse else v, 0.0, w]), (distance, abs(bearing))
+
+    def _pursue(self, pose: Pose2D, points: np.ndarray) -> tuple[np.ndarray, _Reach]:
+        """Regulated pure pursuit of the carrot ``lookahead`` ahead."""
+        track = self._track
+        assert track is not None
+        s, lim = self.settings, self.limits
+        carrot = int(np.searchsorted(track.s, track.s[self._index] + s.lookahead))
+        carrot = min(carrot, len(track.s) - 1)
+        corner = track.corners[track.corners > self._index + 1]  # not past the next bend
+        if len(corner) and corner[0] < carrot:
+            carrot = int(corner[0])
+        local = pose.inverse().transform_point(track.xy[carrot][None])[0]
+        cx, cy = float(local[0]), float(local[1])
+        speed = lim.max_speed * self._nearness(points)
+        if self.holonomic:
+            distance = math.hypot(cx, cy)
+            if distance < 1e-9:
+                return np.zeros(3), (0.0, 0.0)
+            heading = wrap_angle(float(track.heading[carrot]) - pose.theta)
+            w = float(np.clip(s.gain * heading, -lim.max_turn, lim.max_turn))
+            speed = min(speed, max(0.05, s.gain * distance))
+            twist = np.array([speed * cx / distance, speed * cy / distance, w])
+            return twist, (distance, abs(heading))
+        sign = float(track.direction[carrot])
+        if sign < 0:
+            cx, cy = -cx, -cy  # backing up: pursue with the rear
+        bearing = math.atan2(cy, cx)
+        if abs(bearing) > s.turn_in_place or (self._aligning and abs(bearing) > s.aligned):
+            self._aligning = True  # turn until aligned, then drive: the path's own corners
+            return self._turn(bearing), (0.0, abs(bearing))
+        self._aligning = False
+        distance2 = cx * cx + cy * cy
+        curvature = 2.0 * cy / distance2 if distance2 > 1e-12 else 0.0
+        v = min(speed, lim.max_speed / (1.0 + abs(curvature) * s.curvature_speed))
+        if carrot in track.corners:  # slow down into a bend, so as to turn there
+            v = min(v, max(0.05, s.gain * math.sqrt(distance2)))
+        w = v * curvature
+        if abs(w) > lim.max_turn:
+            v, w = v * lim.max_turn / abs(w), math.copysign(lim.max_turn, w)
+        return np.array([sign * v, 0.0, w]), (math.sqrt(distance2), abs(bearing))
+
+    def _nearness(self, points: np.ndarray) -> float:
+        """The speed factor [0.25, 1] from the footprint's distance to the nearest point."""
+        s = self.settings
+        if not len(points):
+            return 1.0
+        zero = np.zeros((1, 1))
+        clear = float(rectangle_clearance(self.footprint, zero, zero, zero, points)[0])
+        return float(
+            np.clip((clear - s.stop_clearance) / (s.slow_clearance - s.stop_clearance), 0.25, 1.0)
+        )
+
+    def safe(self, twist: np.ndarray, points: np.ndarray, horizon: float | None = None) -> float:
+        """The clearance [m] left by holding ``twist`` for ``horizon`` [s] (inf: nothing near)."""
+        if not len(points) or not np.any(twist):
+            return math.inf
+        poses = twist_poses(twist, self.settings.horizon if horizon is None else horizon)
+        return float(
+            rectangle_clearance(
+                self.footprint, poses[None, :, 0], poses[None, :, 1], poses[None, :, 2], points
+            )[0]
+        )
+
+    def _checked(
+        self, twist: np.ndarray, reach: _Reach, points: np.ndarray, now: float, pose: Pose2D
+    ) -> np.ndarray:
+        """``twist`` if holding it until it has done ``reach`` keeps clear of every point.
+
+        ``reach`` (distance [m], turn [rad]) is what the command aims at (the carrot, the
+        goal, a heading), checked at least a tenth of a second and at most ``horizon`` ahead;
+        a blocked command becomes a stop, and a recovery if it stays blocked.
         """
-        assert self.goal is not None
-        bearing = math.atan2(goal_in_base.y, goal_in_base.x)
-        needed = min(distance, self.lookahead)
-        bearings = bearing + np.radians(np.arange(-180, 180, 5))
-        free = free_distance(obstacles, bearings, self.window.radius + self.window.margin)
-        open_ = free >= needed
-        if not open_.any() or open_[36]:  # index 36: the goal's own bearing
-            return self.goal
-        choice = bearings[int(np.argmin(np.where(open_, np.abs(bearings - bearing), np.inf)))]
-        reach = min(needed, float(free[int(np.argmin(np.abs(bearings - choice)))]))
-        return pose @ Pose2D(reach * math.cos(choice), reach * math.sin(choice), 0.0)
-
-    def _blocked(self, obstacles: np.ndarray, distance: float) -> bool:
-        """An obstacle in the way of the footprint on the last, straight stretch.
-
-        With the footprint rectangle the base may end beside an obstacle (a New Position next
-        to a table); without it the window's circle, which keeps it a radius away.
-        """
-        if not len(obstacles):
-            return False
-        window = self.window
-        if self.footprint is None:
-            ahead = obstacles[(obstacles[:, 0] > 0) & (obstacles[:, 0] < distance + window.radius)]
-            return bool(
-                len(ahead)
-                and (np.abs(ahead[:, 1]) < window.radius).any()
-                and np.hypot(ahead[:, 0], ahead[:, 1]).min() < window.radius + window.margin
+        s = self.settings
+        distance, turn = reach
+        speed, rate = math.hypot(twist[0], twist[1]), abs(float(twist[2]))
+        times = [distance / speed if speed > 1e-9 else 0.0, turn / rate if rate > 1e-9 else 0.0]
+        horizon = float(np.clip(max(times), 0.1, s.horizon))
+        clearance = self.safe(twist, points, horizon)
+        if clearance >= s.stop_clearance:
+            self._blocked_since = None
+            return twist
+        if self._blocked_since is None:
+            self._blocked_since = now
+        elif now - self._blocked_since > s.blocked_patience:
+            return self._begin_recovery(
+                pose, points, now, f"an obstacle {max(clearance, 0.0):.2f} m from the footprint"
             )
-        front, half = self.footprint[0][1], max(-self.footprint[1][0], self.footprint[1][1])
-        reach = distance + front + window.margin
-        ahead = (obstacles[:, 0] > 0) & (obstacles[:, 0] < reach)
-        return bool((ahead & (np.abs(obstacles[:, 1]) < half + window.margin)).any())
+        return np.zeros(3)
 
-    def _fail(self, reason: str) -> tuple[float, float]:
-        self.status, self.reason = NavigationStatus.FAILED, reason
-        return 0.0, 0.0
+    # -- recovery --------------------------------------------------------------------------
+
+    def _begin_recovery(self, pose: Pose2D, points: np.ndarray, now: float, why: str) -> np.ndarray:
+        s = self.settings
+        if self.recovered >= s.recoveries:
+            tried = (
+                f"turning in place {math.degrees(s.spin):.0f} deg and backing up {s.backup:.2f} m"
+            )
+            rounds = "once" if s.recoveries == 1 else f"{s.recoveries} times"
+            self.status = NavigationStatus.FAILED
+            self.reason = (
+                f"blocked at ({pose.x:.2f}, {pose.y:.2f}), {self.remaining(pose):.2f} m short of "
+                f"the goal: {why}; tried {tried}, {rounds}"
+                if s.recoveries
+                else f"blocked at ({pose.x:.2f}, {pose.y:.2f}): {why}"
+            )
+            return np.zeros(3)
+        self.recovered += 1
+        self.status = NavigationStatus.RECOVERING
+        self._start_phase("spin", pose, now, points)
+        return self._recover(pose, points, now)
+
+    def _start_phase(self, phase: str, pose: Pose2D, now: float, points: np.ndarray) -> None:
+        s = self.settings
+        self._phase, self._phase_started = phase, now
+        if phase == "spin":
+            left, right = (
+                self.safe(self._turn(math.copysign(1.0, d)), points, s.spin / self.limits.max_turn)
+                for d in (1, -1)
+            )
+            side = 1.0 if left >= right else -1.0
+            self._phase_target = Pose2D(pose.x, pose.y, wrap_angle(pose.theta + side * s.spin))
+        elif phase == "backup":
+            self._phase_target = pose @ Pose2D(-s.backup, 0.0, 0.0)
+        else:
+            self._phase_target = None
+
+    def _recover(self, pose: Pose2D, points: np.ndarray, now: float) -> np.ndarray:
+        s, lim = self.settings, self.limits
+        target = self._phase_target
+        if self._phase == "spin" and target is not None:
+            error = wrap_angle(target.theta - pose.theta)
+            twist = self._turn(error)
+            if (
+                abs(error) > s.heading_tolerance * 2
+                and now - self._phase_started < 2 * s.spin / lim.max_turn + 2
+            ):
+                if self.safe(twist, points, 0.5) >= s.stop_clearance:
+                    return twist
+            self._start_phase("backup", pose, now, points)
+            target = self._phase_target
+        if self._phase == "backup" and target is not None:
+            back = pose.inverse() @ target
+            if back.x < -0.01 and now - self._phase_started < s.backup / 0.05 + 2:
+                twist = np.array([-min(lim.max_speed, 0.1), 0.0, 0.0])
+                if self.safe(twist, points, 0.5) >= s.stop_clearance:
+                    return twist
+        self._phase, self._phase_target = "", None
+        self.status = NavigationStatus.MOVING
+        self._blocked_since = None
+        self._progress.reset()
+        self._progress.stuck(self.remaining(pose), now)
+        self._index = max(0, self._index - int(s.backup / 0.025))
+        return np.zeros(3)
 
 
 __all__ = [
-    "DynamicWindow",
+    "FollowerSettings",
     "GoalProgress",
     "NavigationStatus",
-    "Navigator",
-    "free_distance",
-    "heading_error",
+    "PathFollower",
     "points_from_ranges",
     "rectangle_clearance",
+    "twist_poses",
 ]

@@ -17,8 +17,11 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from agents.control.costmap import CostmapSettings
 from agents.control.limits import MotionLimits, TwistLimiter
-from agents.control.navigation import DynamicWindow, NavigationStatus, Navigator, points_from_ranges
+from agents.control.navigation import NavigationStatus, PathFollower, points_from_ranges
+from agents.control.planner import LatticePlanner, PlannedPath
+from agents.control.world_model import ObstacleMap
 from agents.runtime import Agent, Envelope
 from kinematics import Odometry, Pose2D, drive_from_config
 from kinematics.config import load_robot
@@ -27,7 +30,7 @@ from .bus_drivers import BusBaseDriver, BusRangeDriver
 from .protocol import CancelMove, MoveTo, PositionReached
 from .sensors import RangeSensors
 from .settings import RobotSettings
-from .streams import ObstaclePoints, OdometryReading, VelocityCommand
+from .streams import ObstaclePoints, OdometryReading, VelocityCommand, path_message
 
 LIMITS = MotionLimits()  # the defaults of the settings
 
@@ -61,6 +64,10 @@ class LMRA(Agent):
         driver: str = Field(default="sim", description="the robot process whose streams it reads")
         obstacle_rate: float = Field(default=5.0, gt=0, description="[Hz] obstacle points out")
         start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m, m, rad] odometry's first pose
+        clearance: float = Field(
+            default=0.05, ge=0, description="[m] kept by a path it plans itself"
+        )
+        replans: int = Field(default=3, ge=0, description="of a MoveTo without a path")
 
     config: Settings
 
@@ -77,6 +84,8 @@ class LMRA(Agent):
         self.limiter = TwistLimiter(self.limits)
         self.driver = c.driver
         self.goal_request: Envelope | None = None
+        self.goal: MoveTo | None = None  # the MoveTo being served
+        self.replans = 0  # of a MoveTo that came without a path
         self.twist = np.zeros(3)
 
     def on_setup(self) -> None:
@@ -87,12 +96,12 @@ class LMRA(Agent):
         self.drive = drive_from_config(base)
         self.odometry = Odometry(self.drive, Pose2D(*c.start), counts_per_rev=base.encoder_counts)
         fp = base.footprint_m()
-        radius = max(math.hypot(x, y) for x in fp[0] for y in fp[1])
         self.sensors = RangeSensors.from_config(robot.sensors, fp)
-        self.navigator = Navigator(
-            DynamicWindow(self.limits, radius=radius + 0.02, period=self.control_period),
-            footprint=fp,
+        self.follower = PathFollower(self.limits, fp, self.drive.holonomic)
+        self.planner = LatticePlanner(
+            fp, self.drive.holonomic, CostmapSettings(clearance=c.clearance)
         )
+        self.seen = ObstacleMap(cell=0.05)  # what the sensors have seen, for a MoveTo without path
         bus = self.bus
         self.base = BusBaseDriver(self, self.driver)
         self.ranges = BusRangeDriver(self, self.driver)
@@ -121,20 +130,26 @@ class LMRA(Agent):
             ),
         )
 
-    def _obstacles(self) -> np.ndarray:
+    def _obstacles(self, ultrasonic: bool = True) -> np.ndarray:
+        """Points (N, 2) the range sensors see now, in the base frame.
+
+        All of them for the live checks; the laser's alone (``ultrasonic`` False) for a map:
+        a ranger's echo comes from somewhere in a 25 degree cone, placed on its axis.
+        """
         parts = []
-        for ranges, ring in (
-            (self.ranges.laser(), self.sensors.laser),
-            (self.ranges.ultrasonic(), self.sensors.ultrasonic),
-        ):
+        rings = [(self.ranges.laser(), self.sensors.laser)]
+        if ultrasonic:
+            rings.append((self.ranges.ultrasonic(), self.sensors.ultrasonic))
+        for ranges, ring in rings:
             if len(ranges) == len(ring.mounts):
                 parts.append(points_from_ranges(ranges, list(ring.mounts), ring.max_range))
         return np.vstack(parts) if parts else np.zeros((0, 2))
 
     def _publish_obstacles(self) -> None:
-        """What the range sensors see, for HMRA's world model."""
+        """What the laser sees, for HMRA's world model (and LMRA's own)."""
         pose = self.odometry.pose
-        points = self._obstacles()
+        points = self._obstacles(ultrasonic=False)
+        self.seen.add_points(pose, points)
         self.action.publish(
             "obstacles",
             ObstaclePoints(
@@ -149,16 +164,67 @@ class LMRA(Agent):
     def _move_to(self, request: Envelope, goal: MoveTo) -> None:
         if self.goal_request is not None:
             self.action.fail(self.goal_request, "replaced by a new MoveTo", "cancelled")
-        self.navigator.position_tolerance = goal.position_tolerance
-        self.navigator.heading_tolerance = goal.heading_tolerance
-        self.navigator.start(Pose2D(goal.x, goal.y, goal.theta), self.clock.now() * 1e-9)
         self.goal_request = request  # answered when the base arrives or gives up
+        self.goal, self.replans = goal, 0
+        if goal.path:
+            self._follow(request, goal, [Pose2D(*p) for p in goal.path])
+            return
+        self._plan(request, goal, "goto")
+
+    def _plan(self, request: Envelope, goal: MoveTo, purpose: str) -> None:
+        """A MoveTo without a path: plan one on what the sensors have seen (worker thread).
+
+        What the laser sees now counts at once, whatever the readings before.
+        """
+        self.seen.add_points(self.odometry.pose, self._obstacles(False), self.seen.min_hits)
+        start, cells = self.odometry.pose, self.seen.cells()
+        target = Pose2D(goal.x, goal.y, goal.theta)
+        self.follower.cancel()  # hold still while planning
+        self.activity = "planning"
+
+        def plan() -> PlannedPath:
+            return self.planner.plan(
+                self.planner.prepare([], [start, target], cells), start, target
+            )
+
+        self.background(
+            plan,
+            lambda path: self._planned(request, goal, start, path, purpose),
+            lambda exc: self._moved(request, f"planning failed: {exc!r}", "error"),
+        )
+
+    def _planned(
+        self, request: Envelope, goal: MoveTo, start: Pose2D, path: PlannedPath, purpose: str
+    ) -> None:
+        """Follow the path planned on what LMRA has seen (or say there is none)."""
+        if self.goal_request is not request:
+            return  # replaced or cancelled meanwhile
+        target = (goal.x, goal.y, goal.theta)
+        self.action.publish("path", path_message(path, self.clock.now(), start, target, purpose))
+        if not path.success:
+            self._moved(request, f"no path on what the sensors have seen: {path.reason}", "no_path")
+            return
+        self._follow(request, goal, list(path.poses))
+
+    def _follow(self, request: Envelope, goal: MoveTo, path: list[Pose2D]) -> None:
+        self.activity = f"driving to ({goal.x:.2f}, {goal.y:.2f})"
+        self.follower.start(
+            path, self.clock.now() * 1e-9, goal.position_tolerance, goal.heading_tolerance
+        )
+
+    def _moved(self, request: Envelope, reason: str, error: str) -> None:
+        """End a MoveTo with a failure (if it is still the one being served)."""
+        if self.goal_request is request:
+            self.goal_request = None
+            self.activity = ""
+            self.action.fail(request, reason, error)
 
     def _cancel(self, _request: Envelope, cancel: CancelMove) -> CancelMove:
         if self.goal_request is not None:
             self.action.fail(self.goal_request, "cancelled", "cancelled")
             self.goal_request = None
-        self.navigator.cancel()
+        self.follower.cancel()
+        self.activity = ""
         if self.twist.any():  # a protective stop: full braking, not the comfortable ramp
             self.supervision.count("cancel_stops")
             self.limiter.reset()
@@ -174,11 +240,8 @@ class LMRA(Agent):
         wanted = np.zeros(3)
         source = None
         if self.goal_request is not None:
-            v, w = self.navigator.step(
-                self.odometry.pose, (self.twist[0], self.twist[2]), self._obstacles(), now * 1e-9
-            )
-            wanted = np.array([v, 0.0, w])
-            if self.navigator.status.done:
+            wanted = self.follower.step(self.odometry.pose, self._obstacles(), now * 1e-9)
+            if self.follower.status.done:
                 self._finish()
                 wanted = np.zeros(3)
         elif velocity is not None and now - velocity.stamp <= self.watchdog:
@@ -195,8 +258,9 @@ class LMRA(Agent):
     def _finish(self) -> None:
         request, self.goal_request = self.goal_request, None
         assert request is not None
-        if self.navigator.status is NavigationStatus.REACHED:
-            pose, goal = self.odometry.pose, self.navigator.goal
+        self.activity = ""
+        if self.follower.status is NavigationStatus.REACHED:
+            pose, goal = self.odometry.pose, self.follower.goal
             assert goal is not None
             self.action.reply(
                 request,
@@ -208,5 +272,16 @@ class LMRA(Agent):
                     heading_error=abs(math.remainder(goal.theta - pose.theta, math.tau)),
                 ),
             )
+        elif self.goal is not None and not self.goal.path and self.replans < self.config.replans:
+            self.replans += 1  # planned here: replan on what the sensors see now, with what
+            self.supervision.count("replans")  # blocked the base (every ranger's) marked at once
+            self.seen.add_points(self.odometry.pose, self._obstacles(), self.seen.min_hits)
+            self.goal_request = request
+            self._plan(request, self.goal, f"replan {self.replans}")
+            return
         else:
-            self.action.fail(request, self.navigator.reason, "blocked")
+            reason = self.follower.reason
+            if self.replans:
+                reason += f" (after {self.replans} replan{'s' if self.replans > 1 else ''})"
+            self.action.fail(request, reason, "blocked")
+        self.follower.cancel()

@@ -1,11 +1,19 @@
-"""The navigator on the virtual robot in one process (no bus): arrivals, blocked goals, limits."""
+"""The path follower on the virtual robot in one process (no bus): arrivals, blocks, recovery."""
 
 import math
 
 import numpy as np
 import pytest
 
-from agents.control.navigation import DynamicWindow, Navigator, free_distance, points_from_ranges
+from agents.control.limits import MotionLimits
+from agents.control.navigation import (
+    FollowerSettings,
+    NavigationStatus,
+    PathFollower,
+    points_from_ranges,
+    rectangle_clearance,
+)
+from agents.control.planner import LatticePlanner
 from agents.robot.world import WorldSpec
 from agents.virtual.robot import VirtualRobot
 from kinematics import Odometry, Pose2D
@@ -16,68 +24,98 @@ FIG8 = [
     {"type": "polygon", "vertices": [[3.2, -1.6], [3.8, -1.6], [3.8, -0.4], [3.2, -0.4]]},
     {"type": "circle", "center": [4.2, 1.0], "radius": 0.3},
 ]
-BOX = [  # four walls around (4, 0)
-    {"type": "polygon", "vertices": [[2, -1.5], [6, -1.5], [6, -1.3], [2, -1.3]]},
-    {"type": "polygon", "vertices": [[2, 1.3], [6, 1.3], [6, 1.5], [2, 1.5]]},
-    {"type": "polygon", "vertices": [[2, -1.5], [2.2, -1.5], [2.2, 1.5], [2, 1.5]]},
-    {"type": "polygon", "vertices": [[5.8, -1.5], [6, -1.5], [6, 1.5], [5.8, 1.5]]},
+DOOR = [  # a wall with a 0.9 m door, off the straight line
+    {"type": "polygon", "vertices": [[2.8, -6], [3.0, -6], [3.0, 1.55], [2.8, 1.55]]},
+    {"type": "polygon", "vertices": [[2.8, 2.45], [3.0, 2.45], [3.0, 6], [2.8, 6]]},
 ]
+UNSEEN = [{"type": "circle", "center": [2.5, 0.0], "radius": 0.4}]  # not on the map
 
 
-def drive_to(obstacles, goal: Pose2D, limit: float = 120.0):
-    robot = VirtualRobot.from_config(ROBOT, WorldSpec.model_validate({"obstacles": obstacles}))
+def drive(known: list, goal: Pose2D, unseen: list = (), limit: float = 120.0):
+    """Plan on ``known``, follow on a world that also holds ``unseen``: (follower, robot, least)."""
+    world = WorldSpec.model_validate({"obstacles": [*known, *unseen]})
+    robot = VirtualRobot.from_config(ROBOT, world)
     drive = robot.base.drive
     odometry = Odometry(drive, counts_per_rev=robot.base.model.counts_per_rev)
-    navigator = Navigator(DynamicWindow(radius=0.62))
-    navigator.start(goal, 0.0)
-    dt, last, v, w, closest = 0.01, robot.base.encoder_counts(), 0.0, 0.0, math.inf
+    planner = LatticePlanner(robot.footprint, holonomic=drive.holonomic)
+    known_map = planner.prepare(
+        WorldSpec.model_validate({"obstacles": known}).obstacle_list(), [Pose2D(), goal]
+    )
+    path = planner.plan(known_map, Pose2D(), goal)
+    assert path.success, path.reason
+    follower = PathFollower(MotionLimits(), robot.footprint, drive.holonomic)
+    follower.start(path.poses, 0.0)
+    dt, last, least = 0.01, robot.base.encoder_counts(), math.inf
     for k in range(int(limit / dt)):
-        if k % 10 == 0:
+        if k % 5 == 0:  # the follower at 20 Hz on both rangers, the world at 100 Hz
             points = np.vstack(
                 [
-                    points_from_ranges(
-                        robot.read_laser(), list(robot.laser.mounts), robot.laser.max_range
-                    ),
-                    points_from_ranges(
-                        robot.read_ultrasonic(),
-                        list(robot.ultrasonic.mounts),
-                        robot.ultrasonic.max_range,
-                    ),
+                    points_from_ranges(read(), list(ring.mounts), ring.max_range)
+                    for read, ring in (
+                        (robot.read_laser, robot.laser),
+                        (robot.read_ultrasonic, robot.ultrasonic),
+                    )
                 ]
             )
-            v, w = navigator.step(odometry.pose, (v, w), points, k * dt)
-            robot.base.command_wheel_rates(drive.inverse([v, 0.0, w]))
+            twist = follower.step(odometry.pose, points, k * dt)
+            robot.base.command_wheel_rates(drive.inverse(twist))
         robot.step(dt)
         counts = robot.base.encoder_counts()
         odometry.update_counts(counts - last)
         last = counts
-        closest = min(closest, robot.clearance())
-        if navigator.status in ("reached", "failed"):
+        least = min(least, robot.clearance())
+        if follower.status.done:
             break
-    return navigator, robot, odometry, closest, k * dt
-
-
-def test_reaches_the_goal_past_the_obstacles():
-    navigator, robot, odometry, closest, elapsed = drive_to(FIG8, Pose2D(6.0, 0.0, 0.0))
-    assert navigator.status == "reached", navigator.reason
-    assert robot.base.pose.distance(Pose2D(6.0, 0.0, 0.0)) <= 0.03 and closest > 0.05
-    assert robot.base.pose.distance(odometry.pose) <= 1e-3 and elapsed < 60
+    return follower, robot, least
 
 
 @pytest.mark.parametrize(
-    ("obstacles", "goal"),
-    [(FIG8, Pose2D(2.0, 0.1, 0.0)), (BOX, Pose2D(4.0, 0.0, 0.0))],
-    ids=["goal inside an obstacle", "goal walled off"],
+    ("known", "goal"),
+    [(FIG8, Pose2D(6.0, 0.0, 0.0)), (DOOR, Pose2D(5.0, 0.0, math.pi / 2))],
+    ids=["past three obstacles", "through a doorway"],
 )
-def test_blocked_goals_fail_in_bounded_time_without_touching(obstacles, goal):
-    navigator, robot, odometry, closest, elapsed = drive_to(obstacles, goal)
-    assert navigator.status == "failed" and "blocked" in navigator.reason
-    assert closest > 0.0 and elapsed < 60
+def test_follows_the_path_to_the_goal_and_stops_there(known, goal):
+    follower, robot, least = drive(known, goal)
+    assert follower.status is NavigationStatus.REACHED, follower.reason
+    pose = robot.base.pose
+    assert pose.distance(goal) <= 0.03
+    assert abs(math.remainder(pose.theta - goal.theta, math.tau)) <= math.radians(3)
+    assert least > 0.03  # never closer to anything than a few centimetres
+    for _ in range(100):  # at rest when it says so: a second later it has not moved
+        robot.step(0.01)
+    assert robot.base.pose.distance(pose) < 1e-3
 
 
-def test_free_distance_along_a_corridor():
-    points = np.array([[2.0, 0.0], [1.0, 1.0]])
-    free = free_distance(points, np.array([0.0, math.pi / 4, math.pi]), half_width=0.5)
-    assert math.isclose(free[0], 1.5)  # the point dead ahead, less the corridor's half width
-    assert math.isclose(free[1], math.sqrt(2) - 0.5)
-    assert free[2] == math.inf
+def test_an_obstacle_off_the_map_blocks_it_and_it_says_what_it_tried():
+    follower, robot, least = drive([], Pose2D(5.0, 0.0, 0.0), unseen=UNSEEN, limit=90.0)
+    assert follower.status is NavigationStatus.FAILED
+    assert "blocked" in follower.reason and "turning in place" in follower.reason
+    assert "backing up" in follower.reason and follower.recovered == 2
+    assert least > 0.0  # it stopped short: no contact
+
+
+def test_a_command_is_checked_with_the_rectangle_along_its_arc():
+    follower = PathFollower(MotionLimits(), ((-0.5, 0.5), (-0.34, 0.34)), holonomic=False)
+    ahead = np.array([[1.5, 0.0]])  # 1.0 m beyond the front edge
+    close = np.array([[0.52, 0.0]])  # 2 cm beyond it
+    beside = np.array([[0.0, 0.40]])  # 6 cm off the left side
+    forward = np.array([0.5, 0.0, 0.0])
+    assert follower.safe(forward, np.zeros((0, 2))) == math.inf
+    assert follower.safe(forward, ahead, horizon=1.0) == pytest.approx(0.5, abs=0.01)
+    assert follower.safe(forward, close, horizon=1.0) == 0.0
+    assert follower.safe(-forward, close, horizon=1.0) > 0.02  # backing away opens the gap
+    assert follower.safe(np.array([0.0, 0.0, 1.0]), beside, horizon=1.0) == 0.0  # a corner swings
+
+
+def test_the_rectangle_clearance_is_the_distance_to_its_edge():
+    footprint = ((-0.5, 0.5), (-0.34, 0.34))
+    points = np.array([[1.0, 0.0], [0.0, -0.84], [0.8, 0.74]])
+    zero = np.zeros((1, 1))
+    assert rectangle_clearance(footprint, zero, zero, zero, points[:1]) == pytest.approx([0.5])
+    assert rectangle_clearance(footprint, zero, zero, zero, points[1:2]) == pytest.approx([0.5])
+    assert rectangle_clearance(footprint, zero, zero, zero, points[2:]) == pytest.approx([0.5])
+
+
+def test_settings_are_checked():
+    with pytest.raises(ValueError, match="lookahead"):
+        FollowerSettings(lookahead=0.0)

@@ -95,7 +95,8 @@ def test_a_goal_inside_an_obstacle_fails_in_bounded_time(swarm):
     reply = swarm.bus.ask(
         "lmra", MoveTo(x=2.0, y=0.1, theta=0.0), timeout=90.0
     )  # the circle's centre
-    assert reply.performative == Performative.FAILURE and "blocked" in reply.content.reason
+    assert reply.performative == Performative.FAILURE
+    assert "blocked" in reply.content.reason or "in collision" in reply.content.reason
     assert (clock.now() - begun) * 1e-9 < 60.0
 
 
