@@ -89,11 +89,12 @@ class ReplyError(AgentError):
     """A request was answered, but not as asked: a ``failure`` or ``refuse``, or another kind.
 
     Attributes:
-        sender: who answered; reason: why, in its words; kind: the content kind it sent.
+        sender: who answered; reason: why, in its words; kind: the content kind it sent;
+        code: a failure's short class (``blocked``, ``busy``, ...), "" for other answers.
     """
 
-    def __init__(self, sender: str, reason: str, kind: str) -> None:
-        self.sender, self.reason, self.kind = sender, reason, kind
+    def __init__(self, sender: str, reason: str, kind: str, code: str = "") -> None:
+        self.sender, self.reason, self.kind, self.code = sender, reason, kind, code
         super().__init__(f"{sender}: {reason}")
 
 

@@ -34,6 +34,7 @@ class BasePlacement:
     candidates: int = 0  # base poses generated around the target
     collision_free: int = 0  # of those examined, how many were clear of obstacles
     ik_tried: int = 0
+    options: tuple[tuple[Pose2D, np.ndarray], ...] = ()  # every solution found, best first
 
 
 class MobileManipulator:
@@ -300,8 +301,12 @@ class MobileManipulator:
             if tried >= max_ik:
                 break
         if found:
-            _, pose, result = min(found, key=lambda item: item[0])
-            return BasePlacement(True, pose, result.q, "ok", result, len(candidates), free, tried)
+            found.sort(key=lambda item: item[0])
+            _, pose, result = found[0]
+            options = tuple((p, r.q) for _, p, r in found)
+            return BasePlacement(
+                True, pose, result.q, "ok", result, len(candidates), free, tried, options
+            )
         if free == 0:
             reason = (
                 f"no base pose within reach is clear of obstacles ({len(candidates)} candidates "

@@ -16,29 +16,42 @@ from agents._lazy import lazy_exports
 _EXPORTS = {  # module: the names it gives
     ".hri": ("HRIController", "HRIStep"),
     ".limits": ("MotionLimits", "TwistLimiter"),
-    ".navigation": ("DynamicWindow", "NavigationStatus", "Navigator", "points_from_ranges"),
+    ".costmap": ("Costmap", "CostmapSettings"),
+    ".navigation": ("FollowerSettings", "NavigationStatus", "PathFollower", "points_from_ranges"),
+    ".placement": ("PlacementPlan", "plan_placement"),
+    ".planner": ("LatticePlanner", "PlannedPath", "PlannerSettings"),
     ".vision": ("PinholeCamera", "locate_box"),
     ".world_model": ("ObstacleMap",),
 }
 
 if TYPE_CHECKING:
+    from .costmap import Costmap, CostmapSettings
     from .hri import HRIController, HRIStep
     from .limits import MotionLimits, TwistLimiter
-    from .navigation import DynamicWindow, NavigationStatus, Navigator, points_from_ranges
+    from .navigation import FollowerSettings, NavigationStatus, PathFollower, points_from_ranges
+    from .placement import PlacementPlan, plan_placement
+    from .planner import LatticePlanner, PlannedPath, PlannerSettings
     from .vision import PinholeCamera, locate_box
     from .world_model import ObstacleMap
 
 __all__ = [
-    "DynamicWindow",
+    "Costmap",
+    "CostmapSettings",
+    "FollowerSettings",
+    "LatticePlanner",
     "HRIController",
     "HRIStep",
     "MotionLimits",
     "NavigationStatus",
-    "Navigator",
+    "PathFollower",
+    "PlacementPlan",
+    "PlannedPath",
+    "PlannerSettings",
     "ObstacleMap",
     "PinholeCamera",
     "TwistLimiter",
     "locate_box",
+    "plan_placement",
     "points_from_ranges",
 ]
 __getattr__ = lazy_exports(__name__, _EXPORTS)

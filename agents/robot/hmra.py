@@ -1,28 +1,33 @@
-"""HMRA, the High Mobile Robot Agent: the base's New Position, LMRA's orders, the world model.
+"""HMRA, the High Mobile Robot Agent: the base's New Position, its path, LMRA's orders, the map.
 
-Requests: :class:`MoveBase` (M2, from HARA): it places the base (``place_base`` on the known
-map plus what LMRA's sensors have seen), sends :class:`MoveTo` (M3) to LMRA and relays its
-:class:`PositionReached` (M4), or answers ``failure`` with the reason; :class:`CancelMove`
-and :class:`AbortMission` stop the base. Streams in: ``lmra/odom``, ``lmra/obstacles``.
+Requests: :class:`MoveBase` (M2, from HARA): it finds the New Position with the cheapest path
+(:func:`~agents.control.placement.plan_placement` on the known map plus what LMRA's sensors
+have seen), sends :class:`MoveTo` (M3) with that path to LMRA and relays its
+:class:`PositionReached` (M4). When LMRA gives up blocked, HMRA replans from where the base
+stands on the map as it is now, up to ``replans`` times (another New Position if the goal
+itself is cut off), and only then answers ``failure`` saying what was tried;
+:class:`CancelMove` and :class:`AbortMission` stop the base. Streams in: ``lmra/odom``,
+``lmra/obstacles``; out: ``hmra/path`` (every plan, found or not) and ``hmra/map``.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from pydantic import Field
 
+from agents.control.placement import PlacementPlan, plan_placement
+from agents.control.planner import PlannedPath
 from agents.control.world_model import ObstacleMap
-from agents.errors import AgentError
+from agents.errors import AgentError, ReplyError
 from agents.runtime import Agent, Envelope
-from kinematics import MobileManipulator, Pose2D
-from kinematics.config import MobileManipulatorConfig, load_yaml
-from kinematics.mobile import BasePlacement
+from kinematics import Pose2D
 
 from .protocol import AbortMission, CancelMove, MoveBase, MoveTo, PositionReached
 from .settings import MapSettings
-from .streams import ObstaclePoints, OdometryReading
+from .streams import MapState, ObstaclePoints, OdometryReading, path_message
 
 
 class HMRA(Agent):
@@ -42,6 +47,8 @@ class HMRA(Agent):
         sensed_radius: float = Field(default=2.0, ge=0, description="[m]")
         position_tolerance: float = Field(default=0.02, gt=0, description="[m]")
         heading_tolerance: float = Field(default=0.035, gt=0, description="[rad]")
+        replans: int = Field(default=3, ge=0, description="after LMRA gives up blocked")
+        placements: int = Field(default=6, ge=1, description="New Positions weighed by path")
 
     config: Settings
 
@@ -49,13 +56,13 @@ class HMRA(Agent):
         """Configure only."""
         super().__init__(*args, **kwargs)
         self.world = ObstacleMap([o.obstacle() for o in self.config.obstacles])
-        self.request: Envelope | None = None  # the MoveBase being served
+        self.move: _Move | None = None  # the MoveBase being served
         self.odometry: OdometryReading | None = None
+        self.readings = 0  # obstacle readings taken in so far
 
     def on_setup(self) -> None:
         """Load the robot; follow LMRA; handlers."""
-        config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
-        self.manipulator = MobileManipulator.from_schema(config)
+        self.manipulator, self.planner = self.config.load()
         self.perception.follow(self.bus.key("lmra", "odom"), OdometryReading, self._odom)
         self.perception.follow(self.bus.key("lmra", "obstacles"), ObstaclePoints, self._points)
         self.decision.on(MoveBase, self._move_base)
@@ -71,6 +78,11 @@ class HMRA(Agent):
 
     def _points(self, _key: str, reading: ObstaclePoints) -> None:
         self.world.add_points(Pose2D(*reading.pose), np.array(reading.points).reshape(-1, 2))
+        self.readings += 1
+        move = self.move
+        if move is not None and move.waiting and self.readings >= self.world.min_hits:
+            move.waiting = False
+            self._place(move)
 
     def base_pose(self) -> Pose2D | None:
         """The base's pose from LMRA's odometry (None before the first reading)."""
@@ -80,38 +92,61 @@ class HMRA(Agent):
     # -- decision --------------------------------------------------------------------------
 
     def _move_base(self, request: Envelope, move: MoveBase) -> None:
-        current = self.base_pose()
-        if current is None:
+        if self.base_pose() is None:
             self._fail(request, "no odometry from lmra yet", "no_odometry")
             return
-        if self.request is not None:
+        if self.move is not None:
             self._fail(request, "busy: already moving the base", "busy")
             return
-        target = move.target.matrix()
-        obstacles = self.world.obstacles(
-            (float(target[0, 3]), float(target[1, 3])), self.config.sensed_radius
-        )
-        self.request = request
+        self.move = _Move(request, move.target.matrix(), move.approach)
+        # place once the sensors have looked twice (what they see at rest is then the same
+        # whatever the timing), or at once if no obstacle readings come at all
+        self.move.waiting = 0 < self.readings < self.world.min_hits
+        if not self.move.waiting:
+            self._place(self.move)
+
+    def _place(self, move: _Move) -> None:
+        """The New Position and its path (on the worker thread), then :meth:`_placed`."""
+        current = self.base_pose()
+        assert current is not None
+        known = self.world.known
+        cells = self.world.cells()
         self.activity = "New Position"
         self.background(
-            lambda: self.manipulator.place_base(
-                target, obstacles, current, clearance=self.config.clearance, approach=move.approach
+            lambda: plan_placement(
+                self.manipulator,
+                self.planner,
+                move.target,
+                known,
+                current,
+                cells=cells,
+                clearance=self.config.clearance,
+                approach=move.approach,
+                solutions=self.config.placements,
             ),
-            lambda placement: self._placed(request, placement),
+            lambda plan: self._placed(move, current, plan),
             lambda exc: self._moved_failed(f"base placement failed: {exc!r}"),
         )
 
-    def _placed(self, request: Envelope, placement: BasePlacement) -> None:
-        """M3: the New Position to LMRA (or the reason there is none)."""
-        if self.request is not request:
+    def _placed(self, move: _Move, start: Pose2D, plan: PlacementPlan) -> None:
+        """M3: the New Position and its path to LMRA (or the reason there is none)."""
+        if self.move is not move:
             return  # cancelled meanwhile
         self.supervision.count("placements")
-        if not placement.success or placement.base_pose is None:
-            self.request = None
-            self.activity = ""
-            self._fail(request, f"no New Position: {placement.reason}", "unreachable")
+        self._publish_map()
+        target = plan.base_pose.as_tuple() if plan.base_pose is not None else start.as_tuple()
+        if plan.path is not None:
+            self._publish_path(plan.path, start, target, "New Position")
+        if not plan.success or plan.base_pose is None or plan.path is None:
+            self.move, self.activity = None, ""
+            self._fail(move.request, f"no New Position: {plan.reason}", "unreachable")
             return
-        goal = placement.base_pose
+        move.goal = plan.base_pose
+        self._drive(move, plan.path)
+
+    def _drive(self, move: _Move, path: PlannedPath) -> None:
+        goal = move.goal
+        assert goal is not None
         self.activity = f"moving to ({goal.x:.2f}, {goal.y:.2f}, {goal.theta:.2f})"
         self.action.ask(
             "lmra",
@@ -121,28 +156,83 @@ class HMRA(Agent):
                 theta=goal.theta,
                 position_tolerance=self.config.position_tolerance,
                 heading_tolerance=self.config.heading_tolerance,
+                path=[p.as_tuple() for p in path.poses],
             ),
             PositionReached,
             self.config.move_timeout,
-            on_reply=self._reached,
-            on_failure=self._not_reached,
-            conversation_id=request.conversation_id,
+            on_reply=lambda reached: self._reached(move, reached),
+            on_failure=lambda error: self._not_reached(move, error),
+            conversation_id=move.request.conversation_id,
         )
 
-    def _reached(self, reached: PositionReached) -> None:
-        request, self.request = self.request, None
-        self.activity = ""
-        if request is not None:
-            self.action.reply(request, reached)  # M4, relayed to HARA
+    def _reached(self, move: _Move, reached: PositionReached) -> None:
+        if self.move is not move:
+            return
+        self.move, self.activity = None, ""
+        self.action.reply(move.request, reached)  # M4, relayed to HARA
 
-    def _not_reached(self, error: AgentError) -> None:
-        self._moved_failed(str(error))
+    def _not_reached(self, move: _Move, error: AgentError) -> None:
+        """LMRA gave up: replan on the map as it is now, or fail saying what was tried."""
+        if self.move is not move:
+            return
+        blocked = isinstance(error, ReplyError) and error.code == "blocked"
+        move.tries.append(str(error))
+        if not blocked or move.replans >= self.config.replans:
+            tried = (
+                f" (after {move.replans} replan{'s' if move.replans != 1 else ''}: "
+                + "; ".join(move.tries[:-1])
+                + ")"
+                if move.replans
+                else ""
+            )
+            self._moved_failed(f"{error}{tried}")
+            return
+        move.replans += 1
+        self.supervision.count("replans")
+        current = self.base_pose()
+        assert current is not None and move.goal is not None
+        goal = move.goal
+        known, cells = self.world.known, self.world.cells()
+        self.activity = f"replanning ({move.replans})"
+
+        def replan() -> PlannedPath:
+            world = self.planner.prepare(known, [current, goal], cells)
+            return self.planner.plan(world, current, goal)
+
+        def replanned(path: PlannedPath) -> None:
+            if self.move is not move:
+                return
+            self._publish_map()
+            self._publish_path(path, current, goal.as_tuple(), f"replan {move.replans}")
+            if path.success:
+                self._drive(move, path)
+            else:  # the goal is cut off now: look for another New Position from here
+                move.tries.append(f"no path to the New Position: {path.reason}")
+                self._place(move)
+
+        self.background(replan, replanned, lambda exc: self._moved_failed(f"replan: {exc!r}"))
+
+    def _publish_path(
+        self, path: PlannedPath, start: Pose2D, goal: tuple[float, float, float], purpose: str
+    ) -> None:
+        self.action.publish("path", path_message(path, self.clock.now(), start, goal, purpose))
+
+    def _publish_map(self) -> None:
+        self.action.publish(
+            "map",
+            MapState(
+                stamp=self.clock.now(),
+                obstacles=list(self.config.obstacles),
+                cells=[(x, y) for x, y, _ in self.world.cells()],
+                cell=self.world.cell,
+            ),
+        )
 
     def _moved_failed(self, reason: str) -> None:
-        request, self.request = self.request, None
+        move, self.move = self.move, None
         self.activity = ""
-        if request is not None:
-            self._fail(request, reason, "move_failed")
+        if move is not None:
+            self._fail(move.request, reason, "move_failed")
 
     def _fail(self, request: Envelope, reason: str, error: str) -> None:
         self.supervision.count("failures")
@@ -161,6 +251,19 @@ class HMRA(Agent):
 
     def _lost(self, name: str, reason: str) -> None:
         """The agent that asked for the move is gone: stop the base rather than drive blind."""
-        if self.request is not None and name in (self.request.sender, "sa"):
+        if self.move is not None and name in (self.move.request.sender, "sa"):
             self.supervision.count("peer_lost_stops")
             self._stop_base(f"{name} lost ({reason})")
+
+
+@dataclass
+class _Move:
+    """A MoveBase being served."""
+
+    request: Envelope
+    target: np.ndarray  # worldMee (4, 4) the arm must reach from the New Position
+    approach: float  # [m] pre-grasp back-off
+    goal: Pose2D | None = None  # the New Position, once placed
+    waiting: bool = False  # for the sensors' second look before placing
+    replans: int = 0
+    tries: list[str] = field(default_factory=list)  # what each failed move said

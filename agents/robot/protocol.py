@@ -148,7 +148,11 @@ class AbortMission(Content):
 
 
 class MoveTo(Content):
-    """M3, HMRA to LMRA: drive the base to (x, y, theta) in the world [m, rad]."""
+    """M3, HMRA to LMRA: drive the base to (x, y, theta) in the world [m, rad].
+
+    ``path``: the waypoints to follow there (world, [m, m, rad]; see
+    :class:`~agents.control.planner.PlannedPath`); empty, LMRA plans on what it has sensed.
+    """
 
     kind: Literal["MoveTo"] = "MoveTo"
     x: float
@@ -156,6 +160,7 @@ class MoveTo(Content):
     theta: float
     position_tolerance: float = Field(default=0.02, gt=0)
     heading_tolerance: float = Field(default=0.0349, gt=0)
+    path: list[tuple[float, float, float]] = Field(default_factory=list, max_length=10_000)
 
 
 class PositionReached(Content):

@@ -16,9 +16,9 @@ from typing import Any
 
 from pydantic import Field
 
+from agents.control.placement import plan_placement
 from agents.runtime import Agent, Envelope, Failure, Performative
-from kinematics import MobileManipulator, Pose2D
-from kinematics.config import MobileManipulatorConfig, load_yaml
+from kinematics import Pose2D
 
 from .protocol import (
     AbortMission,
@@ -63,8 +63,7 @@ class SA(Agent):
 
     def on_setup(self) -> None:
         """Load the robot; follow the odometry; handlers; watch the mission agents."""
-        config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
-        self.manipulator = MobileManipulator.from_schema(config)
+        self.manipulator, self.planner = self.config.load()
         self.perception.follow(self.bus.key("lmra", "odom"), OdometryReading, self._odom)
         self.decision.on(GraspMission, self._grasp_mission)
         self.decision.on(AbortMission, self._abort_request)
@@ -78,18 +77,24 @@ class SA(Agent):
     # -- decision --------------------------------------------------------------------------
 
     def feasibility(self, mission: GraspMission, current: Pose2D) -> str | None:
-        """None if the robot can reach the target from ``current`` or a new base pose."""
+        """None if the arm reaches the target from ``current``, or from a base pose with a path.
+
+        Else the reason: nothing the arm reaches from any base pose, or no path to any of them
+        on the known map ("no path to any base pose that reaches the target").
+        """
         target = mission.target.matrix()
         if self.manipulator.reachable(target, current).success:
             return None
-        placement = self.manipulator.place_base(
+        plan = plan_placement(
+            self.manipulator,
+            self.planner,
             target,
             self.obstacles,
             current,
             clearance=self.config.clearance,
             approach=self.config.approach,
         )
-        return None if placement.success else placement.reason
+        return None if plan.success else plan.reason
 
     def _grasp_mission(self, request: Envelope, mission: GraspMission) -> None:
         if self.mission is not None:

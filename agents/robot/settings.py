@@ -6,7 +6,11 @@ from pathlib import Path
 
 from pydantic import Field
 
+from agents.control.costmap import CostmapSettings
+from agents.control.planner import LatticePlanner
 from agents.runtime import Agent
+from kinematics import MobileManipulator, drive_from_config
+from kinematics.config import MobileManipulatorConfig, load_yaml
 
 from .world import ObstacleSpec
 
@@ -22,6 +26,17 @@ class MapSettings(RobotSettings):
 
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
     clearance: float = Field(default=0.05, ge=0, description="[m] around the footprint")
+
+    def load(self) -> tuple[MobileManipulator, LatticePlanner]:
+        """The robot file's mobile manipulator, and a planner for its base (footprint, drive)."""
+        config = load_yaml(self.robot_config, MobileManipulatorConfig)
+        manipulator = MobileManipulator.from_schema(config)
+        planner = LatticePlanner(
+            manipulator.footprint,
+            drive_from_config(config.base).holonomic,
+            CostmapSettings(clearance=self.clearance),
+        )
+        return manipulator, planner
 
 
 __all__ = ["MapSettings", "RobotSettings"]

@@ -13,7 +13,11 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from agents.control.planner import PlannedPath
 from agents.runtime import Content
+from kinematics import Pose2D
+
+from .world import ObstacleSpec
 
 
 def vector3(values: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
@@ -191,7 +195,62 @@ class ObstaclePoints(Content):
     points: list[tuple[float, float]]
 
 
+class PathPlan(Content):
+    """A planned path of the base (world frame) and how it was found, on ``<agent>/path``.
+
+    Published by the agent that planned it (HMRA for a New Position, LMRA for a MoveTo that
+    came without one) and recorded with everything else.
+    """
+
+    kind: Literal["Path"] = "Path"
+    stamp: int  # [ns]
+    poses: list[tuple[float, float, float]]  # [m, m, rad] waypoints, the start first
+    goal: tuple[float, float, float]
+    success: bool
+    reason: str = ""
+    length: float = 0.0  # [m]
+    cost: float = 0.0  # [m] the planner's (length, turns, nearness)
+    planning_time: float = 0.0  # [s] wall
+    expansions: int = 0
+    purpose: str = ""  # "New Position", "replan 2", "goto"
+
+
+def path_message(
+    path: PlannedPath,
+    stamp: int,
+    start: Pose2D,
+    goal: tuple[float, float, float],
+    purpose: str,
+) -> PathPlan:
+    """The :class:`PathPlan` of a planner's answer (its waypoints, or why there are none)."""
+    poses = [p.as_tuple() for p in path.poses] if path.success else [start.as_tuple()]
+    return PathPlan(
+        stamp=stamp,
+        poses=poses,
+        goal=goal,
+        success=path.success,
+        reason=path.reason[:500],
+        length=path.length,
+        cost=path.cost,
+        planning_time=path.planning_time,
+        expansions=path.expansions,
+        purpose=purpose,
+    )
+
+
+class MapState(Content):
+    """The map a plan was made on, on ``<agent>/map``: known obstacles and sensed cells."""
+
+    kind: Literal["MapState"] = "MapState"
+    stamp: int  # [ns]
+    obstacles: list[ObstacleSpec]  # known (the mission's world)
+    cells: list[tuple[float, float]]  # [m] centres of sensed obstacle cells
+    cell: float  # [m] their side
+
+
 __all__ = [
+    "MapState",
+    "PathPlan",
     "CameraImage",
     "EncoderReading",
     "GripperCommand",
@@ -207,6 +266,7 @@ __all__ = [
     "SEAReading",
     "VelocityCommand",
     "WheelCommand",
+    "path_message",
     "vector3",
     "YokeCommand",
 ]

@@ -74,7 +74,8 @@ def expect_reply(reply: Envelope, expect: type[C]) -> C:
         reason = (
             f"answered {content.kind} ({reply.performative}) where {expect.kind_name()} was due"
         )
-    raise ReplyError(reply.sender, reason, content.kind)
+    code = content.error if isinstance(content, Failure) else ""
+    raise ReplyError(reply.sender, reason, content.kind, code)
 
 
 class Communication:

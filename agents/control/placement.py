@@ -1,0 +1,114 @@
+"""A New Position the base can reach: base placements ranked by the cost of their path.
+
+``MobileManipulator.place_base`` gives the base poses (collision-free, the target and its
+pre-grasp reachable by IK) nearest the base; here each is weighed by the path the base would
+drive to it on the map (its lower bound first, from one 2D cost field out of the start, so
+that only the promising ones are planned in full), and the cheapest path wins. None with a
+path means the mission cannot be done from here, whatever the arm could reach: the reason
+names the placement that came closest and why its way is shut.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinematics import Circle, MobileManipulator, Polygon, Pose2D
+
+from .planner import LatticePlanner, PlannedPath, PlanningMap
+
+
+@dataclass(frozen=True)
+class PlacementPlan:
+    """Outcome of :func:`plan_placement`."""
+
+    success: bool
+    base_pose: Pose2D | None
+    q: np.ndarray | None  # (n,) [rad] the grasp's joints from there
+    path: PlannedPath | None
+    reason: str
+    placements: int = 0  # base poses from which the arm reaches
+    planned: int = 0  # of those, how many were planned to in full
+    world: PlanningMap | None = None  # the map the paths were planned on
+
+
+def plan_placement(
+    manipulator: MobileManipulator,
+    planner: LatticePlanner,
+    target: np.ndarray,
+    obstacles: Sequence[Circle | Polygon],
+    start: Pose2D,
+    *,
+    cells: Iterable[tuple[float, float, float]] = (),
+    clearance: float = 0.05,
+    approach: float = 0.0,
+    solutions: int = 6,
+    max_paths: int = 4,
+) -> PlacementPlan:
+    """The base placement for ``target`` (4, 4) with the cheapest path from ``start``.
+
+    ``obstacles`` are the known map, ``cells`` sensed obstacle squares (x, y, side) [m]; the
+    arm's side (IK, the pre-grasp ``approach``) is :meth:`MobileManipulator.place_base`'s.
+    At most ``max_paths`` placements are planned in full, in order of their lower bound.
+    """
+    cells = list(cells)
+    sensed = [Circle(x, y, side * math.sqrt(0.5)) for x, y, side in cells]
+    placement = manipulator.place_base(
+        target,
+        [*obstacles, *sensed],
+        start,
+        clearance=clearance,
+        approach=approach,
+        solutions=solutions,
+    )
+    if not placement.success or not placement.options:
+        return PlacementPlan(False, None, None, None, placement.reason)
+    options = placement.options
+    world = planner.prepare(obstacles, [start, *(pose for pose, _ in options)], cells)
+    if planner.collides(world, np.array([start.as_tuple()]))[0]:
+        reason = f"the base at ({start.x:.2f}, {start.y:.2f}) is in collision on the map"
+        return PlacementPlan(False, None, None, None, reason, len(options), 0, world)
+    field = planner.cost_to_go(world, start)
+    bounds = [_field_at(planner, world, field, pose) for pose, _ in options]
+    order = sorted(range(len(options)), key=lambda i: (bounds[i], i))
+    best: tuple[PlannedPath, int] | None = None
+    closest: tuple[PlannedPath, int] | None = None
+    planned = 0
+    for i in order:
+        if planned >= max_paths or not math.isfinite(bounds[i]):
+            break
+        if best is not None and bounds[i] >= best[0].cost:
+            break  # no cheaper path can come
+        path = planner.plan(world, start, options[i][0])
+        planned += 1
+        if path.success and (best is None or path.cost < best[0].cost):
+            best = (path, i)
+        elif not path.success and closest is None:
+            closest = (path, i)
+    if best is not None:
+        path, i = best
+        pose, q = options[i]
+        return PlacementPlan(True, pose, q, path, "ok", len(options), planned, world)
+    i = order[0]
+    pose = options[i][0]
+    why = closest[0].reason if closest is not None else "it is walled off from the start"
+    reason = (
+        f"no path to any base pose that reaches the target ({len(options)} found); the closest, "
+        f"({pose.x:.2f}, {pose.y:.2f}, {math.degrees(pose.theta):.0f} deg): {why}"
+    )
+    return PlacementPlan(False, None, None, None, reason, len(options), planned, world)
+
+
+def _field_at(
+    planner: LatticePlanner, world: PlanningMap, field: np.ndarray, pose: Pose2D
+) -> float:
+    """The 2D cost field's value at the lattice point nearest ``pose`` (inf off the map)."""
+    i, j, _ = planner.lattice_state(world, pose)
+    rows, cols = field.shape
+    return float(field[j, i]) if 0 <= j < rows and 0 <= i < cols else math.inf
+
+
+__all__ = ["PlacementPlan", "plan_placement"]
