@@ -265,7 +265,7 @@ class MobileManipulatorConfig(Schema):
     name: str
     arm: ArmConfig
     mount: Mount
-    base: DifferentialBaseConfig
+    base: WheeledBaseConfig  # differential (the RobuTER), mecanum or omni
     gripper: GripperConfig
     camera: CameraConfig = CameraConfig()
     sensors: SensorsConfig = SensorsConfig()
@@ -356,10 +356,17 @@ class SEADeltaAMRConfig(Schema):
 
 
 def _node_line(node: yaml.Node | None, loc: tuple[int | str, ...]) -> int | None:
-    """1-based line of the YAML node at ``loc`` (or of its deepest existing ancestor)."""
+    """1-based line of the YAML node at ``loc`` (or of its deepest existing ancestor).
+
+    A step that is not a key of its mapping but that mapping's ``type`` is a tagged union's
+    tag (``base.differential.half_track``): it stays at the mapping.
+    """
     line = None if node is None else node.start_mark.line + 1
     for key in loc:
         if isinstance(node, yaml.MappingNode):
+            entries = {getattr(k, "value", None): v for k, v in node.value}
+            if str(key) not in entries and getattr(entries.get("type"), "value", None) == key:
+                continue
             match = [v for k, v in node.value if getattr(k, "value", None) == str(key)]
             if not match:
                 break

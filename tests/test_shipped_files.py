@@ -8,7 +8,11 @@ from agents.runtime.swarm import load_swarm
 from kinematics import MobileManipulatorConfig, SEADeltaAMRConfig, load_yaml
 from tests.conftest import ROOT
 
-ROBOTS = {"robuter_ulm.yaml": MobileManipulatorConfig, "sea_delta_amr.yaml": SEADeltaAMRConfig}
+ROBOTS = {
+    "robuter_ulm.yaml": MobileManipulatorConfig,
+    "robuter_ulm_mecanum.yaml": MobileManipulatorConfig,
+    "sea_delta_amr.yaml": SEADeltaAMRConfig,
+}
 
 
 @pytest.mark.parametrize("name", sorted(ROBOTS))

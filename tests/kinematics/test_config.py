@@ -57,7 +57,12 @@ def test_shipped_config_loads_as_printed():
             "'m', 'cm' or 'mm'",
         ),
         ("  xyz: [3, 0, 52]", "  xyz: [3, 0]", "mount.xyz[2]", "missing"),
-        ("  half_track: 0.29", "  half_track: -0.29", "base.half_track", "greater than 0"),
+        (  # the base's drive type names the variant, as for any tagged section
+            "  half_track: 0.29",
+            "  half_track: -0.29",
+            "base.differential.half_track",
+            "greater than 0",
+        ),
         ("  stroke: 80 ", "  stroke: 80\n  colour: red\n  #", "gripper.colour", "unknown field"),
         (
             "{k: 3, alpha: -90, d: 113,    theta: 0,  a: 402}",
@@ -96,7 +101,7 @@ def test_missing_file(tmp_path):
 
 def test_nan_rejected(tmp_path):
     path = write(tmp_path, GOOD.replace("height: 0.12", "height: .nan"))
-    with pytest.raises(ConfigError, match=r"base\.height"):
+    with pytest.raises(ConfigError, match=r"base\.differential\.height"):
         load_yaml(path, MobileManipulatorConfig)
 
 

@@ -1,0 +1,71 @@
+# The ULM arm of the RobuTER/ULM (Hentout et al., ICSIP'09) on a mecanum base instead of the
+# differential RobuTER: the same arm, mount, gripper and camera; a holonomic base of the same
+# height and footprint, so that the paper's grasp targets stand at the same heights. Not in the
+# paper: it is the framework's second drive type for the grasp mission (docs/navigation.md).
+# Lengths and angles carry their unit; everything is converted to SI when loaded.
+name: robuter_ulm_mecanum
+
+arm:
+  # Table 1: Modified Denavit-Hartenberg parameters (Khalil-Kleinfinger) of the ULM arm,
+  # exactly as printed, row k = 1..7. `theta` names the joint variable of an actuated row,
+  # or gives the constant angle of a fixed row (row 3). Limits are QMin/QMax of Table 1.
+  mdh:
+    length_unit: mm
+    angle_unit: deg
+    rows:
+      - {k: 1, alpha: 0,   d: 290,    theta: q1, a: 0,   q_min: -95, q_max: 96}
+      - {k: 2, alpha: 90,  d: 108.49, theta: q2, a: 0,   q_min: -24, q_max: 88}
+      - {k: 3, alpha: -90, d: 113,    theta: 0,  a: 402}
+      - {k: 4, alpha: 90,  d: 0,      theta: q3, a: 0,   q_min: -2,  q_max: 160}
+      - {k: 5, alpha: 90,  d: 389,    theta: q4, a: 0,   q_min: -50, q_max: 107}
+      - {k: 6, alpha: -90, d: 0,      theta: q5, a: 0,   q_min: -73, q_max: 40}
+      - {k: 7, alpha: 90,  d: 220,    theta: q6, a: 0,   q_min: -91, q_max: 91}
+  # Not in the paper: joint speed limits of a light arm of this class, used by the servos.
+  max_velocity:
+    angle_unit: deg
+    values: [45, 45, 45, 60, 60, 90]   # [deg/s] per joint q1..q6
+
+# baseMarm: pose of the arm frame R_M in the base frame R_B (Section III.D: XM, YM, ZM).
+# The text gives ZM = 52 cm, Fig. 4 prints 25 cm. We take the text: it is the value the
+# kinematic model (eq. 25) is stated with, and with it the paper's grasp target (z = 25.3 mm
+# in R_M, Section V.B) lies 12 + 52 + 2.5 = 66.5 cm above the floor, a table top, where
+# 25 cm would put it at 39.5 cm. See docs/kinematics.md.
+mount:
+  length_unit: cm
+  angle_unit: deg
+  xyz: [3, 0, 52]
+  rpy: [0, 0, 0]
+
+base:
+  # Four mecanum wheels, rollers at 45 deg in an X layout, at (+-half_length, +-half_width)
+  # from O_B; O_B at the wheel axles' height, as on the RobuTER.
+  type: mecanum
+  length_unit: m
+  height: 0.12
+  wheel_radius: 0.12
+  half_length: 0.32
+  half_width: 0.26
+  encoder_counts: 2000
+  # The RobuTER's footprint rectangle in R_B.
+  footprint:
+    x: [-0.50, 0.50]
+    y: [-0.34, 0.34]
+
+gripper:
+  # Two-finger electric gripper; the paper gives no numbers: a typical small gripper.
+  length_unit: mm
+  stroke: 80          # full opening between the fingers
+  stroke_time: 1.0    # [s] open to closed
+
+camera:
+  # The CCD camera on the gripper (Section II); the paper gives no numbers. Its pose in the
+  # end-effector frame R_E: 15 cm behind the tool point and 5 cm to the side, looking along
+  # the approach axis z_E (OpenCV axes: z forward, x right, y down).
+  mount: {length_unit: m, angle_unit: deg, xyz: [0.0, -0.05, -0.15], rpy: [0, 0, 0]}
+  width: 320
+  height: 240
+  fx: 300.0
+  fy: 300.0
+  cx: 160.0
+  cy: 120.0
+  rate: 5.0   # [Hz] frames
