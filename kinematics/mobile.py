@@ -227,11 +227,12 @@ class MobileManipulator:
         clearance: float = 0.05,
         heading_weight: float = 0.3,
         margin_weight: float = 0.5,
-        max_ik: int = 60,
+        max_ik: int = 150,
         solutions: int = 3,
         reach_weight: float = 10.0,
         prune_distance: float = 0.3,
         approach: float = 0.0,
+        pose_tolerance: tuple[float, float] = (0.0, 0.0),
     ) -> BasePlacement:
         """Find a base pose from which the arm reaches ``worldMtarget`` (4, 4).
 
@@ -245,7 +246,10 @@ class MobileManipulator:
         The winner minimises cost - margin_weight * joint-limit margin (a fraction of the
         joint range, so poses away from the limits win ties). With ``approach`` [m] > 0, a
         base pose counts only if the pre-grasp pose, the target backed off by ``approach``
-        along its z (approach) axis, is reachable from it too. Deterministic.
+        along its z (approach) axis, is reachable from it too. With ``pose_tolerance``
+        (dxy [m], dtheta [rad]) nonzero, it counts only if both stay reachable from the pose
+        moved by +-dxy along the base's x and y and turned by +-dtheta: a base that stops
+        anywhere within its goal tolerance still reaches. Deterministic.
         """
         target = check_homogeneous("worldMtarget", worldMtarget)
         pregrasp = target.copy()
@@ -284,16 +288,35 @@ class MobileManipulator:
         ]
         tried = 0
         found: list[tuple[float, Pose2D, IKResult]] = []
+        dxy, dtheta = pose_tolerance
+        shifts = [
+            Pose2D(x, y, t)
+            for x, y, t in ((dxy, 0, 0), (-dxy, 0, 0), (0, dxy, 0), (0, -dxy, 0))
+            + ((0, 0, dtheta), (0, 0, -dtheta))
+            if x or y or t
+        ]
+
+        def reaches(pose: Pose2D, q: np.ndarray) -> bool:
+            """The pre-grasp (if any) from ``pose``, then the target from the shifted poses."""
+            if approach > 0:
+                pre = self.arm.ik(self.arm_target(pregrasp, pose), q, restarts=0, max_iterations=40)
+                if not pre.success:
+                    return False
+            for shift in shifts:
+                moved = pose @ shift
+                for goal in (target, pregrasp) if approach > 0 else (target,):
+                    near = self.arm.ik(
+                        self.arm_target(goal, moved), q, restarts=0, max_iterations=40
+                    )
+                    if not near.success:
+                        return False
+            return True
+
         for i in order:
             pose = poses[i]
             tried += 1
             result = self.arm.ik(arm_targets[i], seeds[i], restarts=0, max_iterations=25)
-            if result.success and (
-                approach <= 0
-                or self.arm.ik(
-                    self.arm_target(pregrasp, pose), result.q, restarts=0, max_iterations=40
-                ).success
-            ):
+            if result.success and reaches(pose, result.q):
                 score = cost[i] - margin_weight * self.arm.limit_margin(result.q)
                 found.append((score, pose, result))
                 if len(found) >= solutions:

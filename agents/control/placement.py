@@ -45,13 +45,15 @@ def plan_placement(
     cells: Iterable[tuple[float, float, float]] = (),
     clearance: float = 0.05,
     approach: float = 0.0,
+    pose_tolerance: tuple[float, float] = (0.0, 0.0),
     solutions: int = 6,
     max_paths: int = 4,
 ) -> PlacementPlan:
     """The base placement for ``target`` (4, 4) with the cheapest path from ``start``.
 
     ``obstacles`` are the known map, ``cells`` sensed obstacle squares (x, y, side) [m]; the
-    arm's side (IK, the pre-grasp ``approach``) is :meth:`MobileManipulator.place_base`'s.
+    arm's side (IK, the pre-grasp ``approach``, reach from anywhere within ``pose_tolerance``
+    (dxy [m], dtheta [rad]) of the pose) is :meth:`MobileManipulator.place_base`'s.
     At most ``max_paths`` placements are planned in full, in order of their lower bound.
     """
     cells = list(cells)
@@ -63,14 +65,14 @@ def plan_placement(
         clearance=clearance,
         approach=approach,
         solutions=solutions,
+        pose_tolerance=pose_tolerance,
     )
     if not placement.success or not placement.options:
         return PlacementPlan(False, None, None, None, placement.reason)
     options = placement.options
     world = planner.prepare(obstacles, [start, *(pose for pose, _ in options)], cells)
     if planner.collides(world, np.array([start.as_tuple()]))[0]:
-        reason = f"the base at ({start.x:.2f}, {start.y:.2f}) is in collision on the map"
-        return PlacementPlan(False, None, None, None, reason, len(options), 0, world)
+        world = planner.cleared(world, start)  # closer to something than the clearance: off
     field = planner.cost_to_go(world, start)
     bounds = [_field_at(planner, world, field, pose) for pose, _ in options]
     order = sorted(range(len(options)), key=lambda i: (bounds[i], i))

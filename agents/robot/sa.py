@@ -93,6 +93,7 @@ class SA(Agent):
             current,
             clearance=self.config.clearance,
             approach=self.config.approach,
+            pose_tolerance=self.config.reach_tolerance,
         )
         return None if plan.success else plan.reason
 

@@ -26,6 +26,11 @@ class MapSettings(RobotSettings):
 
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
     clearance: float = Field(default=0.05, ge=0, description="[m] around the footprint")
+    reach_tolerance: tuple[float, float] = Field(
+        default=(0.03, 0.05),
+        description="[m, rad] a New Position counts if the arm reaches from anywhere this "
+        "close to it (more than LMRA's goal tolerance)",
+    )
 
     def load(self) -> tuple[MobileManipulator, LatticePlanner]:
         """The robot file's mobile manipulator, and a planner for its base (footprint, drive)."""
