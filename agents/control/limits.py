@@ -1,6 +1,6 @@
 """Motion limits of a base, and the limiter that holds a body twist to them.
 
-The limits are stated once here (:class:`MotionLimits`); LMRA's settings, the dynamic window
+The limits are stated once here (:class:`MotionLimits`); LMRA's settings, the path follower
 and the collaborative mode's controller take theirs from it. Nothing past them reaches the
 wheels.
 """

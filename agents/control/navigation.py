@@ -64,6 +64,7 @@ class FollowerSettings:
     """How a path is followed [m, rad, s]."""
 
     lookahead: float = 0.45
+    heading_lead: float = 0.1  # a holonomic base turns to the path's heading this far ahead
     turn_in_place: float = math.radians(35)
     aligned: float = math.radians(4)  # a turn in place goes on until this close
     approach: float = 0.35  # below this distance from the goal, straight at it
@@ -124,15 +125,19 @@ def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: floa
     return np.array(points).reshape(-1, 2)
 
 
-def twist_poses(twist: np.ndarray, horizon: float, samples: int = 10) -> np.ndarray:
+def twist_poses(
+    twist: np.ndarray, horizon: float, samples: int = 10, straight: bool = False
+) -> np.ndarray:
     """Poses (samples, 3) in the base frame of holding ``twist`` (vx, vy, wz) for ``horizon`` [s].
 
-    Exact for a constant twist (the arc, or the line).
+    Exact for a constant twist (the arc, or the line). ``straight``: the translation holds its
+    direction in the world while the base turns, as a holonomic base re-aiming at its carrot
+    every period does (and as the planner swept it).
     """
     vx, vy, wz = (float(v) for v in twist)
     t = np.linspace(horizon / samples, horizon, samples)
     theta = wz * t
-    if abs(wz) < 1e-9:
+    if straight or abs(wz) < 1e-9:
         return np.column_stack([vx * t, vy * t, theta])
     sin, cos = np.sin(theta), np.cos(theta)
     x = (vx * sin - vy * (1 - cos)) / wz
@@ -296,16 +301,17 @@ class PathFollower:
         to_goal = pose.inverse() @ goal
         distance = math.hypot(to_goal.x, to_goal.y)
         s = self.settings
-        if distance <= s.position_tolerance or (
-            self.status is NavigationStatus.TURNING and distance < 2 * s.position_tolerance
-        ):
+        error = wrap_angle(goal.theta - pose.theta)
+        turned_out = abs(error) <= s.heading_tolerance and distance > s.position_tolerance
+        if self._at_position(to_goal, distance) and not turned_out:
             self.status = NavigationStatus.TURNING
-            error = wrap_angle(goal.theta - pose.theta)
-            if abs(error) <= s.heading_tolerance:  # within both: stop, and count once at rest
-                if self._still_since is not None and now - self._still_since >= s.settle:
+            if abs(error) <= s.heading_tolerance:  # stop, and count once at rest within both
+                at_rest = self._still_since is not None and now - self._still_since >= s.settle
+                if at_rest:
                     self.status = NavigationStatus.REACHED
                 return np.zeros(3)
             return self._checked(self._turn(error), (0.0, abs(error)), points, now, pose)
+        self.status = NavigationStatus.MOVING
         if self._progress.stuck(self.remaining(pose), now):
             return self._begin_recovery(pose, points, now, "no progress along the path")
         if distance < s.approach and self._index >= len(track.s) - 1 - int(s.approach / 0.025):
@@ -323,6 +329,22 @@ class PathFollower:
         if len(ahead):
             nearest = int(np.argmin(np.hypot(ahead[:, 0] - pose.x, ahead[:, 1] - pose.y)))
             self._index += nearest
+
+    def _at_position(self, to_goal: Pose2D, distance: float) -> bool:
+        """Close enough to the goal's position to turn to its heading there.
+
+        Within half the tolerance (room to spare for the turn); within the tolerance if
+        getting closer would take a differential base a turn in place (the goal lies off to
+        the side); once turning, until the turn has carried it out of 1.5 tolerances.
+        """
+        tolerance = self.settings.position_tolerance
+        if self.status is NavigationStatus.TURNING:
+            return distance <= 1.5 * tolerance
+        if distance <= tolerance / 2:
+            return True
+        bearing = abs(math.atan2(to_goal.y, to_goal.x))
+        sideways = min(bearing, math.pi - bearing) > math.radians(30)
+        return distance <= tolerance and sideways and not self.holonomic
 
     def _note_motion(self, pose: Pose2D, now: float) -> None:
         """Track whether the base is at rest, from its pose since the previous step."""
@@ -382,7 +404,10 @@ class PathFollower:
             distance = math.hypot(cx, cy)
             if distance < 1e-9:
                 return np.zeros(3), (0.0, 0.0)
-            heading = wrap_angle(float(track.heading[carrot]) - pose.theta)
+            # the path's heading where the base is (a little ahead), not at the carrot: the
+            # planner swept the footprint turning along the way, not turning early
+            here = int(np.searchsorted(track.s, track.s[self._index] + s.heading_lead))
+            heading = wrap_angle(float(track.heading[min(here, carrot)]) - pose.theta)
             w = float(np.clip(s.gain * heading, -lim.max_turn, lim.max_turn))
             speed = min(speed, max(0.05, s.gain * distance))
             twist = np.array([speed * cx / distance, speed * cy / distance, w])
@@ -410,17 +435,24 @@ class PathFollower:
         s = self.settings
         if not len(points):
             return 1.0
-        zero = np.zeros((1, 1))
-        clear = float(rectangle_clearance(self.footprint, zero, zero, zero, points)[0])
+        clear = self._clearance_now(points)
         return float(
             np.clip((clear - s.stop_clearance) / (s.slow_clearance - s.stop_clearance), 0.25, 1.0)
         )
+
+    def _clearance_now(self, points: np.ndarray) -> float:
+        """[m] between the footprint rectangle where it stands and the nearest point."""
+        if not len(points):
+            return math.inf
+        zero = np.zeros((1, 1))
+        return float(rectangle_clearance(self.footprint, zero, zero, zero, points)[0])
 
     def safe(self, twist: np.ndarray, points: np.ndarray, horizon: float | None = None) -> float:
         """The clearance [m] left by holding ``twist`` for ``horizon`` [s] (inf: nothing near)."""
         if not len(points) or not np.any(twist):
             return math.inf
-        poses = twist_poses(twist, self.settings.horizon if horizon is None else horizon)
+        horizon = self.settings.horizon if horizon is None else horizon
+        poses = twist_poses(twist, horizon, straight=self.holonomic)
         return float(
             rectangle_clearance(
                 self.footprint, poses[None, :, 0], poses[None, :, 1], poses[None, :, 2], points
@@ -434,7 +466,8 @@ class PathFollower:
 
         ``reach`` (distance [m], turn [rad]) is what the command aims at (the carrot, the
         goal, a heading), checked at least a tenth of a second and at most ``horizon`` ahead;
-        a blocked command becomes a stop, and a recovery if it stays blocked.
+        a blocked command becomes a stop, and a recovery if it stays blocked. Closer than
+        ``stop_clearance`` already, a command that only opens the gap passes (a way out).
         """
         s = self.settings
         distance, turn = reach
@@ -442,7 +475,7 @@ class PathFollower:
         times = [distance / speed if speed > 1e-9 else 0.0, turn / rate if rate > 1e-9 else 0.0]
         horizon = float(np.clip(max(times), 0.1, s.horizon))
         clearance = self.safe(twist, points, horizon)
-        if clearance >= s.stop_clearance:
+        if clearance >= s.stop_clearance or clearance > self._clearance_now(points):
             self._blocked_since = None
             return twist
         if self._blocked_since is None:
