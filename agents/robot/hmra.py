@@ -122,6 +122,7 @@ class HMRA(Agent):
                 cells=cells,
                 clearance=self.config.clearance,
                 approach=move.approach,
+                pose_tolerance=self.config.reach_tolerance,
                 solutions=self.config.placements,
             ),
             lambda plan: self._placed(move, current, plan),
@@ -225,6 +226,7 @@ class HMRA(Agent):
                 obstacles=list(self.config.obstacles),
                 cells=[(x, y) for x, y, _ in self.world.cells()],
                 cell=self.world.cell,
+                footprint=self.manipulator.footprint,
             ),
         )
 

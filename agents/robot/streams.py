@@ -246,6 +246,7 @@ class MapState(Content):
     obstacles: list[ObstacleSpec]  # known (the mission's world)
     cells: list[tuple[float, float]]  # [m] centres of sensed obstacle cells
     cell: float  # [m] their side
+    footprint: tuple[tuple[float, float], tuple[float, float]] | None = None  # the base's [m]
 
 
 __all__ = [

@@ -1,4 +1,4 @@
-"""``mobman plot``: figures from traces, the HRI loop's command and displacement over time.
+"""``mobman plot``: the HRI loop over time (``hri``), a mission's floor and paths (``mission``).
 
 matplotlib is an extra (``pip install 'mobman[plot]'``): it is imported here, when a figure is
 drawn, and its absence is a clear error naming the extra.
@@ -13,7 +13,10 @@ import numpy as np
 import typer
 
 from agents.errors import MissingExtraError
+from agents.mission.record import BaseRecord
 from agents.mission.trace import read_trace
+from kinematics import Pose2D
+from kinematics.geometry import rectangle
 
 from ._common import ERRORS, app, console, fail
 
@@ -97,4 +100,82 @@ def plot_hri_command(
     console.print(f"wrote {written}", highlight=False)
 
 
-__all__ = ["plot_hri", "plot_hri_command", "releases"]
+def plot_mission(path: str | Path, out: str | Path, title: str | None = None) -> Path:
+    """A mission's floor from its log: the map, every planned path, the true track, placements.
+
+    The known obstacles and the sensed cells are HMRA's last map; each path is drawn from its
+    start (a failed plan as a cross at its start); the ground-truth track of the base runs
+    from a circle (start) to its footprint where it ended; each New Position sent to LMRA is
+    the footprint dashed, and the target a star.
+    """
+    plt = _pyplot()
+    from matplotlib.patches import Circle as CirclePatch
+    from matplotlib.patches import Polygon as PolygonPatch
+
+    record = BaseRecord.read(path)
+    fig, ax = plt.subplots(figsize=(8, 8))
+    for obstacle in record.obstacles:
+        if obstacle.type == "circle":
+            patch = CirclePatch(obstacle.center, obstacle.radius)
+        else:
+            patch = PolygonPatch(np.array(obstacle.vertices), closed=True)
+        patch.set(facecolor="0.55", edgecolor="0.25", zorder=1)
+        ax.add_patch(patch)
+    if record.cells:
+        cells = np.array(record.cells)
+        ax.scatter(*cells.T, s=4, marker="s", color="tab:brown", label="sensed", zorder=2)
+    colours = plt.get_cmap("viridis")
+    for n, plan in enumerate(record.paths):
+        xy = np.array([(x, y) for x, y, _ in plan.poses])
+        colour = colours(n / max(1, len(record.paths) - 1))
+        if plan.success:
+            took = plan.planning_time * 1e3
+            label = f"{plan.purpose or 'path'}: {plan.length:.1f} m, {took:.0f} ms"
+            ax.plot(*xy.T, "-", color=colour, lw=1.5, label=label, zorder=3)
+        else:
+            ax.plot(*xy[0], "x", color="tab:red", ms=9, label=f"no path: {plan.reason[:60]}")
+    footprint = rectangle(*record.footprint) if record.footprint is not None else None
+    for goal in record.goals:
+        if footprint is not None:
+            corners = Pose2D(goal.x, goal.y, goal.theta).transform_point(footprint)
+            ax.add_patch(PolygonPatch(corners, fill=False, ls="--", ec="tab:blue", zorder=4))
+        ax.plot(goal.x, goal.y, "+", color="tab:blue", ms=10, zorder=4)
+    if len(record.truth):
+        ax.plot(*record.truth[:, 1:3].T, "-", color="tab:orange", lw=2, label="base (truth)")
+        ax.plot(*record.truth[0, 1:3], "o", color="tab:orange", zorder=5)
+        if footprint is not None:
+            corners = Pose2D(*record.truth[-1, 1:4]).transform_point(footprint)
+            ax.add_patch(PolygonPatch(corners, fill=False, ec="tab:orange", lw=2, zorder=5))
+    if record.target is not None:
+        ax.plot(*record.target.target.position[:2], "*", color="tab:red", ms=14, label="target")
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.grid(alpha=0.3)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="best", fontsize=7)
+    outcome = f"{record.outcome}: {record.reason}" if record.reason else record.outcome
+    ax.set_title(title or f"{Path(path).stem} - {outcome or 'no outcome in the log'}"[:110])
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+@plot_app.command("mission")
+def plot_mission_command(
+    log: Annotated[Path, typer.Argument(help="A mission's log (MCAP) from mobman launch.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="The PNG to write.")],
+    title: Annotated[str | None, typer.Option(help="Figure title.")] = None,
+) -> None:
+    """The floor of a mission: map, planned paths, the base's true track, its placements."""
+    try:
+        written = plot_mission(log, out, title)
+    except ERRORS as exc:
+        raise fail(exc) from None
+    console.print(f"wrote {written}", highlight=False)
+
+
+__all__ = ["plot_hri", "plot_hri_command", "plot_mission", "plot_mission_command", "releases"]

@@ -1,0 +1,122 @@
+"""What a mission's log says about the base: its map, its planned paths, where it really went.
+
+:meth:`BaseRecord.read` gathers from a log (``mobman launch`` records every message) the map
+HMRA planned on (``hmra/map``), every planned path (``*/path``), the New Positions sent to LMRA
+(``MoveTo``), the target (``MoveBase``), the simulator's ground truth (``sim/truth``) and the
+outcome sent to the launcher. ``mobman plot mission`` draws it; the layout benchmark counts
+collisions and measures paths with it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydantic import ValidationError
+
+from agents.logs import iter_log
+from agents.robot.protocol import MoveBase, MoveTo
+from agents.robot.streams import GroundTruth, MapState, PathPlan
+from agents.robot.world import ObstacleSpec
+from kinematics import Circle, Polygon, Pose2D
+from kinematics.geometry import footprint_clearance, rectangle
+
+
+@dataclass
+class BaseRecord:
+    """The base's side of a mission log (see the module's docstring)."""
+
+    obstacles: list[ObstacleSpec] = field(default_factory=list)  # the known map, last sent
+    cells: list[tuple[float, float]] = field(default_factory=list)  # sensed cells' centres [m]
+    cell: float = 0.05  # [m] their side
+    footprint: tuple[tuple[float, float], tuple[float, float]] | None = None  # the base's [m]
+    paths: list[PathPlan] = field(default_factory=list)  # every plan, in order
+    goals: list[MoveTo] = field(default_factory=list)  # every MoveTo, in order
+    target: MoveBase | None = None  # the first MoveBase: where the arm is to go
+    truth: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (N, 4) t [s], x, y, th
+    outcome: str = ""  # the last answer to the launcher: its content kind
+    reason: str = ""  # and its reason, if it has one
+
+    @classmethod
+    def read(cls, path: str | Path) -> BaseRecord:
+        """The record of the log at ``path`` (a cut-short log reads up to where it ends)."""
+        record = cls()
+        truth: list[tuple[float, float, float, float]] = []
+        for message in iter_log(path):
+            key = message.key
+            try:
+                if key.endswith("/sim/truth"):
+                    t = GroundTruth.model_validate_json(message.data)
+                    truth.append((t.stamp * 1e-9, t.x, t.y, t.theta))
+                elif key.endswith("/hmra/map"):
+                    state = MapState.model_validate_json(message.data)
+                    record.obstacles, record.cells = state.obstacles, state.cells
+                    record.cell, record.footprint = state.cell, state.footprint
+                elif key.endswith("/path"):
+                    record.paths.append(PathPlan.model_validate_json(message.data))
+                elif message.inbox:
+                    record._envelope(key, message.data)
+            except (ValidationError, ValueError):
+                continue  # a message the log holds but this record has no use for
+        record.truth = np.array(truth).reshape(-1, 4)
+        return record
+
+    def _envelope(self, key: str, data: bytes) -> None:
+        envelope = json.loads(data)
+        content = envelope.get("content") or {}
+        kind = content.get("kind")
+        if kind == "MoveTo" and key.endswith("/lmra/inbox"):
+            self.goals.append(MoveTo.model_validate(content))
+        elif kind == "MoveBase" and self.target is None:
+            self.target = MoveBase.model_validate(content)
+        elif key.endswith("/launcher/inbox"):
+            self.outcome, self.reason = str(kind or ""), str(content.get("reason", ""))
+
+    # -- measures ----------------------------------------------------------------------------
+
+    def shapes(self) -> list[Circle | Polygon]:
+        """The known map's obstacles as kinematics shapes."""
+        return [o.obstacle() for o in self.obstacles]
+
+    def travelled(self) -> float:
+        """[m] the length of the base's true track."""
+        xy = self.truth[:, 1:3]
+        return float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+
+    def moved(self) -> float:
+        """[m] the farthest the base's true position got from where it started."""
+        xy = self.truth[:, 1:3]
+        return float(np.hypot(*(xy - xy[0]).T).max()) if len(xy) else 0.0
+
+    def collisions(
+        self,
+        footprint: tuple[tuple[float, float], tuple[float, float]],
+        obstacles: list[Circle | Polygon],
+    ) -> int:
+        """Ground-truth steps at which the footprint rectangle touches one of ``obstacles``."""
+        corners = rectangle(*footprint)
+        return sum(
+            footprint_clearance(Pose2D(x, y, theta).transform_point(corners), obstacles) <= 0.0
+            for _, x, y, theta in self.truth
+        )
+
+    def least_clearance(
+        self,
+        footprint: tuple[tuple[float, float], tuple[float, float]],
+        obstacles: list[Circle | Polygon],
+    ) -> float:
+        """[m] the footprint rectangle's nearest approach to ``obstacles`` along the track."""
+        corners = rectangle(*footprint)
+        return min(
+            (
+                footprint_clearance(Pose2D(x, y, theta).transform_point(corners), obstacles)
+                for _, x, y, theta in self.truth
+            ),
+            default=math.inf,
+        )
+
+
+__all__ = ["BaseRecord"]
