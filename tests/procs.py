@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -15,6 +16,31 @@ from agents.runtime.bus import ZenohBus, open_hub
 from agents.runtime.swarm import free_port
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def launch(mission: Path, run_dir: Path, *args: str, timeout: float = 240) -> tuple[int, dict, str]:
+    """``mobman launch MISSION --json``: exit code, the JSON summary, the progress text."""
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "agents.tools.cli",
+            "launch",
+            str(mission),
+            "--json",
+            "--run-dir",
+            str(run_dir),
+            *args,
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=dict(os.environ, COLUMNS="200"),
+    )
+    lines = done.stdout.strip().splitlines()
+    report = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
+    return done.returncode, report, done.stderr
 
 
 def write_swarm(path: Path, robot: str, agents: dict[str, str], **extra: object) -> Path:

@@ -3,10 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
@@ -15,35 +11,10 @@ from agents.logs import iter_log
 from agents.mission import load_mission, swarm_for
 from agents.mission.run import MissionRun
 from tests.conftest import ROOT
-from tests.procs import at_rest_after, kill_while_driving
+from tests.procs import at_rest_after, kill_while_driving, launch
 
 MISSIONS = ROOT / "missions"
 FIG6 = ["M1", "M2", "M3", "M4", "M4", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
-
-
-def launch(mission: Path, run_dir: Path, *args: str, timeout: float = 240) -> tuple[int, dict, str]:
-    """``mobman launch MISSION --json``: exit code, the JSON summary, the progress text."""
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "agents.tools.cli",
-            "launch",
-            str(mission),
-            "--json",
-            "--run-dir",
-            str(run_dir),
-            *args,
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=dict(os.environ, COLUMNS="200"),
-    )
-    lines = done.stdout.strip().splitlines()
-    report = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
-    return done.returncode, report, done.stderr
 
 
 def labels(report: dict) -> list[str]:

@@ -211,15 +211,21 @@ def test_ctrl_c_stops_a_swarm_command_within_2_s(tmp_path):
         stderr=subprocess.STDOUT,
         text=True,
     )
-    line = proc.stdout.readline()
-    assert "alive after" in line, line
-    interrupted = time.monotonic()
-    proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=10)
-    assert time.monotonic() - interrupted <= 2.5  # 2 s for the agents, the rest is the launcher
+    try:
+        line = proc.stdout.readline()
+        assert "alive after" in line, line
+        interrupted = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=10)
+        stopped = time.monotonic() - interrupted
+        left = leftovers(str(spec))
+    finally:  # a failed test leaves no swarm behind
+        for pid in leftovers(str(spec)):
+            os.kill(int(pid), signal.SIGKILL)
+    assert stopped <= 2.5  # 2 s for the agents, the rest is the launcher
     summary = json.loads(out.strip().splitlines()[-1])
     assert summary["stopped_after"] <= 2.0 and summary["killed"] == [] and proc.returncode == 0
-    assert leftovers(str(spec)) == []
+    assert left == []
 
 
 def can_make_namespaces() -> str | None:
