@@ -95,9 +95,9 @@ def test_workspace_json():
 def test_a_mission_by_a_name_that_is_not_shipped_is_a_clear_error():
     result = runner.invoke(app, ["launch", "grasp_nowhere"])
     assert result.exit_code == 2
-    assert "unknown shipped mission 'grasp_nowhere'; known: grasp_near" in " ".join(
-        result.output.split()
-    )
+    message = " ".join(result.output.split())
+    assert "unknown shipped mission 'grasp_nowhere'; known: " in message
+    assert "grasp_near," in message
 
 
 def test_missions_lists_the_shipped_ones_with_their_task():
