@@ -248,8 +248,8 @@ class MobileManipulator:
         base pose counts only if the pre-grasp pose, the target backed off by ``approach``
         along its z (approach) axis, is reachable from it too. With ``pose_tolerance``
         (dxy [m], dtheta [rad]) nonzero, it counts only if both stay reachable from the pose
-        moved by +-dxy along the base's x and y and turned by +-dtheta: a base that stops
-        anywhere within its goal tolerance still reaches. Deterministic.
+        moved by +-dxy along the base's x or y and turned by +-dtheta at the same time: a
+        base that stops anywhere within its goal tolerance still reaches. Deterministic.
         """
         target = check_homogeneous("worldMtarget", worldMtarget)
         pregrasp = target.copy()
@@ -289,12 +289,11 @@ class MobileManipulator:
         tried = 0
         found: list[tuple[float, Pose2D, IKResult]] = []
         dxy, dtheta = pose_tolerance
-        shifts = [
-            Pose2D(x, y, t)
-            for x, y, t in ((dxy, 0, 0), (-dxy, 0, 0), (0, dxy, 0), (0, -dxy, 0))
-            + ((0, 0, dtheta), (0, 0, -dtheta))
-            if x or y or t
-        ]
+        # a base stops off its goal in position and heading at once: each shift along x or y
+        # is taken with either turn (a shift along one at a time misses a corner that fails)
+        offsets = ((dxy, 0.0), (-dxy, 0.0), (0.0, dxy), (0.0, -dxy)) if dxy else ((0.0, 0.0),)
+        turns = (dtheta, -dtheta) if dtheta else (0.0,)
+        shifts = [Pose2D(x, y, t) for x, y in offsets for t in turns if x or y or t]
 
         def reaches(pose: Pose2D, q: np.ndarray) -> bool:
             """The pre-grasp (if any) from ``pose``, then the target from the shifted poses."""

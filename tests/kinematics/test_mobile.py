@@ -120,3 +120,29 @@ def test_footprint_and_obstacle_geometry(robot):
     )
     with pytest.raises(InvalidInputError):
         Circle(0, 0, -1)
+
+
+def test_place_base_with_a_tolerance_reaches_from_wherever_the_base_stops(robot, rng):
+    """Grasp targets as missions give them: the base stops off its goal in x, y and heading
+    at once (within the follower's 2 cm, 2 deg), and both the target and the pre-grasp stay
+    reachable from there."""
+    paper = euler_to_matrix("ZXZ", [-152, -128, -76], degrees=True)
+    stops = reached = 0
+    for _ in range(20):
+        distance, bearing, yaw = rng.uniform(2.5, 7), *rng.uniform(-math.pi, math.pi, 2)
+        position = (distance * math.cos(bearing), distance * math.sin(bearing), 0.7)
+        target = homogeneous(rot_z(yaw) @ paper, position)
+        pregrasp = target.copy()
+        pregrasp[:3, 3] -= 0.1 * target[:3, 2]
+        placement = robot.place_base(
+            target, (), Pose2D(), approach=0.1, pose_tolerance=(0.03, 0.05)
+        )
+        assert placement.success, placement.reason
+        for _ in range(10):
+            stop = placement.base_pose @ Pose2D(
+                *rng.uniform(-0.02, 0.02, 2), rng.uniform(-0.035, 0.035)
+            )
+            grasp = robot.reachable(target, stop, placement.q)
+            stops += 1
+            reached += grasp.success and robot.reachable(pregrasp, stop, grasp.q).success
+    assert reached == stops, f"{reached}/{stops} stops reach"
