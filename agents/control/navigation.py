@@ -7,7 +7,8 @@ Pure: given the pose (odometry), the points the range sensors see (base frame) a
   differential base turns in place toward it when it lies more than ``turn_in_place`` off its
   heading (a path's corners, the start), else follows the arc through it (curvature
   2 y / L^2); a holonomic base translates toward it and turns to the path's heading there.
-  Within ``approach`` of the goal it drives straight at it, then turns to its heading, and
+  Within ``approach`` of the goal, on the path's last leg (never cutting its last corner), it
+  drives straight at it, then turns to its heading, and
   meets it within ``position_tolerance`` and ``heading_tolerance``.
 - **Speed**: the limits' top speed, regulated down by the curvature and by nearness: from
   ``slow_clearance`` to ``stop_clearance`` between the footprint rectangle and the nearest
@@ -314,7 +315,10 @@ class PathFollower:
         self.status = NavigationStatus.MOVING
         if self._progress.stuck(self.remaining(pose), now):
             return self._begin_recovery(pose, points, now, "no progress along the path")
-        if distance < s.approach and self._index >= len(track.s) - 1 - int(s.approach / 0.025):
+        # straight at the goal only on the path's last leg: cutting its last corner would take
+        # the base where the planner did not check the footprint
+        last_leg = not (track.corners > self._index).any()
+        if distance < s.approach and last_leg:
             twist, reach = self._approach(to_goal, distance)
         else:
             twist, reach = self._pursue(pose, points)

@@ -69,10 +69,23 @@ def plan_placement(
     )
     if not placement.success or not placement.options:
         return PlacementPlan(False, None, None, None, placement.reason)
-    options = placement.options
-    world = planner.prepare(obstacles, [start, *(pose for pose, _ in options)], cells)
+    world = planner.prepare(obstacles, [start, *(pose for pose, _ in placement.options)], cells)
     if planner.collides(world, np.array([start.as_tuple()]))[0]:
         world = planner.cleared(world, start)  # closer to something than the clearance: off
+    # the planner's grid is a few centimetres more cautious than place_base's exact geometry:
+    # a placement it sees in collision could never be planned to, so it does not take a turn
+    goals = np.array([pose.as_tuple() for pose, _ in placement.options])
+    hits = planner.collides(world, goals)
+    options = [option for option, hit in zip(placement.options, hits, strict=True) if not hit]
+    if not options:
+        pose, clearance = placement.options[0][0], planner.costmap_settings.clearance
+        reason = (
+            f"no path to any base pose that reaches the target ({len(placement.options)} found, "
+            f"each closer to an obstacle than {clearance:.2f} m on the planner's "
+            f"{planner.resolution:.2f} m grid); the closest, "
+            f"({pose.x:.2f}, {pose.y:.2f}, {math.degrees(pose.theta):.0f} deg)"
+        )
+        return PlacementPlan(False, None, None, None, reason, len(placement.options), 0, world)
     field = planner.cost_to_go(world, start)
     bounds = [_field_at(planner, world, field, pose) for pose, _ in options]
     order = sorted(range(len(options)), key=lambda i: (bounds[i], i))

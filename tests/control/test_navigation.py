@@ -31,20 +31,32 @@ DOOR = [  # a wall with a 0.9 m door, off the straight line
 UNSEEN = [{"type": "circle", "center": [2.5, 0.0], "radius": 0.4}]  # not on the map
 
 
-def drive(known: list, goal: Pose2D, unseen: list = (), limit: float = 120.0):
-    """Plan on ``known``, follow on a world that also holds ``unseen``: (follower, robot, least)."""
+def drive(
+    known: list,
+    goal: Pose2D,
+    unseen: list = (),
+    limit: float = 120.0,
+    path: list[Pose2D] | None = None,
+    track: list[Pose2D] | None = None,
+):
+    """Plan on ``known`` (or take ``path``), follow on a world that also holds ``unseen``.
+
+    Returns (follower, robot, least clearance); the true poses go to ``track``.
+    """
     world = WorldSpec.model_validate({"obstacles": [*known, *unseen]})
     robot = VirtualRobot.from_config(ROBOT, world)
     drive = robot.base.drive
     odometry = Odometry(drive, counts_per_rev=robot.base.model.counts_per_rev)
-    planner = LatticePlanner(robot.footprint, holonomic=drive.holonomic)
-    known_map = planner.prepare(
-        WorldSpec.model_validate({"obstacles": known}).obstacle_list(), [Pose2D(), goal]
-    )
-    path = planner.plan(known_map, Pose2D(), goal)
-    assert path.success, path.reason
+    if path is None:
+        planner = LatticePlanner(robot.footprint, holonomic=drive.holonomic)
+        known_map = planner.prepare(
+            WorldSpec.model_validate({"obstacles": known}).obstacle_list(), [Pose2D(), goal]
+        )
+        planned = planner.plan(known_map, Pose2D(), goal)
+        assert planned.success, planned.reason
+        path = list(planned.poses)
     follower = PathFollower(MotionLimits(), robot.footprint, drive.holonomic)
-    follower.start(path.poses, 0.0)
+    follower.start(path, 0.0)
     dt, last, least = 0.01, robot.base.encoder_counts(), math.inf
     for k in range(int(limit / dt)):
         if k % 5 == 0:  # the follower at 20 Hz on both rangers, the world at 100 Hz
@@ -64,6 +76,8 @@ def drive(known: list, goal: Pose2D, unseen: list = (), limit: float = 120.0):
         odometry.update_counts(counts - last)
         last = counts
         least = min(least, robot.clearance())
+        if track is not None:
+            track.append(robot.base.pose)
         if follower.status.done:
             break
     return follower, robot, least
@@ -84,6 +98,17 @@ def test_follows_the_path_to_the_goal_and_stops_there(known, goal):
     for _ in range(100):  # at rest when it says so: a second later it has not moved
         robot.step(0.01)
     assert robot.base.pose.distance(pose) < 1e-3
+
+
+def test_the_last_corner_before_the_goal_is_not_cut():
+    """A last leg shorter than the straight approach: the base still goes round the corner
+    the planner checked (0.25 m to the side), not straight at the goal across it."""
+    goal = Pose2D(2.0, -0.25, 0.0)
+    path = [Pose2D(), Pose2D(2.0, 0.0, 0.0), Pose2D(2.0, 0.0, -math.pi / 2), goal]
+    track: list[Pose2D] = []
+    follower, _, _ = drive([], goal, path=path, track=track)
+    assert follower.status is NavigationStatus.REACHED, follower.reason
+    assert min(pose.distance(Pose2D(2.0, 0.0, 0.0)) for pose in track) < 0.04
 
 
 def test_an_obstacle_off_the_map_blocks_it_and_it_says_what_it_tried():
