@@ -47,7 +47,9 @@ def test_shipped_files_by_name():
     assert shipped.mission("grasp_near").name == "grasp_near.yaml"
     assert shipped.robot().name == "robuter_ulm.yaml"
     assert shipped.zenoh_profiles() == ["client", "local", "router"]
-    with pytest.raises(UnknownNameError, match="unknown shipped mission 'nope'; known: .*grasp_near"):
+    with pytest.raises(
+        UnknownNameError, match="unknown shipped mission 'nope'; known: .*grasp_near"
+    ):
         shipped.mission("nope")
     assert find_mission("grasp_near") == shipped.mission("grasp_near")
     assert load_mission(find_mission("grasp_near")).file.name == "grasp_near"
