@@ -124,9 +124,15 @@ class LatticePlanner:
         costmap: CostmapSettings | None = None,
         settings: PlannerSettings | None = None,
     ) -> None:
-        """Precompute the motions and their swept cells (a few tenths of a second, once)."""
+        """Precompute the motions and their swept cells (a few tenths of a second, once).
+
+        Without ``settings``, a holonomic base's search weighs its heuristic 1.5: the 2D
+        cost-to-go leaves out the extra ``lateral_cost`` of moving off the heading (up to 0.3
+        per metre), and at 1.2 the search spread over headings, 7600 expansions (p95) and
+        0.36 s on 20 x 20 m floors against 220 and 0.13 s, for paths 5 % dearer.
+        """
         costmap = costmap or CostmapSettings()
-        settings = settings or PlannerSettings()
+        settings = settings or PlannerSettings(heuristic_weight=1.5 if holonomic else 1.2)
         self.footprint, self.holonomic = footprint, holonomic
         self.costmap_settings, self.settings = costmap, settings
         self.resolution = costmap.resolution
