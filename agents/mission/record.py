@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from agents.logs import iter_log
-from agents.robot.protocol import MoveBase, MoveTo
+from agents.robot.protocol import GraspMission, MoveBase, MoveTo, Pose3D
 from agents.robot.streams import GroundTruth, MapState, PathPlan
 from agents.robot.world import ObstacleSpec
 from kinematics import Circle, Polygon, Pose2D
@@ -35,7 +35,7 @@ class BaseRecord:
     footprint: tuple[tuple[float, float], tuple[float, float]] | None = None  # the base's [m]
     paths: list[PathPlan] = field(default_factory=list)  # every plan, in order
     goals: list[MoveTo] = field(default_factory=list)  # every MoveTo, in order
-    target: MoveBase | None = None  # the first MoveBase: where the arm is to go
+    target: Pose3D | None = None  # where the arm is to go (the mission's, or the first MoveBase)
     truth: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (N, 4) t [s], x, y, th
     outcome: str = ""  # the last answer to the launcher: its content kind
     reason: str = ""  # and its reason, if it has one
@@ -51,7 +51,7 @@ class BaseRecord:
                 if key.endswith("/sim/truth"):
                     t = GroundTruth.model_validate_json(message.data)
                     truth.append((t.stamp * 1e-9, t.x, t.y, t.theta))
-                elif key.endswith("/hmra/map"):
+                elif key.endswith(("/hmra/map", "/sa/map")):  # SA's first, then HMRA's
                     state = MapState.model_validate_json(message.data)
                     record.obstacles, record.cells = state.obstacles, state.cells
                     record.cell, record.footprint = state.cell, state.footprint
@@ -70,8 +70,10 @@ class BaseRecord:
         kind = content.get("kind")
         if kind == "MoveTo" and key.endswith("/lmra/inbox"):
             self.goals.append(MoveTo.model_validate(content))
+        elif kind == "GraspMission" and self.target is None:
+            self.target = GraspMission.model_validate(content).target
         elif kind == "MoveBase" and self.target is None:
-            self.target = MoveBase.model_validate(content)
+            self.target = MoveBase.model_validate(content).target
         elif key.endswith("/launcher/inbox"):
             self.outcome, self.reason = str(kind or ""), str(content.get("reason", ""))
 

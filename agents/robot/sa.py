@@ -30,7 +30,7 @@ from .protocol import (
     ObjectGrasped,
 )
 from .settings import MapSettings
-from .streams import OdometryReading
+from .streams import MapState, OdometryReading
 
 MISSION_AGENTS = ("hmra", "hara", "vsa", "lmra", "lara")
 
@@ -121,6 +121,19 @@ class SA(Agent):
             lambda exc: self._end(request, f"feasibility check failed: {exc!r}"),
         )
 
+    def _publish_map(self) -> None:
+        """The known map on ``sa/map`` (no sensed cells: SA plans on the mission's world)."""
+        self.action.publish(
+            "map",
+            MapState(
+                stamp=self.clock.now(),
+                obstacles=list(self.config.obstacles),
+                cells=[],
+                cell=self.planner.resolution,
+                footprint=self.manipulator.footprint,
+            ),
+        )
+
     def _refuse(self, request: Envelope, reason: str) -> None:
         self.supervision.count("impossible")
         self.action.reply(
@@ -134,6 +147,7 @@ class SA(Agent):
         if reason is not None:
             self.mission = None
             self.activity = "idle"
+            self._publish_map()  # what it was refused on, for the log and its plot
             self._refuse(request, reason)
             return
         self.activity = f"grasping {mission.object}"

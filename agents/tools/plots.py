@@ -6,6 +6,7 @@ drawn, and its absence is a clear error naming the extra.
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -110,11 +111,13 @@ def plot_mission(path: str | Path, out: str | Path, title: str | None = None) ->
     """
     plt = _pyplot()
     from matplotlib.patches import Circle as CirclePatch
+    from matplotlib.patches import Patch
     from matplotlib.patches import Polygon as PolygonPatch
 
     record = BaseRecord.read(path)
     fig, ax = plt.subplots(figsize=(8, 8))
     for obstacle in record.obstacles:
+        patch: Patch
         if obstacle.type == "circle":
             patch = CirclePatch(obstacle.center, obstacle.radius)
         else:
@@ -147,7 +150,7 @@ def plot_mission(path: str | Path, out: str | Path, title: str | None = None) ->
             corners = Pose2D(*record.truth[-1, 1:4]).transform_point(footprint)
             ax.add_patch(PolygonPatch(corners, fill=False, ec="tab:orange", lw=2, zorder=5))
     if record.target is not None:
-        ax.plot(*record.target.target.position[:2], "*", color="tab:red", ms=14, label="target")
+        ax.plot(*record.target.position[:2], "*", color="tab:red", ms=14, label="target")
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.grid(alpha=0.3)
@@ -155,7 +158,8 @@ def plot_mission(path: str | Path, out: str | Path, title: str | None = None) ->
     ax.set_ylabel("y [m]")
     ax.legend(loc="best", fontsize=7)
     outcome = f"{record.outcome}: {record.reason}" if record.reason else record.outcome
-    ax.set_title(title or f"{Path(path).stem} - {outcome or 'no outcome in the log'}"[:110])
+    heading = title or f"{Path(path).stem} - {outcome or 'no outcome in the log'}"
+    ax.set_title(textwrap.fill(heading[:300], 90), fontsize=9)
     fig.tight_layout()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

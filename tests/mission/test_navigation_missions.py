@@ -87,6 +87,9 @@ def test_a_walled_in_table_is_refused_before_the_base_moves(tmp_path):
     assert "no path to any base pose that reaches the target" in report["reason"]
     record = BaseRecord.read(tmp_path / "run" / "grasp_walled_in.mcap")
     assert record.moved() < 0.01 and not record.goals
+    # what it was refused on is in the log, for its plot: SA's map and the mission's target
+    assert len(record.obstacles) == len(obstacles("grasp_walled_in")) and record.footprint
+    assert record.target is not None and record.outcome == "MissionImpossible"
 
 
 def test_the_papers_mission_on_a_mecanum_base(tmp_path):
