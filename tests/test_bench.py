@@ -37,7 +37,9 @@ KEYS = {
     ),
     "log.py": ("record_per_s", "replay_per_s", "in_log", "replay_received"),
     "mission.py": ("alive_after_s", "mission_wall_s", "mission_sim_s", "bus_messages_per_s"),
+    "layouts.py": ("layouts", "planning_20m_ms_p50", "planning_20m_ms_p95", "wall_s_median"),
 }
+TIMEOUTS = {"layouts.py": 900}  # [s] eight missions on real processes
 
 
 def test_every_bench_script_is_covered():
@@ -50,7 +52,7 @@ def test_bench_runs_quick(script):
         [sys.executable, str(ROOT / "bench" / script), "--quick"],
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=TIMEOUTS.get(script, 300),
         check=True,
         cwd=ROOT,
     )
@@ -66,3 +68,15 @@ def test_bench_runs_quick(script):
         assert figures["lost"] == 0 and figures["replay_received"] == figures["messages"]
     if script == "mission.py":
         assert figures["outcomes"] == ["accomplished"]
+    if script == "layouts.py":  # one layout of each family, the impossible ones refused
+        assert set(figures["families"]) == {
+            "open",
+            "room",
+            "u_trap",
+            "corridor",
+            "clutter",
+            "walled_in",
+            "too_high",
+            "inside_obstacle",
+        }
+        assert figures["collisions"] == 0 and figures["impossible_refused_rate"] == 1.0
