@@ -463,8 +463,9 @@ def run_layout(layout: Layout, directory: Path) -> Run:
         return run
     record = BaseRecord.read(log)
     shapes = layout.shapes()
-    run.collisions = record.collisions(FOOTPRINT, shapes)
-    run.least_clearance = record.least_clearance(FOOTPRINT, shapes)
+    clearances = record.clearances(FOOTPRINT, shapes)
+    run.collisions = int((clearances <= 0.0).sum())
+    run.least_clearance = float(clearances.min()) if len(clearances) else math.inf
     run.moved = record.moved()
     run.planning = [p.planning_time for p in record.paths]
     first = next((p for p in record.paths if p.success), None)

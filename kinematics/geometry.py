@@ -9,6 +9,9 @@ import numpy as np
 
 from .errors import InvalidInputError
 
+# a base's rectangle in its own frame [m]: ((x_min, x_max), (y_min, y_max))
+Footprint = tuple[tuple[float, float], tuple[float, float]]
+
 
 def _points(name: str, value: object) -> np.ndarray:
     pts = np.asarray(value, dtype=float)

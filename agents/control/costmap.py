@@ -20,8 +20,7 @@ import numpy as np
 
 from agents.errors import InvalidValueError
 from kinematics import Circle, Polygon, Pose2D
-
-Footprint = tuple[tuple[float, float], tuple[float, float]]  # ((x_min, x_max), (y_min, y_max))
+from kinematics.geometry import Footprint
 
 
 @dataclass(frozen=True)
@@ -202,7 +201,6 @@ def pose_array(poses: Sequence[Pose2D]) -> np.ndarray:
 __all__ = [
     "Costmap",
     "CostmapSettings",
-    "Footprint",
     "footprint_hits",
     "footprint_points",
     "pose_array",

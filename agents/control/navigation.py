@@ -35,11 +35,9 @@ import numpy as np
 from agents.errors import InvalidValueError
 from kinematics import Pose2D
 from kinematics.frames import wrap_angle
+from kinematics.geometry import Footprint
 
 from .limits import MotionLimits
-
-Footprint = tuple[tuple[float, float], tuple[float, float]]  # ((x_min, x_max), (y_min, y_max))
-
 
 _Reach = tuple[float, float]  # what a command aims at: a distance [m] and a turn [rad]
 

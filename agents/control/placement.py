@@ -18,6 +18,7 @@ import numpy as np
 
 from kinematics import Circle, MobileManipulator, Polygon, Pose2D
 
+from .costmap import pose_array
 from .planner import LatticePlanner, PlannedPath, PlanningMap
 
 
@@ -70,12 +71,11 @@ def plan_placement(
     if not placement.success or not placement.options:
         return PlacementPlan(False, None, None, None, placement.reason)
     world = planner.prepare(obstacles, [start, *(pose for pose, _ in placement.options)], cells)
-    if planner.collides(world, np.array([start.as_tuple()]))[0]:
+    if planner.collides(world, pose_array([start]))[0]:
         world = planner.cleared(world, start)  # closer to something than the clearance: off
     # the planner's grid is a few centimetres more cautious than place_base's exact geometry:
     # a placement it sees in collision could never be planned to, so it does not take a turn
-    goals = np.array([pose.as_tuple() for pose, _ in placement.options])
-    hits = planner.collides(world, goals)
+    hits = planner.collides(world, pose_array([pose for pose, _ in placement.options]))
     options = [option for option, hit in zip(placement.options, hits, strict=True) if not hit]
     if not options:
         pose, clearance = placement.options[0][0], planner.costmap_settings.clearance

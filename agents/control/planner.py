@@ -40,8 +40,9 @@ from scipy.sparse.csgraph import dijkstra
 from agents.errors import InvalidValueError
 from kinematics import Circle, Polygon, Pose2D
 from kinematics.frames import wrap_angle
+from kinematics.geometry import Footprint
 
-from .costmap import Costmap, CostmapSettings, Footprint, footprint_hits, footprint_points
+from .costmap import Costmap, CostmapSettings, footprint_hits, footprint_points, pose_array
 
 DIRECTIONS = (
     (1, 0), (2, 1), (1, 1), (1, 2), (0, 1), (-1, 2), (-1, 1), (-2, 1),
@@ -424,7 +425,7 @@ class LatticePlanner:
             elapsed = time.perf_counter() - began
             return PlannedPath(False, (), reason, planning_time=elapsed, expansions=expansions)
 
-        start_hit, goal_hit = self.collides(world, np.array([start.as_tuple(), goal.as_tuple()]))
+        start_hit, goal_hit = self.collides(world, pose_array([start, goal]))
         if start_hit:  # the base stands there, closer to something than the clearance (it
             world = self.cleared(world, start)  # stopped short of it): let it move off
         if goal_hit:

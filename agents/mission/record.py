@@ -1,16 +1,15 @@
 """What a mission's log says about the base: its map, its planned paths, where it really went.
 
 :meth:`BaseRecord.read` gathers from a log (``mobman launch`` records every message) the map
-HMRA planned on (``hmra/map``), every planned path (``*/path``), the New Positions sent to LMRA
-(``MoveTo``), the target (``MoveBase``), the simulator's ground truth (``sim/truth``) and the
-outcome sent to the launcher. ``mobman plot mission`` draws it; the layout benchmark counts
-collisions and measures paths with it.
+SA refused on or HMRA planned on (``sa/map``, ``hmra/map``), every planned path (``*/path``),
+the New Positions sent to LMRA (``MoveTo``), the target (``GraspMission`` or ``MoveBase``), the
+simulator's ground truth (``sim/truth``) and the outcome sent to the launcher. ``mobman plot
+mission`` draws it; the layout benchmark counts collisions and measures paths with it.
 """
 
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,7 +21,7 @@ from agents.robot.protocol import GraspMission, MoveBase, MoveTo, Pose3D
 from agents.robot.streams import GroundTruth, MapState, PathPlan
 from agents.robot.world import ObstacleSpec
 from kinematics import Circle, Polygon, Pose2D
-from kinematics.geometry import footprint_clearance, rectangle
+from kinematics.geometry import Footprint, footprint_clearance, rectangle
 
 
 @dataclass
@@ -32,7 +31,7 @@ class BaseRecord:
     obstacles: list[ObstacleSpec] = field(default_factory=list)  # the known map, last sent
     cells: list[tuple[float, float]] = field(default_factory=list)  # sensed cells' centres [m]
     cell: float = 0.05  # [m] their side
-    footprint: tuple[tuple[float, float], tuple[float, float]] | None = None  # the base's [m]
+    footprint: Footprint | None = None  # the base's [m]
     paths: list[PathPlan] = field(default_factory=list)  # every plan, in order
     goals: list[MoveTo] = field(default_factory=list)  # every MoveTo, in order
     target: Pose3D | None = None  # where the arm is to go (the mission's, or the first MoveBase)
@@ -79,46 +78,24 @@ class BaseRecord:
 
     # -- measures ----------------------------------------------------------------------------
 
-    def shapes(self) -> list[Circle | Polygon]:
-        """The known map's obstacles as kinematics shapes."""
-        return [o.obstacle() for o in self.obstacles]
-
-    def travelled(self) -> float:
-        """[m] the length of the base's true track."""
-        xy = self.truth[:, 1:3]
-        return float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
-
     def moved(self) -> float:
         """[m] the farthest the base's true position got from where it started."""
         xy = self.truth[:, 1:3]
         return float(np.hypot(*(xy - xy[0]).T).max()) if len(xy) else 0.0
 
-    def collisions(
-        self,
-        footprint: tuple[tuple[float, float], tuple[float, float]],
-        obstacles: list[Circle | Polygon],
-    ) -> int:
-        """Ground-truth steps at which the footprint rectangle touches one of ``obstacles``."""
+    def clearances(self, footprint: Footprint, obstacles: list[Circle | Polygon]) -> np.ndarray:
+        """(N,) [m] from the footprint rectangle to ``obstacles`` at each ground-truth step."""
         corners = rectangle(*footprint)
-        return sum(
-            footprint_clearance(Pose2D(x, y, theta).transform_point(corners), obstacles) <= 0.0
-            for _, x, y, theta in self.truth
-        )
-
-    def least_clearance(
-        self,
-        footprint: tuple[tuple[float, float], tuple[float, float]],
-        obstacles: list[Circle | Polygon],
-    ) -> float:
-        """[m] the footprint rectangle's nearest approach to ``obstacles`` along the track."""
-        corners = rectangle(*footprint)
-        return min(
-            (
+        return np.array(
+            [
                 footprint_clearance(Pose2D(x, y, theta).transform_point(corners), obstacles)
                 for _, x, y, theta in self.truth
-            ),
-            default=math.inf,
+            ]
         )
+
+    def collisions(self, footprint: Footprint, obstacles: list[Circle | Polygon]) -> int:
+        """Ground-truth steps at which the footprint rectangle touches one of ``obstacles``."""
+        return int((self.clearances(footprint, obstacles) <= 0.0).sum())
 
 
 __all__ = ["BaseRecord"]

@@ -35,7 +35,7 @@ class HMRA(Agent):
 
     Settings: ``robot_config``; ``obstacles`` (the known map, as in a mission's world);
     ``clearance`` [m] (0.05) around the footprint; ``move_timeout`` [s] (300, robot's clock);
-    ``sensed_radius`` [m] (2.0) of sensed obstacles considered around a target.
+    ``replans`` after LMRA gives up blocked; ``placements``, the New Positions weighed by path.
     """
 
     kind = "hmra"
@@ -44,7 +44,6 @@ class HMRA(Agent):
         """HMRA's settings."""
 
         move_timeout: float = Field(default=300.0, gt=0, description="[s]")
-        sensed_radius: float = Field(default=2.0, ge=0, description="[m]")
         position_tolerance: float = Field(default=0.02, gt=0, description="[m]")
         heading_tolerance: float = Field(default=0.035, gt=0, description="[rad]")
         replans: int = Field(default=3, ge=0, description="after LMRA gives up blocked")

@@ -221,8 +221,7 @@ class LMRA(Agent):
 
     def _cancel(self, _request: Envelope, cancel: CancelMove) -> CancelMove:
         if self.goal_request is not None:
-            self.action.fail(self.goal_request, "cancelled", "cancelled")
-            self.goal_request = None
+            self._moved(self.goal_request, "cancelled", "cancelled")
         self.follower.cancel()
         self.activity = ""
         if self.twist.any():  # a protective stop: full braking, not the comfortable ramp

@@ -16,8 +16,7 @@ import numpy as np
 
 from kinematics import Pose2D
 from kinematics.config import ANGLE_SCALE, LENGTH_SCALE, SensorsConfig
-
-Footprint = tuple[tuple[float, float], tuple[float, float]]  # ((x_min, x_max), (y_min, y_max))
+from kinematics.geometry import Footprint
 
 
 @dataclass(frozen=True)
@@ -112,4 +111,4 @@ class RangeSensors(NamedTuple):
         )
 
 
-__all__ = ["Footprint", "RangeSensorRing", "RangeSensors"]
+__all__ = ["RangeSensorRing", "RangeSensors"]

@@ -38,6 +38,16 @@ def _pyplot() -> Any:
     return plt
 
 
+def _save(plt: Any, fig: Any, out: str | Path) -> Path:
+    """Lay ``fig`` out, write it to ``out`` (PNG, its folder made), close it."""
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
 def releases(trace: dict[str, np.ndarray], threshold: float = 0.5) -> list[float]:
     """Times [s] at which the person lets go: the human force drops below ``threshold`` [N]."""
     force = np.linalg.norm(np.c_[trace["human_fx"], trace["human_fy"], trace["human_fz"]], axis=1)
@@ -79,12 +89,7 @@ def plot_hri(path: str | Path, out: str | Path, title: str | None = None) -> Pat
         ax.grid(alpha=0.3)
     axes[0].set_title(title or Path(path).stem + " (dashed: release)")
     axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return _save(plt, fig, out)
 
 
 @plot_app.command("hri")
@@ -160,12 +165,7 @@ def plot_mission(path: str | Path, out: str | Path, title: str | None = None) ->
     outcome = f"{record.outcome}: {record.reason}" if record.reason else record.outcome
     heading = title or f"{Path(path).stem} - {outcome or 'no outcome in the log'}"
     ax.set_title(textwrap.fill(heading[:300], 90), fontsize=9)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return _save(plt, fig, out)
 
 
 @plot_app.command("mission")

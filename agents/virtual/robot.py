@@ -8,12 +8,12 @@ from typing import Any
 
 import numpy as np
 
-from agents.robot.sensors import Footprint, RangeSensorRing, RangeSensors
+from agents.robot.sensors import RangeSensorRing, RangeSensors
 from agents.robot.world import WorldSpec
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, drive_from_config
 from kinematics.config import ANGLE_SCALE, LENGTH_SCALE, SEADeltaAMRConfig, load_robot
 from kinematics.frames import homogeneous
-from kinematics.geometry import footprint_clearance
+from kinematics.geometry import Footprint, footprint_clearance
 
 from .arm import VirtualArm, VirtualGripper
 from .base import VirtualBase, WheelModel
