@@ -144,11 +144,16 @@ class UsageError(AgentError, ValueError):
     """A command-line option or argument that cannot work (the message says which)."""
 
 
+class CredentialError(AgentError):
+    """A credential file missing, unreadable, readable by others, or refused by the swarm."""
+
+
 __all__ = [
     "AgentError",
     "BlockingCallError",
     "BusClosedError",
     "ContentDefinitionError",
+    "CredentialError",
     "DriverError",
     "FileError",
     "InvalidNameError",

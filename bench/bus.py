@@ -31,7 +31,7 @@ from _report import report  # noqa: E402
 
 from agents.runtime import Content, Ping  # noqa: E402
 from agents.runtime.agent import Agent  # noqa: E402
-from agents.runtime.bus import ZenohBus, open_hub  # noqa: E402
+from agents.runtime.bus import ZenohBus, open_router  # noqa: E402
 from agents.runtime.swarm import free_port  # noqa: E402
 
 ROBOT = "bench"
@@ -122,7 +122,7 @@ def main() -> None:
         return
     rounds, messages = (200, 20_000) if options.quick else (3000, 200_000)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    session = open_hub([endpoint])
+    session = open_router([endpoint])
     child = subprocess.Popen(
         [sys.executable, __file__, "--serve", endpoint],
         stdin=subprocess.PIPE,

@@ -27,7 +27,7 @@ from _report import report  # noqa: E402
 from agents.logs import Recorder, log_info  # noqa: E402
 from agents.logs.replay import Replayer  # noqa: E402
 from agents.robot.streams import OdometryReading  # noqa: E402
-from agents.runtime.bus import ZenohBus, open_hub  # noqa: E402
+from agents.runtime.bus import ZenohBus, open_router  # noqa: E402
 from agents.runtime.swarm import free_port  # noqa: E402
 
 
@@ -55,7 +55,7 @@ def main() -> None:
         return
     n = 20_000 if args.quick else 200_000
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    session = open_hub([endpoint])
+    session = open_router([endpoint])
     bus = ZenohBus("bench", "recorder", session=session)
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "bench.mcap"

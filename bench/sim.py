@@ -28,7 +28,7 @@ from _report import report  # noqa: E402
 
 from agents.robot.protocol import MoveTo  # noqa: E402
 from agents.runtime import StatusRequest  # noqa: E402
-from agents.runtime.bus import ZenohBus, open_hub  # noqa: E402
+from agents.runtime.bus import ZenohBus, open_router  # noqa: E402
 from agents.runtime.swarm import Swarm, free_port, load_swarm  # noqa: E402
 from agents.virtual.sim import SimAgent  # noqa: E402
 
@@ -44,7 +44,7 @@ WORLD = {
 def realtime_factor(config: Path, seconds: float) -> float:
     """Simulated / wall seconds of the simulator alone, all streams on, on Zenoh."""
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    session = open_hub([endpoint])
+    session = open_router([endpoint])
     sim = SimAgent("sim", "bench", {"robot_config": str(config), "speed": 0, "world": WORLD})
     sim.setup(ZenohBus("bench", "sim", session=session))
     steps = int(seconds / sim.dt)

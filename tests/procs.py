@@ -4,16 +4,19 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 import yaml
 
-from agents.runtime.bus import ZenohBus, open_hub
-from agents.runtime.swarm import free_port
+from agents.runtime.bus import ZenohBus, open_router
+from agents.runtime.security import Keyring, advertise, withdraw
+from agents.runtime.swarm import free_port, load_swarm
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,20 +54,41 @@ def write_swarm(path: Path, robot: str, agents: dict[str, str], **extra: object)
 
 
 @contextmanager
-def hub(robot: str, name: str = "tester") -> Iterator[tuple[ZenohBus, str]]:
-    """A rendezvous peer session in this process, and a bus on it."""
+def hub(
+    robot: str, name: str = "tester", spec: Path | None = None
+) -> Iterator[tuple[ZenohBus, str]]:
+    """A rendezvous router in this process, and a bus on it.
+
+    With ``spec`` (a swarm file), the router is secured with a keyring for its agents, which it
+    advertises so that ``mobman agent`` on its endpoint finds its credential; without, it is an
+    open router (for logs).
+    """
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    session = open_hub([endpoint])
+    keyring, pointers = None, []
+    scratch = tempfile.mkdtemp(prefix="mobman-test-keyring-")
+    if spec is not None:
+        keyring = Keyring.issue(
+            Path(scratch), robot, load_swarm(spec).clock_owners(), [endpoint], launcher_pid=None
+        )
+        pointers = advertise(keyring, [endpoint])
+    session = open_router([endpoint], keyring=keyring)
     bus = ZenohBus(robot, name, session=session)
     try:
         yield bus, endpoint
     finally:
         bus.close()
         session.close()
+        withdraw(pointers)
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 def spawn(
-    spec: Path, name: str, endpoint: str, *prefix: str, profile: str | None = None
+    spec: Path,
+    name: str,
+    endpoint: str,
+    *prefix: str,
+    profile: str | None = None,
+    credentials: Path | None = None,
 ) -> subprocess.Popen[bytes]:
     """Start ``mobman agent NAME`` as a child process (dies with this one)."""
     command = [
@@ -81,6 +105,8 @@ def spawn(
     ]
     if profile is not None:
         command += ["--profile", profile]
+    if credentials is not None:
+        command += ["--credentials", str(credentials)]
     env = dict(os.environ, MOBMAN_LAUNCHED="1", PYTHONPATH=str(ROOT))
     return subprocess.Popen(
         command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT

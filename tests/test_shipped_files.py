@@ -34,7 +34,8 @@ def test_swarm_files(path):
 
 @pytest.mark.parametrize("profile", ["local", "router", "client"])
 def test_zenoh_profiles(profile):
-    assert zenoh_config(profile).get_json("mode").strip('"') == {"local": "peer"}.get(
+    # local: a client of the launcher's router, so that no agent is reachable around it
+    assert zenoh_config(profile).get_json("mode").strip('"') == {"local": "client"}.get(
         profile, profile
     )
 

@@ -20,6 +20,7 @@ from agents.logs import iter_log
 from agents.robot.protocol import GraspMission, MoveBase, MoveTo, Pose3D
 from agents.robot.streams import GroundTruth, MapState, PathPlan
 from agents.robot.world import ObstacleSpec
+from agents.runtime import Key
 from kinematics import Circle, Polygon, Pose2D
 from kinematics.geometry import Footprint, footprint_clearance, rectangle
 
@@ -67,13 +68,14 @@ class BaseRecord:
         envelope = json.loads(data)
         content = envelope.get("content") or {}
         kind = content.get("kind")
-        if kind == "MoveTo" and key.endswith("/lmra/inbox"):
+        receiver = Key.parse(key).agent
+        if kind == "MoveTo" and receiver == "lmra":
             self.goals.append(MoveTo.model_validate(content))
         elif kind == "GraspMission" and self.target is None:
             self.target = GraspMission.model_validate(content).target
         elif kind == "MoveBase" and self.target is None:
             self.target = MoveBase.model_validate(content).target
-        elif key.endswith("/launcher/inbox"):
+        elif receiver == "launcher":
             self.outcome, self.reason = str(kind or ""), str(content.get("reason", ""))
 
     # -- measures ----------------------------------------------------------------------------

@@ -4,7 +4,8 @@ It reads the base through its encoders and range sensors (streams of the robot's
 virtual robot by default: ``mm/<robot>/sim/*``) and commands wheel rates on
 ``mm/<robot>/lmra/wheel_cmd``. Requests: :class:`MoveTo` (answered :class:`PositionReached`
 or ``failure`` with a reason), :class:`CancelMove`. Streams in: :class:`VelocityCommand` on
-``mm/<robot>/*/cmd_vel`` (velocity mode). Streams out: :class:`OdometryReading` on
+``mm/<robot>/<cmd_vel_from>/cmd_vel`` (velocity mode; LARA's by default). Streams out:
+:class:`OdometryReading` on
 ``mm/<robot>/lmra/odom``, :class:`ObstaclePoints` (what the range sensors see) on
 ``mm/<robot>/lmra/obstacles``.
 """
@@ -68,6 +69,9 @@ class LMRA(Agent):
             default=0.05, ge=0, description="[m] kept by a path it plans itself"
         )
         replans: int = Field(default=3, ge=0, description="of a MoveTo without a path")
+        cmd_vel_from: str = Field(
+            default="lara", description="the agent whose velocity commands it follows"
+        )
 
     config: Settings
 
@@ -105,7 +109,7 @@ class LMRA(Agent):
         bus = self.bus
         self.base = BusBaseDriver(self, self.driver)
         self.ranges = BusRangeDriver(self, self.driver)
-        self._cmd_vel = bus.latest(bus.key("*", "cmd_vel"), VelocityCommand)
+        self._cmd_vel = bus.latest(bus.key(c.cmd_vel_from, "cmd_vel"), VelocityCommand)
         self._counts: np.ndarray | None = None
         self.decision.on(MoveTo, self._move_to)
         self.decision.on(CancelMove, self._cancel)

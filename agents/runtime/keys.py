@@ -1,12 +1,17 @@
 """The key scheme (DESIGN.md, "Bus conventions") as one type: build a key, or parse one.
 
-    mm/<robot>/<agent>/inbox       messages to an agent
+    mm/<robot>/<agent>/inbox/<sender>   messages to an agent, from sender
     mm/<robot>/<agent>/<stream>    an agent's telemetry (odom, joints, status, ...)
     mm/<robot>/clock               simulation time
     mm/<robot>/alive/<agent>       an agent's liveliness token
 
-``alive`` and ``clock`` are therefore not agent names. A :class:`Key` whose agent (or stream)
-is ``*`` is a key *expression* for subscribing, never a key to publish on.
+``alive`` and ``clock`` are therefore not agent names. A :class:`Key` whose agent (or stream,
+or sender) is ``*`` is a key *expression* for subscribing, never a key to publish on.
+
+An inbox key ends in its sender's name so that the router's access rules can bind a sender to
+the identity it authenticated as (docs/security.md): ``hara`` may put on ``*/inbox/hara`` only,
+and a bus takes an envelope only if its ``sender`` is the key's. Logs of the older scheme,
+``mm/<robot>/<agent>/inbox``, still parse (sender ``""``).
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ class Key:
     kind: KeyKind
     agent: str = ""  # the inbox's, the stream's or the token's agent ("" for the clock)
     stream: str = ""  # a stream's name
+    sender: str = ""  # an inbox key's sender ("" in logs of the older scheme)
 
     def __post_init__(self) -> None:
         """Every chunk a name (or ``*``); InvalidNameError says which is not."""
@@ -60,11 +66,13 @@ class Key:
             check_name(self.stream, "stream name")
             if self.stream == "inbox":
                 raise InvalidNameError("'inbox' is a word of the key scheme, not a stream name")
+        if self.kind is KeyKind.INBOX and self.sender not in (ANY, ""):
+            check_name(self.sender, "sender name")
 
     @classmethod
-    def inbox(cls, robot: str, agent: str) -> Key:
-        """``mm/<robot>/<agent>/inbox`` (agent ``*``: every inbox)."""
-        return cls(robot, KeyKind.INBOX, agent)
+    def inbox(cls, robot: str, agent: str, sender: str = ANY) -> Key:
+        """``mm/<robot>/<agent>/inbox/<sender>`` (``*``: every inbox, from every sender)."""
+        return cls(robot, KeyKind.INBOX, agent, sender=sender)
 
     @classmethod
     def of_stream(cls, robot: str, agent: str, stream: str) -> Key:
@@ -98,14 +106,16 @@ class Key:
                 return cls.clock(robot)
             if len(rest) == 2 and rest[0] == "alive":
                 return cls.alive(robot, rest[1])
+            if len(rest) == 3 and rest[1] == "inbox":
+                return cls.inbox(robot, rest[0], rest[2])
             if len(rest) == 2 and rest[1] == "inbox":
-                return cls.inbox(robot, rest[0])
+                return cls.inbox(robot, rest[0], "")
             if len(rest) == 2 and rest[0] not in RESERVED:
                 return cls.of_stream(robot, rest[0], rest[1])
         except InvalidNameError as exc:
             raise KeyGuardError(f"{text!r} is not a key of the scheme: {exc}") from None
         raise KeyGuardError(
-            f"{text!r} is not a key of the scheme: mm/<robot>/<agent>/inbox, "
+            f"{text!r} is not a key of the scheme: mm/<robot>/<agent>/inbox/<sender>, "
             "mm/<robot>/<agent>/<stream>, mm/<robot>/clock or mm/<robot>/alive/<agent>"
         )
 
@@ -120,12 +130,12 @@ class Key:
     @property
     def concrete(self) -> bool:
         """A key one may publish on (no wildcard chunk)."""
-        return ANY not in (self.robot, self.agent, self.stream)
+        return ANY not in (self.robot, self.agent, self.stream, self.sender)
 
     def __str__(self) -> str:
         base = f"{PREFIX}/{self.robot}"
         if self.kind is KeyKind.INBOX:
-            return f"{base}/{self.agent}/inbox"
+            return f"{base}/{self.agent}/inbox" + (f"/{self.sender}" if self.sender else "")
         if self.kind is KeyKind.STREAM:
             return f"{base}/{self.agent}/{self.stream}"
         if self.kind is KeyKind.CLOCK:
@@ -134,7 +144,7 @@ class Key:
 
 
 def is_inbox(key: str) -> bool:
-    """``key`` is an agent's inbox (``mm/<robot>/<agent>/inbox``)."""
+    """``key`` is an agent's inbox (``mm/<robot>/<agent>/inbox/<sender>``)."""
     parsed = Key.try_parse(key)
     return parsed is not None and parsed.kind is KeyKind.INBOX
 

@@ -1,8 +1,8 @@
 """One agent in this process: the body of ``mobman agent NAME`` and of a swarm's children.
 
-``python -m agents.runtime.process NAME SPEC [--connect ENDPOINT ...]`` is what a
-:class:`~agents.runtime.swarm.Swarm` starts, without the command line's dependencies. On Linux
-a launched child asks the kernel to end it when the launcher dies (no orphans) and runs
+``python -m agents.runtime.process NAME SPEC [--connect ENDPOINT ...] [--credentials FILE]``
+is what a :class:`~agents.runtime.swarm.Swarm` starts, without the command line's dependencies.
+On Linux a launched child asks the kernel to end it when the launcher dies (no orphans) and runs
 without transparent huge pages (see :func:`no_transparent_hugepages`).
 """
 
@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 from .bus import ZenohBus
 from .clock import SimClock, WallClock
 from .registry import agent_class
+from .security import Credential
 
 if TYPE_CHECKING:
     from .swarm import SwarmSpec
@@ -54,8 +55,17 @@ def no_transparent_hugepages() -> None:
     _prctl(41, 1)  # PR_SET_THP_DISABLE
 
 
-def run_agent(spec: SwarmSpec, name: str, connect: list[str] | None = None) -> int:
-    """Configure, set up and run agent ``name`` of ``spec`` until a signal; shut it down."""
+def run_agent(
+    spec: SwarmSpec,
+    name: str,
+    connect: list[str] | None = None,
+    credential: Credential | None = None,
+) -> int:
+    """Configure, set up and run agent ``name`` of ``spec`` until a signal; shut it down.
+
+    ``credential``: the identity ``name`` authenticates as (a secured swarm's rendezvous
+    refuses a session without one).
+    """
     no_transparent_hugepages()
     if os.environ.get(LAUNCHED) == "1":
         die_with_parent()
@@ -65,7 +75,14 @@ def run_agent(spec: SwarmSpec, name: str, connect: list[str] | None = None) -> i
     if agent.clock_owner and spec.clock == "lockstep":
         agent.lockstep_followers = [a.name for a in spec.agents if a.name != name]
     endpoints = connect if connect is not None else (spec.connect or None)
-    bus = ZenohBus(spec.robot, name, profile=spec.profile, connect=endpoints, now=clock.now)
+    bus = ZenohBus(
+        spec.robot,
+        name,
+        profile=spec.profile,
+        connect=endpoints,
+        now=clock.now,
+        credential=credential,
+    )
     if isinstance(clock, SimClock):
         clock.attach(bus)
     on_signals(agent.stop)
@@ -78,15 +95,20 @@ def run_agent(spec: SwarmSpec, name: str, connect: list[str] | None = None) -> i
 
 
 def main(argv: list[str]) -> int:
-    """``python -m agents.runtime.process NAME SPEC [--connect ENDPOINT ...]``."""
+    """``python -m agents.runtime.process NAME SPEC [--connect E ...] [--credentials F]``."""
     from .swarm import load_swarm
 
     if len(argv) < 2:
-        print("usage: python -m agents.runtime.process NAME SPEC [--connect ENDPOINT ...]")
+        print(
+            "usage: python -m agents.runtime.process NAME SPEC [--connect E ...] [--credentials F]"
+        )
         return 2
     name, spec_path, rest = argv[0], argv[1], argv[2:]
-    connect = [rest[i + 1] for i in range(0, len(rest) - 1, 2) if rest[i] == "--connect"]
-    return run_agent(load_swarm(spec_path), name, connect or None)
+    pairs = [(rest[i], rest[i + 1]) for i in range(0, len(rest) - 1, 2)]
+    connect = [value for option, value in pairs if option == "--connect"]
+    files = [value for option, value in pairs if option == "--credentials"]
+    credential = Credential.read(files[-1]) if files else None
+    return run_agent(load_swarm(spec_path), name, connect or None, credential)
 
 
 if __name__ == "__main__":

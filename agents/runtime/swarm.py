@@ -2,8 +2,10 @@
 
 A swarm spec (YAML, pydantic-validated) names the robot, the Zenoh profile and the agents
 (name, kind, settings). :class:`Swarm` starts each agent as ``python -m agents.runtime.process
-NAME SPEC`` in its own process, with the launcher's own peer session as the rendezvous the
-agents connect to, watches them through a :class:`~agents.runtime.directory.Directory`, and
+NAME SPEC`` in its own process, with the launcher's own router session as the rendezvous the
+agents connect to (each with its own credential from the swarm's
+:class:`~agents.runtime.security.Keyring`; the router refuses any other session and enforces
+the swarm's access rules), watches them through a :class:`~agents.runtime.directory.Directory`, and
 stops everything within ``stop_timeout`` (SIGTERM, then SIGKILL), leaving no orphans: each
 child also asks the kernel to end it if the launcher dies (:mod:`agents.runtime.process`).
 """
@@ -12,10 +14,12 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable
@@ -29,12 +33,13 @@ from agents.errors import InvalidValueError, SwarmFileError, UnknownNameError
 from kinematics.config import load_yaml
 from kinematics.errors import ConfigError
 
-from .bus import ZenohBus, open_hub
+from .bus import ZenohBus, open_router
 from .clock import Clock, WallClock
 from .directory import Directory
 from .keys import check_name
 from .process import LAUNCHED, on_signals
 from .registry import agent_class
+from .security import Credential, Keyring, advertise, withdraw
 
 
 class AgentSpec(BaseModel):
@@ -76,6 +81,10 @@ class SwarmSpec(BaseModel):
         default_factory=list, description="endpoints (default: the launcher)"
     )
     clock: Literal["wall", "sim", "lockstep"] = "wall"  # lockstep: the simulator waits
+    secure: bool = Field(
+        default=True,
+        description="authenticate every session and enforce the access rules (docs/security.md)",
+    )
     agents: list[AgentSpec] = Field(min_length=1)
 
     @field_validator("robot")
@@ -90,6 +99,10 @@ class SwarmSpec(BaseModel):
         if len(set(names)) != len(names):
             raise InvalidValueError(f"agent names repeat: {names}")
         return agents
+
+    def clock_owners(self) -> dict[str, bool]:
+        """{agent name: its kind owns the clock}: the identities of the swarm's agents."""
+        return {a.name: bool(agent_class(a.kind).clock_owner) for a in self.agents}
 
     def agent(self, name: str) -> AgentSpec:
         """The spec of ``name``; UnknownNameError lists the known ones."""
@@ -149,12 +162,15 @@ class Swarm:
         clock: Clock | None = None,
         endpoint: str | None = None,
         missed_beats: int = Directory.MISSED_BEATS,
+        credentials: Path | None = None,
     ) -> None:
         """Args: spec and the file it came from (the children read it); stop_timeout [s].
 
         ``clock`` stamps the launcher's own messages (default: wall time); ``endpoint`` the
         launcher listens on, for the agents and for others (a REPL); default: a free port;
-        ``missed_beats``: the heartbeats of silence after which the directory calls one lost.
+        ``missed_beats``: the heartbeats of silence after which the directory calls one lost;
+        ``credentials``: the keyring's directory (default: ``log_dir/credentials``, or a
+        temporary one); with ``spec.connect``, the keyring the router there was given.
         """
         self.spec, self.spec_path, self.stop_timeout = spec, spec_path, stop_timeout
         self.log_dir = log_dir
@@ -168,6 +184,10 @@ class Swarm:
         self._now = (clock or WallClock()).now
         self.missed_beats = missed_beats
         self.on_bus: list[Callable[[ZenohBus], None]] = []  # run before the agents start
+        self.credentials = credentials
+        self.keyring: Keyring | None = None
+        self._scratch: str | None = None  # a temporary keyring directory, removed at stop
+        self._pointers: list[Path] = []  # where this user's tools find the keyring
         self.before_close: list[Callable[[], None]] = []  # run once they have all exited
 
     def start(self, timeout: float = 10.0) -> LaunchSummary:
@@ -177,7 +197,8 @@ class Swarm:
         still missing when the time is up.
         """
         if not self.spec.connect:
-            self._hub = open_hub(self.endpoint, self.spec.profile)
+            keyring = self._issue_keyring() if self.spec.secure else None
+            self._hub = open_router(self.endpoint, keyring=keyring)
             self.bus = ZenohBus(self.spec.robot, "launcher", session=self._hub, now=self._now)
         else:
             self.bus = ZenohBus(
@@ -186,6 +207,7 @@ class Swarm:
                 profile=self.spec.profile,
                 connect=self.endpoint,
                 now=self._now,
+                credential=self._credential("launcher"),
             )
         for hook in self.on_bus:
             hook(self.bus)
@@ -207,6 +229,8 @@ class Swarm:
             ]
             for endpoint in self.endpoint:
                 command += ["--connect", endpoint]
+            if self.keyring is not None:
+                command += ["--credentials", str(self.keyring.credential_path(entry.name))]
             log = (
                 contextlib.nullcontext(subprocess.DEVNULL)
                 if self.log_dir is None
@@ -223,6 +247,31 @@ class Swarm:
             if not self.summary.waiting:
                 self.summary.ready_after = time.monotonic() - started
         return self.summary
+
+    def _issue_keyring(self) -> Keyring:
+        """New credentials for this swarm's identities, ``0600``, where the tools find them."""
+        directory = self.credentials
+        if directory is None and self.log_dir is not None:
+            directory = self.log_dir / "credentials"
+        if directory is None:
+            self._scratch = tempfile.mkdtemp(prefix="mobman-keyring-")
+            directory = Path(self._scratch)
+        self.keyring = Keyring.issue(
+            directory,
+            self.spec.robot,
+            self.spec.clock_owners(),
+            self.endpoint,
+            launcher_pid=os.getpid(),
+        )
+        self._pointers = advertise(self.keyring, self.endpoint)
+        return self.keyring
+
+    def _credential(self, identity: str) -> Credential | None:
+        """``identity``'s credential in the given keyring directory (joining a router)."""
+        if self.credentials is None or not self.spec.secure:
+            return None
+        self.keyring = Keyring(self.credentials, self.spec.robot, {})
+        return self.keyring.credential(identity)
 
     def alive(self) -> set[str]:
         """The agents the directory sees alive."""
@@ -260,6 +309,10 @@ class Swarm:
         if self._hub is not None:
             self._hub.close()
             self._hub = None
+        withdraw(self._pointers)
+        if self._scratch is not None:
+            shutil.rmtree(self._scratch, ignore_errors=True)
+            self._scratch = None
         return self.summary
 
     def forward_signals(self) -> None:

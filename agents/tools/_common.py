@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import json
-from typing import Annotated, Any
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
 from rich.table import Table
 
-from agents.errors import AgentError
+from agents.errors import AgentError, SwarmStartError
 from kinematics.errors import KinematicsError
+
+if TYPE_CHECKING:
+    from agents.runtime import Credential, ZenohBus
 
 app = typer.Typer(help="mobman: coordinated control of mobile manipulators.", no_args_is_help=True)
 console = Console()
@@ -23,6 +29,61 @@ ProfileOption = Annotated[
     str, typer.Option(help="Zenoh profile: local, client, router, or a .json5 file.")
 ]
 ConnectOption = Annotated[list[str] | None, typer.Option(help="Endpoint (repeatable).")]
+CredentialsOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--credentials",
+        help="A credential file or a swarm's keyring directory (default: $MOBMAN_CREDENTIALS, "
+        "or the keyring the launcher on the endpoint left for this user).",
+    ),
+]
+
+
+def tool_credential(
+    identity: str, connect: list[str] | None, credentials: Path | None
+) -> Credential | None:
+    """The credential ``identity`` (a tool) joins the swarm on ``connect`` with, if it has one."""
+    from agents.runtime import find_credential
+
+    return find_credential(identity, (connect or [DEFAULT_CONNECT])[0], credentials)
+
+
+def tool_bus(
+    identity: str,
+    robot: str | None,
+    default_robot: str,
+    profile: str,
+    connect: list[str] | None,
+    credentials: Path | None,
+    now: Callable[[], int] = time.time_ns,
+) -> ZenohBus:
+    """A tool's bus on a running swarm, authenticated as ``identity`` where there is a keyring.
+
+    The robot is ``robot``, else the credential's, else ``default_robot``.
+
+    Raises:
+        CredentialError: a credential named but unreadable or too open.
+        SwarmStartError: the swarm cannot be reached, or refused this session.
+    """
+    from agents.runtime import ZenohBus
+
+    endpoints = connect or [DEFAULT_CONNECT]
+    credential = tool_credential(identity, endpoints, credentials)
+    name = robot or (credential.robot if credential is not None else default_robot)
+    try:
+        return ZenohBus(
+            name, identity, profile=profile, connect=endpoints, now=now, credential=credential
+        )
+    except AgentError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - zenoh's own error when nobody answers or refuses
+        hint = (
+            f"; no credentials for {identity!r} were found (a secured swarm refuses a session "
+            "without them: give --credentials runs/<run>/credentials)"
+            if credential is None
+            else ""
+        )
+        raise SwarmStartError(f"cannot reach the swarm on {', '.join(endpoints)}{hint}") from exc
 
 
 def fail(exc: BaseException, out: Console | None = None) -> typer.Exit:
@@ -50,6 +111,7 @@ __all__ = [
     "ERRORS",
     "NUMBERS",
     "ConnectOption",
+    "CredentialsOption",
     "JsonOption",
     "ProfileOption",
     "app",
@@ -57,4 +119,6 @@ __all__ = [
     "fail",
     "print_json",
     "table",
+    "tool_bus",
+    "tool_credential",
 ]

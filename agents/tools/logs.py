@@ -13,8 +13,10 @@ from rich.console import Console
 from agents.errors import LogError, UsageError
 
 from ._common import (
+    DEFAULT_CONNECT,
     ERRORS,
     ConnectOption,
+    CredentialsOption,
     JsonOption,
     ProfileOption,
     app,
@@ -22,6 +24,8 @@ from ._common import (
     fail,
     print_json,
     table,
+    tool_bus,
+    tool_credential,
 )
 
 log_app = typer.Typer(help="Message logs (MCAP): info, echo.", no_args_is_help=True)
@@ -103,11 +107,16 @@ def replay_command(
     robot: Annotated[str | None, typer.Option(help="The robot (default: the log's).")] = None,
     profile: ProfileOption = "local",
     connect: ConnectOption = None,
+    credentials: CredentialsOption = None,
     json_out: JsonOption = False,
 ) -> None:
-    """Republish a log onto the bus with its recorded timing; every message counted."""
+    """Republish a log onto the bus with its recorded timing; every message counted.
+
+    Onto a `mobman router` (or a swarm of one's own that expects it), never into a live
+    swarm of this machine: its access rules let no log drive its robot (docs/security.md).
+    """
     from agents.logs import Replayer, iter_log
-    from agents.runtime import Key, ZenohBus, on_signals
+    from agents.runtime import Key, on_signals
 
     from .terminal import ReplayKeys
 
@@ -121,7 +130,12 @@ def replay_command(
             if first is None:
                 raise LogError(f"{log}: no messages of a robot's keys (mm/<robot>/...)")
             robot = first.robot
-        bus = ZenohBus(robot, "replay", profile=profile, connect=connect or None)
+        if tool_credential("replay", connect, credentials) is not None:
+            raise UsageError(
+                f"{(connect or [DEFAULT_CONNECT])[0]} is a live swarm's: a log is not replayed "
+                "into a robot (replay onto a `mobman router` on another endpoint)"
+            )
+        bus = tool_bus("replay", robot, robot, profile, connect, credentials)
     except ERRORS as exc:
         raise fail(exc) from None
     stop = threading.Event()
@@ -168,19 +182,22 @@ def replay_command(
 @app.command("record")
 def record_command(
     out: Annotated[Path, typer.Option("--out", "-o", help="The MCAP file.")],
-    robot: Annotated[str, typer.Option(help="The robot whose keys to record.")] = "robot",
+    robot: Annotated[
+        str | None, typer.Option(help="The robot whose keys to record (default: the swarm's).")
+    ] = None,
     duration: Annotated[float | None, typer.Option(help="[s]; default: until Ctrl-C.")] = None,
     profile: ProfileOption = "local",
     connect: ConnectOption = None,
+    credentials: CredentialsOption = None,
 ) -> None:
     """Record every message of a robot (``mm/<robot>/**``) to MCAP until Ctrl-C."""
     import agents.robot.protocol  # noqa: F401 - the robot's content kinds: their schemas
     import agents.robot.streams  # noqa: F401
     from agents.logs import Recorder
-    from agents.runtime import ZenohBus, on_signals
+    from agents.runtime import on_signals
 
     try:
-        bus = ZenohBus(robot, "recorder", profile=profile, connect=connect or None)
+        bus = tool_bus("recorder", robot, "robot", profile, connect, credentials)
     except ERRORS as exc:
         raise fail(exc) from None
     stop = threading.Event()

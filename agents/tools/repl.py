@@ -22,7 +22,7 @@ from typing import Annotated, Any, TextIO
 import typer
 from pydantic import ValidationError
 
-from agents.errors import AgentError, NoReply, ReplError, SwarmStartError
+from agents.errors import AgentError, NoReply, ReplError
 from agents.robot.protocol import (
     AbortMission,
     CloseGripper,
@@ -47,7 +47,7 @@ from kinematics import euler_to_matrix
 from kinematics.errors import KinematicsError
 from kinematics.frames import homogeneous
 
-from ._common import DEFAULT_CONNECT, ERRORS, ProfileOption, app, fail
+from ._common import DEFAULT_CONNECT, ERRORS, CredentialsOption, ProfileOption, app, fail, tool_bus
 
 COMMANDS = {
     "agents": "who is alive, with their state and activity",
@@ -377,29 +377,32 @@ def _interactive(repl: Repl) -> int:
 
 @app.command("repl")
 def repl_command(
-    robot: Annotated[str, typer.Option(help="The robot's name.")] = "robuter_ulm",
+    robot: Annotated[
+        str | None, typer.Option(help="The robot's name (default: the swarm's, or robuter_ulm).")
+    ] = None,
     profile: ProfileOption = "local",
     connect: Annotated[
         list[str] | None, typer.Option(help=f"Endpoint (default: {DEFAULT_CONNECT}).")
     ] = None,
+    credentials: CredentialsOption = None,
 ) -> None:
     """Talk to a running swarm: missions, moves, any message (commands from stdin if piped)."""
-    from agents.runtime import SimClock, ZenohBus
+    from agents.runtime import SimClock
 
     clock = SimClock()  # stamps on the robot's clock when there is a simulator, else wall time
     try:
-        bus = ZenohBus(
-            robot,
+        bus = tool_bus(
             "repl",
-            profile=profile,
-            connect=connect or [DEFAULT_CONNECT],
+            robot,
+            "robuter_ulm",
+            profile,
+            connect,
+            credentials,
             now=lambda: clock.now() or time.time_ns(),
         )
         clock.attach(bus)
     except ERRORS as exc:
         raise fail(exc) from None
-    except Exception as exc:  # noqa: BLE001 - zenoh's error when the swarm is not there
-        raise fail(SwarmStartError(f"cannot reach the swarm: {exc}")) from None
     try:
         code = repl_session(bus)
     finally:

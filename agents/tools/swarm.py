@@ -2,14 +2,28 @@
 
 from __future__ import annotations
 
+import ipaddress
 import json
 import threading
+import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from ._common import ERRORS, JsonOption, app, console, fail, print_json
+from agents.errors import CredentialError, UsageError
+
+from ._common import (
+    DEFAULT_CONNECT,
+    ERRORS,
+    CredentialsOption,
+    JsonOption,
+    app,
+    console,
+    fail,
+    print_json,
+    tool_credential,
+)
 
 
 @app.command("agent")
@@ -22,8 +36,13 @@ def agent_command(
     connect: Annotated[
         list[str] | None, typer.Option(help="Endpoint to connect to (repeatable).")
     ] = None,
+    credentials: CredentialsOption = None,
 ) -> None:
-    """Run one agent in this process until Ctrl-C or SIGTERM (for multi-machine setups)."""
+    """Run one agent in this process until Ctrl-C or SIGTERM (for multi-machine setups).
+
+    An agent of a secure swarm (the default) authenticates with its own credential: the file
+    ``NAME.json`` from the keyring of the router it joins (``mobman router --config``).
+    """
     from agents.runtime import load_swarm, run_agent
 
     try:
@@ -31,9 +50,16 @@ def agent_command(
         if profile is not None:
             spec = spec.model_copy(update={"profile": profile})
         spec.agent(name)
+        endpoints = connect or spec.connect or [DEFAULT_CONNECT]
+        credential = tool_credential(name, endpoints, credentials) if spec.secure else None
+        if spec.secure and credential is None:
+            raise CredentialError(
+                f"agent {name!r} of a secure swarm needs its credential: --credentials "
+                f"<keyring>/{name}.json (from `mobman router --config {config}`)"
+            )
     except ERRORS as exc:
         raise fail(exc) from None
-    raise typer.Exit(run_agent(spec, name, connect or None))
+    raise typer.Exit(run_agent(spec, name, connect or None, credential))
 
 
 @app.command("swarm")
@@ -85,20 +111,117 @@ def swarm_command(
 @app.command("router")
 def router_command(
     listen: Annotated[
-        list[str] | None, typer.Option(help="Endpoint to listen on (repeatable).")
+        list[str] | None,
+        typer.Option(help="Endpoint to listen on (repeatable; default tcp/127.0.0.1:7447)."),
+    ] = None,
+    config: Annotated[
+        Path | None,
+        typer.Option(
+            "--config",
+            "-c",
+            help="Swarm file: authenticate its agents and tools, enforce its rules.",
+        ),
+    ] = None,
+    credentials: Annotated[
+        Path | None,
+        typer.Option(help="Where the keyring goes (default: runs/router-<time>/credentials)."),
+    ] = None,
+    tls_certificate: Annotated[
+        Path | None, typer.Option(help="PEM certificate the tls/ endpoints present.")
+    ] = None,
+    tls_key: Annotated[
+        Path | None, typer.Option(help="PEM private key of the certificate.")
+    ] = None,
+    tls_root_ca: Annotated[
+        Path | None, typer.Option(help="PEM CA the clients verify the certificate with.")
     ] = None,
 ) -> None:
-    """Run a Zenoh router (no zenohd binary needed) until Ctrl-C or SIGTERM."""
-    from agents.runtime import on_signals
-    from agents.runtime.bus import open_router
+    """Run a Zenoh router (no zenohd binary needed) until Ctrl-C or SIGTERM.
 
-    endpoints = listen or ["tcp/0.0.0.0:7447"]
-    session = open_router(endpoints)
+    With --config, a session must authenticate as one of the swarm's identities (the keyring is
+    written 0600; copy each agent its own NAME.json) and may do only what the swarm's access
+    rules grant. Off loopback it listens only on tls/ endpoints. Without --config it is an open
+    router for logs (replay, record), on loopback only.
+    """
+    from agents.runtime import Keyring, load_swarm, on_signals
+    from agents.runtime.bus import open_router
+    from agents.runtime.security import TlsFiles, advertise, withdraw
+
+    endpoints = listen or [DEFAULT_CONNECT]
+    try:
+        tls = _router_tls(endpoints, config, tls_certificate, tls_key)
+        keyring = None
+        if config is not None:
+            spec = load_swarm(config)
+            stamp = time.strftime("%Y%m%d-%H%M%S")
+            keyring = Keyring.issue(
+                credentials or Path("runs") / f"router-{stamp}" / "credentials",
+                spec.robot,
+                spec.clock_owners(),
+                endpoints,
+                tls_root_ca=None if tls_root_ca is None else str(tls_root_ca.resolve()),
+            )
+        session = open_router(
+            endpoints,
+            keyring=keyring,
+            tls=None if tls is None else TlsFiles(str(tls[0]), str(tls[1])),
+        )
+    except ERRORS as exc:
+        raise fail(exc) from None
+    except Exception as exc:  # noqa: BLE001 - zenoh's error: an endpoint taken, a bad certificate
+        raise fail(
+            UsageError(f"the router cannot start on {', '.join(endpoints)}: {exc}")
+        ) from None
+    pointers = [] if keyring is None else advertise(keyring, endpoints)
     stop = threading.Event()
     on_signals(stop.set)
-    console.print(f"router {session.zid()} listening on {', '.join(endpoints)}", highlight=False)
+    where = ", ".join(endpoints)
+    if keyring is None:
+        console.print(
+            f"open router {session.zid()} on {where} (no authentication: logs only)",
+            highlight=False,
+            soft_wrap=True,
+        )
+    else:
+        console.print(
+            f"router {session.zid()} on {where} for robot {keyring.robot}; credentials (0600) in "
+            f"{keyring.directory}: give each agent its own with --credentials",
+            highlight=False,
+            soft_wrap=True,
+        )
     stop.wait()
+    withdraw(pointers)
     session.close()
+
+
+def _router_tls(
+    endpoints: list[str], config: Path | None, certificate: Path | None, key: Path | None
+) -> tuple[Path, Path] | None:
+    """The certificate and key, checked against the endpoints (UsageError says what is wrong)."""
+    for endpoint in endpoints:
+        protocol, _, address = endpoint.partition("/")
+        host = address.rpartition(":")[0].strip("[]")
+        try:
+            loopback = host == "localhost" or ipaddress.ip_address(host).is_loopback
+        except ValueError:
+            loopback = False  # a host name: assume it is reachable from elsewhere
+        if not loopback and config is None:
+            raise UsageError(
+                f"an open router listens on loopback only, not {endpoint}: give --config SWARM"
+            )
+        if not loopback and protocol != "tls":
+            raise UsageError(
+                f"refusing to listen on {endpoint} without TLS: use tls/{address} with "
+                "--tls-certificate and --tls-key (docs/security.md)"
+            )
+        if protocol == "tls" and (certificate is None or key is None):
+            raise UsageError(f"{endpoint} needs --tls-certificate and --tls-key")
+    if certificate is None or key is None:
+        return None
+    for path in (certificate, key):
+        if not path.is_file():
+            raise UsageError(f"{path}: no such file")
+    return certificate.resolve(), key.resolve()
 
 
 @app.command("schema")

@@ -96,6 +96,15 @@ class SimAgent(Agent):
             default_factory=list, description="a scripted force profile on the SEA delta"
         )
         seed: int = 0
+        base_from: str = Field(
+            default="lmra", description="the agent whose wheel commands it obeys"
+        )
+        arm_from: str = Field(
+            default="lara", description="the agent whose joint, gripper and SEA commands it obeys"
+        )
+        person_from: str = Field(
+            default="launcher", description="who may publish a person's force (tests, tools)"
+        )
 
     config: Settings
 
@@ -130,11 +139,12 @@ class SimAgent(Agent):
         if camera is not None and "camera" not in c.rates:
             self.rates["camera"] = camera.rate
         bus = self.bus
-        self._wheels = bus.latest(bus.key("*", "wheel_cmd"), WheelCommand)
-        self._joints = bus.latest(bus.key("*", "joint_cmd"), JointCommand)
-        self._gripper = bus.latest(bus.key("*", "gripper_cmd"), GripperCommand)
-        self._yoke = bus.latest(bus.key("*", "yoke_cmd"), YokeCommand)
-        self._force = bus.latest(bus.key("*", "human_force"), HumanForce)
+        # commands from the agents configured to give them, never from anyone on the bus
+        self._wheels = bus.latest(bus.key(c.base_from, "wheel_cmd"), WheelCommand)
+        self._joints = bus.latest(bus.key(c.arm_from, "joint_cmd"), JointCommand)
+        self._gripper = bus.latest(bus.key(c.arm_from, "gripper_cmd"), GripperCommand)
+        self._yoke = bus.latest(bus.key(c.arm_from, "yoke_cmd"), YokeCommand)
+        self._force = bus.latest(bus.key(c.person_from, "human_force"), HumanForce)
         self._last_wheels: WheelCommand | None = None
         self._wheels_at = 0  # [ns] simulation time the newest wheel command arrived
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)

@@ -18,7 +18,7 @@ from agents.logs.replay import Replayer
 from agents.mission import load_mission
 from agents.mission.run import MissionRun
 from agents.robot.streams import OdometryReading
-from agents.runtime import Envelope, Heartbeat, Status, StatusRequest, content_class
+from agents.runtime import Envelope, Heartbeat, Status, StatusRequest, content_class, is_inbox
 from agents.runtime.bus import ZenohBus
 from tests.conftest import ROOT
 from tests.procs import hub
@@ -41,7 +41,7 @@ def test_a_recorded_mission_loses_nothing(mission_log):
     sent: dict[str, int] = {}
     final: dict[str, int] = {}
     for m in reading.messages:
-        if m.key.endswith("/inbox"):
+        if m.inbox:
             sender = Envelope.from_json(m.data).sender
             sent[sender] = sent.get(sender, 0) + 1
         elif m.key.endswith("/status"):
@@ -51,9 +51,7 @@ def test_a_recorded_mission_loses_nothing(mission_log):
     assert agents <= set(final)
     for agent in agents:
         assert sent.get(agent, 0) == final[agent], agent  # every envelope it sent is in the log
-    kinds = [
-        json.loads(m.data)["content"]["kind"] for m in reading.messages if m.key.endswith("/inbox")
-    ]
+    kinds = [json.loads(m.data)["content"]["kind"] for m in reading.messages if m.inbox]
     assert [k for k in kinds if k in ("GraspObject", "ObjectGrasped")] == [
         "GraspObject",
         "ObjectGrasped",
@@ -72,7 +70,7 @@ def test_the_log_opens_with_the_mcap_library_and_every_message_decodes(mission_l
             if channel.topic == "/tf":
                 assert schema.name == "foxglove.FrameTransform"
                 assert {"parent_frame_id", "child_frame_id"} <= set(json.loads(message.data))
-            elif channel.topic.endswith("/inbox"):
+            elif is_inbox(channel.topic):
                 assert schema.name == "mobman.Envelope"
                 Envelope.from_json(message.data)
             else:
@@ -256,10 +254,10 @@ def test_replace_leaves_out_what_the_replaced_agent_sent():
 
     assert not replayer.wanted(m("mm/r/lara/cmd_vel"))
     assert not replayer.wanted(
-        m("mm/r/hara/inbox", b'{"id":"1","performative":"inform","sender":"lara"}')
+        m("mm/r/hara/inbox/lara", b'{"id":"1","performative":"inform","sender":"lara"}')
     )
     assert replayer.wanted(
-        m("mm/r/lara/inbox", b'{"id":"1","performative":"request","sender":"hara"}')
+        m("mm/r/lara/inbox/hara", b'{"id":"1","performative":"request","sender":"hara"}')
     )
     assert replayer.wanted(m("mm/r/sim/sea"))
     assert not replayer.wanted(m("/tf"))

@@ -68,7 +68,7 @@ def test_a_grasp_in_reach_moves_no_base(tmp_path):
         MISSIONS / "grasp_near.yaml", tmp_path / "run", "--log", str(log)
     )
     assert code == 0, progress[-3000:]
-    inbox = [json.loads(m.data) for m in iter_log(log) if m.key.endswith("/inbox")]
+    inbox = [json.loads(m.data) for m in iter_log(log) if m.inbox]
     logged = sorted((e["clock"], e["sender"], e["content"]["kind"]) for e in inbox)
     assert logged == sorted((m["clock"], m["sender"], m["kind"]) for m in report["messages"])
     assert labels(report) == ["M1", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]

@@ -97,7 +97,7 @@ def test_sea_readings_match_the_kinematics_at_equilibrium(tmp_path):
         swarm.bus.subscribe("mm/amr/lara/sea", SEAReading, lambda key, m: readings.append(m))
         push = (12.0, -5.0, 0.0)
         for _ in range(60):  # 6 s of sim time with the force held
-            swarm.bus.publish("mm/amr/tester/human_force", HumanForce(stamp=0, force=push))
+            swarm.bus.publish("mm/amr/launcher/human_force", HumanForce(stamp=0, force=push))
             time.sleep(0.02)
         last = readings[-1]
         expected_displacement = delta.displacement(np.array(last.yoke), np.array(last.proximal))

@@ -105,9 +105,7 @@ def test_watchdog_stops_the_base_when_commands_stop(swarm):
     deadline, last_stamp, sent = time.monotonic() + 10.0, 0, 0
     while time.monotonic() < deadline:  # command until the base really moves
         last_stamp = clock.now()
-        swarm.bus.publish(
-            "mm/fig8/tester/cmd_vel", VelocityCommand(stamp=last_stamp, vx=0.2, wz=0.3)
-        )
+        swarm.bus.publish("mm/fig8/lara/cmd_vel", VelocityCommand(stamp=last_stamp, vx=0.2, wz=0.3))
         sent += 1
         time.sleep(0.01)
         if sent > 50 and truth and truth[-1].speed > 0.1:
@@ -127,7 +125,7 @@ def test_bad_commands_move_nothing(swarm):
         VelocityCommand(stamp=clock.now(), vx=0.2).model_dump_json().replace("0.2", "NaN").encode()
     )
     for _ in range(20):
-        swarm.bus._put("mm/fig8/tester/cmd_vel", raw)
+        swarm.bus._put("mm/fig8/lara/cmd_vel", raw)
     reply = swarm.bus.ask(
         "lmra",
         MoveTo.model_construct(

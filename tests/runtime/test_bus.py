@@ -99,11 +99,13 @@ def test_bad_input_is_answered_and_counted(hub):
         good.replace(b'"receiver":"victim"', b'"receiver":"other"'),  # wrong receiver
         b"[1, 2, 3]",
         good.replace(b'"sender":"sender"', b'"sender":"*"'),  # a wildcard sender: no reply
+        good.replace(b'"sender":"sender"', b'"sender":"hmra"'),  # not who put it: forged
     ]
     for payload in bad:
-        hub.put("mm/r/victim/inbox", payload)
+        hub.put("mm/r/victim/inbox/sender", payload)
     assert victim.counters.rejected == len(bad) and victim.counters.received == 1
-    assert [f.content.error for f in failures] == ["invalid", "invalid", "misaddressed"]
+    assert [f.content.error for f in failures] == ["invalid", "invalid", "misaddressed", "forged"]
+    assert "sender 'hmra' in an envelope put by 'sender'" in failures[-1].content.reason
     assert all(
         isinstance(f.content, Failure) and f.performative == Performative.FAILURE for f in failures
     )

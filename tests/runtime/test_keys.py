@@ -17,24 +17,27 @@ names = st.from_regex(r"[a-z][a-z0-9_]{0,31}", fullmatch=True).filter(
 @given(robot=names, agent=names, stream=names)
 def test_every_key_parses_back_to_itself(robot, agent, stream):
     for key in (
-        Key.inbox(robot, agent),
+        Key.inbox(robot, agent, stream),
         Key.of_stream(robot, agent, stream),
         Key.clock(robot),
         Key.alive(robot, agent),
     ):
         assert Key.parse(str(key)) == key and key.concrete
-    assert is_inbox(str(Key.inbox(robot, agent)))
+    assert is_inbox(str(Key.inbox(robot, agent, stream)))
 
 
 def test_the_scheme_by_example():
-    assert str(Key.inbox("robuter", "sa")) == "mm/robuter/sa/inbox"
+    assert str(Key.inbox("robuter", "sa", "hara")) == "mm/robuter/sa/inbox/hara"
+    assert str(Key.inbox("robuter", "sa")) == "mm/robuter/sa/inbox/*"  # from every sender
+    assert Key.parse("mm/r/sa/inbox/hara").sender == "hara"
+    assert Key.parse("mm/r/sa/inbox") == Key.inbox("r", "sa", "")  # logs of the older scheme
     assert str(Key.of_stream("robuter", "lmra", "odom")) == "mm/robuter/lmra/odom"
     assert str(Key.clock("robuter")) == "mm/robuter/clock"
     assert str(Key.alive("robuter", "hara")) == "mm/robuter/alive/hara"
     assert Key.parse("mm/r/lmra/odom").kind is KeyKind.STREAM
-    assert not Key.inbox("r", "*").concrete and str(Key.inbox("r", "*")) == "mm/r/*/inbox"
+    assert not Key.inbox("r", "*").concrete and str(Key.inbox("r", "*")) == "mm/r/*/inbox/*"
     assert Key.everything("r") == "mm/r/**"
-    assert is_inbox("mm/r/sa/inbox") and not is_inbox("mm/r/sa/odom") and not is_inbox("/tf")
+    assert is_inbox("mm/r/sa/inbox/lmra") and not is_inbox("mm/r/sa/odom") and not is_inbox("/tf")
 
 
 @pytest.mark.parametrize(
@@ -46,6 +49,8 @@ def test_the_scheme_by_example():
         "xx/r/a/inbox",
         "mm//a/inbox",
         "mm/r/a/b/c",
+        "mm/r/a/inbox/B",
+        "mm/r/a/inbox/b/c",
         "mm/r/alive",
         "/tf",
         "mm/R/a/s",

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -30,7 +31,7 @@ def wait_alive(directory: Directory, names, timeout=10.0):
 
 def test_two_agents_converse_across_processes(tmp_path):
     spec = write_swarm(tmp_path / "s.yaml", "conv", {"relay": "echo", "echo": "echo"})
-    with hub("conv") as (bus, endpoint):
+    with hub("conv", spec=spec) as (bus, endpoint):
         directory = Directory(bus).start()
         procs = [spawn(spec, name, endpoint) for name in ("relay", "echo")]
         try:
@@ -52,7 +53,7 @@ def test_two_agents_converse_across_processes(tmp_path):
 
 def test_request_without_answer_fails_at_its_deadline(tmp_path):
     spec = write_swarm(tmp_path / "s.yaml", "late", {"echo": "echo"})
-    with hub("late") as (bus, endpoint):
+    with hub("late", spec=spec) as (bus, endpoint):
         directory = Directory(bus).start()
         proc = spawn(spec, "echo", endpoint)
         try:
@@ -97,7 +98,7 @@ def fuzz_payloads(rng: random.Random, good: bytes, count: int) -> list[bytes]:
 def test_agent_survives_fuzzed_inboxes_and_still_answers(tmp_path):
     count = 10_000
     spec = write_swarm(tmp_path / "s.yaml", "fuzz", {"target": "echo", "second": "echo"})
-    with hub("fuzz", "fuzzer") as (bus, endpoint):
+    with hub("fuzz", "fuzzer", spec=spec) as (bus, endpoint):
         failures = []
         bus.open_inbox(lambda envelope: failures.append(envelope))
         directory = Directory(bus).start()
@@ -110,7 +111,7 @@ def test_agent_survives_fuzzed_inboxes_and_still_answers(tmp_path):
                 for payload in fuzz_payloads(
                     rng, good.replace(b'"target"', f'"{name}"'.encode()), count
                 ):
-                    bus._put(f"mm/fuzz/{name}/inbox", payload)
+                    bus._put(f"mm/fuzz/{name}/inbox/fuzzer", payload)
             for name in ("target", "second"):
                 reply = bus.ask(name, Echo(text="still here", value=3.0), timeout=10.0)
                 assert reply.content == Echo(text="still here", value=3.0)
@@ -131,7 +132,7 @@ def test_agent_survives_fuzzed_inboxes_and_still_answers(tmp_path):
 def test_kill_9_is_seen_within_100_ms_and_a_restart_rejoins(tmp_path):
     spec = write_swarm(tmp_path / "s.yaml", "kill", {"victim": "idle"})
     delays = []
-    with hub("kill") as (bus, endpoint):
+    with hub("kill", spec=spec) as (bus, endpoint):
         directory = Directory(bus).start()
         lost_at = {}
         directory.on_leave(lambda name, reason: lost_at.setdefault("t", (time.monotonic(), reason)))
@@ -150,7 +151,7 @@ def test_kill_9_is_seen_within_100_ms_and_a_restart_rejoins(tmp_path):
 
 def test_a_frozen_agent_is_lost_within_1_5_s(tmp_path):
     spec = write_swarm(tmp_path / "s.yaml", "frozen", {"sleepy": "idle"})
-    with hub("frozen") as (bus, endpoint):
+    with hub("frozen", spec=spec) as (bus, endpoint):
         directory = Directory(bus).start()
         reasons = []
         directory.on_leave(lambda name, reason: reasons.append(reason))
@@ -242,9 +243,11 @@ def can_make_namespaces() -> str | None:
 
 NEAR = """
 import time
+from agents.runtime import Credential
 from agents.runtime.bus import ZenohBus
 from agents.runtime.testing import Echo
-bus = ZenohBus("netns", "near", profile="client", connect=["{endpoint}"])
+credential = Credential.read("{credential}")
+bus = ZenohBus("netns", "repl", profile="client", connect=["{endpoint}"], credential=credential)
 deadline = time.monotonic() + 20
 while True:
     try:
@@ -259,6 +262,62 @@ bus.close()
 
 def sh(*command: str) -> None:
     subprocess.run(command, check=True, capture_output=True)
+
+
+def make_certificates(directory: Path, *addresses: str) -> tuple[Path, Path, Path]:
+    """A CA, and a router certificate for these IP addresses signed by it (openssl)."""
+    ca, ca_key = directory / "ca.pem", directory / "ca.key"
+    cert, key, csr = directory / "router.pem", directory / "router.key", directory / "router.csr"
+    ext = directory / "ext.cnf"
+    ext.write_text("subjectAltName=" + ",".join(f"IP:{a}" for a in addresses) + "\n")
+    sh(
+        "openssl",
+        "req",
+        "-x509",
+        "-newkey",
+        "rsa:2048",
+        "-nodes",
+        "-keyout",
+        str(ca_key),
+        "-out",
+        str(ca),
+        "-days",
+        "1",
+        "-subj",
+        "/CN=mobman test CA",
+    )
+    sh(
+        "openssl",
+        "req",
+        "-newkey",
+        "rsa:2048",
+        "-nodes",
+        "-keyout",
+        str(key),
+        "-out",
+        str(csr),
+        "-subj",
+        "/CN=router",
+    )
+    sh(
+        "openssl",
+        "x509",
+        "-req",
+        "-in",
+        str(csr),
+        "-CA",
+        str(ca),
+        "-CAkey",
+        str(ca_key),
+        "-CAcreateserial",
+        "-out",
+        str(cert),
+        "-days",
+        "1",
+        "-extfile",
+        str(ext),
+    )
+    return ca, cert, key
 
 
 def test_agents_in_two_network_namespaces_talk_through_the_router(tmp_path):
@@ -283,36 +342,55 @@ def test_agents_in_two_network_namespaces_talk_through_the_router(tmp_path):
             sh("ip", "netns", "exec", ns, "ip", "link", "set", inner, "up")
             sh("ip", "netns", "exec", ns, "ip", "link", "set", "lo", "up")
         port = 17447
+        spec = write_swarm(tmp_path / "ns.yaml", "netns", {"far": "echo"}, profile="client")
+        ca, cert, key = make_certificates(tmp_path, "10.231.1.1", "10.231.2.1")
+        router_command = [sys.executable, "-m", "agents.tools.cli", "router", "--config", str(spec)]
+        refused = subprocess.run(
+            [*router_command, "--listen", f"tcp/10.231.1.1:{port}"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+        )
+        assert refused.returncode == 2 and "without TLS" in refused.stdout
+        keyring = tmp_path / "keyring"
         router = subprocess.Popen(
             [
-                sys.executable,
-                "-m",
-                "agents.tools.cli",
-                "router",
+                *router_command,
+                "--credentials",
+                str(keyring),
                 "--listen",
-                f"tcp/10.231.1.1:{port}",
+                f"tls/10.231.1.1:{port}",
                 "--listen",
-                f"tcp/10.231.2.1:{port}",
+                f"tls/10.231.2.1:{port}",
+                "--tls-certificate",
+                str(cert),
+                "--tls-key",
+                str(key),
+                "--tls-root-ca",
+                str(ca),
             ],
             cwd=ROOT,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
         )
-        assert "listening" in router.stdout.readline()
-        spec = write_swarm(tmp_path / "ns.yaml", "netns", {"far": "echo"}, profile="client")
+        assert "credentials (0600)" in router.stdout.readline()
+        assert oct((keyring / "far.json").stat().st_mode & 0o777) == "0o600"
         agent = spawn(
             spec,
             "far",
-            f"tcp/10.231.1.1:{port}",
+            f"tls/10.231.1.1:{port}",
             "ip",
             "netns",
             "exec",
             spaces[0][0],
             profile="client",
+            credentials=keyring / "far.json",
         )
         script = tmp_path / "near.py"
-        script.write_text(NEAR.format(endpoint=f"tcp/10.231.2.1:{port}"))
+        script.write_text(
+            NEAR.format(endpoint=f"tls/10.231.2.1:{port}", credential=keyring / "repl.json")
+        )
         client = subprocess.run(
             ["ip", "netns", "exec", spaces[1][0], sys.executable, str(script)],
             cwd=ROOT,

@@ -7,7 +7,7 @@ in-memory one for unit tests of agent logic.
 
 from ._base import Bus, Counters, Handle, Latest, Release, check_key, in_handler, key_matches
 from ._local import LocalBus, LocalHub
-from ._zenoh import ZenohBus, open_hub, open_router, zenoh_config
+from ._zenoh import ZenohBus, open_router, zenoh_config
 
 __all__ = [
     "Bus",
@@ -21,7 +21,6 @@ __all__ = [
     "check_key",
     "in_handler",
     "key_matches",
-    "open_hub",
     "open_router",
     "zenoh_config",
 ]

@@ -178,7 +178,7 @@ class Bus(ABC):
         self.name = check_name(name)
         self.now = now
         self.prefix = f"mm/{robot}"
-        self.inbox_key = str(Key.inbox(robot, name))
+        self.inbox_key = str(Key.inbox(robot, name))  # from every sender: mm/<robot>/<name>/inbox/*
         self.clock_key = str(Key.clock(robot))
         self.counters = Counters()
         self._seq = itertools.count()
@@ -227,7 +227,7 @@ class Bus(ABC):
         return str(Key.of_stream(self.robot, agent, stream))
 
     def inbox_of(self, agent: str) -> str:
-        """The key of ``agent``'s inbox (``*``: every inbox)."""
+        """The key expression of ``agent``'s inbox, from every sender (``*``: every inbox)."""
         return str(Key.inbox(self.robot, agent))
 
     @property
@@ -321,7 +321,7 @@ class Bus(ABC):
     # -- conversations ---------------------------------------------------------------------
 
     def open_inbox(self, on_message: Callable[[Envelope], None]) -> None:
-        """Receive on ``mm/<robot>/<name>/inbox``.
+        """Receive on ``mm/<robot>/<name>/inbox/*``.
 
         Replies resolve pending asks; everything else valid goes to ``on_message``, called on
         a transport thread (keep it short).
@@ -354,7 +354,7 @@ class Bus(ABC):
     def _deliver(self, envelope: Envelope) -> None:
         key = self._inboxes.get(envelope.receiver)
         if key is None:
-            key = str(Key.inbox(self.robot, envelope.receiver))
+            key = str(Key.inbox(self.robot, envelope.receiver, self.name))
             if len(self._inboxes) < 1024:
                 self._inboxes[envelope.receiver] = key
         self._put(key, envelope.to_json())
@@ -496,6 +496,12 @@ class Bus(ABC):
                 "misaddressed",
                 envelope,
             )
+            return
+        put_by = key[key.rfind("/") + 1 :]
+        if put_by != envelope.sender:
+            forged = envelope.model_copy(update={"sender": put_by})  # answer who put it
+            reason = f"forged: sender {envelope.sender!r} in an envelope put by {put_by!r}"
+            self._reject(payload, reason, "forged", forged)
             return
         with self.counters.lock:
             self.counters.received += 1

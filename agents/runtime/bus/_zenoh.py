@@ -2,6 +2,9 @@
 
 A profile (``configs/zenoh/<name>.json5``, found among the shipped files, or a path to one)
 sets the mode (peer, client, router) and the scouting; endpoints given here override its own.
+A :class:`~agents.runtime.security.Credential` adds user-password authentication (and a TLS
+root certificate); a :class:`~agents.runtime.security.Keyring` makes a router authenticate
+every session and enforce the swarm's access rules (docs/security.md).
 """
 
 from __future__ import annotations
@@ -16,14 +19,20 @@ import zenoh
 
 from agents import shipped
 from agents.errors import UnknownNameError
+from agents.runtime.security import Credential, Keyring, TlsFiles
 
 from ._base import Bus, Handle
 
 
 def zenoh_config(
-    profile: str = "local", connect: list[str] | None = None, listen: list[str] | None = None
+    profile: str = "local",
+    connect: list[str] | None = None,
+    listen: list[str] | None = None,
+    credential: Credential | None = None,
 ) -> zenoh.Config:
     """A Zenoh config from a shipped profile (or a .json5 file) with endpoints overridden.
+
+    With ``credential``, the session authenticates as its identity (and trusts its TLS CA).
 
     Raises:
         UnknownNameError: no such profile (the message lists the shipped ones).
@@ -41,6 +50,13 @@ def zenoh_config(
         config.insert_json5("connect/endpoints", json.dumps(connect))
     if listen is not None:
         config.insert_json5("listen/endpoints", json.dumps(listen))
+    if credential is not None:
+        config.insert_json5("transport/auth/usrpwd/user", json.dumps(credential.identity))
+        config.insert_json5("transport/auth/usrpwd/password", json.dumps(credential.password))
+        if credential.tls_root_ca is not None:
+            config.insert_json5(
+                "transport/link/tls/root_ca_certificate", json.dumps(credential.tls_root_ca)
+            )
     return config
 
 
@@ -65,6 +81,7 @@ class ZenohBus(Bus):
         listen: list[str] | None = None,
         now: Callable[[], int] = time.time_ns,
         session: zenoh.Session | None = None,
+        credential: Credential | None = None,
     ) -> None:
         """Open a session (or share ``session``).
 
@@ -76,11 +93,16 @@ class ZenohBus(Bus):
             connect: endpoints overriding the profile's (e.g. ``tcp/127.0.0.1:7447``).
             listen: endpoints to listen on, overriding the profile's.
             session: an open session to use instead (not closed by :meth:`close`).
+            credential: the identity to authenticate as (its name must be ``name``).
         """
         super().__init__(robot, name, now)
+        if credential is not None and credential.identity != name:
+            raise UnknownNameError("identity", name, [credential.identity], " of the credential")
         self._own_session = session is None
         self.session = (
-            session if session is not None else zenoh.open(zenoh_config(profile, connect, listen))
+            session
+            if session is not None
+            else zenoh.open(zenoh_config(profile, connect, listen, credential))
         )
         self._publishers: dict[str, zenoh.Publisher] = {}
 
@@ -140,11 +162,25 @@ class ZenohBus(Bus):
             self.session.close()
 
 
-def open_router(listen: list[str], profile: str = "router") -> zenoh.Session:
-    """A Zenoh session in router mode listening on ``listen`` (no zenohd binary needed)."""
-    return zenoh.open(zenoh_config(profile, connect=[], listen=listen))
+def open_router(
+    listen: list[str],
+    profile: str = "router",
+    keyring: Keyring | None = None,
+    tls: TlsFiles | None = None,
+) -> zenoh.Session:
+    """A Zenoh session in router mode listening on ``listen`` (no zenohd binary needed).
 
-
-def open_hub(listen: list[str], profile: str = "local") -> zenoh.Session:
-    """A peer session that other peers of the same profile rendezvous on (the launcher's)."""
-    return zenoh.open(zenoh_config(profile, connect=[], listen=listen))
+    With ``keyring``: a session must authenticate as one of its identities (others are refused
+    at the handshake) and may do only what the keyring's access rules grant it. With ``tls``:
+    the certificate and key ``tls/`` endpoints present.
+    """
+    config = zenoh_config(profile, connect=[], listen=listen)
+    if keyring is not None:
+        config.insert_json5(
+            "transport/auth/usrpwd/dictionary_file", json.dumps(str(keyring.dictionary))
+        )
+        config.insert_json5("access_control", json.dumps(keyring.access_control()))
+    if tls is not None:
+        config.insert_json5("transport/link/tls/listen_certificate", json.dumps(tls.certificate))
+        config.insert_json5("transport/link/tls/listen_private_key", json.dumps(tls.private_key))
+    return zenoh.open(config)

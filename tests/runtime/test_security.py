@@ -1,0 +1,293 @@
+"""Nobody drives the robot who should not: the secured bus, tried as an adversary would.
+
+An idle swarm (``mobman launch --idle``) is attacked from bare Zenoh sessions, with no project
+code on the attacker's side: without credentials, with a tool's stolen credential, and with a
+compromised agent's. Each attack is one that drove the base before the bus was secured.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import zenoh
+
+from agents.errors import CredentialError
+from agents.robot.protocol import MissionAccomplished, MoveTo
+from agents.robot.streams import WheelCommand
+from agents.runtime import Credential, Envelope, Performative, StatusRequest
+from agents.runtime.security import Keyring, Role, access_control
+from agents.runtime.swarm import free_port
+from tests.procs import ROOT, launch
+
+ROBOT = "robuter_ulm"
+
+
+def raw_session(endpoint: str, credential: Credential | None = None) -> zenoh.Session:
+    """A bare Zenoh client: what anyone on the machine can open."""
+    config = zenoh.Config()
+    config.insert_json5("mode", '"client"')
+    config.insert_json5("connect/endpoints", json.dumps([endpoint]))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    if credential is not None:
+        config.insert_json5("transport/auth/usrpwd/user", json.dumps(credential.identity))
+        config.insert_json5("transport/auth/usrpwd/password", json.dumps(credential.password))
+    return zenoh.open(config)
+
+
+def envelope(sender: str, receiver: str, content, **fields) -> bytes:  # noqa: ANN001
+    return Envelope(
+        id=f"{sender}-forged-{time.time_ns()}",
+        performative=fields.pop("performative", Performative.REQUEST),
+        sender=sender,
+        receiver=receiver,
+        conversation_id=fields.pop("conversation_id", "forged"),
+        stamp=time.time_ns(),
+        seq=0,
+        content=content,
+        **fields,
+    ).to_json()
+
+
+class Watch:
+    """The base's true pose and every message, as an observer with the recorder's credential."""
+
+    def __init__(self, endpoint: str, keyring: Path) -> None:
+        self.session = raw_session(endpoint, Credential.read(keyring / "recorder.json"))
+        self.poses: list[tuple[float, float]] = []
+        self.keys: list[str] = []
+        self.lock = threading.Lock()
+        self.session.declare_subscriber(f"mm/{ROBOT}/sim/truth", self._truth)
+        self.session.declare_subscriber(f"mm/{ROBOT}/**", self._any)
+
+    def _truth(self, sample: zenoh.Sample) -> None:
+        data = json.loads(sample.payload.to_bytes())
+        with self.lock:
+            self.poses.append((data["x"], data["y"]))
+
+    def _any(self, sample: zenoh.Sample) -> None:
+        with self.lock:
+            self.keys.append(str(sample.key_expr))
+
+    def moved_since(self, index: int) -> float:
+        """[m] the farthest the base got from where it was at pose ``index``."""
+        with self.lock:
+            poses = self.poses[index:]
+        return max((math.dist(poses[0], p) for p in poses), default=0.0)
+
+    def mark(self) -> int:
+        with self.lock:
+            return len(self.poses)
+
+    def close(self) -> None:
+        self.session.close()
+
+
+@pytest.fixture(scope="module")
+def idle_swarm(tmp_path_factory):
+    """An idle swarm of the grasp_near mission: (endpoint, keyring directory)."""
+    run = tmp_path_factory.mktemp("secure") / "run"
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    command = [sys.executable, "-m", "agents.tools.cli", "launch", "grasp_near", "--idle"]
+    swarm = subprocess.Popen(
+        [*command, "--endpoint", endpoint, "--run-dir", str(run), "--no-log"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    assert swarm.stdout is not None
+    seen, deadline = "", time.monotonic() + 60
+    while "idle:" not in seen and time.monotonic() < deadline:
+        seen += swarm.stdout.readline()
+    assert "idle:" in seen, seen
+    try:
+        yield endpoint, run / "credentials"
+    finally:
+        swarm.send_signal(signal.SIGINT)
+        swarm.communicate(timeout=30)
+
+
+def test_the_keyring_is_private(idle_swarm):
+    _, keyring = idle_swarm
+    assert oct(keyring.stat().st_mode & 0o777) == "0o700"
+    files = sorted(p.name for p in keyring.iterdir())
+    assert {"lmra.json", "sim.json", "repl.json", "recorder.json", "router.dictionary"} <= set(
+        files
+    )
+    assert all(oct((keyring / f).stat().st_mode & 0o777) == "0o600" for f in files)
+
+
+def test_a_session_without_the_swarms_credentials_is_refused(idle_swarm):
+    endpoint, keyring = idle_swarm
+    with pytest.raises(zenoh.ZError):
+        raw_session(endpoint)
+    stolen = Credential.read(keyring / "lmra.json")
+    with pytest.raises(zenoh.ZError):
+        raw_session(endpoint, stolen.model_copy(update={"password": "x" * 32}))
+    with pytest.raises(zenoh.ZError):
+        raw_session(endpoint, stolen.model_copy(update={"identity": "evil"}))
+
+
+def test_a_tools_credential_drives_nothing(idle_swarm):
+    """The recorder's credential: it listens to everything and can make nothing move."""
+    endpoint, keyring = idle_swarm
+    watch = Watch(endpoint, keyring)
+    attacker = raw_session(endpoint, Credential.read(keyring / "recorder.json"))
+    try:
+        time.sleep(0.5)
+        start = watch.mark()
+        wheels = WheelCommand(stamp=0, rates=[1e6, 1e6]).model_dump_json()
+        move = MoveTo(x=1e9, y=0, theta=0)
+        for _ in range(50):  # 2.5 s of commands
+            for agent in ("evil", "recorder", "lmra"):
+                attacker.put(f"mm/{ROBOT}/{agent}/wheel_cmd", wheels)
+            attacker.put(f"mm/{ROBOT}/lmra/inbox/hmra", envelope("hmra", "lmra", move))
+            attacker.put(f"mm/{ROBOT}/lmra/inbox/recorder", envelope("recorder", "lmra", move))
+            time.sleep(0.05)
+        time.sleep(0.5)
+        assert watch.mark() - start > 50  # the observer heard the robot all along
+        assert watch.moved_since(start) < 1e-3
+        assert not any(k.endswith("/wheel_cmd") and "/lmra/" not in k for k in watch.keys)
+    finally:
+        attacker.close()
+        watch.close()
+
+
+def test_a_compromised_agent_cannot_speak_as_another(idle_swarm):
+    """HARA's credential: its own streams and inboxes as itself, and nothing of HMRA's."""
+    endpoint, keyring = idle_swarm
+    watch = Watch(endpoint, keyring)
+    hara = raw_session(endpoint, Credential.read(keyring / "hara.json"))
+    replies: list[Envelope] = []
+    hara.declare_subscriber(
+        f"mm/{ROBOT}/hara/inbox/*",
+        lambda s: replies.append(Envelope.from_json(s.payload.to_bytes())),
+    )
+    try:
+        time.sleep(0.5)
+        start = watch.mark()
+        move = MoveTo(x=1e9, y=0, theta=0)
+        wheels = WheelCommand(stamp=0, rates=[1e6, 1e6]).model_dump_json()
+        for _ in range(20):
+            hara.put(f"mm/{ROBOT}/lmra/inbox/hmra", envelope("hmra", "lmra", move))  # the router
+            hara.put(f"mm/{ROBOT}/lmra/inbox/hara", envelope("hmra", "lmra", move))  # LMRA's bus
+            hara.put(f"mm/{ROBOT}/hara/wheel_cmd", wheels)  # the simulator follows LMRA's only
+            time.sleep(0.05)
+        status = Envelope.from_json(envelope("hara", "lmra", StatusRequest()))
+        hara.put(f"mm/{ROBOT}/lmra/inbox/hara", status.to_json())
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline and not any(r.in_reply_to == status.id for r in replies):
+            time.sleep(0.05)
+        assert watch.moved_since(start) < 1e-3
+        forged = [r for r in replies if r.performative == Performative.FAILURE]
+        assert len(forged) == 20 and all(r.content.error == "forged" for r in forged)
+        answer = next(r for r in replies if r.in_reply_to == status.id)
+        assert answer.content.counters["rejected"] >= 20
+        assert not any(k == f"mm/{ROBOT}/lmra/inbox/hmra" for k in watch.keys)
+    finally:
+        hara.close()
+        watch.close()
+
+
+def test_a_forged_outcome_does_not_end_a_mission(tmp_path):
+    """A MissionAccomplished put by HARA as SA's, mid-mission, in reply to the real request."""
+    run = tmp_path / "run"
+    result: dict = {}
+
+    def mission() -> None:
+        result.update(
+            zip(
+                ("code", "report", "err"),
+                launch(ROOT / "missions" / "grasp_object.yaml", run),
+                strict=True,
+            )
+        )
+        result["finished"] = time.monotonic()
+
+    worker = threading.Thread(target=mission)
+    worker.start()
+    deadline = time.monotonic() + 60
+    while not (run / "credentials" / "hara.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    credential = Credential.read(run / "credentials" / "hara.json")
+    hara = raw_session(credential.endpoints[0], credential)
+    requests: list[Envelope] = []
+    hara.declare_subscriber(
+        f"mm/{ROBOT}/sa/inbox/launcher",
+        lambda s: requests.append(Envelope.from_json(s.payload.to_bytes())),
+    )
+    try:
+        while not requests and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert requests, "the mission was never handed to SA"
+        request = requests[0]
+        time.sleep(1.0)
+        done = MissionAccomplished(object="cube", base=(0, 0, 0), q=[0.0] * 6)
+        for key in ("launcher/inbox/sa", "launcher/inbox/hara"):
+            hara.put(
+                f"mm/{ROBOT}/{key}",
+                envelope(
+                    "sa",
+                    "launcher",
+                    done,
+                    performative=Performative.INFORM,
+                    conversation_id=request.conversation_id,
+                    in_reply_to=request.id,
+                ),
+            )
+        forged_at = time.monotonic()
+    finally:
+        hara.close()
+    worker.join(240)
+    report = result["report"]
+    assert result["code"] == 0 and report["outcome"] == "accomplished"
+    assert report["object_grasped"] is True  # the real outcome, not the forged one
+    assert result["finished"] - forged_at > 2.0  # it went on to its real end
+
+
+def test_the_rules_bind_each_identity_to_its_own_keys():
+    rules = access_control("r", {"hara": Role.AGENT, "sim": Role.CLOCK, "repl": Role.OPERATOR})
+    puts = {
+        rule["id"].removeprefix("put "): rule["key_exprs"]
+        for rule in rules["rules"]
+        if rule["id"].startswith("put ")
+    }
+    assert puts["hara"] == ["mm/r/hara/**", "mm/r/*/inbox/hara"]
+    assert puts["sim"] == ["mm/r/sim/**", "mm/r/clock", "mm/r/*/inbox/sim"]
+    assert puts["repl"] == ["mm/r/*/inbox/repl"]  # an operator puts on no stream
+    assert rules["default_permission"] == "deny"
+
+
+def test_a_credential_readable_by_others_is_refused(tmp_path):
+    keyring = Keyring.issue(tmp_path / "k", "r", {"a": False}, ["tcp/127.0.0.1:1"])
+    path = keyring.credential_path("a")
+    assert Credential.read(path).identity == "a"
+    os.chmod(path, 0o644)
+    with pytest.raises(CredentialError, match="readable by others"):
+        Credential.read(path)
+
+
+@pytest.mark.parametrize(
+    ("listen", "config", "message"),
+    [
+        ("tcp/0.0.0.0:17999", True, "without TLS"),
+        ("tcp/0.0.0.0:17999", False, "loopback only"),
+        ("tls/127.0.0.1:17999", True, "needs --tls-certificate and --tls-key"),
+    ],
+)
+def test_the_router_refuses_to_listen_off_loopback_without_tls(tmp_path, listen, config, message):
+    swarm = ROOT / "configs" / "swarms" / "demo.yaml"
+    command = [sys.executable, "-m", "agents.tools.cli", "router", "--listen", listen]
+    if config:
+        command += ["--config", str(swarm), "--credentials", str(tmp_path / "k")]
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and message in done.stdout, done.stdout
