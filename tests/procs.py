@@ -130,6 +130,16 @@ def kill_while_driving(run, victim: str, speed: float, timeout: float = 60.0):  
     above ``speed`` [m/s]; returns (report, robot time of the kill [ns], wall time of it)."""
     import os
     import signal
+
+    def kill() -> None:
+        os.kill(run.swarm.processes[victim].pid, signal.SIGKILL)
+
+    return fault_while_driving(run, kill, speed, timeout)
+
+
+def fault_while_driving(run, fault, speed: float, timeout: float = 60.0):  # noqa: ANN001, ANN201
+    """Run ``run`` on a thread, call ``fault()`` once the base's true speed is above ``speed``
+    [m/s]; returns (report, robot time of the fault [ns], wall time of it)."""
     import threading
     import time
 
@@ -153,7 +163,7 @@ def kill_while_driving(run, victim: str, speed: float, timeout: float = 60.0):  
         raise AssertionError(f"the base never got going (fastest true speed {top} m/s)")
     assert run.swarm is not None
     killed_sim, killed_wall = run.clock.now(), time.monotonic()
-    os.kill(run.swarm.processes[victim].pid, signal.SIGKILL)
+    fault()
     thread.join(timeout)
     return result["report"], killed_sim, killed_wall
 

@@ -18,13 +18,14 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from agents.errors import NoReply, ReplyError, SwarmStartError
+from agents.errors import AgentError, NoReply, ReplyError, SwarmStartError
 from agents.logs import Recorder, Transforms
 from agents.robot.protocol import (
     FIG6,
     MissionAccomplished,
     MissionImpossible,
     PersonStarted,
+    ProtectiveStop,
     StartPerson,
 )
 from agents.robot.streams import (
@@ -116,6 +117,8 @@ class MissionRun:
         self.ended_at: float | None = None  # time.monotonic() when the outcome was known
         self.accomplished: MissionAccomplished | None = None
         self.running = False  # events are reported while True
+        self.clock_owners = tuple(n for n, owns in self.spec.clock_owners().items() if owns)
+        self.stopped_at: float | None = None  # time.monotonic() of the protective stop, if any
 
     def _spec_path(self) -> Path:
         self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -232,6 +235,8 @@ class MissionRun:
                 self.running = False
                 self.ended_at = time.monotonic()
             report.outcome, report.reason = outcome, reason
+            if outcome is not Outcome.ACCOMPLISHED:
+                self._protective_stop(f"the launcher: {outcome.value}: {reason}")
             report.duration_s = {
                 "sim": (self.clock.now() - sim0) * 1e-9,
                 "wall": time.monotonic() - wall_mission,
@@ -370,6 +375,8 @@ class MissionRun:
                 return Outcome.ABORTED, "stopped by the user"
             if (dead := self._dead_agent(("sa",))) is not None:
                 return Outcome.ABORTED, f"{dead}: the mission has no supervisor"
+            if (dead := self._dead_agent(self.clock_owners)) is not None:
+                return Outcome.FAILED, f"{dead}: the robot's clock stopped"
             bus.expire(self.clock.now())
             time.sleep(0.01)
         try:
@@ -383,6 +390,20 @@ class MissionRun:
         if isinstance(content, MissionImpossible):
             return Outcome.IMPOSSIBLE, content.reason
         return Outcome.FAILED, content.explanation()
+
+    def _protective_stop(self, reason: str) -> None:
+        """Before anything exits: LMRA brakes and LARA holds, whatever ended the mission."""
+        swarm = self.swarm
+        if swarm is None or swarm.bus is None:
+            return
+        alive = swarm.alive()
+        for name in ("lmra", "lara"):
+            if name in alive:
+                try:
+                    swarm.bus.tell(name, ProtectiveStop(reason=reason[:500]))
+                except AgentError:
+                    pass  # the bus is closing: the agents stop with it
+        self.stopped_at = time.monotonic()
 
     def stop(self) -> None:
         """Stop every process (the log is finished once they have exited); write the trace."""

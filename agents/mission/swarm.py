@@ -31,7 +31,10 @@ def swarm_for(mission: Mission, speed: float | None = None, profile: str = "loca
                 "command_timeout": 0.2,
             },
         ),
-        "lmra": ("lmra", {"robot_config": robot, "start": start}),
+        "lmra": (
+            "lmra",
+            {"robot_config": robot, "start": start, "bounds": spec.world.bounds(start[:2])},
+        ),
         "lara": ("lara", {"robot_config": robot}),
         "hmra": ("hmra", {"robot_config": robot, "obstacles": obstacles}),
         "hara": ("hara", {"robot_config": robot}),

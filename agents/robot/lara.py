@@ -29,6 +29,7 @@ from .protocol import (
     GripperOpened,
     MoveArm,
     OpenGripper,
+    ProtectiveStop,
 )
 from .settings import RobotSettings
 from .streams import JointState, SEAReading, vector3
@@ -110,6 +111,7 @@ class LARA(Agent):
             self.decision.on(OpenGripper, self._open)
             self.decision.on(CloseGripper, self._close)
             self.every(self.period, self._watch)
+        self.decision.on(ProtectiveStop, self._protective_stop)
 
     # -- arm ----------------------------------------------------------------------------------
 
@@ -127,6 +129,20 @@ class LARA(Agent):
             self.action.fail(self._arm_request.request, "replaced by a new MoveArm", "cancelled")
         self.joints.command_positions(q)
         self._arm_request = _ArmMove(request, q, move.tolerance)
+
+    def _protective_stop(self, request: Envelope, stop: ProtectiveStop) -> ProtectiveStop:
+        """Hold the arm where it is now; the arm's and the gripper's requests fail."""
+        reason = f"protective stop: {stop.reason or 'requested by ' + request.sender}"
+        if self.arm is not None:
+            q = self.joints.positions()
+            if q is not None and self._arm_request is not None:
+                self.joints.command_positions(q)
+                self.supervision.count("protective_holds")
+        for move in (self._arm_request, self._gripper_request):
+            if move is not None:
+                self.action.fail(move.request, reason, "stopped")
+        self._arm_request = self._gripper_request = None
+        return stop
 
     def _open(self, request: Envelope, _command: OpenGripper) -> None:
         self._grip(request, "open")

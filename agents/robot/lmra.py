@@ -28,7 +28,7 @@ from kinematics import Odometry, Pose2D, drive_from_config
 from kinematics.config import load_robot
 
 from .bus_drivers import BusBaseDriver, BusRangeDriver
-from .protocol import CancelMove, MoveTo, PositionReached
+from .protocol import CancelMove, MoveTo, PositionReached, ProtectiveStop, ResumeMotion
 from .sensors import RangeSensors
 from .settings import RobotSettings
 from .streams import ObstaclePoints, OdometryReading, VelocityCommand, path_message
@@ -72,6 +72,14 @@ class LMRA(Agent):
         cmd_vel_from: str = Field(
             default="lara", description="the agent whose velocity commands it follows"
         )
+        max_goal_distance: float = Field(
+            default=30.0, gt=0, description="[m] a MoveTo farther from the base is refused"
+        )
+        bounds: tuple[float, float, float, float] | None = Field(
+            default=None,
+            description="[m] (xmin, ymin, xmax, ymax): the known map; goals and "
+            "paths outside it are refused",
+        )
 
     config: Settings
 
@@ -91,6 +99,7 @@ class LMRA(Agent):
         self.goal: MoveTo | None = None  # the MoveTo being served
         self.replans = 0  # of a MoveTo that came without a path
         self.twist = np.zeros(3)
+        self.stopped = ""  # the reason of a latched protective stop: no velocity mode until reset
 
     def on_setup(self) -> None:
         """Load the base's geometry; subscribe; register handlers and loops."""
@@ -113,6 +122,9 @@ class LMRA(Agent):
         self._counts: np.ndarray | None = None
         self.decision.on(MoveTo, self._move_to)
         self.decision.on(CancelMove, self._cancel)
+        self.decision.on(ProtectiveStop, self._protective_stop)
+        self.decision.on(ResumeMotion, self._resume)
+        self.watch_peers(self._peer_lost)
         self.every(self.odom_period, self._odometry)
         self.every(1.0 / c.obstacle_rate, self._publish_obstacles)
         self.every(self.control_period, self._control)
@@ -166,6 +178,12 @@ class LMRA(Agent):
     # -- decision --------------------------------------------------------------------------
 
     def _move_to(self, request: Envelope, goal: MoveTo) -> None:
+        refused = self._out_of_bounds(goal)
+        if refused:
+            self.supervision.count("refused_goals")
+            self.action.fail(request, refused, "refused")
+            return
+        self.stopped = ""  # a new goal is a deliberate command: the protective stop is reset
         if self.goal_request is not None:
             self.action.fail(self.goal_request, "replaced by a new MoveTo", "cancelled")
         self.goal_request = request  # answered when the base arrives or gives up
@@ -174,6 +192,26 @@ class LMRA(Agent):
             self._follow(request, goal, [Pose2D(*p) for p in goal.path])
             return
         self._plan(request, goal, "goto")
+
+    def _out_of_bounds(self, goal: MoveTo) -> str:
+        """Why ``goal`` may not be driven to (empty: it may)."""
+        pose = self.odometry.pose
+        distance = math.hypot(goal.x - pose.x, goal.y - pose.y)
+        if distance > self.config.max_goal_distance:
+            return (
+                f"the goal ({goal.x:.4g}, {goal.y:.4g}) is {distance:.4g} m away, beyond "
+                f"max_goal_distance {self.config.max_goal_distance:g} m"
+            )
+        bounds = self.config.bounds
+        if bounds is not None:
+            xmin, ymin, xmax, ymax = bounds
+            for x, y, *_ in [(goal.x, goal.y), *goal.path]:
+                if not (xmin <= x <= xmax and ymin <= y <= ymax):
+                    return (
+                        f"({x:.4g}, {y:.4g}) is outside the known map "
+                        f"[{xmin:g}, {xmax:g}] x [{ymin:g}, {ymax:g}] m"
+                    )
+        return ""
 
     def _plan(self, request: Envelope, goal: MoveTo, purpose: str) -> None:
         """A MoveTo without a path: plan one on what the sensors have seen (worker thread).
@@ -224,16 +262,49 @@ class LMRA(Agent):
             self.action.fail(request, reason, error)
 
     def _cancel(self, _request: Envelope, cancel: CancelMove) -> CancelMove:
+        self._halt("cancelled", "cancelled", "cancel_stops")
+        return cancel
+
+    def _protective_stop(self, request: Envelope, stop: ProtectiveStop) -> ProtectiveStop:
+        reason = stop.reason or f"requested by {request.sender}"
+        self._halt(f"protective stop: {reason}", "stopped", "protective_stops")
+        self.stopped = reason
+        self.activity = f"protective stop ({reason})"
+        return stop
+
+    def _resume(self, _request: Envelope, resume: ResumeMotion) -> ResumeMotion:
+        self.stopped = ""
+        self.activity = ""
+        return resume
+
+    def on_deadline(self, request: Envelope) -> None:
+        """A MoveTo past its deadline has been answered ``failure``: the base stops too."""
+        if request is self.goal_request:
+            self._halt("", "", "deadline_stops")
+
+    def _peer_lost(self, name: str, reason: str) -> None:
+        """Whoever commanded the move is gone: nobody is left to stop it, so stop."""
+        request = self.goal_request
+        if request is not None and request.sender == name:
+            self._halt(
+                f"{name}, who commanded the move, was lost ({reason})",
+                "commander_lost",
+                "commander_lost_stops",
+            )
+
+    def _halt(self, reason: str, error: str, counter: str) -> None:
+        """End the current MoveTo (``failure`` with ``reason``, where given) and brake fully."""
         if self.goal_request is not None:
-            self._moved(self.goal_request, "cancelled", "cancelled")
+            if reason:
+                self._moved(self.goal_request, reason, error)
+            self.goal_request = None
         self.follower.cancel()
         self.activity = ""
         if self.twist.any():  # a protective stop: full braking, not the comfortable ramp
-            self.supervision.count("cancel_stops")
+            self.supervision.count(counter)
             self.limiter.reset()
             self.twist = np.zeros(3)
             self.base.command_wheel_rates(self.drive.inverse(self.twist))
-        return cancel
 
     # -- action ----------------------------------------------------------------------------
 
@@ -247,7 +318,7 @@ class LMRA(Agent):
             if self.follower.status.done:
                 self._finish()
                 wanted = np.zeros(3)
-        elif velocity is not None and now - velocity.stamp <= self.watchdog:
+        elif velocity is not None and now - velocity.stamp <= self.watchdog and not self.stopped:
             wanted = np.array(
                 [velocity.vx, velocity.vy if self.drive.holonomic else 0.0, velocity.wz]
             )

@@ -180,6 +180,23 @@ class CancelMove(Content):
     kind: Literal["CancelMove"] = "CancelMove"
 
 
+class ProtectiveStop(Content):
+    """To LMRA and LARA: stop now, drop the current move (it fails with the reason).
+
+    LMRA brakes fully and then follows no velocity command until :class:`ResumeMotion` or a new
+    :class:`MoveTo` (a deliberate command); LARA holds the arm where it is. Answered with itself.
+    """
+
+    kind: Literal["ProtectiveStop"] = "ProtectiveStop"
+    reason: str = Field(default="", max_length=500)
+
+
+class ResumeMotion(Content):
+    """To LMRA: follow velocity commands again after a :class:`ProtectiveStop`."""
+
+    kind: Literal["ResumeMotion"] = "ResumeMotion"
+
+
 class MoveArm(Content):
     """M5, HARA to LARA: move the arm to joint angles q [rad]."""
 
@@ -275,5 +292,7 @@ __all__ = [
     "PersonStarted",
     "Pose3D",
     "PositionReached",
+    "ProtectiveStop",
+    "ResumeMotion",
     "StartPerson",
 ]

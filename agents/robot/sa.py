@@ -5,9 +5,10 @@ the arm's workspace from the base's current pose, or some collision-free base pl
 reach it (``MobileManipulator.place_base`` on the known map). A mission it cannot do is
 refused with :class:`MissionImpossible` and the reason. Otherwise the plan is one operation,
 :class:`GraspObject` (M1) to HARA, tracked until :class:`ObjectGrasped` (M9), and answered
-:class:`MissionAccomplished`. A mission agent lost on the way aborts the mission: the base is
-stopped (``CancelMove`` to LMRA), the intermediate agents are told (:class:`AbortMission`) and
-the mission fails with the reason.
+:class:`MissionAccomplished`. A mission agent lost on the way aborts the mission: the
+intermediate agents are told (:class:`AbortMission`) and the mission fails with the reason. Any
+failed mission, whoever failed it, ends with a :class:`ProtectiveStop` from SA to LMRA and LARA
+directly, so the base stops even when the agent between them is the one that died.
 """
 
 from __future__ import annotations
@@ -22,12 +23,12 @@ from kinematics import Pose2D
 
 from .protocol import (
     AbortMission,
-    CancelMove,
     GraspMission,
     GraspObject,
     MissionAccomplished,
     MissionImpossible,
     ObjectGrasped,
+    ProtectiveStop,
 )
 from .settings import MapSettings
 from .streams import MapState, OdometryReading
@@ -189,7 +190,13 @@ class SA(Agent):
         self.mission = None
         self.activity = "idle"
         self.supervision.count("failed")
+        self._stop_robot(reason)  # whoever failed, nothing keeps moving for a failed mission
         self.action.fail(request, reason, "mission_failed")
+
+    def _stop_robot(self, reason: str) -> None:
+        """A protective stop to LMRA (the base brakes) and LARA (the arm holds), directly."""
+        for name in ("lmra", "lara"):
+            self.bus.tell(name, ProtectiveStop(reason=f"mission failed: {reason}"[:500]))
 
     # -- supervision -----------------------------------------------------------------------
 
@@ -202,7 +209,6 @@ class SA(Agent):
         if request is None:
             return
         self.supervision.count("aborts")
-        self.bus.tell("lmra", CancelMove())
         for name in ("hara", "hmra"):
             self.bus.tell(name, AbortMission(reason=reason))
         self._end(request, f"aborted: {reason}")

@@ -72,3 +72,20 @@ class WorldSpec(_Spec):
     def obstacle_list(self) -> list[Circle | Polygon]:
         """The obstacles as kinematics shapes."""
         return [o.obstacle() for o in self.obstacles]
+
+    def bounds(
+        self, *points: tuple[float, float], margin: float = 5.0
+    ) -> tuple[float, float, float, float]:
+        """[m] (xmin, ymin, xmax, ymax) around the obstacles, the objects and ``points``.
+
+        Grown by ``margin`` [m]: the known map a goal must lie in.
+        """
+        xy = [p[:2] for p in points] + [o.position[:2] for o in self.objects]
+        for spec in self.obstacles:
+            if isinstance(spec, CircleSpec):
+                (x, y), r = spec.center, spec.radius
+                xy += [(x - r, y - r), (x + r, y + r)]
+            else:
+                xy += list(spec.vertices)
+        xs, ys = [p[0] for p in xy] or [0.0], [p[1] for p in xy] or [0.0]
+        return (min(xs) - margin, min(ys) - margin, max(xs) + margin, max(ys) + margin)

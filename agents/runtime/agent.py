@@ -133,6 +133,12 @@ class Agent:
     def on_setup(self) -> None:
         """Register handlers (``self.decision.on``) and behaviours (``self.every``)."""
 
+    def on_deadline(self, request: Envelope) -> None:
+        """Hook: ``request`` passed its deadline unanswered and was answered ``failure``.
+
+        An agent whose request drives something (a move) stops it here.
+        """
+
     def every(self, period: float, callback: Callable[[], None], wall: bool = False) -> None:
         """Run ``callback`` every ``period`` [s] on the agent's clock (``wall``: wall time)."""
         period_ns = max(1, int(period * 1e9))

@@ -322,6 +322,7 @@ class Supervision:
                 f"{agent.name} did not finish {request.content.kind} before its deadline",
                 "deadline",
             )
+            agent.on_deadline(request)
         agent.bus.expire(now)
 
     def heartbeat(self) -> None:

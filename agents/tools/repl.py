@@ -32,6 +32,8 @@ from agents.robot.protocol import (
     MoveTo,
     OpenGripper,
     Pose3D,
+    ProtectiveStop,
+    ResumeMotion,
 )
 from agents.runtime import (
     Bus,
@@ -49,6 +51,7 @@ from kinematics.frames import homogeneous
 
 from ._common import DEFAULT_CONNECT, ERRORS, CredentialsOption, ProfileOption, app, fail, tool_bus
 
+MAX_LINE = 65_536  # [characters] of one command line
 COMMANDS = {
     "agents": "who is alive, with their state and activity",
     "grasp": "grasp X Y Z [--euler SEQ A B C] [--object NAME] [--size S]: a mission [m, deg]",
@@ -58,7 +61,8 @@ COMMANDS = {
     "send": 'send AGENT KIND JSON: any request, e.g. send lara MoveArm {"q": [0, 0, 0, 0, 0, 0]}',
     "status": "status [AGENT]: state and counters",
     "watch": "watch KEY [SECONDS]: print the messages on a key expression (default 2 s)",
-    "abort": "abort the running mission (SA stops the robot)",
+    "abort": "abort the running mission, and a protective stop: the base brakes, the arm holds",
+    "resume": "let the base follow velocity commands again after a protective stop",
     "help": "this list",
     "quit": "leave",
 }
@@ -81,6 +85,7 @@ class Repl:
             "status": self._status,
             "watch": self._watch,
             "abort": self._abort,
+            "resume": self._resume,
             "help": self._help,
         }  # "quit" ends the session before any of these
 
@@ -114,6 +119,9 @@ class Repl:
         """Run one command line; False to leave. Errors are printed, never raised."""
         line = line.strip()
         if not line or line.startswith("#"):
+            return True
+        if len(line) > MAX_LINE:
+            self.print(f"error: a command of {len(line)} characters; at most {MAX_LINE}")
             return True
         try:
             words = (
@@ -220,8 +228,18 @@ class Repl:
         handle.close()
 
     def _abort(self, _args: list[str]) -> None:
-        self.bus.tell("sa", AbortMission(reason="aborted from the REPL"))
-        self.print("abort sent to sa")
+        """SA drops the mission; LMRA and LARA stop at once, mission or not (a goto, an arm)."""
+        alive = self.directory.alive()
+        told = [name for name in ("sa", "lmra", "lara") if name in alive]
+        if "sa" in alive:
+            self.bus.tell("sa", AbortMission(reason="aborted from the REPL"))
+        for name in ("lmra", "lara"):
+            if name in alive:
+                self.bus.tell(name, ProtectiveStop(reason="abort from the REPL"))
+        self.print(f"abort sent to {', '.join(told) or 'nobody (no agent alive)'}")
+
+    def _resume(self, _args: list[str]) -> None:
+        self._request("lmra", ResumeMotion(), 10.0)
 
     # -- helpers -----------------------------------------------------------------------------
 

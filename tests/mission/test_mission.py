@@ -11,7 +11,7 @@ from agents.logs import iter_log
 from agents.mission import load_mission, swarm_for
 from agents.mission.run import MissionRun
 from tests.conftest import ROOT
-from tests.procs import at_rest_after, kill_while_driving, launch
+from tests.procs import at_rest_after, fault_while_driving, kill_while_driving, launch
 
 MISSIONS = ROOT / "missions"
 FIG6 = ["M1", "M2", "M3", "M4", "M4", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
@@ -152,23 +152,40 @@ def test_every_mission_file_makes_a_valid_swarm():
             assert names == {"sim", "sa", "hmra", "hara", "vsa", "lmra", "lara"}, path
 
 
-@pytest.mark.parametrize("victim", ["lmra", "hara", "sa"])
+@pytest.mark.parametrize("victim", ["lmra", "hara", "sa", "hmra", "vsa", "lara", "sim"])
 def test_killing_an_agent_mid_mission_stops_the_robot(tmp_path, victim):
-    """kill -9 while the base drives: the mission fails and the base's true speed drops to 0."""
+    """kill -9 while the base drives: the mission ends within 1 s, the base rests within 0.5 s.
+
+    HMRA commanded the move: LMRA stops on its own when it is lost, and SA stops the base
+    directly whoever's failure reaches it first. The simulator owns the clock: its loss ends
+    the mission on the wall clock (the robot's has stopped).
+    """
     mission = load_mission(MISSIONS / "grasp_object.yaml")
     run = MissionRun(mission, tmp_path / "run", speed=1.0)
     report, killed_sim, killed_wall = kill_while_driving(run, victim, 0.2)
     assert report.outcome in ("failed", "aborted"), report.reason
     assert victim in report.reason
     ended = run.ended_at - killed_wall
-    stop_after = at_rest_after(run, killed_sim)
+    stop_after = 0.0 if victim == "sim" else at_rest_after(run, killed_sim)
     print(
         f"{victim}: mission ended {ended:.3f} s after the kill, "
         f"base at rest after {stop_after:.3f} s ({report.reason})"
     )
-    if victim == "lmra":
-        assert ended <= 1.0
-        assert stop_after <= 0.5
+    assert ended <= 1.0
+    if victim == "sim":
+        assert "the robot's clock stopped" in report.reason
     else:
-        assert stop_after <= 1.0
+        assert stop_after <= 0.5
     assert not report.object_grasped
+
+
+def test_ctrl_c_while_driving_stops_the_base_before_the_launcher_exits(tmp_path):
+    """Ctrl-C (what the launcher's signal handler sets): a protective stop, then the exit."""
+    mission = load_mission(MISSIONS / "grasp_object.yaml")
+    run = MissionRun(mission, tmp_path / "run", speed=1.0)
+    report, at_sim, at_wall = fault_while_driving(run, run.stop_requested.set, 0.2)
+    assert report.outcome == "aborted" and report.reason == "stopped by the user"
+    assert report.exit_code == 4
+    assert run.ended_at - at_wall <= 1.0
+    assert at_rest_after(run, at_sim) <= 0.5
+    assert run.stopped_at is not None  # the protective stop went out before the swarm stopped

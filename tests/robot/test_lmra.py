@@ -43,7 +43,11 @@ def swarm(tmp_path_factory):
                             "world": {"obstacles": FIG8},
                         },
                     },
-                    {"name": "lmra", "kind": "lmra", "settings": {"robot_config": str(ROBOT)}},
+                    {
+                        "name": "lmra",
+                        "kind": "lmra",
+                        "settings": {"robot_config": str(ROBOT), "bounds": [-10, -10, 10, 10]},
+                    },
                 ],
             }
         )
@@ -155,6 +159,45 @@ def test_cancel_stops_a_move(swarm):
     assert reply.performative == Performative.FAILURE and reply.content.reason == "cancelled"
     time.sleep(1.5 / 5 + 0.5)
     assert truth[-1].speed < 1e-3
+
+
+def test_a_move_past_its_deadline_stops_the_base(swarm):
+    """The requester's deadline passes: LMRA answers ``failure`` and the base brakes too."""
+    from agents.runtime import ZenohBus
+
+    swarm, truth, odom, clock = swarm
+    timed = ZenohBus("fig8", "timed", session=swarm.bus.session, now=clock.now)  # robot time
+    try:
+        here = truth[-1]  # a goal straight ahead: it drives off at once (no turn in place)
+        ahead = MoveTo(
+            x=here.x + 3 * math.cos(here.theta),
+            y=here.y + 3 * math.sin(here.theta),
+            theta=here.theta,
+        )
+        begun = clock.now()
+        pending = timed.ask_async("lmra", ahead, timeout=2.0)
+        reply = pending.result(30.0)
+        failed = clock.now()
+        assert reply.performative == Performative.FAILURE and reply.content.error == "deadline"
+        assert max(t.speed for t in truth if begun < t.stamp < failed) > 0.05  # it was driving
+        time.sleep(1.0)
+        rest = next(t.stamp for t in truth if t.stamp > failed and t.speed < 1e-6)
+        assert (rest - failed) * 1e-9 <= 0.5
+    finally:
+        timed.close()
+
+
+@pytest.mark.parametrize(
+    ("goal", "why"),
+    [((1e9, 1e9), "beyond max_goal_distance 30 m"), ((0.0, 12.0), "outside the known map")],
+)
+def test_a_goal_beyond_range_or_off_the_map_is_refused(swarm, goal, why):
+    swarm, truth, odom, clock = swarm
+    before = truth[-1]
+    reply = swarm.bus.ask("lmra", MoveTo(x=goal[0], y=goal[1], theta=0.0), timeout=5.0)
+    assert reply.performative == Performative.FAILURE and why in reply.content.reason
+    time.sleep(0.5)
+    assert math.hypot(truth[-1].x - before.x, truth[-1].y - before.y) < 1e-6
 
 
 def test_lockstep_runs_the_mission_with_no_late_loop(tmp_path):

@@ -107,3 +107,95 @@ def test_a_scripted_session_injects_a_grasp_into_an_idle_swarm(tmp_path):
     assert "accomplished" in out.split("> status sa")[1]  # and on after the mission
     assert swarm.returncode == 0
     assert "M9" in seen + rest  # the launcher showed the mission's messages
+
+
+def test_a_huge_line_is_an_error_and_the_session_goes_on():
+    out = io.StringIO()
+    repl = Repl(LocalBus(LocalHub(), "r", "repl"), out)
+    started = time.monotonic()
+    assert repl.execute("goto " + "1" * 1_000_000 + " 0 0")
+    assert repl.execute("frobnicate")
+    repl.close()
+    lines = out.getvalue().splitlines()
+    assert lines[0].startswith("error: a command of 1000009 characters; at most 65536")
+    assert lines[1].startswith("error: unknown command 'frobnicate'")
+    assert time.monotonic() - started < 1.0
+
+
+def test_far_goals_are_refused_and_abort_from_another_repl_stops_a_goto(tmp_path):
+    """goto 1e9 is refused; a goto under way stops within 0.5 s of an abort (robot time)."""
+    from agents.robot.streams import GroundTruth
+    from agents.runtime import Envelope, ZenohBus, find_credential
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    command = [sys.executable, "-m", "agents.tools.cli"]
+    swarm = subprocess.Popen(
+        [*command, "launch", "grasp_near", "--idle", "--endpoint", endpoint, "--no-log"]
+        + ["--run-dir", str(tmp_path / "run")],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    first = second = None
+    try:
+        assert swarm.stdout is not None
+        seen, deadline = "", time.monotonic() + 60
+        while "idle:" not in seen and time.monotonic() < deadline:
+            seen += swarm.stdout.readline()
+        credential = find_credential("recorder", endpoint)
+        assert credential is not None  # the launcher left its keyring for this user's tools
+        watch = ZenohBus(credential.robot, "recorder", connect=[endpoint], credential=credential)
+        truth: list[GroundTruth] = []
+        stops: list[int] = []
+        watch.subscribe(watch.key("sim", "truth"), GroundTruth, lambda _k, m: truth.append(m))
+        watch.subscribe_raw(
+            watch.inbox_of("lmra"),
+            lambda _k, p: (
+                stops.append(Envelope.from_json(p).stamp) if b'"ProtectiveStop"' in p else None
+            ),
+        )
+        first, second = (
+            subprocess.Popen(
+                [*command, "repl", "--connect", endpoint],
+                cwd=ROOT,
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                text=True,
+            )
+            for _ in range(2)
+        )
+        assert second.stdin is not None and second.stdout is not None
+        second.stdin.write("agents\n")  # the second is up and sees the swarm before the goto
+        second.stdin.flush()
+        while "lmra" not in second.stdout.readline():
+            pass
+        assert first.stdin is not None
+        first.stdin.write("goto 1e9 1e9 0\ngoto 3 0 0\n")
+        first.stdin.flush()
+        deadline = time.monotonic() + 60
+        while not (truth and truth[-1].speed > 0.1) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert truth and truth[-1].speed > 0.1, "the goto never got going"
+        second.stdin.write("abort\n")
+        second.stdin.close()
+        said = second.stdout.read()
+        second.wait(60)
+        assert "abort sent to sa, lmra, lara" in said, said
+        first.stdin.close()
+        assert first.stdout is not None
+        out = first.stdout.read()
+        first.wait(60)
+        time.sleep(0.5)
+        watch.close()
+    finally:
+        for repl in (first, second):
+            if repl is not None and repl.poll() is None:
+                repl.kill()
+        swarm.send_signal(signal.SIGINT)
+        swarm.communicate(timeout=30)
+    assert "beyond max_goal_distance" in out
+    assert "protective stop: abort from the REPL" in out  # the goto's answer
+    rest = next(t.stamp for t in truth if t.stamp > stops[0] and t.speed < 1e-6)
+    assert (rest - stops[0]) * 1e-9 <= 0.5
