@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal, Self, TypeVar
 
@@ -391,8 +392,8 @@ def _field(loc: tuple[int | str, ...]) -> str:
 def line_of(path: str | Path, loc: tuple[int | str, ...]) -> int | None:
     """The 1-based line of the entry at ``loc`` (keys and indices) in a YAML file."""
     try:
-        node = yaml.compose(Path(path).read_text(encoding="utf-8"), Loader=yaml.SafeLoader)
-    except (OSError, yaml.YAMLError):
+        node, _ = read_yaml(path)
+    except ConfigError:
         return None
     return _node_line(node, loc)
 
@@ -402,26 +403,112 @@ def field_error(path: str | Path, loc: tuple[int | str, ...], message: str) -> C
     return ConfigError(str(path), line_of(path, loc), _field(loc), message)
 
 
-def load_yaml(path: str | Path, schema: type[M]) -> M:
-    """Read a YAML file into ``schema``.
+MAX_FILE_BYTES = 1 << 20  # a robot, mission or swarm file: at most 1 MiB
+MAX_DIGITS = 30  # of an integer in a file (Python refuses to parse 4300 and more)
+_CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """YAML as a person writes it: a key twice in a mapping, or a 40-digit integer, is an error."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)  # type: ignore[no-untyped-call]
+            if isinstance(key, str | int | float | bool) and key in seen:
+                raise yaml.constructor.ConstructorError(
+                    "while reading a mapping",
+                    node.start_mark,
+                    f"duplicate key {key!r} (first at line {seen[key]})",
+                    key_node.start_mark,
+                )
+            if isinstance(key, str | int | float | bool):
+                seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep)  # type: ignore[no-any-return]
+
+    def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
+        digits = sum(c.isdigit() for c in str(node.value))
+        if digits > MAX_DIGITS:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"an integer of {digits} digits (at most {MAX_DIGITS})", node.start_mark
+            )
+        return super().construct_yaml_int(node)  # type: ignore[no-any-return]
+
+
+_StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_yaml_int)
+_StrictLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _StrictLoader.construct_mapping
+)
+
+
+def read_text(path: Path) -> str:
+    """A configuration file's text: at most MAX_FILE_BYTES, UTF-8, no control characters.
 
     Raises:
-        ConfigError: naming the file, the line and the field, for a missing or unreadable
-            file, a YAML syntax error, or any schema violation (the first one; the message
-            counts the others).
+        ConfigError: naming the file (and the line of a bad byte or character).
     """
-    path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ConfigError(
+                str(path), None, None, f"the file is {size} bytes; at most {MAX_FILE_BYTES}"
+            )
+        data = path.read_bytes()
     except OSError as exc:
         raise ConfigError(str(path), None, None, f"cannot read the file: {exc.strerror}") from None
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        column = exc.start - data.rfind(b"\n", 0, exc.start)
+        byte = data[exc.start]
+        raise ConfigError(
+            str(path), line, None, f"not UTF-8: byte 0x{byte:02x} at column {column}"
+        ) from None
+    bad = _CONTROL.search(text)
+    if bad is not None:
+        line = text.count("\n", 0, bad.start()) + 1
+        column = bad.start() - text.rfind("\n", 0, bad.start())
+        code = ord(bad.group())
+        raise ConfigError(
+            str(path), line, None, f"a control character (U+{code:04X}) at column {column}"
+        )
+    return text
+
+
+def read_yaml(path: str | Path) -> tuple[yaml.Node | None, Any]:
+    """A YAML file's node tree (for line numbers) and its data, read strictly.
+
+    Raises:
+        ConfigError: as :func:`read_text`, a YAML syntax error, a duplicate key or an integer
+            too long to be meant, naming the file and the line.
+    """
+    path = Path(path)
+    loader = _StrictLoader(read_text(path))
+    try:
+        node = loader.get_single_node()
+        data = None if node is None else loader.construct_document(node)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = None if mark is None else mark.line + 1
         raise ConfigError(str(path), line, None, f"invalid YAML: {exc.problem}") from None
+    except (ValueError, RecursionError) as exc:  # what the YAML constructors let through
+        raise ConfigError(str(path), None, None, f"invalid YAML: {exc}") from None
+    finally:
+        loader.dispose()  # type: ignore[no-untyped-call]
+    return node, data
+
+
+def load_yaml(path: str | Path, schema: type[M]) -> M:
+    """Read a YAML file into ``schema``.
+
+    Raises:
+        ConfigError: naming the file, the line and the field, for a missing, unreadable or
+            too large file, one that is not UTF-8 text, a YAML syntax error, a duplicate key,
+            or any schema violation (the first one; the message counts the others).
+    """
+    path = Path(path)
+    node, data = read_yaml(path)
     try:
         return schema.model_validate(data if data is not None else {})
     except ValidationError as exc:
@@ -436,16 +523,19 @@ def load_yaml(path: str | Path, schema: type[M]) -> M:
         elif first["type"] == "extra_forbidden":
             message = "unknown field: " + message.lower()
         elif "input" in first and first["type"] not in ("value_error",):
-            message = f"{message} (got {first['input']!r})"
+            message = f"{message} (got {_shown(first['input'])})"
         raise ConfigError(str(path), _node_line(node, loc), _field(loc), message + more) from None
+
+
+def _shown(value: Any, limit: int = 80) -> str:
+    """``repr(value)``, cut to ``limit`` characters (a value can be a 1 MB string)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 5] + " ...)"
 
 
 def load_robot(path: str | Path) -> MobileManipulatorConfig | SEADeltaAMRConfig:
     """Either kind of robot file: an SEA-delta AMR (it has ``delta``) or an arm on a base."""
-    try:
-        data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError):
-        data = None  # load_yaml reports it with file and line
+    _, data = read_yaml(path)
     schema: type[MobileManipulatorConfig] | type[SEADeltaAMRConfig] = (
         SEADeltaAMRConfig if isinstance(data, dict) and "delta" in data else MobileManipulatorConfig
     )

@@ -38,6 +38,9 @@ def check_vector(name: str, value: object, size: int) -> np.ndarray:
     return array
 
 
+MAX_TRANSLATION = 1e6  # [m] of a transform: beyond, floats lose the millimetre (and mean a typo)
+
+
 def check_homogeneous(name: str, value: object, tol: float = 1e-6) -> np.ndarray:
     """``value`` as a (4, 4) rigid transform (orthonormal rotation, last row 0 0 0 1)."""
     try:
@@ -48,6 +51,9 @@ def check_homogeneous(name: str, value: object, tol: float = 1e-6) -> np.ndarray
         raise InvalidInputError(name, f"expected shape (4, 4), got {array.shape}")
     if not np.isfinite(array).all():
         raise InvalidInputError(name, "has non-finite entries")
+    if np.abs(array[:3, 3]).max() > MAX_TRANSLATION:
+        far = float(np.abs(array[:3, 3]).max())
+        raise InvalidInputError(name, f"a translation of {far:.3g} m (at most {MAX_TRANSLATION:g})")
     if np.abs(array[3] - (0.0, 0.0, 0.0, 1.0)).max() > tol:
         raise InvalidInputError(name, f"last row must be [0 0 0 1], got {array[3].tolist()}")
     rot = array[:3, :3]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -14,6 +15,8 @@ from mcap.stream_reader import StreamReader
 
 from agents.errors import LogError
 from agents.runtime import EnvelopeHeader, is_inbox
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"  # the first 8 bytes of every MCAP file (the spec's)
 
 
 @dataclass
@@ -68,6 +71,11 @@ def iter_log(path: str | Path, reading: LogReading | None = None) -> Iterator[Lo
     except OSError as exc:
         raise LogError(f"{path}: cannot read the log: {exc.strerror or exc}") from None
     with f:
+        head = f.read(len(MCAP_MAGIC))
+        if head != MCAP_MAGIC:
+            what = "an empty file" if not head else "no MCAP magic at its start"
+            raise LogError(f"{path}: not an MCAP log ({what})")
+        f.seek(0)
         records = StreamReader(f, validate_crcs=True).records
         try:
             for record in records:
@@ -84,7 +92,7 @@ def iter_log(path: str | Path, reading: LogReading | None = None) -> Iterator[Lo
                         record.publish_time,
                         record.data,
                     )
-        except (McapError, EOFError, ValueError, KeyError) as exc:
+        except (McapError, EOFError, ValueError, KeyError, struct.error) as exc:
             reading.truncated = f"{type(exc).__name__}: {exc}"
 
 

@@ -38,6 +38,8 @@ from kinematics.config import (
 from kinematics.errors import ConfigError
 from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_matrix
 
+NAME_PATTERN = r"^[a-z0-9_-]{1,64}$"  # a mission's name: a file name, never a path
+
 
 class _Schema(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
@@ -130,8 +132,11 @@ class CollaborateTask(_Schema):
 class MissionFile(_Schema):
     """A mission file: robot, world, initial state, task, timing."""
 
-    name: str
-    description: str = ""
+    name: str = Field(
+        pattern=NAME_PATTERN,
+        description="[a-z0-9_-], at most 64: names the run directory and the log under runs/",
+    )
+    description: str = Field(default="", max_length=2000)
     robot: Path = Field(description="robot file, relative to the mission file")
     world: WorldSpec = WorldSpec()
     start: Start = Start()

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import enum
-import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any
 
 
@@ -66,10 +65,6 @@ class MissionReport:
     def exit_code(self) -> int:
         """0 accomplished (or idle), 3 impossible, 4 failed or aborted."""
         return self.outcome.exit_code
-
-    def to_json(self) -> str:
-        """One line of JSON."""
-        return json.dumps(asdict(self), separators=(",", ":"))
 
 
 __all__ = ["BAD_INPUT", "MessageRecord", "MissionReport", "Outcome"]

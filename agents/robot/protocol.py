@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, field_validator
 
 from agents.errors import InvalidValueError
 from agents.runtime import Content
@@ -55,7 +55,9 @@ class GraspMission(Content):
     kind: Literal["GraspMission"] = "GraspMission"
     object: str
     target: Pose3D
-    size: tuple[float, float, float] = Field(description="[m] the object's box along its axes")
+    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = Field(
+        description="[m] the object's box along its axes"
+    )
     object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     search: bool = False
 
@@ -87,7 +89,7 @@ class GraspObject(Content):
     kind: Literal["GraspObject"] = "GraspObject"
     object: str
     target: Pose3D
-    size: tuple[float, float, float]
+    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat]  # [m]
     object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     search: bool = False
 
@@ -106,7 +108,7 @@ class LocateObject(Content):
     kind: Literal["LocateObject"] = "LocateObject"
     object: str
     prior: tuple[float, float, float]  # [m] world
-    size: tuple[float, float, float]
+    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat]  # [m]
     object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
 

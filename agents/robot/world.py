@@ -5,10 +5,14 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, PositiveFloat
 
 from kinematics import Circle, Polygon, euler_to_matrix
 from kinematics.frames import homogeneous
+
+MAX_OBSTACLES = 1000  # of a world: a floor plan, not a point cloud (the planner's grid is 10 cm)
+MAX_OBJECTS = 100
+MAX_VERTICES = 256  # of a polygon
 
 
 class _Spec(BaseModel):
@@ -31,7 +35,7 @@ class PolygonSpec(_Spec):
     """A polygonal obstacle: vertices in order [m]."""
 
     type: Literal["polygon"] = "polygon"
-    vertices: list[tuple[float, float]] = Field(min_length=3)
+    vertices: list[tuple[float, float]] = Field(min_length=3, max_length=MAX_VERTICES)
 
     def obstacle(self) -> Polygon:
         """As a kinematics obstacle."""
@@ -51,10 +55,12 @@ class EulerSpec(_Spec):
 class ObjectSpec(_Spec):
     """An object: a box of ``size`` [m] at ``position`` [m] with an orientation, and a colour."""
 
-    name: str
+    name: str = Field(min_length=1, max_length=64)
     position: tuple[float, float, float]
     euler: EulerSpec = EulerSpec()
-    size: tuple[float, float, float] = Field(description="[m] along the object's x, y, z")
+    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = Field(
+        description="[m] along the object's x, y, z"
+    )
     color: tuple[int, int, int] = (220, 40, 40)  # RGB
 
     def pose(self) -> np.ndarray:
@@ -66,8 +72,8 @@ class ObjectSpec(_Spec):
 class WorldSpec(_Spec):
     """Floor obstacles and objects."""
 
-    obstacles: list[ObstacleSpec] = Field(default_factory=list)
-    objects: list[ObjectSpec] = Field(default_factory=list)
+    obstacles: list[ObstacleSpec] = Field(default_factory=list, max_length=MAX_OBSTACLES)
+    objects: list[ObjectSpec] = Field(default_factory=list, max_length=MAX_OBJECTS)
 
     def obstacle_list(self) -> list[Circle | Polygon]:
         """The obstacles as kinematics shapes."""

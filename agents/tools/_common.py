@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -10,6 +11,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from agents.errors import AgentError, SwarmStartError
@@ -88,7 +90,7 @@ def tool_bus(
 
 def fail(exc: BaseException, out: Console | None = None) -> typer.Exit:
     """Print ``exc`` as an error line; the exit (code 2, a bad input) to raise."""
-    (out or console).print(f"[red]error:[/red] {exc}", highlight=False)
+    (out or console).print(f"[red]error:[/red] {escape(str(exc))}", highlight=False, soft_wrap=True)
     return typer.Exit(2)
 
 
@@ -102,8 +104,19 @@ def table(title: str, *columns: str) -> Table:
 
 
 def print_json(summary: Any) -> None:
-    """One line of JSON, the last of the output (``--json``)."""
-    print(json.dumps(summary))
+    """One line of JSON, the last of the output (``--json``): NaN and infinities become null."""
+    print(json.dumps(_finite(summary), allow_nan=False))
+
+
+def _finite(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
 
 
 __all__ = [

@@ -7,11 +7,13 @@ them; ``mobman init DIR`` copies them and the robot files, to edit).
 from __future__ import annotations
 
 import time
+from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from ._common import (
     DEFAULT_CONNECT,
@@ -119,7 +121,7 @@ def launch_command(
         highlight=False,
     )
     if json_out:
-        print(report.to_json())
+        print_json(asdict(report))
     raise typer.Exit(report.exit_code)
 
 
@@ -128,16 +130,14 @@ def validate_command(
     files: Annotated[list[Path], typer.Argument(help="Mission, swarm or robot files.")],
 ) -> None:
     """Validate files against their schemas; errors name the file, the line and the field."""
-    import yaml
-
     from agents.mission import load_mission
     from agents.runtime import load_swarm
-    from kinematics.config import load_robot
+    from kinematics.config import load_robot, read_yaml
 
     failed = 0
     for path in files:
         try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8")) if path.is_file() else None
+            _, data = read_yaml(path)
             if isinstance(data, dict) and "mission" in data:
                 load_mission(path)
             elif isinstance(data, dict) and "agents" in data:
@@ -145,9 +145,9 @@ def validate_command(
             else:
                 load_robot(path)
             console.print(f"[green]ok[/green] {path}", highlight=False)
-        except (*ERRORS, yaml.YAMLError) as exc:
+        except ERRORS as exc:
             failed += 1
-            console.print(f"[red]error:[/red] {exc}", highlight=False)
+            console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False, soft_wrap=True)
     raise typer.Exit(2 if failed else 0)
 
 
