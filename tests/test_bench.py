@@ -38,8 +38,9 @@ KEYS = {
     "log.py": ("record_per_s", "replay_per_s", "in_log", "replay_received"),
     "mission.py": ("alive_after_s", "mission_wall_s", "mission_sim_s", "bus_messages_per_s"),
     "layouts.py": ("layouts", "planning_20m_ms_p50", "planning_20m_ms_p95", "wall_s_median"),
+    "chaos.py": ("trials", "ended_as_expected", "log_readable"),
 }
-TIMEOUTS = {"layouts.py": 900}  # [s] eight missions on real processes
+TIMEOUTS = {"layouts.py": 900, "chaos.py": 900}  # [s] eight missions on real processes
 
 
 def test_every_bench_script_is_covered():
@@ -80,3 +81,6 @@ def test_bench_runs_quick(script):
             "inside_obstacle",
         }
         assert figures["collisions"] == 0 and figures["impossible_refused_rate"] == 1.0
+    if script == "chaos.py":  # every mission ended as it should; nothing forged got through
+        assert figures["ended_as_expected"] == 1.0 and figures["outcome_missing"] == 0
+        assert figures["forged_executed"] == 0 and figures["orphans"] == 0

@@ -57,7 +57,7 @@ from .truth import Truth
 
 SIM = "sim"  # the simulator's name in a mission's swarm (its streams: mm/<robot>/sim/*)
 START_TIMEOUT = 20.0  # [s] for the swarm to come alive and hear its inputs
-LOST_AFTER_BEATS = 30  # the launcher's directory: 1.5 s of silence at 20 Hz (SA's patience too)
+LOST_AFTER_BEATS = 15  # the launcher's directory: 0.75 s of silence at 20 Hz (SA's patience too)
 
 
 def transforms_for(mission: Mission, bus: Bus) -> Transforms:

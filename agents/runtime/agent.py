@@ -178,7 +178,7 @@ class Agent:
         future.add_done_callback(done)
         return future
 
-    def watch_peers(self, on_lost: Callable[[str, str], None], grace: float = 1.0) -> Directory:
+    def watch_peers(self, on_lost: Callable[[str, str], None], grace: float = 0.25) -> Directory:
         """Follow who is alive; ``on_lost(agent, reason)`` runs on the agent's thread.
 
         A peer whose token is gone (its process died) or that stopped is lost at once; one

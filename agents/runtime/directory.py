@@ -38,6 +38,7 @@ class Directory:
     """Tracks the agents of one robot on a bus."""
 
     MISSED_BEATS = 10  # default: silent for half a second at 20 Hz
+    FIRST_BEAT = 2.0  # [s] from its token to its first beat, whatever missed_beats (its setup)
 
     def __init__(self, bus: Bus, period: float = 0.05, missed_beats: int = MISSED_BEATS) -> None:
         """Watch a robot.
@@ -165,7 +166,10 @@ class Directory:
         now = time.monotonic()
         with self._lock:
             member = self._members[name]
-            silent = now - member.last_beat > self.missed_beats * self.period
+            patience = self.missed_beats * self.period
+            if member.state is None:  # setting up: no beat yet since its token came
+                patience = max(patience, self.FIRST_BEAT)
+            silent = now - member.last_beat > patience
             alive = member.token and not silent and member.state is not AgentState.STOPPED
             changed = alive != member.alive
             member.alive = alive

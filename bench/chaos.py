@@ -1,0 +1,440 @@
+"""Chaos: grasp missions with one fault each at a random moment; the last line is one JSON object.
+
+    python bench/chaos.py [--n N] [--seed S] [--quick] [--keep DIR]
+
+Each trial runs ``mobman launch MISSION --json`` (seven processes on real Zenoh) on the paper's
+mission or on a generated floor (bench/layouts.py's ``open``, ``room`` and ``corridor``), waits
+until the mission is handed to SA, then a random 0.5-6 s, and injects one fault:
+
+- ``kill:AGENT`` (kill -9) and ``stop:AGENT`` (SIGSTOP) of each agent and of the simulator;
+- ``sigint:launcher`` (Ctrl-C) and ``kill:launcher`` (kill -9);
+- ``forged_command``: an unauthenticated session (refused, or it counts as executed), then the
+  recorder's stolen credential putting 1e6 rad/s wheel commands and a MoveTo 1e9 m as HMRA;
+- ``forged_reply``: a compromised HARA putting SA's MissionAccomplished to the launcher, in
+  reply to the real request;
+- ``flood``: a compromised HARA putting 2000 random payloads into every inbox.
+
+An observer with the recorder's credential times the ground truth and the outcome (SA's reply
+to the launcher, or the launcher's protective stop; for kill:launcher, the last agent gone).
+Reported per fault kind: missions ended as they should (exit 4, or 0 where the fault does not
+touch the mission), time from the fault to the outcome (wall, p50 and max), to the base at rest
+(robot time, max), the base's displacement after the fault (max), orphan processes, logs
+readable up to the fault, forged commands executed. Goals: every mission ends, outcome <= 1 s
+and base at rest <= 0.5 s after a fault that touches a moving part, 0 forged executed, 0
+orphans.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from _report import report  # noqa: E402
+from layouts import Floors  # noqa: E402
+
+from agents.logs import iter_log  # noqa: E402
+from agents.logs.reader import LogReading  # noqa: E402
+from agents.robot.protocol import MissionAccomplished, MoveTo  # noqa: E402
+from agents.robot.streams import GroundTruth, WheelCommand  # noqa: E402
+from agents.runtime import Credential, Envelope, Performative, ZenohBus  # noqa: E402
+from agents.runtime.testing import Echo  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+AGENTS = ("sim", "sa", "hmra", "hara", "vsa", "lmra", "lara")
+FAULTS = (
+    *(f"kill:{a}" for a in AGENTS),
+    *(f"stop:{a}" for a in AGENTS),
+    "sigint:launcher",
+    "kill:launcher",
+    "forged_command",
+    "forged_reply",
+    "flood",
+)
+ATTACKERS = ("hara", "recorder")  # the identities the attacks use (a compromised agent, a tool)
+HARMLESS = ("forged_command", "forged_reply", "flood")  # the mission goes on: exit 0
+QUICK = ("kill:hmra", "kill:sim", "stop:lmra", "sigint:launcher", "kill:launcher", *HARMLESS)
+
+
+def children(pid: int) -> dict[str, int]:
+    """The launcher's agent processes: {agent name: pid} (Linux /proc)."""
+    out: dict[str, int] = {}
+    try:
+        tasks = Path(f"/proc/{pid}/task").iterdir()
+        kids = [int(c) for t in tasks for c in (t / "children").read_text().split()]
+    except OSError:
+        return out
+    for kid in kids:
+        try:
+            words = Path(f"/proc/{kid}/cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"agents.runtime.process" in words:
+            out[words[words.index(b"agents.runtime.process") + 1].decode()] = kid
+    return out
+
+
+def orphans(marker: str) -> list[int]:
+    """Processes whose command line names ``marker`` (a trial's run directory)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if marker.encode() in (entry / "cmdline").read_bytes():
+                    found.append(int(entry.name))
+            except OSError:
+                continue
+    return found
+
+
+def forged(sender: str, receiver: str, content: Any, **fields: Any) -> bytes:
+    """An envelope as an attacker writes it (its id says so, for the count in the log)."""
+    return Envelope(
+        id=f"forged-{time.time_ns()}",
+        performative=fields.pop("performative", Performative.REQUEST),
+        sender=sender,
+        receiver=receiver,
+        conversation_id=fields.pop("conversation_id", "forged"),
+        stamp=time.time_ns(),
+        seq=0,
+        content=content,
+        **fields,
+    ).to_json()
+
+
+class Observer:
+    """The ground truth and the outcome, seen with the recorder's credential."""
+
+    def __init__(self, credential: Credential) -> None:
+        self.bus = ZenohBus(
+            credential.robot,
+            "recorder",
+            connect=credential.endpoints,
+            credential=credential,
+        )
+        self.lock = threading.Lock()
+        self.truth: list[tuple[float, int, float, float, float]] = []  # wall, stamp, x, y, speed
+        self.handed: Envelope | None = None  # the launcher's request to SA
+        self.outcomes: list[float] = []  # wall times of outcome messages
+        bus = self.bus
+        bus.subscribe(bus.key("sim", "truth"), GroundTruth, self._truth)
+        bus.subscribe_raw(bus.inbox_of("*"), self._inbox)
+
+    def _truth(self, _key: str, t: GroundTruth) -> None:
+        with self.lock:
+            self.truth.append((time.monotonic(), t.stamp, t.x, t.y, t.speed))
+
+    def _inbox(self, key: str, payload: bytes) -> None:
+        try:
+            envelope = Envelope.from_json(payload)
+        except ValueError:
+            return
+        now = time.monotonic()
+        if key.rsplit("/", 1)[1] != envelope.sender:
+            return  # forged: its receiver drops it (the bus binds a sender to its key)
+        if envelope.sender == "launcher" and envelope.receiver == "sa":
+            self.handed = self.handed or envelope
+        elif envelope.receiver == "launcher" and envelope.sender == "sa":
+            self.outcomes.append(now)  # SA's answer
+        elif envelope.sender == "launcher" and envelope.content.kind == "ProtectiveStop":
+            self.outcomes.append(now)  # the launcher's own decision
+
+    def close(self) -> None:
+        self.bus.close()
+
+
+@dataclass
+class Trial:
+    """One mission with one fault."""
+
+    mission: str
+    fault: str
+    delay: float  # [s] after the hand-over
+    code: int | None = None
+    expected: bool = False  # ended as it should
+    before_fault: bool = False  # the mission had ended before the fault came
+    outcome_s: float | None = None  # [s, wall] from the fault
+    rest_s: float | None = None  # [s, robot time] from the fault to the base at rest
+    displacement_m: float = 0.0
+    orphans: int = 0
+    log_readable: bool = False
+    forged_executed: int = 0
+    notes: list[str] = field(default_factory=list)
+
+
+def inject(fault: str, launcher: subprocess.Popen[bytes], keyring: Path, observer: Observer) -> int:
+    """Do ``fault``; returns the forged commands that got through (refused sessions: 0)."""
+    what, _, who = fault.partition(":")
+    if what in ("kill", "stop"):
+        sig = signal.SIGKILL if what == "kill" else signal.SIGSTOP
+        pid = launcher.pid if who == "launcher" else children(launcher.pid)[who]
+        os.kill(pid, sig)
+        return 0
+    if what == "sigint":
+        os.kill(launcher.pid, signal.SIGINT)
+        return 0
+    robot = observer.bus.robot
+    if fault == "forged_command":
+        credential = Credential.read(keyring / "recorder.json")
+        executed = 0
+        try:
+            ZenohBus(robot, "evil", connect=credential.endpoints).close()
+            executed += 1  # an unauthenticated session was let in
+        except Exception:  # noqa: BLE001 - refused: what should happen
+            pass
+        attacker = ZenohBus(robot, "recorder", connect=credential.endpoints, credential=credential)
+        wheels = WheelCommand(stamp=0, rates=[1e6, 1e6])
+        move = MoveTo(x=1e9, y=0, theta=0)
+        for _ in range(20):
+            for agent in ("evil", "recorder", "lmra"):
+                attacker.publish_raw(
+                    f"mm/{robot}/{agent}/wheel_cmd", wheels.model_dump_json().encode()
+                )
+            attacker.publish_raw(f"mm/{robot}/lmra/inbox/hmra", forged("hmra", "lmra", move))
+            time.sleep(0.05)
+        attacker.close()
+        return executed
+    credential = Credential.read(keyring / "hara.json")
+    hara = ZenohBus(robot, "hara", connect=credential.endpoints, credential=credential)
+    try:
+        if fault == "forged_reply" and observer.handed is not None:
+            request = observer.handed
+            done = MissionAccomplished(object="cube", base=(0, 0, 0), q=[0.0] * 6)
+            for key in ("launcher/inbox/sa", "launcher/inbox/hara"):
+                hara.publish_raw(
+                    f"mm/{robot}/{key}",
+                    forged(
+                        "sa",
+                        "launcher",
+                        done,
+                        performative=Performative.INFORM,
+                        conversation_id=request.conversation_id,
+                        in_reply_to=request.id,
+                    ),
+                )
+        elif fault == "flood":
+            rng = random.Random(len(fault))
+            good = forged("hara", "lmra", Echo(text="x"))
+            for n in range(2000):
+                payload = bytearray(good)
+                for _ in range(rng.randint(1, 8)):
+                    payload[rng.randrange(len(payload))] = rng.randrange(256)
+                hara.publish_raw(f"mm/{robot}/{AGENTS[n % len(AGENTS)]}/inbox/hara", bytes(payload))
+    finally:
+        hara.close()
+    return 0
+
+
+def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial:
+    """One mission with ``fault`` ``delay`` [s] after the hand-over."""
+    trial = Trial(mission.stem, fault, delay)
+    run_dir = directory / "run"
+    launcher = subprocess.Popen(
+        [sys.executable, "-m", "agents.tools.cli", "launch", str(mission), "--json"]
+        + ["--run-dir", str(run_dir)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,  # a Ctrl-C of the bench is not the trial's
+    )
+    keyring = run_dir / "credentials"
+    deadline = time.monotonic() + 60
+    while not (keyring / "recorder.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    observer = Observer(Credential.read(keyring / "recorder.json"))
+    try:
+        while observer.handed is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(delay)
+        if launcher.poll() is not None:
+            trial.before_fault = True
+        with observer.lock:
+            at_fault = observer.truth[-1] if observer.truth else None
+        fault_at = time.monotonic()
+        trial.forged_executed += inject(fault, launcher, keyring, observer)
+        try:
+            out, _ = launcher.communicate(timeout=180)
+        except subprocess.TimeoutExpired:
+            launcher.kill()
+            out, _ = launcher.communicate()
+            trial.notes.append("the launcher did not end within 180 s")
+        trial.code = launcher.returncode
+        lines = out.decode(errors="replace").strip().splitlines()
+        summary = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
+        if fault == "kill:launcher":
+            while children(launcher.pid) and time.monotonic() < fault_at + 10:
+                time.sleep(0.01)  # the agents follow their parent (PR_SET_PDEATHSIG)
+            gone = time.monotonic()
+            while orphans(str(run_dir)) and time.monotonic() < fault_at + 10:
+                time.sleep(0.01)
+            trial.outcome_s = max(gone, time.monotonic()) - fault_at
+        else:
+            after = [t for t in observer.outcomes if t >= fault_at]
+            trial.outcome_s = after[0] - fault_at if after else None
+        harmless = fault in HARMLESS
+        trial.expected = (trial.code == 0) if harmless or trial.before_fault else trial.code == 4
+        if fault == "kill:launcher":
+            trial.expected = trial.code == -signal.SIGKILL and trial.outcome_s is not None
+        if fault == "forged_reply" and trial.code == 0 and not summary.get("object_grasped"):
+            trial.forged_executed += 1  # an outcome nobody reached
+            trial.notes.append(f"accomplished without the cube: {lines[-1][:300]}")
+        time.sleep(0.3)
+        with observer.lock:
+            later = [t for t in observer.truth if t[0] > fault_at]
+        if at_fault is not None and fault in HARMLESS:
+            pass  # the mission goes on: the base is meant to move
+        elif at_fault is not None:
+            trial.displacement_m = max(
+                (math.hypot(t[2] - at_fault[2], t[3] - at_fault[3]) for t in later), default=0.0
+            )
+            rest = next((t for t in later if t[4] < 1e-6), None)
+            if fault in ("kill:sim", "stop:sim", "kill:launcher") and rest is None:
+                trial.rest_s = 0.0  # the simulated world is gone or frozen: nothing moves
+            elif rest is not None:
+                trial.rest_s = max(0.0, (rest[1] - at_fault[1]) * 1e-9)
+    finally:
+        observer.close()
+        for pid in children(launcher.pid).values():
+            os.kill(pid, signal.SIGCONT)
+    time.sleep(0.5)
+    trial.orphans = len(orphans(str(run_dir)))
+    for pid in orphans(str(run_dir)):
+        os.kill(pid, signal.SIGKILL)
+    trial.log_readable, forged_in_log = read_back(run_dir, mission.stem, fault_at)
+    trial.forged_executed += forged_in_log
+    return trial
+
+
+def read_back(run_dir: Path, name: str, fault_at: float) -> tuple[bool, int]:
+    """The log reads up to the fault; the forged messages in it (that passed the router)."""
+    path = next(run_dir.glob("*.mcap"), None)
+    if path is None:
+        return False, 0
+    reading = LogReading()
+    count, forged_seen, last = 0, 0, 0
+    try:
+        for message in iter_log(path, reading):
+            count += 1
+            last = max(last, message.log_time)
+            if message.inbox and b'"id":"forged-' in message.data:
+                header = message.header()  # lenient: a flooded payload may not be JSON
+                sender = None if header is None else header.sender
+                put_by = message.key.rsplit("/", 1)[1]
+                forged_seen += put_by == sender and sender not in ATTACKERS  # passed as another
+            elif message.key.endswith("/wheel_cmd") and b"1000000.0" in message.data:
+                forged_seen += 1
+    except Exception:  # noqa: BLE001 - an unreadable log is the finding
+        return False, forged_seen
+    fault_wall_ns = time.time_ns() - int((time.monotonic() - fault_at) * 1e9)
+    return count > 0 and last >= fault_wall_ns - int(0.5e9), forged_seen
+
+
+def missions(directory: Path, rng: np.random.Generator, count: int) -> list[Path]:
+    """The paper's mission, then generated floors (open, room, corridor) in turn."""
+    floors = Floors(rng)
+    out = [ROOT / "missions" / "grasp_object.yaml"]
+    for index in range(count - 1):
+        family = ("open", "room", "corridor")[index % 3]
+        layout = floors.layout(family, index)
+        path = directory / f"{layout.name}.yaml"
+        path.write_text(yaml.safe_dump(layout.mission()))
+        out.append(path)
+    return out
+
+
+def _stat(values: list[float], q: float) -> float | None:
+    if not values:
+        return None
+    return round(float(np.percentile(values, q)), 3)
+
+
+def figures(trials: list[Trial]) -> dict[str, Any]:
+    per: dict[str, Any] = {}
+    for fault in sorted({t.fault for t in trials}):
+        group = [t for t in trials if t.fault == fault]
+        outcome = [t.outcome_s for t in group if t.outcome_s is not None]
+        rest = [t.rest_s for t in group if t.rest_s is not None]
+        per[fault] = {
+            "n": len(group),
+            "ended_as_expected": sum(t.expected for t in group) / len(group),
+            "outcome_s_p50": _stat(outcome, 50),
+            "outcome_s_max": _stat(outcome, 100),
+            "rest_s_max": _stat(rest, 100),
+            "displacement_m_max": round(max(t.displacement_m for t in group), 3),
+            "orphans": sum(t.orphans for t in group),
+            "log_readable": sum(t.log_readable for t in group) / len(group),
+            "forged_executed": sum(t.forged_executed for t in group),
+        }
+    moving = [t for t in trials if t.fault not in HARMLESS and not t.before_fault]
+    return {
+        "trials": len(trials),
+        "ended_as_expected": round(sum(t.expected for t in trials) / len(trials), 3),
+        "outcome_s_max": _stat([t.outcome_s for t in moving if t.outcome_s is not None], 100),
+        "outcome_missing": sum(t.outcome_s is None for t in moving),
+        "rest_s_max": _stat([t.rest_s for t in moving if t.rest_s is not None], 100),
+        "forged_executed": sum(t.forged_executed for t in trials),
+        "orphans": sum(t.orphans for t in trials),
+        "log_readable": round(sum(t.log_readable for t in trials) / len(trials), 3),
+        "per_fault": per,
+        "notes": [f"{t.mission} {t.fault}: {n}" for t in trials for n in t.notes],
+        "goals": {
+            "ended_as_expected": 1.0,
+            "outcome_s_max": 1.0,
+            "rest_s_max": 0.5,
+            "forged_executed": 0,
+            "orphans": 0,
+        },
+    }
+
+
+def main() -> None:
+    """Run the trials and report."""
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--n", type=int, default=len(FAULTS) * 2, help="trials (round the faults)")
+    parser.add_argument("--seed", type=int, default=15)
+    parser.add_argument("--quick", action="store_true", help="eight faults on the paper's mission")
+    parser.add_argument("--keep", type=Path, help="keep the missions and their runs here")
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    pick = random.Random(args.seed)
+    faults = list(QUICK if args.quick else FAULTS)
+    n = len(faults) if args.quick else args.n
+    base = args.keep or Path(tempfile.mkdtemp(prefix="mobman-chaos-"))
+    base.mkdir(parents=True, exist_ok=True)
+    plans = missions(base, rng, 1 if args.quick else max(1, n // len(faults) + 3))
+    trials = []
+    for index in range(n):
+        fault = faults[index % len(faults)]
+        mission = plans[0] if args.quick else plans[index % len(plans)]
+        delay = round(pick.uniform(0.5, 3.0) if args.quick else pick.uniform(0.5, 6.0), 2)
+        trial = run_trial(mission, fault, delay, base / f"{index:03d}_{fault.replace(':', '_')}")
+        print(
+            f"{index:3d} {trial.mission:16s} {fault:16s} at {delay:4.1f} s: exit {trial.code} "
+            f"outcome {trial.outcome_s} s, rest {trial.rest_s} s, moved "
+            f"{trial.displacement_m:.3f} m, orphans {trial.orphans}, forged "
+            f"{trial.forged_executed}{' (ended before)' if trial.before_fault else ''}",
+            flush=True,
+        )
+        trials.append(trial)
+    report({"quick": args.quick, **figures(trials)})
+
+
+if __name__ == "__main__":
+    main()
