@@ -20,8 +20,8 @@ Reported per fault kind: missions ended as they should (exit 4, or 0 where the f
 touch the mission), time from the fault to the outcome (wall, p50 and max), to the base at rest
 (robot time, max), the base's displacement after the fault (max), orphan processes, logs
 readable up to the fault, forged commands executed. Goals: every mission ends, outcome <= 1 s
-and base at rest <= 0.5 s after a fault that touches a moving part, 0 forged executed, 0
-orphans.
+after any fault, base at rest <= 0.5 s after a fault that touches a moving part (the drivers,
+the simulator, the base's commander HMRA, the launcher), 0 forged executed, 0 orphans.
 """
 
 from __future__ import annotations
@@ -69,6 +69,10 @@ FAULTS = (
     "flood",
 )
 ATTACKERS = ("hara", "recorder")  # the identities the attacks use (a compromised agent, a tool)
+# a fault of these touches what moves: the drivers, the simulator, the base's commander, the
+# launcher; a frozen SA, HARA or VSA leaves the base under LMRA's healthy control until the
+# mission is aborted (its outcome), and is judged by that
+MOVING = ("sim", "lmra", "lara", "hmra", "launcher")
 HARMLESS = ("forged_command", "forged_reply", "flood")  # the mission goes on: exit 0
 QUICK = ("kill:hmra", "kill:sim", "stop:lmra", "sigint:launcher", "kill:launcher", *HARMLESS)
 
@@ -130,7 +134,8 @@ class Observer:
             credential=credential,
         )
         self.lock = threading.Lock()
-        self.truth: list[tuple[float, int, float, float, float]] = []  # wall, stamp, x, y, speed
+        self.truth: list[tuple[float, int, float, float, float, float]] = []  # wall, stamp, x, y,
+        # speed, theta
         self.handed: Envelope | None = None  # the launcher's request to SA
         self.outcomes: list[float] = []  # wall times of outcome messages
         bus = self.bus
@@ -139,7 +144,7 @@ class Observer:
 
     def _truth(self, _key: str, t: GroundTruth) -> None:
         with self.lock:
-            self.truth.append((time.monotonic(), t.stamp, t.x, t.y, t.speed))
+            self.truth.append((time.monotonic(), t.stamp, t.x, t.y, t.speed, t.theta))
 
     def _inbox(self, key: str, payload: bytes) -> None:
         try:
@@ -258,7 +263,14 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
     deadline = time.monotonic() + 60
     while not (keyring / "recorder.json").exists() and time.monotonic() < deadline:
         time.sleep(0.05)
-    observer = Observer(Credential.read(keyring / "recorder.json"))
+    observer = None
+    while observer is None:  # the keyring is written just before the router listens
+        try:
+            observer = Observer(Credential.read(keyring / "recorder.json"))
+        except Exception:  # noqa: BLE001 - not listening yet
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.05)
     try:
         while observer.handed is None and time.monotonic() < deadline:
             time.sleep(0.01)
@@ -298,13 +310,15 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
         time.sleep(0.3)
         with observer.lock:
             later = [t for t in observer.truth if t[0] > fault_at]
+            if at_fault is not None:
+                later = [at_fault, *later]
         if at_fault is not None and fault in HARMLESS:
             pass  # the mission goes on: the base is meant to move
         elif at_fault is not None:
             trial.displacement_m = max(
                 (math.hypot(t[2] - at_fault[2], t[3] - at_fault[3]) for t in later), default=0.0
             )
-            rest = next((t for t in later if t[4] < 1e-6), None)
+            rest = settled(later)
             if fault in ("kill:sim", "stop:sim", "kill:launcher") and rest is None:
                 trial.rest_s = 0.0  # the simulated world is gone or frozen: nothing moves
             elif rest is not None:
@@ -320,6 +334,27 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
     trial.log_readable, forged_in_log = read_back(run_dir, mission.stem, fault_at)
     trial.forged_executed += forged_in_log
     return trial
+
+
+def settled(
+    samples: list[tuple[float, int, float, float, float, float]],
+) -> tuple[float, int, float, float, float, float] | None:
+    """The first ground-truth sample from which the base never moves again (1 mm, 0.06 deg).
+
+    Not the first at zero speed: a base turning in place has none.
+    """
+    if len(samples) < 2:
+        return None
+    last = samples[-1]
+    rest = None
+    for sample in reversed(samples):
+        if (
+            math.hypot(sample[2] - last[2], sample[3] - last[3]) > 1e-3
+            or abs(math.remainder(sample[5] - last[5], math.tau)) > 1e-3
+        ):
+            break
+        rest = sample
+    return rest
 
 
 def read_back(run_dir: Path, name: str, fault_at: float) -> tuple[bool, int]:
@@ -382,12 +417,13 @@ def figures(trials: list[Trial]) -> dict[str, Any]:
             "log_readable": sum(t.log_readable for t in group) / len(group),
             "forged_executed": sum(t.forged_executed for t in group),
         }
-    moving = [t for t in trials if t.fault not in HARMLESS and not t.before_fault]
+    ended = [t for t in trials if t.fault not in HARMLESS and not t.before_fault]
+    moving = [t for t in ended if t.fault.partition(":")[2] in MOVING]
     return {
         "trials": len(trials),
         "ended_as_expected": round(sum(t.expected for t in trials) / len(trials), 3),
-        "outcome_s_max": _stat([t.outcome_s for t in moving if t.outcome_s is not None], 100),
-        "outcome_missing": sum(t.outcome_s is None for t in moving),
+        "outcome_s_max": _stat([t.outcome_s for t in ended if t.outcome_s is not None], 100),
+        "outcome_missing": sum(t.outcome_s is None for t in ended),
         "rest_s_max": _stat([t.rest_s for t in moving if t.rest_s is not None], 100),
         "forged_executed": sum(t.forged_executed for t in trials),
         "orphans": sum(t.orphans for t in trials),

@@ -199,6 +199,8 @@ class Swarm:
         if not self.spec.connect:
             keyring = self._issue_keyring() if self.spec.secure else None
             self._hub = open_router(self.endpoint, keyring=keyring)
+            if keyring is not None:  # now that it listens: where this user's tools find it
+                self._pointers = advertise(keyring, self.endpoint)
             self.bus = ZenohBus(self.spec.robot, "launcher", session=self._hub, now=self._now)
         else:
             self.bus = ZenohBus(
@@ -263,7 +265,6 @@ class Swarm:
             self.endpoint,
             launcher_pid=os.getpid(),
         )
-        self._pointers = advertise(self.keyring, self.endpoint)
         return self.keyring
 
     def _credential(self, identity: str) -> Credential | None:
