@@ -235,7 +235,7 @@ class MissionRun:
                 self.running = False
                 self.ended_at = time.monotonic()
             report.outcome, report.reason = outcome, reason
-            if outcome is not Outcome.ACCOMPLISHED:
+            if outcome not in (Outcome.ACCOMPLISHED, Outcome.IMPOSSIBLE):  # refused: never moved
                 self._protective_stop(f"the launcher: {outcome.value}: {reason}")
             report.duration_s = {
                 "sim": (self.clock.now() - sim0) * 1e-9,

@@ -24,7 +24,6 @@ signatures). Nothing here imports zenoh: ``bus/_zenoh.py`` turns these into its 
 from __future__ import annotations
 
 import enum
-import json
 import os
 import re
 import secrets
@@ -312,11 +311,6 @@ def find_credential(identity: str, endpoint: str, given: Path | None = None) -> 
     return credential if credential.live() else None
 
 
-def dumps_access_control(block: dict[str, Any]) -> str:
-    """The rules as JSON, for a config file or a review."""
-    return json.dumps(block, indent=2)
-
-
 __all__ = [
     "TOOLS",
     "Credential",
@@ -325,7 +319,6 @@ __all__ = [
     "TlsFiles",
     "access_control",
     "advertise",
-    "dumps_access_control",
     "find_credential",
     "roles_of",
     "runtime_dir",

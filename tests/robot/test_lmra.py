@@ -161,6 +161,27 @@ def test_cancel_stops_a_move(swarm):
     assert truth[-1].speed < 1e-3
 
 
+def pose_change(a, b) -> float:  # noqa: ANN001
+    """[m, or rad] the larger of the distance and the turn between two truth samples."""
+    return max(math.hypot(b.x - a.x, b.y - a.y), abs(math.remainder(b.theta - a.theta, math.tau)))
+
+
+def free_goal(here, turn: float) -> MoveTo | None:  # noqa: ANN001
+    """3 m from ``here`` at ``turn`` off its heading, if the way there is 0.9 m clear."""
+    from agents.robot.world import WorldSpec
+
+    heading = here.theta + turn
+    x, y = here.x + 3 * math.cos(heading), here.y + 3 * math.sin(heading)
+    way = np.column_stack([np.linspace(here.x, x, 30), np.linspace(here.y, y, 30)])
+    shapes = WorldSpec.model_validate({"obstacles": FIG8}).obstacle_list()
+    if (
+        min(float(shape.distance_to(way).min()) for shape in shapes) < 0.9
+        or max(abs(x), abs(y)) > 9
+    ):
+        return None
+    return MoveTo(x=x, y=y, theta=heading)
+
+
 def test_a_move_past_its_deadline_stops_the_base(swarm):
     """The requester's deadline passes: LMRA answers ``failure`` and the base brakes too."""
     from agents.runtime import ZenohBus
@@ -168,20 +189,24 @@ def test_a_move_past_its_deadline_stops_the_base(swarm):
     swarm, truth, odom, clock = swarm
     timed = ZenohBus("fig8", "timed", session=swarm.bus.session, now=clock.now)  # robot time
     try:
-        here = truth[-1]  # a goal straight ahead: it drives off at once (no turn in place)
-        ahead = MoveTo(
-            x=here.x + 3 * math.cos(here.theta),
-            y=here.y + 3 * math.sin(here.theta),
-            theta=here.theta,
+        here = truth[-1]
+        ahead = next(  # 3 m straight ahead, or the nearest free direction to it
+            goal
+            for turn in (0, 1, -1, 2, -2, 3, -3, 4)
+            if (goal := free_goal(here, math.pi / 4 * turn)) is not None
         )
         begun = clock.now()
         pending = timed.ask_async("lmra", ahead, timeout=2.0)
         reply = pending.result(30.0)
         failed = clock.now()
         assert reply.performative == Performative.FAILURE and reply.content.error == "deadline"
-        assert max(t.speed for t in truth if begun < t.stamp < failed) > 0.05  # it was driving
+        moving = [t for t in truth if begun < t.stamp < failed]
+        assert any(pose_change(moving[0], t) > 0.01 for t in moving)  # it was on its way
         time.sleep(1.0)
-        rest = next(t.stamp for t in truth if t.stamp > failed and t.speed < 1e-6)
+        after = [t for t in truth if t.stamp > failed]
+        rest = next(
+            t.stamp for i, t in enumerate(after) if all(pose_change(t, u) < 1e-3 for u in after[i:])
+        )
         assert (rest - failed) * 1e-9 <= 0.5
     finally:
         timed.close()

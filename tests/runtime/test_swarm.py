@@ -158,6 +158,9 @@ def test_a_frozen_agent_is_lost_within_1_5_s(tmp_path):
         proc = spawn(spec, "sleepy", endpoint)
         try:
             wait_alive(directory, {"sleepy"})
+            deadline = time.monotonic() + 10  # frozen while running: it has beaten (before
+            while directory.member("sleepy").state is None and time.monotonic() < deadline:
+                time.sleep(0.01)  # its first beat, a setting-up agent has 2 s)
             os.kill(proc.pid, signal.SIGSTOP)
             stopped = time.monotonic()
             assert directory.wait_for({"sleepy"}, 1.5, alive=False), (
