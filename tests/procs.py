@@ -169,6 +169,19 @@ def fault_while_driving(run, fault, speed: float, timeout: float = 60.0):  # noq
 
 
 def at_rest_after(run, killed: int) -> float:  # noqa: ANN001
-    """Robot time [s] from ``killed`` [ns] to the first ground-truth reading at rest."""
-    rest = next(stamp for stamp, speed in run.truth.speeds if stamp > killed and abs(speed) < 1e-6)
-    return (rest - killed) * 1e-9
+    """Robot time [s] from ``killed`` [ns] until the base never moves again (1 mm, 0.06 deg).
+
+    Not the first reading at zero speed: a base turning in place has none.
+    """
+    import math
+
+    with run.truth.lock:
+        poses = [p for p in run.truth.poses if p[0] >= killed]
+    last = poses[-1]
+    rest = last
+    for pose in reversed(poses):
+        turned = abs(math.remainder(pose[3] - last[3], math.tau))
+        if math.hypot(pose[1] - last[1], pose[2] - last[2]) > 1e-3 or turned > 1e-3:
+            break
+        rest = pose
+    return (rest[0] - killed) * 1e-9

@@ -25,6 +25,7 @@ class Truth:
         self.arm_travel = 0.0
         self.gripper: GripperState | None = None
         self.speeds: list[tuple[int, float]] = []  # (stamp [ns], speed [m/s])
+        self.poses: list[tuple[int, float, float, float]] = []  # (stamp [ns], x, y [m], theta)
         self.lock = threading.Lock()
 
     def on_pose(self, _key: str, truth: BasePose) -> None:
@@ -34,6 +35,7 @@ class Truth:
                 self.travel += math.hypot(truth.x - self.pose.x, truth.y - self.pose.y)
             self.pose = truth
             self.speeds.append((truth.stamp, truth.speed))
+            self.poses.append((truth.stamp, truth.x, truth.y, truth.theta))
 
     def on_joints(self, _key: str, joints: JointState) -> None:
         """The arm's true joints."""
