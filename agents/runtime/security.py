@@ -148,11 +148,15 @@ def access_control(robot: str, roles: dict[str, Role]) -> dict[str, Any]:
     for name, role in sorted(roles.items()):
         check_name(name, "identity")
         puts = _puts(base, name, role)
-        own = [f"put {name}"]
-        rules.append(_rule(own[0], ["put"], ["ingress"], puts) if puts else _nothing(own[0]))
+        own = []  # this identity's own rules: what it may put, its token
+        if puts:
+            own.append(f"put {name}")
+            rules.append(_rule(own[-1], ["put"], ["ingress"], puts))
         if role is not Role.OBSERVER:
             own.append(f"token {name}")
-            rules.append(_rule(own[1], ["liveliness_token"], ["ingress"], [f"{base}/alive/{name}"]))
+            rules.append(
+                _rule(own[-1], ["liveliness_token"], ["ingress"], [f"{base}/alive/{name}"])
+            )
         subjects.append({"id": name, "usernames": [name]})
         policies.append({"id": name, "rules": ["listen", "hear", *own], "subjects": [name]})
     return {
@@ -184,11 +188,6 @@ def _rule(ident: str, messages: list[str], flows: list[str], keys: list[str]) ->
         "flows": flows,
         "key_exprs": keys,
     }
-
-
-def _nothing(ident: str) -> dict[str, Any]:
-    """A rule granting nothing (a policy must name at least one rule of its own)."""
-    return _rule(ident, ["put"], ["ingress"], ["@mobman/nothing"])
 
 
 @dataclass(frozen=True)

@@ -231,11 +231,13 @@ class Repl:
         """SA drops the mission; LMRA and LARA stop at once, mission or not (a goto, an arm)."""
         alive = self.directory.alive()
         told = [name for name in ("sa", "lmra", "lara") if name in alive]
-        if "sa" in alive:
-            self.bus.tell("sa", AbortMission(reason="aborted from the REPL"))
-        for name in ("lmra", "lara"):
-            if name in alive:
-                self.bus.tell(name, ProtectiveStop(reason="abort from the REPL"))
+        for name in told:
+            self.bus.tell(
+                name,
+                AbortMission(reason="aborted from the REPL")
+                if name == "sa"
+                else ProtectiveStop(reason="abort from the REPL"),
+            )
         self.print(f"abort sent to {', '.join(told) or 'nobody (no agent alive)'}")
 
     def _resume(self, _args: list[str]) -> None:
