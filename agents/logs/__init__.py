@@ -2,7 +2,7 @@
 
 :class:`Recorder` writes, :func:`iter_log` and :func:`log_info` read (a file cut short reads
 up to its last chunk), :class:`Replayer` puts a log back on the bus with its timing, and
-:mod:`.foxglove` gives the robot's frames for a 3D view.
+:mod:`.foxglove` holds the pieces of Foxglove's messages a view of the robot is made of.
 
 Names load on first use (:mod:`agents._lazy`).
 """
@@ -14,28 +14,30 @@ from typing import TYPE_CHECKING
 from agents._lazy import lazy_exports
 
 _EXPORTS = {  # module: the names it gives
-    ".foxglove": ("TF_TOPIC", "Transforms"),
-    ".reader": ("LogMessage", "LogReading", "iter_log", "log_info", "read_log"),
+    ".foxglove": ("FoxgloveMessage", "TF_TOPIC", "Translator"),
+    ".reader": ("LogMessage", "LogReading", "iter_log", "log_info", "log_metadata", "read_log"),
     ".recorder": ("Recorder",),
     ".replay": ("Replayer", "ReplayStats"),
 }
 
 if TYPE_CHECKING:
-    from .foxglove import TF_TOPIC, Transforms
-    from .reader import LogMessage, LogReading, iter_log, log_info, read_log
+    from .foxglove import TF_TOPIC, FoxgloveMessage, Translator
+    from .reader import LogMessage, LogReading, iter_log, log_info, log_metadata, read_log
     from .recorder import Recorder
     from .replay import Replayer, ReplayStats
 
 __all__ = [
+    "FoxgloveMessage",
     "LogMessage",
     "LogReading",
     "Recorder",
     "ReplayStats",
     "Replayer",
     "TF_TOPIC",
-    "Transforms",
+    "Translator",
     "iter_log",
     "log_info",
+    "log_metadata",
     "read_log",
 ]
 __getattr__ = lazy_exports(__name__, _EXPORTS)

@@ -1,98 +1,117 @@
-"""Foxglove's view of a log: the robot's frames as ``FrameTransform`` messages on ``/tf``.
+"""Foxglove's own messages: the pieces a view of a robot is built from, and their channels.
 
-world -> base from the base's pose, base -> arm_base -> link_k from the arm's joints, so that
-a 3D panel shows the robot move (the recorder writes them beside the raw envelopes).
+A *translator* (:class:`Translator`) turns what arrives on a robot's keys into Foxglove
+messages (``foxglove.messages``: FrameTransform, SceneUpdate, LaserScan, RawImage, ...), each
+as a :class:`FoxgloveMessage` (topic, message, stamp). The recorder writes them into the log
+beside the raw envelopes, with the schemas foxglove-sdk gives (protobuf), and the live view
+(``mobman view``) logs them to its WebSocket server. The translator of a mobman robot is
+:class:`agents.mission.view.RobotView`; this module knows no robot.
 """
 
 from __future__ import annotations
 
-import json
+from collections.abc import Sequence
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
+from foxglove.messages import (
+    Color,
+    FrameTransform,
+    Point3,
+    Pose,
+    Quaternion,
+    Timestamp,
+    Vector3,
+)
 
-from kinematics import MDHArm, Pose2D
 from kinematics.frames import matrix_to_quaternion
 
 TF_TOPIC = "/tf"
-
-FRAME_TRANSFORM_SCHEMA = {
-    "title": "foxglove.FrameTransform",
-    "type": "object",
-    "properties": {
-        "timestamp": {
-            "type": "object",
-            "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}},
-        },
-        "parent_frame_id": {"type": "string"},
-        "child_frame_id": {"type": "string"},
-        "translation": {
-            "type": "object",
-            "properties": {k: {"type": "number"} for k in "xyz"},
-        },
-        "rotation": {
-            "type": "object",
-            "properties": {k: {"type": "number"} for k in "xyzw"},
-        },
-    },
-}
+FOXGLOVE_ENCODING = "protobuf"  # of every Foxglove channel, as foxglove-sdk encodes them
 
 
-def frame_transform(stamp: int, parent: str, child: str, pose: np.ndarray) -> bytes:
-    """A Foxglove FrameTransform (JSON) of ``pose`` (4, 4): ``child`` in ``parent``."""
-    x, y, z, w = (float(v) for v in matrix_to_quaternion(pose[:3, :3]))
-    return json.dumps(
-        {
-            "timestamp": {"sec": stamp // 1_000_000_000, "nsec": stamp % 1_000_000_000},
-            "parent_frame_id": parent,
-            "child_frame_id": child,
-            "translation": dict(zip("xyz", (float(v) for v in pose[:3, 3]), strict=True)),
-            "rotation": {"x": x, "y": y, "z": z, "w": w},
-        },
-        separators=(",", ":"),
-    ).encode()
+class FoxgloveMessage(NamedTuple):
+    """One message for a Foxglove channel: its topic, the message, its stamp [ns]."""
+
+    topic: str
+    message: Any  # a foxglove.messages class instance: it has encode() and get_schema()
+    stamp: int
 
 
-class Transforms:
-    """Foxglove transforms of a mobile manipulator from its pose and joint streams.
+class Translator(Protocol):
+    """Turns what arrives on a robot's keys into Foxglove messages."""
 
-    ``pose_key`` carries the base's pose in the world (``x``, ``y``, ``theta``, ``stamp``: the
-    simulator's ground truth, or a localisation's), ``joints_key`` the arm's joints (``q``).
-    """
-
-    def __init__(
-        self,
-        arm: MDHArm | None,
-        base_M_arm: np.ndarray | None,
-        base_height: float,
-        pose_key: str,
-        joints_key: str,
-    ) -> None:
-        """``arm`` None: only world -> base; ``base_height`` [m] of the base frame's origin."""
-        self.arm, self.base_M_arm, self.base_height = arm, base_M_arm, base_height
-        self.pose_key, self.joints_key = pose_key, joints_key
-
-    def of(self, key: str, payload: bytes) -> list[tuple[int, bytes]]:
-        """The transforms a message on ``key`` gives, as (stamp, JSON)."""
-        if key == self.pose_key:
-            truth = json.loads(payload)
-            pose = Pose2D(truth["x"], truth["y"], truth["theta"]).homogeneous(self.base_height)
-            out = [(truth["stamp"], frame_transform(truth["stamp"], "world", "base", pose))]
-            if self.base_M_arm is not None:
-                out.append(
-                    (
-                        truth["stamp"],
-                        frame_transform(truth["stamp"], "base", "arm_base", self.base_M_arm),
-                    )
-                )
-            return out
-        if key == self.joints_key and self.arm is not None:
-            joints = json.loads(payload)
-            frames = self.arm.link_poses(joints["q"])
-            return [
-                (joints["stamp"], frame_transform(joints["stamp"], "arm_base", f"link{k}", pose))
-                for k, pose in enumerate(frames, start=1)
-            ]
-        return []
+    def of(self, key: str, payload: bytes) -> list[FoxgloveMessage]:
+        """The Foxglove messages a message on ``key`` gives (none for most keys)."""
+        ...
 
 
-__all__ = ["FRAME_TRANSFORM_SCHEMA", "TF_TOPIC", "Transforms", "frame_transform"]
+def timestamp(stamp: int) -> Timestamp:
+    """A Foxglove timestamp of ``stamp`` [ns]."""
+    return Timestamp(sec=stamp // 1_000_000_000, nsec=stamp % 1_000_000_000)
+
+
+def quaternion(rotation: np.ndarray) -> Quaternion:
+    """A Foxglove quaternion of a (3, 3) rotation matrix."""
+    x, y, z, w = (float(v) for v in matrix_to_quaternion(rotation))
+    return Quaternion(x=x, y=y, z=z, w=w)
+
+
+def yaw_quaternion(theta: float) -> Quaternion:
+    """A rotation by ``theta`` [rad] about z."""
+    return Quaternion(x=0.0, y=0.0, z=float(np.sin(theta / 2)), w=float(np.cos(theta / 2)))
+
+
+def vector3(values: Sequence[float] | np.ndarray) -> Vector3:
+    """A Foxglove vector of three numbers."""
+    return Vector3(x=float(values[0]), y=float(values[1]), z=float(values[2]))
+
+
+def point3(values: Sequence[float] | np.ndarray) -> Point3:
+    """A Foxglove point of three numbers (two: on the floor)."""
+    z = float(values[2]) if len(values) > 2 else 0.0
+    return Point3(x=float(values[0]), y=float(values[1]), z=z)
+
+
+def pose(matrix: np.ndarray) -> Pose:
+    """A Foxglove pose of a (4, 4) homogeneous matrix."""
+    return Pose(position=vector3(matrix[:3, 3]), orientation=quaternion(matrix[:3, :3]))
+
+
+def planar_pose(x: float, y: float, theta: float, z: float = 0.0) -> Pose:
+    """A Foxglove pose at (x, y, z) [m] turned by ``theta`` [rad] about z."""
+    return Pose(position=Vector3(x=x, y=y, z=z), orientation=yaw_quaternion(theta))
+
+
+def color(rgb: Sequence[float], alpha: float = 1.0) -> Color:
+    """A Foxglove colour of RGB in 0..255."""
+    return Color(r=rgb[0] / 255, g=rgb[1] / 255, b=rgb[2] / 255, a=alpha)
+
+
+def frame_transform(stamp: int, parent: str, child: str, matrix: np.ndarray) -> FoxgloveMessage:
+    """``child``'s pose (4, 4) in ``parent`` on ``/tf``."""
+    message = FrameTransform(
+        timestamp=timestamp(stamp),
+        parent_frame_id=parent,
+        child_frame_id=child,
+        translation=vector3(matrix[:3, 3]),
+        rotation=quaternion(matrix[:3, :3]),
+    )
+    return FoxgloveMessage(TF_TOPIC, message, stamp)
+
+
+__all__ = [
+    "FOXGLOVE_ENCODING",
+    "FoxgloveMessage",
+    "TF_TOPIC",
+    "Translator",
+    "color",
+    "frame_transform",
+    "planar_pose",
+    "point3",
+    "pose",
+    "quaternion",
+    "timestamp",
+    "vector3",
+    "yaw_quaternion",
+]

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Schema
+from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from agents.errors import LogError
@@ -28,6 +28,7 @@ class LogMessage:
     log_time: int  # [ns] when it was received
     publish_time: int  # [ns] its own stamp
     data: bytes
+    encoding: str = "json"  # the channel's message encoding: protobuf for Foxglove's channels
 
     @property
     def inbox(self) -> bool:
@@ -53,14 +54,15 @@ class LogReading:
     messages: list[LogMessage] = field(default_factory=list)
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)  # what describes the run
     truncated: str = ""
 
 
 def iter_log(path: str | Path, reading: LogReading | None = None) -> Iterator[LogMessage]:
     """The messages of an MCAP log in file order; a cut-short file ends at its last whole chunk.
 
-    ``reading`` (optional) collects the schemas and channels and, for a file cut short, the
-    reason it stopped.
+    ``reading`` (optional) collects the schemas, channels and metadata and, for a file cut
+    short, the reason it stopped.
 
     Raises:
         LogError: the file cannot be opened.
@@ -83,6 +85,8 @@ def iter_log(path: str | Path, reading: LogReading | None = None) -> Iterator[Lo
                     reading.schemas[record.id] = record
                 elif isinstance(record, Channel):
                     reading.channels[record.id] = record
+                elif isinstance(record, Metadata):
+                    reading.metadata[record.name] = dict(record.metadata)
                 elif isinstance(record, Message):
                     channel = reading.channels[record.channel_id]
                     yield LogMessage(
@@ -91,6 +95,7 @@ def iter_log(path: str | Path, reading: LogReading | None = None) -> Iterator[Lo
                         record.log_time,
                         record.publish_time,
                         record.data,
+                        channel.message_encoding,
                     )
         except (McapError, EOFError, ValueError, KeyError, struct.error) as exc:
             reading.truncated = f"{type(exc).__name__}: {exc}"
@@ -101,6 +106,18 @@ def read_log(path: str | Path) -> LogReading:
     reading = LogReading()
     reading.messages = list(iter_log(path, reading))
     return reading
+
+
+def log_metadata(path: str | Path) -> dict[str, dict[str, str]]:
+    """The metadata records of a log (the recorder writes them before the first message).
+
+    Raises:
+        LogError: the file cannot be opened or is not MCAP.
+    """
+    reading = LogReading()
+    for _ in iter_log(path, reading):
+        break
+    return reading.metadata
 
 
 def log_info(path: str | Path) -> dict[str, Any]:
@@ -135,4 +152,4 @@ def log_info(path: str | Path) -> dict[str, Any]:
     }
 
 
-__all__ = ["LogMessage", "LogReading", "iter_log", "log_info", "read_log"]
+__all__ = ["LogMessage", "LogReading", "iter_log", "log_info", "log_metadata", "read_log"]

@@ -3,8 +3,10 @@
 MCAP is the format ROS 2 bags, Foxglove and Rerun read. One channel per Zenoh key, JSON
 messages with the pydantic model's JSON schema (the envelope's for inboxes, the content kind's
 for streams), the key and its encoding in the channel's metadata, ``log_time`` the receive time
-and ``publish_time`` the message's own stamp [ns]. The robot's frames go out on ``/tf``
-(:mod:`agents.logs.foxglove`). Chunked and zstd-compressed; :mod:`agents.logs.reader` reads it.
+and ``publish_time`` the message's own stamp [ns]. Beside them, the Foxglove channels a
+translator gives (``/tf``, ``/scene``, ``/laser``, ...: :mod:`agents.logs.foxglove`), with
+foxglove-sdk's protobuf schemas, and what describes the run (the robot, its world) as MCAP
+metadata. Chunked and zstd-compressed; :mod:`agents.logs.reader` reads it.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from agents.runtime import (
     is_inbox,
 )
 
-from .foxglove import FRAME_TRANSFORM_SCHEMA, TF_TOPIC, Transforms
+from .foxglove import FOXGLOVE_ENCODING, Translator
 
 
 def _kind_of(payload: bytes, inbox: bool) -> str | None:
@@ -53,7 +55,8 @@ def _schema_of(inbox: bool, kind: str | None) -> tuple[str, bytes]:
 class Recorder:
     """Subscribes to every key of a robot and writes MCAP, on a writer thread of its own.
 
-    ``counts`` per key; ``received`` and ``written`` in total (equal once stopped: no loss).
+    ``counts`` per key; ``received`` and ``written`` in total (equal once stopped: no loss);
+    ``translated`` Foxglove messages and ``untranslatable`` inputs the translator refused.
     """
 
     def __init__(
@@ -61,16 +64,20 @@ class Recorder:
         bus: Bus,
         path: str | Path,
         *,
-        transforms: Transforms | None = None,
+        translator: Translator | None = None,
+        metadata: dict[str, dict[str, str]] | None = None,
         chunk_size: int = 1 << 20,
         compression: str = "zstd",
     ) -> None:
         """Configure; :meth:`start` opens the file and subscribes."""
-        self.bus, self.path, self.transforms = bus, Path(path), transforms
+        self.bus, self.path, self.translator = bus, Path(path), translator
+        self.metadata = metadata or {}
         self.chunk_size = chunk_size
         self.compression = CompressionType.ZSTD if compression == "zstd" else CompressionType.NONE
         self.received = 0
         self.written = 0
+        self.translated = 0
+        self.untranslatable = 0
         self.counts: Counter[str] = Counter()
         self._queue: queue.SimpleQueue[tuple[int, str, bytes] | None] = queue.SimpleQueue()
         self._channels: dict[str, int] = {}
@@ -87,6 +94,8 @@ class Recorder:
         self._file = open(self.path, "wb")  # noqa: SIM115 - closed by stop()
         self._writer = Writer(self._file, chunk_size=self.chunk_size, compression=self.compression)
         self._writer.start(profile="", library="mobman")
+        for name, data in self.metadata.items():
+            self._writer.add_metadata(name, data)
         self._thread = threading.Thread(target=self._write_loop, name="recorder", daemon=True)
         self._thread.start()
         self._handle = self.bus.subscribe_raw(self.bus.all_keys, self._receive)
@@ -131,20 +140,35 @@ class Recorder:
         self._writer.add_message(channel, log_time, payload, publish, self.counts[key])
         self.counts[key] += 1
         self.written += 1
-        if self.transforms is not None:
-            for stamp_ns, data in self.transforms.of(key, payload):
-                tf = self._channels.get(TF_TOPIC)
-                if tf is None:
-                    schema = self._writer.register_schema(
-                        "foxglove.FrameTransform",
-                        "jsonschema",
-                        json.dumps(FRAME_TRANSFORM_SCHEMA).encode(),
+        if self.translator is not None:
+            self._translate(log_time, key, payload)
+
+    def _translate(self, log_time: int, key: str, payload: bytes) -> None:
+        """The Foxglove messages of one input, each on its topic's channel."""
+        assert self._writer is not None and self.translator is not None
+        try:
+            messages = self.translator.of(key, payload)
+        except Exception:  # noqa: BLE001 - a bad input (or a translator's bug) costs no raw message
+            self.untranslatable += 1
+            return
+        for topic, message, stamp in messages:
+            channel = self._channels.get(topic)
+            if channel is None:
+                schema = message.get_schema()
+                schema_id = self._schemas.get(schema.name)
+                if schema_id is None:
+                    schema_id = self._writer.register_schema(
+                        schema.name, schema.encoding, schema.data
                     )
-                    tf = self._writer.register_channel(
-                        TF_TOPIC, "json", schema, {"kind": "FrameTransform"}
-                    )
-                    self._channels[TF_TOPIC] = tf
-                self._writer.add_message(tf, log_time, data, stamp_ns, 0)
+                    self._schemas[schema.name] = schema_id
+                kind = schema.name.removeprefix("foxglove.")
+                channel = self._writer.register_channel(
+                    topic, FOXGLOVE_ENCODING, schema_id, {"kind": kind}
+                )
+                self._channels[topic] = channel
+            self._writer.add_message(channel, log_time, message.encode(), stamp, self.counts[topic])
+            self.counts[topic] += 1
+            self.translated += 1
 
     def _write_loop(self) -> None:
         while (item := self._queue.get()) is not None:

@@ -19,7 +19,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from agents.errors import AgentError, NoReply, ReplyError, SwarmStartError
-from agents.logs import Recorder, Transforms
+from agents.logs import Recorder
 from agents.robot.protocol import (
     FIG6,
     MissionAccomplished,
@@ -46,32 +46,17 @@ from agents.runtime import (
     Swarm,
     expect_reply,
 )
-from kinematics import MDHArm
-from kinematics.config import MobileManipulatorConfig, load_robot
 
 from .file import CollaborateTask, GraspTask, Mission
 from .report import MessageRecord, MissionReport, Outcome
 from .swarm import swarm_for
 from .trace import Trace
 from .truth import Truth
+from .view import RobotView, SceneDescription
 
 SIM = "sim"  # the simulator's name in a mission's swarm (its streams: mm/<robot>/sim/*)
 START_TIMEOUT = 20.0  # [s] for the swarm to come alive and hear its inputs
 LOST_AFTER_BEATS = 15  # the launcher's directory: 0.75 s of silence at 20 Hz (SA's patience too)
-
-
-def transforms_for(mission: Mission, bus: Bus) -> Transforms:
-    """The Foxglove transforms of the mission's robot (world -> base -> arm_base -> links).
-
-    From the simulator's ground truth and joints on ``bus``'s robot.
-    """
-    config = load_robot(mission.robot_path)
-    truth, joints = bus.key(SIM, "truth"), bus.key(SIM, "joints")
-    height = config.base.si(config.base.height)
-    if isinstance(config, MobileManipulatorConfig):
-        arm = MDHArm.from_schema(config)
-        return Transforms(arm, config.mount.homogeneous(), height, truth, joints)
-    return Transforms(None, None, height, truth, joints)
 
 
 class MissionRun:
@@ -95,9 +80,15 @@ class MissionRun:
         on_message: Callable[[MessageRecord], None] | None = None,
         on_event: Callable[[str, str], None] | None = None,
     ) -> None:
-        """Configure: nothing starts before :meth:`run`."""
+        """Configure: nothing starts before :meth:`run`.
+
+        ``on_swarm`` hooks run once the swarm is up, before the mission is handed over (a
+        live view starts there).
+        """
         self.mission, self.run_dir = mission, run_dir
         self.spec = swarm_for(mission, speed, profile)
+        self.scene = SceneDescription.of_mission(mission, self.spec)
+        self.on_swarm: list[Callable[[Swarm], None]] = []
         self.speed = self.spec.agent("sim").settings["speed"]
         self.log_path = log
         self.trace_path = trace
@@ -124,6 +115,7 @@ class MissionRun:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         path = self.run_dir / "swarm.yaml"
         path.write_text(self.spec.model_dump_json(indent=2), encoding="utf-8")  # JSON is YAML
+        self.scene.write(self.run_dir / "scene.json")  # what `mobman view` shows of the run
         return path
 
     def _inbox(self, key: str, payload: bytes) -> None:
@@ -155,7 +147,10 @@ class MissionRun:
         """Record every message from before the agents start until after they have exited."""
         assert self.log_path is not None and self.swarm is not None
         self.recorder = Recorder(
-            bus, self.log_path, transforms=transforms_for(self.mission, bus)
+            bus,
+            self.log_path,
+            translator=RobotView(self.scene, SIM),
+            metadata=self.scene.metadata(),
         ).start()
         self.swarm.before_close.append(self.recorder.stop)
 
@@ -207,6 +202,8 @@ class MissionRun:
         bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda *_: odom.set())
         bus.subscribe_raw(bus.inbox_of("*"), self._inbox)
         bus.subscribe_raw(bus.all_keys, self._count)
+        for hook in self.on_swarm:
+            hook(swarm)
         deadline = time.monotonic() + 10.0
         arm = not self.mission.collaborative
         while time.monotonic() < deadline and not (
@@ -413,4 +410,4 @@ class MissionRun:
             self.swarm.stop()
 
 
-__all__ = ["MissionRun", "transforms_for"]
+__all__ = ["MissionRun"]

@@ -35,13 +35,14 @@ from .keys import Key, KeyKind, is_inbox
 from .modules import expect_reply
 from .process import on_signals, run_agent
 from .registry import agent_class
-from .security import Credential, Keyring, find_credential
+from .security import Credential, Keyring, advertised_keyring, find_credential
 from .swarm import AgentSpec, LaunchSummary, Swarm, SwarmSpec, free_port, load_swarm
 from .timing import RateLoop, percentile_us
 
 __all__ = [
     "Credential",
     "Keyring",
+    "advertised_keyring",
     "find_credential",
     "Agent",
     "AgentSpec",

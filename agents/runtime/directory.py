@@ -28,6 +28,7 @@ class Member:
     state: AgentState | None = None  # from its last heartbeat; None before the first
     alive: bool = False
     waiting_for: tuple[str, ...] = ()  # inputs its last heartbeat said it has not heard yet
+    activity: str = ""  # what its last heartbeat said it is doing
 
 
 Event = Callable[[str, str], None]  # (agent, reason)
@@ -149,6 +150,7 @@ class Directory:
             member = self._members.setdefault(beat.agent, Member(beat.agent))
             member.last_beat = time.monotonic()
             member.state = beat.state
+            member.activity = beat.activity
             waiting = tuple(beat.waiting_for)
             if waiting != member.waiting_for:
                 member.waiting_for = waiting

@@ -288,6 +288,14 @@ def withdraw(pointers: list[Path]) -> None:
         pointer.unlink(missing_ok=True)
 
 
+def advertised_keyring(endpoint: str) -> Path | None:
+    """The keyring directory a launcher on this machine advertised for ``endpoint``, if any."""
+    pointer = _pointer(endpoint)
+    if not pointer.is_file():
+        return None
+    return Path(pointer.read_text(encoding="utf-8").strip())
+
+
 def find_credential(identity: str, endpoint: str, given: Path | None = None) -> Credential | None:
     """``identity``'s credential for the swarm on ``endpoint``, or None where there is none.
 
@@ -299,10 +307,10 @@ def find_credential(identity: str, endpoint: str, given: Path | None = None) -> 
         if place:
             path = Path(place)
             return Credential.read(path / f"{identity}.json" if path.is_dir() else path)
-    pointer = _pointer(endpoint)
-    if not pointer.is_file():
+    keyring = advertised_keyring(endpoint)
+    if keyring is None:
         return None
-    path = Path(pointer.read_text(encoding="utf-8").strip()) / f"{identity}.json"
+    path = keyring / f"{identity}.json"
     try:
         credential = Credential.read(path)
     except CredentialError:
@@ -318,6 +326,7 @@ __all__ = [
     "TlsFiles",
     "access_control",
     "advertise",
+    "advertised_keyring",
     "find_credential",
     "roles_of",
     "runtime_dir",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ipaddress
 import json
 import math
 import time
@@ -50,6 +51,15 @@ def tool_credential(
     return find_credential(identity, (connect or [DEFAULT_CONNECT])[0], credentials)
 
 
+def is_loopback(endpoint: str) -> bool:
+    """The endpoint (``tcp/HOST:PORT``) is on this machine only (a host name may not be)."""
+    host = endpoint.partition("/")[2].rpartition(":")[0].strip("[]")
+    try:
+        return host == "localhost" or ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
 def tool_bus(
     identity: str,
     robot: str | None,
@@ -58,10 +68,14 @@ def tool_bus(
     connect: list[str] | None,
     credentials: Path | None,
     now: Callable[[], int] = time.time_ns,
+    rendezvous: bool = False,
 ) -> ZenohBus:
     """A tool's bus on a running swarm, authenticated as ``identity`` where there is a keyring.
 
-    The robot is ``robot``, else the credential's, else ``default_robot``.
+    The robot is ``robot``, else the credential's, else ``default_robot``. ``rendezvous``: where
+    nothing listens on a loopback endpoint and no keyring was found, this tool becomes the
+    rendezvous (a router listening there), so that replay, record, view and repl meet in any
+    order. Its session ends with the tool's.
 
     Raises:
         CredentialError: a credential named but unreadable or too open.
@@ -79,6 +93,8 @@ def tool_bus(
     except AgentError:
         raise
     except Exception as exc:  # noqa: BLE001 - zenoh's own error when nobody answers or refuses
+        if rendezvous and credential is None and all(is_loopback(e) for e in endpoints):
+            return _rendezvous(name, identity, endpoints, now, profile)
         hint = (
             f"; no credentials for {identity!r} were found (a secured swarm refuses a session "
             "without them: give --credentials runs/<run>/credentials)"
@@ -86,6 +102,26 @@ def tool_bus(
             else ""
         )
         raise SwarmStartError(f"cannot reach the swarm on {', '.join(endpoints)}{hint}") from exc
+
+
+def _rendezvous(
+    robot: str, identity: str, endpoints: list[str], now: Callable[[], int], profile: str
+) -> ZenohBus:
+    """A bus that is the router on ``endpoints``, or, if another tool got there first, its client.
+
+    Raises:
+        SwarmStartError: neither listening nor connecting works.
+    """
+    from agents.runtime import ZenohBus
+
+    try:
+        return ZenohBus(robot, identity, profile="router", connect=[], listen=endpoints, now=now)
+    except Exception:  # noqa: BLE001 - the port was taken meanwhile: another tool's router
+        pass
+    try:
+        return ZenohBus(robot, identity, profile=profile, connect=endpoints, now=now)
+    except Exception as exc:  # noqa: BLE001
+        raise SwarmStartError(f"cannot listen nor connect on {', '.join(endpoints)}") from exc
 
 
 def fail(exc: BaseException, out: Console | None = None) -> typer.Exit:
@@ -130,6 +166,7 @@ __all__ = [
     "app",
     "console",
     "fail",
+    "is_loopback",
     "print_json",
     "table",
     "tool_bus",

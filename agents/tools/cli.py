@@ -2,16 +2,17 @@
 
 ``arm`` (:mod:`.arm`); ``agent``, ``swarm``, ``router``, ``schema`` (:mod:`.swarm`);
 ``launch``, ``validate``, ``missions``, ``init`` (:mod:`.missions`); ``log``, ``replay``,
-``record`` (:mod:`.logs`); ``repl`` (:mod:`.repl`); ``plot`` (:mod:`.plots`). Each imports
+``record`` (:mod:`.logs`); ``repl`` (:mod:`.repl`); ``view`` (:mod:`.view`); ``plot``
+(:mod:`.plots`). Each imports
 what its commands need when they run, so that ``mobman --help`` starts at once.
 """
 
 from __future__ import annotations
 
-from . import arm, logs, missions, plots, repl, swarm
+from . import arm, logs, missions, plots, repl, swarm, view
 from ._common import app
 
-VERB_GROUPS = (arm, swarm, missions, logs, repl, plots)  # registered on ``app`` when imported
+VERB_GROUPS = (arm, swarm, missions, logs, repl, view, plots)  # registered on ``app`` when imported
 
 
 def main() -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -27,6 +28,8 @@ from ._common import (
     tool_bus,
     tool_credential,
 )
+
+DRAIN = 0.5  # [s] a replay waits before closing its session, for the last puts to leave
 
 log_app = typer.Typer(help="Message logs (MCAP): info, echo.", no_args_is_help=True)
 app.add_typer(log_app, name="log")
@@ -82,6 +85,8 @@ def log_echo_command(
                 continue
             if kind is not None and message.content_kind() != kind:
                 continue
+            if message.encoding != "json":  # a Foxglove channel (protobuf): for viewers
+                continue
             sys.stdout.write(message.data.decode("utf-8", "replace") + "\n")
     except ERRORS as exc:
         raise fail(exc) from None
@@ -105,12 +110,19 @@ def replay_command(
         bool, typer.Option(help="Start paused; keys: space pause/resume, n one message, q quit.")
     ] = False,
     robot: Annotated[str | None, typer.Option(help="The robot (default: the log's).")] = None,
+    view: Annotated[
+        bool, typer.Option("--view", help="Serve a live Foxglove view of the replay.")
+    ] = False,
+    port: Annotated[int, typer.Option(help="The live view's WebSocket port.")] = 8765,
     profile: ProfileOption = "local",
     connect: ConnectOption = None,
     credentials: CredentialsOption = None,
     json_out: JsonOption = False,
 ) -> None:
     """Republish a log onto the bus with its recorded timing; every message counted.
+
+    Where nothing listens on the endpoint, the replay becomes the rendezvous (record, view
+    and repl then join it). ``--view``: a Foxglove view of it, drawn from the log's scene.
 
     Onto a `mobman router` (or a swarm of one's own that expects it), never into a live
     swarm of this machine: its access rules let no log drive its robot (docs/security.md).
@@ -135,11 +147,23 @@ def replay_command(
                 f"{(connect or [DEFAULT_CONNECT])[0]} is a live swarm's: a log is not replayed "
                 "into a robot (replay onto a `mobman router` on another endpoint)"
             )
-        bus = tool_bus("replay", robot, robot, profile, connect, credentials)
+        bus = tool_bus("replay", robot, robot, profile, connect, credentials, rendezvous=True)
     except ERRORS as exc:
         raise fail(exc) from None
     stop = threading.Event()
     on_signals(stop.set)
+    viewer = None
+    if view:
+        from .view import ViewProcess
+
+        endpoints = connect or [DEFAULT_CONNECT]
+        where = [a for endpoint in endpoints for a in ("--connect", endpoint)]
+        viewer = ViewProcess(["--log", str(log), "--robot", bus.robot, *where], port)
+        try:
+            console.print(f"view: {viewer.start()} (open it in Foxglove)", highlight=False)
+        except ERRORS as exc:
+            bus.close()
+            raise fail(exc) from None
     replayer = Replayer(
         bus,
         log,
@@ -159,6 +183,9 @@ def replay_command(
     finally:
         if reader is not None:
             reader.restore()
+        if viewer is not None:
+            viewer.stop()
+        time.sleep(DRAIN)  # closing a session drops what its transport still queues
         bus.close()
     if json_out:
         print_json(
@@ -197,7 +224,7 @@ def record_command(
     from agents.runtime import on_signals
 
     try:
-        bus = tool_bus("recorder", robot, "robot", profile, connect, credentials)
+        bus = tool_bus("recorder", robot, "robot", profile, connect, credentials, rendezvous=True)
     except ERRORS as exc:
         raise fail(exc) from None
     stop = threading.Event()

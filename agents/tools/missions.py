@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -26,6 +26,12 @@ from ._common import (
     print_json,
     table,
 )
+
+if TYPE_CHECKING:
+    from agents.mission import MissionRun
+
+if TYPE_CHECKING:
+    from agents.mission import MissionRun
 
 OUTCOME_COLOURS = {"accomplished": "green", "impossible": "yellow", "idle": "green"}
 
@@ -56,6 +62,10 @@ def launch_command(
     endpoint: Annotated[
         str | None, typer.Option(help="Where the launcher listens (default with --idle: :7447).")
     ] = None,
+    view: Annotated[
+        bool, typer.Option("--view", help="Serve a live Foxglove view (ws://127.0.0.1:PORT).")
+    ] = False,
+    port: Annotated[int, typer.Option(help="The live view's WebSocket port.")] = 8765,
     json_out: JsonOption = False,
 ) -> None:
     """Run a mission: the virtual robot and the six agents, live progress, the outcome.
@@ -101,6 +111,8 @@ def launch_command(
         )
     except ERRORS as exc:
         raise fail(exc, out) from None
+    if view:
+        _serve_view(run, port, out)
     on_signals(run.stop_requested.set)
     out.print(
         f"mission [bold]{loaded.file.name}[/bold]: {loaded.file.description} "
@@ -123,6 +135,21 @@ def launch_command(
     if json_out:
         print_json(asdict(report))
     raise typer.Exit(report.exit_code)
+
+
+def _serve_view(run: MissionRun, port: int, out: Console) -> None:
+    """Start the live view once the swarm is up, stop it before the swarm closes."""
+    from agents.runtime import Swarm
+
+    from .view import view_of_swarm
+
+    def start(swarm: Swarm) -> None:
+        process = view_of_swarm(swarm, run.run_dir / "scene.json", port)
+        swarm.before_close.insert(0, process.stop)
+        url = process.start()
+        out.print(f"           [dim]view: {url} (open it in Foxglove)[/dim]", highlight=False)
+
+    run.on_swarm.append(start)
 
 
 @app.command("validate")

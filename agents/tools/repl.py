@@ -19,6 +19,7 @@ import time
 from collections.abc import Callable, Iterable
 from typing import Annotated, Any, TextIO
 
+import numpy as np
 import typer
 from pydantic import ValidationError
 
@@ -144,7 +145,7 @@ class Repl:
         except NoReply as exc:
             self.print(f"error: no answer: {exc}")
         except (AgentError, KinematicsError, ValidationError) as exc:
-            self.print(f"error: {_describe(exc)}")
+            self.print(f"error: {describe(exc)}")
         return True
 
     # -- commands ----------------------------------------------------------------------------
@@ -171,18 +172,14 @@ class Repl:
         if "--euler" in options:
             seq, *rest = options["--euler"]
             angles = _floats(rest, 3, "--euler SEQ A B C")
-        rotation = euler_to_matrix(seq, angles, degrees=True)
         (size,) = _floats(options.get("--size", ["0.04"]), 1, "--size S")
-        mission = GraspMission(
-            object=options.get("--object", [""])[0],
-            target=Pose3D.from_matrix(homogeneous(rotation, (x, y, z))),
-            size=(size, size, size),
-        )
+        rotation = euler_to_matrix(seq, angles, degrees=True)
+        mission = grasp_mission((x, y, z), rotation, options.get("--object", [""])[0], size)
         self._request("sa", mission, self.timeout)
 
     def _goto(self, args: list[str]) -> None:
         x, y, theta = _floats(args, 3, "goto X Y THETA")
-        self._request("lmra", MoveTo(x=x, y=y, theta=math.radians(theta)), self.timeout)
+        self._request("lmra", goto_move(x, y, theta), self.timeout)
 
     def _arm(self, args: list[str]) -> None:
         if not args:
@@ -228,16 +225,7 @@ class Repl:
         handle.close()
 
     def _abort(self, _args: list[str]) -> None:
-        """SA drops the mission; LMRA and LARA stop at once, mission or not (a goto, an arm)."""
-        alive = self.directory.alive()
-        told = [name for name in ("sa", "lmra", "lara") if name in alive]
-        for name in told:
-            self.bus.tell(
-                name,
-                AbortMission(reason="aborted from the REPL")
-                if name == "sa"
-                else ProtectiveStop(reason="abort from the REPL"),
-            )
+        told = abort(self.bus, self.directory.alive(), "the REPL")
         self.print(f"abort sent to {', '.join(told) or 'nobody (no agent alive)'}")
 
     def _resume(self, _args: list[str]) -> None:
@@ -268,7 +256,49 @@ class Repl:
         self.directory.close()
 
 
-def _describe(exc: Exception) -> str:
+def grasp_mission(
+    position: tuple[float, float, float],
+    rotation: np.ndarray,
+    name: str = "",
+    size: float = 0.04,
+) -> GraspMission:
+    """The mission ``grasp`` sends SA: the gripper at ``position`` [m] with ``rotation`` (3, 3).
+
+    ``name`` of the object (empty: whatever is there), ``size`` [m] of a cube.
+
+    Raises:
+        ValidationError: a size not > 0.
+    """
+    return GraspMission(
+        object=name,
+        target=Pose3D.from_matrix(homogeneous(rotation, position)),
+        size=(size, size, size),
+    )
+
+
+def goto_move(x: float, y: float, theta: float) -> MoveTo:
+    """The move ``goto`` sends LMRA: to (x, y) [m] facing ``theta`` [deg]."""
+    return MoveTo(x=x, y=y, theta=math.radians(theta))
+
+
+def abort(bus: Bus, alive: set[str], source: str) -> list[str]:
+    """SA drops the mission; LMRA and LARA stop at once, mission or not (a goto, an arm).
+
+    Returns who was told (those of them alive).
+    """
+    told = [name for name in ("sa", "lmra", "lara") if name in alive]
+    for name in told:
+        bus.tell(
+            name,
+            AbortMission(reason=f"aborted from {source}")
+            if name == "sa"
+            else ProtectiveStop(reason=f"abort from {source}"),
+        )
+    return told
+
+
+def describe(exc: Exception) -> str:
+    """One line on a bad command's error (a validation error names the field)."""
     if isinstance(exc, ValidationError):
         first = exc.errors(include_url=False)[0]
         where = ".".join(str(p) for p in first["loc"]) or "(content)"
@@ -419,6 +449,7 @@ def repl_command(
             connect,
             credentials,
             now=lambda: clock.now() or time.time_ns(),
+            rendezvous=True,
         )
         clock.attach(bus)
     except ERRORS as exc:
@@ -430,4 +461,14 @@ def repl_command(
     raise typer.Exit(code)
 
 
-__all__ = ["COMMANDS", "Completions", "Repl", "repl_command", "repl_session"]
+__all__ = [
+    "COMMANDS",
+    "Completions",
+    "Repl",
+    "abort",
+    "describe",
+    "goto_move",
+    "grasp_mission",
+    "repl_command",
+    "repl_session",
+]

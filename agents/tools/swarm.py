@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import ipaddress
 import json
 import threading
 import time
@@ -21,6 +20,7 @@ from ._common import (
     app,
     console,
     fail,
+    is_loopback,
     print_json,
     tool_credential,
 )
@@ -200,11 +200,7 @@ def _router_tls(
     """The certificate and key, checked against the endpoints (UsageError says what is wrong)."""
     for endpoint in endpoints:
         protocol, _, address = endpoint.partition("/")
-        host = address.rpartition(":")[0].strip("[]")
-        try:
-            loopback = host == "localhost" or ipaddress.ip_address(host).is_loopback
-        except ValueError:
-            loopback = False  # a host name: assume it is reachable from elsewhere
+        loopback = is_loopback(endpoint)
         if not loopback and config is None:
             raise UsageError(
                 f"an open router listens on loopback only, not {endpoint}: give --config SWARM"

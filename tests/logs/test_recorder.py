@@ -17,10 +17,12 @@ from agents.logs import LogMessage, Recorder, iter_log, log_info, read_log
 from agents.logs.replay import Replayer
 from agents.mission import load_mission
 from agents.mission.run import MissionRun
+from agents.mission.view import SceneDescription
 from agents.robot.streams import OdometryReading
 from agents.runtime import Envelope, Heartbeat, Status, StatusRequest, content_class, is_inbox
 from agents.runtime.bus import ZenohBus
 from tests.conftest import ROOT
+from tests.foxglove_client import decode
 from tests.procs import hub
 
 
@@ -65,22 +67,44 @@ def test_the_log_opens_with_the_mcap_library_and_every_message_decodes(mission_l
         summary = reader.get_summary()
         assert summary is not None and summary.statistics.message_count > 1000
         count = 0
+        topics: dict[str, set[str]] = {}
         for schema, channel, message in reader.iter_messages():
-            assert channel.message_encoding == "json"
-            if channel.topic == "/tf":
-                assert schema.name == "foxglove.FrameTransform"
-                assert {"parent_frame_id", "child_frame_id"} <= set(json.loads(message.data))
+            if not channel.topic.startswith("mm/"):  # a Foxglove channel: decoded by its schema
+                assert channel.message_encoding == "protobuf" and schema.encoding == "protobuf"
+                assert schema.name.startswith("foxglove.")
+                decoded = decode(schema.name, schema.data, message.data)
+                topics.setdefault(channel.topic, set()).add(schema.name)
+                if channel.topic == "/tf":
+                    assert decoded.parent_frame_id and decoded.child_frame_id
             elif is_inbox(channel.topic):
+                assert channel.message_encoding == "json"
                 assert schema.name == "mobman.Envelope"
                 Envelope.from_json(message.data)
             else:
+                assert channel.message_encoding == "json"
                 assert channel.metadata["zenoh_key"] == channel.topic
                 content_class(schema.name.removeprefix("mobman.")).model_validate_json(message.data)
             assert message.publish_time > 0 and message.log_time > 0
             count += 1
     assert count == summary.statistics.message_count
-    frames = {json.loads(m.data)["child_frame_id"] for m in iter_log(log) if m.key == "/tf"}
-    assert {"base", "arm_base", "link1", "link6"} <= frames
+    assert topics == {
+        "/tf": {"foxglove.FrameTransform"},
+        "/scene": {"foxglove.SceneUpdate"},
+        "/laser": {"foxglove.LaserScan"},
+        "/sonar": {"foxglove.LaserScan"},
+        "/camera": {"foxglove.RawImage"},
+        "/camera_info": {"foxglove.CameraCalibration"},
+        "/joints": {"foxglove.JointStates"},
+        "/odom": {"foxglove.PoseInFrame"},
+        "/truth": {"foxglove.PoseInFrame"},
+        "/mission": {"foxglove.Log"},
+    }
+    tf = [m for m in iter_log(log) if m.key == "/tf"]
+    schema = next(s for s in read_log(log).schemas.values() if s.name == "foxglove.FrameTransform")
+    frames = {decode(schema.name, schema.data, m.data).child_frame_id for m in tf}
+    assert {"base", "arm_base", "link1", "link6", "ee", "camera", "laser"} <= frames
+    scene = SceneDescription.from_metadata(read_log(log).metadata, str(log))
+    assert scene.robot == "robuter_ulm" and [o.name for o in scene.world.objects] == ["cube"]
 
 
 def test_a_log_cut_short_reads_up_to_its_last_chunk(mission_log, tmp_path):

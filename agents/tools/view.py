@@ -1,0 +1,465 @@
+"""``mobman view``: a live Foxglove view of a running swarm, and missions sent from it.
+
+A foxglove-sdk WebSocket server (open ``ws://HOST:PORT`` in Foxglove) shows the robot's keys
+as Foxglove's own messages (:class:`agents.mission.view.RobotView`). It runs in a process of
+its own: what arrives goes into a bounded queue that drops its oldest entry when the
+translator falls behind, so a viewer never slows an agent. The server's services inject into
+the swarm exactly as the REPL does (the same messages, validated the same way; each lands in
+the log like any other message):
+
+- ``grasp`` ``{"object": "cube"}`` or ``{"position": [x, y, z], "euler": {"seq": "ZXZ",
+  "deg": [a, b, c]}, "size": 0.04}`` [m, deg]: a mission for SA; answers with its outcome;
+- ``goto`` ``{"x": 1.0, "y": 0.5, "theta": 90}`` [m, m, deg]: LMRA's MoveTo;
+- ``abort`` ``{}``: SA drops the mission, the base brakes, the arm holds;
+- ``status`` ``{}``: the agents alive, their state and activity.
+
+A refused call answers with the error. The description of the robot and its world comes from
+``--scene`` (the launcher writes ``runs/<run>/scene.json``), ``--swarm`` (a swarm file) or
+``--log`` (a log's metadata); by default, from the run whose keyring the launcher advertised.
+"""
+
+from __future__ import annotations
+
+import collections
+import json
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from agents.errors import AgentError, ReplError, UsageError
+from kinematics.errors import KinematicsError
+
+from ._common import (
+    DEFAULT_CONNECT,
+    ERRORS,
+    ConnectOption,
+    CredentialsOption,
+    ProfileOption,
+    app,
+    console,
+    fail,
+    tool_bus,
+)
+
+if TYPE_CHECKING:
+    from agents.mission.view import RobotView, SceneDescription
+    from agents.runtime import Bus, Directory, Swarm
+
+DEFAULT_PORT = 8765  # Foxglove's own default
+QUEUE = 4096  # messages waiting for the translator; the oldest go first when it is full
+MISSION_TIMEOUT = 600.0  # [s, wall] a grasp's outcome
+
+
+class _Request(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class EulerRequest(_Request):
+    """Euler angles [deg] about a named sequence."""
+
+    seq: str = "ZYX"
+    deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+class GraspRequest(_Request):
+    """``grasp``: an object of the scene by name, or a target pose [m, deg]."""
+
+    object: str = Field(default="", max_length=64)
+    position: tuple[float, float, float] | None = None
+    euler: EulerRequest | None = None
+    size: float | None = Field(default=None, gt=0)
+
+
+class GotoRequest(_Request):
+    """``goto``: the base to (x, y) [m] facing ``theta`` [deg]."""
+
+    x: float
+    y: float
+    theta: float = 0.0
+
+
+class EmptyRequest(_Request):
+    """``abort``, ``status``: no fields."""
+
+
+class ViewServices:
+    """The services of a live view: grasp, goto, abort, status (as the REPL sends them)."""
+
+    def __init__(self, bus: Bus, scene: SceneDescription, directory: Directory) -> None:
+        self.bus, self.scene, self.directory = bus, scene, directory
+        self.calls = 0
+        self.refused = 0
+
+    def handlers(self) -> dict[str, tuple[type[_Request], Any]]:
+        """Service name -> (request model, handler)."""
+        return {
+            "grasp": (GraspRequest, self.grasp),
+            "goto": (GotoRequest, self.goto),
+            "abort": (EmptyRequest, self.abort),
+            "status": (EmptyRequest, self.status),
+        }
+
+    def call(self, name: str, payload: bytes) -> bytes:
+        """Validate ``payload`` (JSON) for service ``name``, run it; the JSON answer.
+
+        Raises:
+            ReplError: the request is invalid or refused (the client sees the message).
+        """
+        self.calls += 1
+        model, handler = self.handlers()[name]
+        try:
+            request = model.model_validate_json(payload or b"{}")
+            answer = handler(request)
+        except (ValidationError, AgentError, KinematicsError) as exc:
+            from .repl import describe
+
+            self.refused += 1
+            raise ReplError(f"{name}: {describe(exc)}") from None
+        return json.dumps(answer).encode()
+
+    def _ask(self, agent: str, content: Any, timeout: float) -> dict[str, Any]:
+        if agent not in self.directory.alive():
+            alive = ", ".join(sorted(self.directory.alive())) or "none"
+            raise ReplError(f"no agent {agent!r} alive; alive: {alive}")
+        reply = self.bus.ask(agent, content, timeout)
+        if reply.refused:
+            raise ReplError(f"{agent}: {reply.content.kind}: {reply.content.explanation()}")
+        return {"agent": agent, "kind": reply.content.kind, **reply.content.model_dump(mode="json")}
+
+    def grasp(self, request: GraspRequest) -> dict[str, Any]:
+        """A grasp mission for SA; the outcome."""
+        from kinematics import euler_to_matrix
+
+        from .repl import grasp_mission
+
+        spec = next((o for o in self.scene.world.objects if o.name == request.object), None)
+        if request.object and spec is None and request.position is None:
+            known = ", ".join(o.name for o in self.scene.world.objects) or "none"
+            raise ReplError(f"no object {request.object!r} in the scene; known: {known}")
+        position = request.position or (spec.position if spec is not None else None)
+        if position is None:
+            raise ReplError("grasp needs an object of the scene or a position [x, y, z]")
+        if request.euler is not None:
+            rotation = euler_to_matrix(request.euler.seq, request.euler.deg, degrees=True)
+        else:  # the mission's own grasp of this object, else the world's axes
+            rotation = self.scene.grasp_rotation(request.object)
+        size = request.size or (spec.size[0] if spec is not None else 0.04)
+        mission = grasp_mission(position, rotation, request.object, size)
+        return self._ask("sa", mission, MISSION_TIMEOUT)
+
+    def goto(self, request: GotoRequest) -> dict[str, Any]:
+        """LMRA's MoveTo; its answer once there."""
+        from .repl import goto_move
+
+        return self._ask("lmra", goto_move(request.x, request.y, request.theta), MISSION_TIMEOUT)
+
+    def abort(self, _request: EmptyRequest) -> dict[str, Any]:
+        """SA drops the mission; LMRA brakes, LARA holds."""
+        from .repl import abort
+
+        return {"told": abort(self.bus, self.directory.alive(), "the view")}
+
+    def status(self, _request: EmptyRequest) -> dict[str, Any]:
+        """Who is alive, their state and activity."""
+        agents = {}
+        for name in sorted(self.directory.alive()):
+            member = self.directory.member(name)
+            state = "" if member is None or member.state is None else str(member.state)
+            agents[name] = {"state": state, "activity": member.activity if member else ""}
+        return {"agents": agents}
+
+
+class LiveView:
+    """A Foxglove WebSocket server fed by a robot's keys, through a queue that drops.
+
+    ``received``, ``dropped`` (the oldest, when the translator fell behind), ``translated``
+    and ``rejected`` count what went through.
+    """
+
+    def __init__(
+        self,
+        bus: Bus,
+        translator: RobotView,
+        services: ViewServices | None,
+        host: str = "127.0.0.1",
+        port: int = DEFAULT_PORT,
+    ) -> None:
+        self.bus, self.translator, self.services = bus, translator, services
+        self.host, self.port = host, port
+        self.received = self.dropped = self.translated = self.rejected = 0
+        self._queue: collections.deque[tuple[str, bytes]] = collections.deque(maxlen=QUEUE)
+        self._ready = threading.Condition()
+        self._stop = threading.Event()
+        self._channels: dict[str, Any] = {}
+        self._server: Any = None
+        self._thread: threading.Thread | None = None
+        self._handle: Any = None
+
+    def start(self) -> LiveView:
+        """Start the server (``port`` 0: any free port), the translator, the subscription."""
+        import foxglove
+        from foxglove import Context, MessageSchema, Schema, Service, ServiceSchema
+        from foxglove.websocket import Capability
+
+        self._context = Context()
+        services = []
+        for name, (model, _) in (self.services.handlers() if self.services else {}).items():
+            schema = Schema(
+                name=model.__name__,
+                encoding="jsonschema",
+                data=json.dumps(model.model_json_schema()).encode(),
+            )
+            request = MessageSchema(encoding="json", schema=schema)
+            services.append(
+                Service(
+                    name,
+                    schema=ServiceSchema(name, request=request),
+                    handler=self._service_handler(name),
+                )
+            )
+        self._server = foxglove.start_server(
+            name=f"mobman {self.translator.scene.robot}",
+            host=self.host,
+            port=self.port,
+            capabilities=[Capability.Services] if services else [],
+            supported_encodings=["json"],
+            services=services,
+            context=self._context,
+        )
+        self.port = self._server.port
+        self._thread = threading.Thread(target=self._work, name="view", daemon=True)
+        self._thread.start()
+        self._handle = self.bus.subscribe_raw(self.bus.all_keys, self._receive)
+        return self
+
+    def _service_handler(self, name: str) -> Any:
+        assert self.services is not None
+        services = self.services
+        return lambda request: services.call(name, request.payload)
+
+    def _receive(self, key: str, payload: bytes) -> None:
+        with self._ready:
+            self.received += 1
+            if len(self._queue) == QUEUE:
+                self.dropped += 1  # the deque lets its oldest entry go
+            self._queue.append((key, payload))
+            self._ready.notify()
+
+    def _work(self) -> None:
+        from foxglove import Channel
+
+        while not self._stop.is_set():
+            with self._ready:
+                while not self._queue and not self._stop.is_set():
+                    self._ready.wait(0.2)
+                if self._stop.is_set():
+                    return
+                key, payload = self._queue.popleft()
+            try:
+                messages = self.translator.of(key, payload)
+            except Exception:  # noqa: BLE001 - a bad input (or a bug) must not end the view
+                self.rejected += 1
+                continue
+            for topic, message, stamp in messages:
+                channel = self._channels.get(topic)
+                if channel is None:
+                    channel = Channel(
+                        topic,
+                        schema=message.get_schema(),
+                        message_encoding="protobuf",
+                        context=self._context,
+                    )
+                    self._channels[topic] = channel
+                channel.log(message.encode(), log_time=stamp)
+                self.translated += 1
+
+    def stop(self) -> None:
+        """Unsubscribe, stop the translator and the server."""
+        if self._handle is not None:
+            self._handle.close()
+        self._stop.set()
+        with self._ready:
+            self._ready.notify_all()
+        if self._thread is not None:
+            self._thread.join(2.0)
+        if self._server is not None:
+            self._server.stop()
+
+
+class ViewProcess:
+    """``mobman view`` as a child of a launcher or a replay: started, awaited, stopped."""
+
+    def __init__(self, arguments: list[str], port: int, host: str = "127.0.0.1") -> None:
+        """``arguments``: what the view reads (``--scene``, ``--connect``, ...)."""
+        self.command = [
+            sys.executable, "-m", "agents.tools.cli", "view",
+            "--port", str(port), "--host", host, *arguments,
+        ]  # fmt: skip
+        self.process: subprocess.Popen[str] | None = None
+        self.url = ""
+        self.lines: list[str] = []
+
+    def start(self, timeout: float = 30.0) -> str:
+        """Start it and wait until it serves; its URL.
+
+        Raises:
+            SwarmStartError: it exited or did not serve within ``timeout`` [s].
+        """
+        from agents.errors import SwarmStartError
+
+        self.process = subprocess.Popen(
+            self.command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
+        ready = threading.Event()
+
+        def read() -> None:
+            assert self.process is not None and self.process.stdout is not None
+            for line in self.process.stdout:
+                self.lines.append(line.rstrip())
+                if line.startswith("view: ws://") and not ready.is_set():
+                    self.url = line.split()[1]
+                    ready.set()
+
+        threading.Thread(target=read, name="view-output", daemon=True).start()
+        if not ready.wait(timeout):
+            self.stop()
+            said = " | ".join(self.lines[-3:]) or "nothing"
+            raise SwarmStartError(f"the view did not start within {timeout} s: {said}")
+        return self.url
+
+    def stop(self, timeout: float = 3.0) -> None:
+        """SIGTERM, then SIGKILL after ``timeout`` [s]."""
+        if self.process is None or self.process.poll() is not None:
+            return
+        self.process.terminate()
+        try:
+            self.process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+
+
+def view_of_swarm(swarm: Swarm, scene: Path, port: int) -> ViewProcess:
+    """The view process of a launched swarm: its router, its keyring's ``view`` credential."""
+    arguments = ["--scene", str(scene), "--robot", swarm.spec.robot]
+    arguments += [a for endpoint in swarm.endpoint for a in ("--connect", endpoint)]
+    if swarm.keyring is not None:
+        arguments += ["--credentials", str(swarm.keyring.credential_path("view"))]
+    return ViewProcess(arguments, port)
+
+
+def scene_of(
+    scene: Path | None,
+    swarm: Path | None,
+    log: Path | None,
+    endpoint: str,
+    credentials: Path | None,
+) -> SceneDescription:
+    """The robot and world a view shows: from a scene file, a swarm file, a log, or the run.
+
+    Raises:
+        UsageError: none given and no launcher on ``endpoint`` advertised its run.
+    """
+    from agents.logs import log_metadata
+    from agents.mission.view import SceneDescription
+    from agents.runtime import advertised_keyring, load_swarm
+
+    if log is not None:
+        return SceneDescription.from_metadata(log_metadata(log), str(log))
+    if swarm is not None:
+        return SceneDescription.of_swarm(load_swarm(swarm))
+    if scene is None:
+        keyring = credentials if credentials is not None else advertised_keyring(endpoint)
+        if keyring is not None:
+            run = keyring.parent if keyring.is_dir() else keyring.parent.parent
+            scene = run / "scene.json"
+    if scene is None or not scene.is_file():
+        raise UsageError(
+            "what the view shows: --scene runs/<run>/scene.json, --swarm SWARM or --log LOG "
+            f"(no launcher on {endpoint} advertised its run)"
+        )
+    from agents.mission.view import load_scene
+
+    return load_scene(scene)
+
+
+@app.command("view")
+def view_command(
+    port: Annotated[int, typer.Option(help="The WebSocket port (0: any free one).")] = DEFAULT_PORT,
+    host: Annotated[str, typer.Option(help="Where the server listens.")] = "127.0.0.1",
+    scene: Annotated[
+        Path | None, typer.Option(help="The run's scene.json (written by mobman launch).")
+    ] = None,
+    swarm: Annotated[Path | None, typer.Option(help="A swarm file: its robot and world.")] = None,
+    log: Annotated[Path | None, typer.Option(help="A log: the scene it recorded.")] = None,
+    robot: Annotated[
+        str | None, typer.Option(help="The robot's name (default: the scene's).")
+    ] = None,
+    profile: ProfileOption = "local",
+    connect: ConnectOption = None,
+    credentials: CredentialsOption = None,
+) -> None:
+    """Serve a live Foxglove view of a running swarm (open ws://HOST:PORT in Foxglove)."""
+    from agents.mission.view import RobotView
+    from agents.runtime import Directory, SimClock, on_signals
+
+    endpoint = (connect or [DEFAULT_CONNECT])[0]
+    clock = SimClock()  # the services' requests on the robot's clock, as the REPL's
+    try:
+        description = scene_of(scene, swarm, log, endpoint, credentials)
+        name = robot or description.robot
+        bus = tool_bus(
+            "view",
+            name,
+            name,
+            profile,
+            connect,
+            credentials,
+            now=lambda: clock.now() or time.time_ns(),
+            rendezvous=True,
+        )
+        clock.attach(bus)
+    except ERRORS as exc:
+        raise fail(exc) from None
+    directory = Directory(bus).start()
+    services = None if log is not None else ViewServices(bus, description, directory)
+    view = LiveView(bus, RobotView(description), services, host, port)
+    try:
+        view.start()
+    except RuntimeError as exc:  # foxglove-sdk's own: the port is taken
+        bus.close()
+        raise fail(UsageError(f"cannot serve the view on {host}:{port}: {exc}")) from None
+    stop = threading.Event()
+    on_signals(stop.set)
+    # the launcher and the tests wait for this line
+    print(f"view: ws://{host}:{view.port} ({description.robot})", flush=True)
+    try:
+        while not stop.wait(0.2):
+            pass
+    finally:
+        view.stop()
+        directory.close()
+        bus.close()
+    console.print(
+        f"view: {view.received} received, {view.translated} Foxglove messages, "
+        f"{view.dropped} dropped, {view.rejected} rejected"
+        + (f", {services.calls} service calls" if services else ""),
+        highlight=False,
+    )
+    sys.exit(0)
+
+
+__all__ = [
+    "GraspRequest",
+    "LiveView",
+    "ViewProcess",
+    "ViewServices",
+    "view_command",
+    "view_of_swarm",
+]

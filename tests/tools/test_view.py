@@ -1,0 +1,174 @@
+"""The live Foxglove view, on real processes: a WebSocket client as Foxglove is one.
+
+``launch --idle --view`` on a mission with obstacles: the client subscribes to /tf, /scene,
+/laser and /camera, decodes each message with the schema the server advertised, and checks
+the frames, one entity per obstacle and object, an image of the camera's size; then a
+``grasp`` service call ends in the cube grasped, a refused call answers with the error, and
+every call lands in the log. Then the rendezvous: ``record`` and ``replay`` in either order
+with nothing else running.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+import agents.robot.protocol  # noqa: F401 - the kinds the log's envelopes carry
+from agents.logs import iter_log, read_log
+from agents.runtime import Envelope, free_port
+from tests.conftest import ROOT
+from tests.foxglove_client import ViewClient
+
+CLI = [sys.executable, "-m", "agents.tools.cli"]
+
+
+def _mission_with_obstacles(tmp_path: Path) -> tuple[Path, int]:
+    """grasp_near with three obstacles out of the way (a post, a wall, a box)."""
+    data = yaml.safe_load((ROOT / "missions" / "grasp_near.yaml").read_text())
+    data["robot"] = str(ROOT / "configs" / "robuter_ulm.yaml")
+    data["world"]["obstacles"] = [
+        {"type": "circle", "center": [-2.0, 2.0], "radius": 0.2},
+        {"type": "polygon", "vertices": [[3, -2], [3.2, -2], [3.2, 2], [3, 2]]},
+        {"type": "polygon", "vertices": [[-3, -3], [-2, -3], [-2.5, -2.6], [-2, -2], [-3, -2]]},
+    ]
+    path = tmp_path / "near_obstacles.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path, 3
+
+
+def _serving(process: subprocess.Popen[str], timeout: float = 90) -> tuple[int, str]:
+    """The view's port, once the launcher says it serves (and the output up to there)."""
+    assert process.stdout is not None
+    seen = ""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        line = process.stdout.readline()
+        seen += line
+        found = re.search(r"view: ws://127\.0\.0\.1:(\d+)", line)
+        if found:
+            return int(found.group(1)), seen
+        if not line and process.poll() is not None:
+            break
+    raise AssertionError(f"the view did not start: {seen}")
+
+
+async def _session(port: int) -> ViewClient:
+    client = ViewClient(port)
+    await client.connect()
+    await client.pump(1.5)
+    await client.subscribe("/tf", "/scene", "/laser", "/camera", "/camera_info")
+    await client.pump(2.5)
+    await client.call("status", {}, 1)
+    await client.call("grasp", {"object": "sphere"}, 2)  # no such object: refused
+    await client.call("goto", {"x": "far"}, 3)  # invalid: refused
+    await client.call("grasp", {"object": "cube"}, 4)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if any(call == 4 for call, _ in client.messages["(service reply)"]):
+            break
+        await client.pump(0.5)
+    await client.close()
+    return client
+
+
+def test_launch_view_shows_the_scene_and_a_grasp_from_the_view_grasps_the_cube(tmp_path):
+    mission, obstacles = _mission_with_obstacles(tmp_path)
+    log = tmp_path / "run" / "view.mcap"
+    launch = subprocess.Popen(
+        [
+            *CLI,
+            "launch",
+            str(mission),
+            "--idle",
+            "--view",
+            "--port",
+            "0",
+            "--endpoint",
+            f"tcp/127.0.0.1:{free_port()}",
+            "--run-dir",
+            str(tmp_path / "run"),
+            "--log",
+            str(log),
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        port, _ = _serving(launch)
+        client = asyncio.run(_session(port))
+    finally:
+        launch.send_signal(signal.SIGINT)
+        rest, _ = launch.communicate(timeout=60)
+    assert launch.returncode == 0, rest
+
+    assert {"grasp", "goto", "abort", "status"} <= set(client.services)
+    frames = {(m.parent_frame_id, m.child_frame_id) for m in client.messages["/tf"]}
+    expected = {("world", "base"), ("base", "arm_base"), ("base", "laser"), ("arm_base", "ee")}
+    expected |= {("arm_base", f"link{k}") for k in range(1, 7)} | {("ee", "camera")}
+    assert expected <= frames
+    entities = {e.id for update in client.messages["/scene"] for e in update.entities}
+    assert {f"obstacle/{i}" for i in range(obstacles)} | {"object/cube"} <= entities
+    assert len([e for e in entities if e.startswith(("obstacle/", "object/"))]) == obstacles + 1
+    image = client.messages["/camera"][-1]
+    assert (image.width, image.height, image.encoding) == (320, 240, "bgr8")
+    assert len(image.data) == 320 * 240 * 3 and image.frame_id == "camera"
+    assert client.messages["/camera_info"][-1].K[0] > 0
+    laser = client.messages["/laser"][-1]
+    assert len(laser.ranges) == 181 and laser.frame_id == "laser"
+
+    replies = dict(client.messages["(service reply)"])
+    assert set(replies[1]["agents"]) >= {"sa", "hara", "lmra", "lara", "sim"}
+    assert replies[4]["kind"] == "MissionAccomplished" and replies[4]["object"] == "cube"
+    failures = {f["callId"]: f["message"] for f in client.messages["(service failure)"]}
+    assert "no object 'sphere' in the scene; known: cube" in failures[2]
+    assert "GotoRequest.x" in failures[3]
+
+    sent = [Envelope.from_json(m.data) for m in iter_log(log) if m.key.endswith("/inbox/view")]
+    assert [e.content.kind for e in sent] == ["GraspMission"]  # the view's call, in the log
+    reading = read_log(log)
+    held = [m for m in reading.messages if m.key.endswith("sim/gripper")]
+    assert held and '"held":"cube"' in held[-1].data.decode()
+
+
+def test_record_then_replay_with_nothing_running_loses_nothing(tmp_path):
+    log = tmp_path / "near.mcap"
+    subprocess.run(
+        [*CLI, "launch", "grasp_near", "--log", str(log), "--run-dir", str(tmp_path / "r")],
+        cwd=ROOT,
+        capture_output=True,
+        timeout=240,
+        check=True,
+    )
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    out = tmp_path / "again.mcap"
+    record = subprocess.Popen(
+        [*CLI, "record", "--out", str(out), "--robot", "robuter_ulm", "--connect", endpoint],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    time.sleep(3.0)  # the recorder listens: it is the rendezvous
+    replay = subprocess.run(
+        [*CLI, "replay", str(log), "--rate", "0", "--connect", endpoint, "--json"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    time.sleep(1.0)
+    record.send_signal(signal.SIGINT)
+    said, _ = record.communicate(timeout=30)
+    assert replay.returncode == 0, replay.stdout + replay.stderr
+    published = int(re.search(r'"published": (\d+)', replay.stdout).group(1))  # type: ignore[union-attr]
+    recorded = sum(1 for m in iter_log(out) if m.key.startswith("mm/"))
+    assert published > 1000 and recorded == published, said
