@@ -67,8 +67,9 @@ def test_bench_runs_quick(script):
         assert figures["lost"] == 0
     if script == "log.py":
         assert figures["lost"] == 0 and figures["replay_received"] == figures["messages"]
-    if script == "mission.py":
-        assert figures["outcomes"] == ["accomplished"]
+    if script == "mission.py":  # once without the live view, once with it and a viewer
+        assert figures["outcomes"] == ["accomplished"] * 2
+        assert figures["viewer_messages"][0] > 100 and figures["view_rejected"] == [0]
     if script == "layouts.py":  # one layout of each family, the impossible ones refused
         assert set(figures["families"]) == {
             "open",

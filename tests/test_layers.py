@@ -46,6 +46,8 @@ ONLY_IN = {  # third-party import -> the modules (prefixes) that may import it
     "prompt_toolkit": ("agents.tools",),
     "matplotlib": ("agents.tools",),
     "mcap": ("agents.logs",),
+    "foxglove": ("agents.logs", "agents.mission.view", "agents.tools"),
+    "websockets": (),  # the tests' Foxglove client only
 }
 AGENT_NAMES = {"sa", "hmra", "hara", "vsa", "lmra", "lara"}  # and the simulator's keys, /sim/
 BUILTIN_ERRORS = {

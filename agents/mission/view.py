@@ -91,6 +91,7 @@ from .file import GraspTask, Mission
 MIN_PERIOD = 100_000_000  # [ns] camera and scene updates: at most 10 Hz of robot time
 SCENE_PERIOD = 1_000_000_000  # [ns] the whole scene again (a viewer that joins late sees it)
 POSE_PERIOD = 50_000_000  # [ns] /odom and /truth: 20 Hz
+FRAME_PERIOD = 20_000_000  # [ns] the moving frames (base, arm) and /joints: 50 Hz
 OBSTACLE_HEIGHT = 0.8  # [m] prisms of the floor obstacles (a mission gives none)
 MAX_GRID_SIDE = 1000  # cells: a map wider is drawn with larger cells
 FORCE_SCALE = 0.005  # [m/N] of the force arrow (100 N: 0.5 m)
@@ -133,7 +134,7 @@ class SceneDescription(BaseModel):
             raise LogError(f"no agent of swarm {spec.robot!r} names a robot file (robot_config)")
         world = next((s["world"] for s in settings if "world" in s), None)
         if world is None:  # no simulator: the known obstacles a planner was given
-            obstacles = next((s["obstacles"] for s in settings if "obstacles" in s), [])
+            obstacles: list[Any] = next((s["obstacles"] for s in settings if "obstacles" in s), [])
             world = {"obstacles": obstacles}
         return cls(
             robot=spec.robot, config=load_robot(robot_file), world=WorldSpec.model_validate(world)
@@ -264,6 +265,12 @@ class RobotView:
 
     # -- the translator ----------------------------------------------------------------------
 
+    def keys(self) -> list[str]:
+        """The key expressions it reads (a live view subscribes to these, not to the clock)."""
+        streams = [self.prefix + rest for rest in self._handlers]
+        shared = ["*/inbox/*", "*/status", "*/path", "*/map"]
+        return streams + [self.prefix + rest for rest in shared]
+
     def of(self, key: str, payload: bytes) -> list[FoxgloveMessage]:
         """The Foxglove messages of one message on ``key`` (none for most keys).
 
@@ -326,7 +333,9 @@ class RobotView:
         truth = GroundTruth.model_validate_json(payload)
         stamp = self._stamped(truth.stamp)
         self._truth_seen, self._base = True, truth
-        out = self._base_frames(stamp, truth.x, truth.y, truth.theta)
+        out = []
+        if self._due("/tf base", stamp, FRAME_PERIOD):
+            out = self._base_frames(stamp, truth.x, truth.y, truth.theta)
         if self._due("/truth", stamp, POSE_PERIOD):
             out.append(self._pose("/truth", stamp, truth.x, truth.y, truth.theta))
         return out
@@ -337,7 +346,8 @@ class RobotView:
         out = []
         if not self._truth_seen:  # a physical robot: the odometry places the base
             self._base = odom
-            out = self._base_frames(stamp, odom.x, odom.y, odom.theta)
+            if self._due("/tf base", stamp, FRAME_PERIOD):
+                out = self._base_frames(stamp, odom.x, odom.y, odom.theta)
         if self._due("/odom", stamp, POSE_PERIOD):
             out.append(self._pose("/odom", stamp, odom.x, odom.y, odom.theta))
         return out
@@ -365,6 +375,8 @@ class RobotView:
         if self.arm is None or len(joints.q) != self.arm.nq:
             return []
         self._q = list(joints.q)
+        if not self._due("/tf arm", stamp, FRAME_PERIOD):
+            return []
         links = self.arm.link_poses(joints.q)
         out = [
             frame_transform(stamp, "arm_base", f"link{k}", link)

@@ -286,7 +286,7 @@ def abort(bus: Bus, alive: set[str], source: str) -> list[str]:
 
     Returns who was told (those of them alive).
     """
-    told = [name for name in ("sa", "lmra", "lara") if name in alive]
+    told: list[str] = [name for name in ("sa", "lmra", "lara") if name in alive]
     for name in told:
         bus.tell(
             name,

@@ -199,7 +199,7 @@ class LiveView:
         self._channels: dict[str, Any] = {}
         self._server: Any = None
         self._thread: threading.Thread | None = None
-        self._handle: Any = None
+        self._handles: list[Any] = []
 
     def start(self) -> LiveView:
         """Start the server (``port`` 0: any free port), the translator, the subscription."""
@@ -235,7 +235,7 @@ class LiveView:
         self.port = self._server.port
         self._thread = threading.Thread(target=self._work, name="view", daemon=True)
         self._thread.start()
-        self._handle = self.bus.subscribe_raw(self.bus.all_keys, self._receive)
+        self._handles = [self.bus.subscribe_raw(k, self._receive) for k in self.translator.keys()]
         return self
 
     def _service_handler(self, name: str) -> Any:
@@ -281,8 +281,8 @@ class LiveView:
 
     def stop(self) -> None:
         """Unsubscribe, stop the translator and the server."""
-        if self._handle is not None:
-            self._handle.close()
+        for handle in self._handles:
+            handle.close()
         self._stop.set()
         with self._ready:
             self._ready.notify_all()
@@ -354,6 +354,66 @@ def view_of_swarm(swarm: Swarm, scene: Path, port: int) -> ViewProcess:
     return ViewProcess(arguments, port)
 
 
+def layout(robot: str = "sea_delta_amr") -> str:
+    """The Foxglove layout of docs/foxglove_layout.json (JSON): 3D, camera, HRI plot, logs.
+
+    The plot reads ``robot``'s HRI stream (``mm/<robot>/lara/hri``, raw JSON).
+    """
+    import foxglove.layouts as fl
+
+    hri = f'"mm/{robot}/lara/hri"'
+    series = [
+        fl.PlotSeries(value=f"{hri}.displacement[0]", label="displacement x [m]"),
+        fl.PlotSeries(value=f"{hri}.displacement[1]", label="displacement y [m]"),
+        fl.PlotSeries(value=f"{hri}.twist[0]", label="twist vx [m/s]"),
+        fl.PlotSeries(value=f"{hri}.twist[1]", label="twist vy [m/s]"),
+        fl.PlotSeries(value=f"{hri}.twist[2]", label="twist wz [rad/s]"),
+    ]
+    camera = fl.ImageModeConfig(image_topic="/camera", calibration_topic="/camera_info")
+    right = fl.SplitContainer(
+        direction="column",
+        items=[
+            fl.SplitItem(content=fl.ImagePanel(config=fl.ImageConfig(image_mode=camera))),
+            fl.SplitItem(content=fl.PlotPanel(config=fl.PlotConfig(paths=series))),
+        ],
+    )
+    bottom = fl.SplitContainer(
+        direction="row",
+        items=[
+            fl.SplitItem(content=fl.LogPanel(config=fl.LogConfig(topic_to_render="/mission"))),
+            fl.SplitItem(
+                content=fl.RawMessagesPanel(
+                    config=fl.RawMessagesConfig(topic_path=f'"mm/{robot}/lara/hri"')
+                )
+            ),
+            fl.SplitItem(
+                content=fl.ServiceCallPanel(
+                    config=fl.ServiceCallConfig(
+                        service_name="grasp", request_payload='{"object": "cube"}'
+                    )
+                )
+            ),
+        ],
+    )
+    top = fl.SplitContainer(
+        direction="row",
+        items=[
+            fl.SplitItem(
+                proportion=2,
+                content=fl.ThreeDeePanel(
+                    config=fl.ThreeDeeConfig(follow_tf="base", fixed_frame="world")
+                ),
+            ),
+            fl.SplitItem(proportion=1, content=right),
+        ],
+    )
+    content = fl.SplitContainer(
+        direction="column",
+        items=[fl.SplitItem(proportion=2, content=top), fl.SplitItem(proportion=1, content=bottom)],
+    )
+    return fl.Layout(content=content).to_json()
+
+
 def scene_of(
     scene: Path | None,
     swarm: Path | None,
@@ -404,8 +464,16 @@ def view_command(
     profile: ProfileOption = "local",
     connect: ConnectOption = None,
     credentials: CredentialsOption = None,
+    write_layout: Annotated[
+        Path | None, typer.Option(help="Write the Foxglove layout (docs/foxglove.md) and exit.")
+    ] = None,
 ) -> None:
     """Serve a live Foxglove view of a running swarm (open ws://HOST:PORT in Foxglove)."""
+    if write_layout is not None:
+        text = json.dumps(json.loads(layout()), indent=1) + "\n"
+        write_layout.write_text(text, encoding="utf-8")
+        console.print(f"wrote the Foxglove layout to {write_layout}", highlight=False)
+        return
     from agents.mission.view import RobotView
     from agents.runtime import Directory, SimClock, on_signals
 
@@ -458,6 +526,7 @@ def view_command(
 __all__ = [
     "GraspRequest",
     "LiveView",
+    "layout",
     "ViewProcess",
     "ViewServices",
     "view_command",

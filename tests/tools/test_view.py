@@ -11,6 +11,7 @@ with nothing else running.
 from __future__ import annotations
 
 import asyncio
+import json
 import re
 import signal
 import subprocess
@@ -172,3 +173,13 @@ def test_record_then_replay_with_nothing_running_loses_nothing(tmp_path):
     published = int(re.search(r'"published": (\d+)', replay.stdout).group(1))  # type: ignore[union-attr]
     recorded = sum(1 for m in iter_log(out) if m.key.startswith("mm/"))
     assert published > 1000 and recorded == published, said
+
+
+def test_the_shipped_foxglove_layout_is_the_one_the_code_writes(tmp_path):
+    from agents.tools.view import layout
+
+    shipped = json.loads((ROOT / "docs" / "foxglove_layout.json").read_text())
+    assert shipped == json.loads(layout())
+    panels = json.dumps(shipped)
+    for panel in ("ThreeDee", "Image", "Plot", "RawMessages", "Log", "ServiceCall"):
+        assert f'"panelType": "{panel}"' in panels.replace('":"', '": "'), panel
