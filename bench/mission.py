@@ -17,13 +17,12 @@ the view dropped.
 from __future__ import annotations
 
 import argparse
-import asyncio
 import json
 import re
 import statistics
+import subprocess
 import sys
 import tempfile
-import threading
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,39 +38,19 @@ from agents.tools.view import ViewProcess, view_of_swarm  # noqa: E402
 
 
 class Viewer:
-    """A Foxglove-like client: subscribes to every channel of a live view, counts messages."""
+    """A Foxglove-like client in a process of its own (bench/_viewer.py), subscribed to all."""
 
     def __init__(self, url: str) -> None:
-        self.url, self.received, self.bytes = url, 0, 0
-        self.stop = threading.Event()
-        self.thread = threading.Thread(target=lambda: asyncio.run(self._run()), daemon=True)
-        self.thread.start()
+        script = str(ROOT / "bench" / "_viewer.py")
+        self.process = subprocess.Popen([sys.executable, script, url], stdout=subprocess.PIPE)
+        self.received = self.bytes = 0
 
-    async def _run(self) -> None:
-        import websockets
-
-        protocol = websockets.Subprotocol("foxglove.sdk.v1")
-        async with websockets.connect(self.url, subprotocols=[protocol], max_size=None) as ws:
-            subscribed: set[int] = set()
-            while not self.stop.is_set():
-                try:
-                    frame = await asyncio.wait_for(ws.recv(), 0.2)
-                except TimeoutError:
-                    continue
-                except websockets.ConnectionClosed:
-                    return  # the view stopped first
-                if isinstance(frame, str):
-                    message = json.loads(frame)
-                    if message["op"] == "advertise":
-                        fresh = [c["id"] for c in message["channels"] if c["id"] not in subscribed]
-                        subscribed |= set(fresh)
-                        subscriptions = [{"id": c, "channelId": c} for c in fresh]
-                        await ws.send(
-                            json.dumps({"op": "subscribe", "subscriptions": subscriptions})
-                        )
-                else:
-                    self.received += 1
-                    self.bytes += len(frame)
+    def stop(self) -> None:
+        """SIGTERM; read what it counted."""
+        self.process.terminate()
+        out, _ = self.process.communicate(timeout=10)
+        counts = json.loads(out.decode().strip().splitlines()[-1]) if out.strip() else {}
+        self.received, self.bytes = counts.get("messages", 0), counts.get("bytes", 0)
 
 
 def with_view(run: MissionRun, views: list[tuple[ViewProcess, Viewer]]) -> None:
@@ -82,7 +61,7 @@ def with_view(run: MissionRun, views: list[tuple[ViewProcess, Viewer]]) -> None:
         url = process.start()
         viewer = Viewer(url)
         views.append((process, viewer))
-        swarm.before_close.insert(0, lambda: (viewer.stop.set(), process.stop()))
+        swarm.before_close.insert(0, lambda: (viewer.stop(), process.stop()))
 
     run.on_swarm.append(start)
 

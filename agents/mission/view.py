@@ -18,7 +18,7 @@ gives:
 What is not on the bus (the robot's geometry, the world) comes from a :class:`SceneDescription`:
 the swarm file's, or a log's metadata. Camera and scene go out at most every
 :data:`MIN_PERIOD` [ns] of robot time; the whole scene again every :data:`SCENE_PERIOD`, for
-a viewer that joins late.
+a viewer that joins late (in robot time, or in the wall time a live view gives).
 """
 
 from __future__ import annotations
@@ -222,9 +222,20 @@ class RobotView:
     ``rejected`` counts inputs that failed their model's validation; the translator goes on.
     """
 
-    def __init__(self, scene: SceneDescription, simulator: str = "sim") -> None:
-        """``simulator``: the name whose ground truth, joints and sensors are preferred."""
+    def __init__(
+        self,
+        scene: SceneDescription,
+        simulator: str = "sim",
+        pace: Callable[[], int] | None = None,
+    ) -> None:
+        """``simulator``: the name whose ground truth, joints and sensors are preferred.
+
+        ``pace``: the clock [ns] the output rates are kept on; default the messages' stamps
+        (a log: rates of robot time); a live view gives wall time, so that a mission at
+        ``--speed 5`` reaches the viewer no faster than one at 1x.
+        """
         self.scene, self.config = scene, scene.config
+        self._pace = pace
         self.prefix = f"mm/{scene.robot}/"
         self.rejected = 0
         config = self.config
@@ -300,10 +311,11 @@ class RobotView:
 
     def _due(self, topic: str, stamp: int, period: int) -> bool:
         """True (and noted) when ``topic`` last went out ``period`` [ns] ago or more."""
+        now = stamp if self._pace is None else self._pace()
         last = self._last.get(topic)
-        if last is not None and 0 <= stamp - last < period:
+        if last is not None and 0 <= now - last < period:
             return False
-        self._last[topic] = stamp
+        self._last[topic] = now
         return True
 
     def _stamped(self, stamp: int) -> int:
@@ -431,6 +443,8 @@ class RobotView:
     def _laser(self, _key: str, payload: bytes) -> list[FoxgloveMessage]:
         scan = RangeScan.model_validate_json(payload)
         stamp = self._stamped(scan.stamp)
+        if not self._due("/laser", stamp, POSE_PERIOD):
+            return []
         message = LaserScan(
             timestamp=timestamp(stamp),
             frame_id="laser",
@@ -446,7 +460,7 @@ class RobotView:
         scan = RangeScan.model_validate_json(payload)
         stamp = self._stamped(scan.stamp)
         n = len(self.sonar_offsets)
-        if len(scan.ranges) != n:
+        if len(scan.ranges) != n or not self._due("/sonar", stamp, POSE_PERIOD):
             return []
         message = LaserScan(
             timestamp=timestamp(stamp),
@@ -586,7 +600,9 @@ class RobotView:
     ) -> list[FoxgloveMessage]:
         """The scene when due: everything every SCENE_PERIOD, what moves every MIN_PERIOD."""
         if force or self._due("/scene all", stamp, SCENE_PERIOD):
-            self._last["/scene"] = stamp
+            self._last["/scene"] = self._last["/scene all"] = (
+                stamp if self._pace is None else self._pace()
+            )
             entities = self._static_entities(stamp) + self._moving_entities(stamp)
         elif dynamic and self._due("/scene", stamp, MIN_PERIOD):
             entities = self._moving_entities(stamp)

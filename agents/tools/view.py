@@ -497,7 +497,7 @@ def view_command(
         raise fail(exc) from None
     directory = Directory(bus).start()
     services = None if log is not None else ViewServices(bus, description, directory)
-    view = LiveView(bus, RobotView(description), services, host, port)
+    view = LiveView(bus, RobotView(description, pace=time.monotonic_ns), services, host, port)
     try:
         view.start()
     except RuntimeError as exc:  # foxglove-sdk's own: the port is taken
