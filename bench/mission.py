@@ -71,11 +71,13 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--view", action="store_true")
+    parser.add_argument("--runs", type=int, help="instead of 3 (6 with --view)")
     args = parser.parse_args()
     args.view = args.view or args.quick  # the quick mode measures the view too (in the tests)
     name, runs = ("grasp_near", 1) if args.quick else ("grasp_object", 3)
     if args.view:
         runs = 2 if args.quick else 6
+    runs = args.runs or runs
     views: list[tuple[ViewProcess, Viewer]] = []
     viewed: list[float] = []
     mission = load_mission(ROOT / "missions" / f"{name}.yaml")
@@ -112,6 +114,7 @@ def main() -> None:
             "viewer_mb": [round(viewer.bytes / 1e6, 1) for _, viewer in views],
             "view_dropped": [c.get("dropped", -1) for c in counts],
             "view_rejected": [c.get("rejected", -1) for c in counts],
+            "view_cpu_s": [c.get("CPU", -1) for c in counts],
         }
     report(
         {
@@ -141,7 +144,10 @@ def main() -> None:
 def _view_counts(process: ViewProcess) -> dict[str, int]:
     """What the view said it did, from its last line: received, dropped, rejected."""
     said = " ".join(process.lines[-3:])
-    return {k: int(v) for v, k in re.findall(r"(\d+) (received|dropped|rejected)", said)}
+    counts = {
+        k: float(v) for v, k in re.findall(r"([\d.]+) s? ?(received|dropped|rejected|CPU)", said)
+    }
+    return counts
 
 
 if __name__ == "__main__":

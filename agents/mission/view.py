@@ -12,8 +12,9 @@ gives:
   the New Position, and on the collaborative robot the person's force and the commanded twist as
   arrows at the handle;
 - ``/map`` (Grid), ``/path`` (PosesInFrame), ``/laser`` and ``/sonar`` (LaserScan), ``/camera``
-  (RawImage) and ``/camera_info`` (CameraCalibration), ``/joints`` (JointStates), ``/odom`` and
-  ``/truth`` (PoseInFrame), ``/mission`` (Log: each Fig. 6 message and each activity line).
+  (CompressedImage, the PNG as it came) and ``/camera_info`` (CameraCalibration), ``/joints``
+  (JointStates), ``/odom`` and ``/truth`` (PoseInFrame), ``/mission`` (Log: each Fig. 6
+  message and each activity line).
 
 What is not on the bus (the robot's geometry, the world) comes from a :class:`SceneDescription`:
 the swarm file's, or a log's metadata. Camera and scene go out at most every
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import base64
 import math
+import struct
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -35,6 +37,7 @@ import numpy as np
 from foxglove.messages import (
     ArrowPrimitive,
     CameraCalibration,
+    CompressedImage,
     CubePrimitive,
     CylinderPrimitive,
     Grid,
@@ -46,7 +49,6 @@ from foxglove.messages import (
     PackedElementFieldNumericType,
     PoseInFrame,
     PosesInFrame,
-    RawImage,
     SceneEntity,
     SceneUpdate,
     TextPrimitive,
@@ -97,6 +99,8 @@ MAX_GRID_SIDE = 1000  # cells: a map wider is drawn with larger cells
 FORCE_SCALE = 0.005  # [m/N] of the force arrow (100 N: 0.5 m)
 TWIST_SCALE = 1.0  # [m per m/s] of the twist arrow
 METADATA = "mobman.scene"  # the log's metadata record with the scene description
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 RobotConfig = MobileManipulatorConfig | SEADeltaAMRConfig
 
@@ -273,6 +277,13 @@ class RobotView:
             f"{simulator}/camera": self._camera,
             "lara/hri": self._hri_step,
         }
+        self._input_periods: dict[str, tuple[tuple[str, int], ...]] = {  # input -> its outputs
+            f"{simulator}/truth": (("/tf base", FRAME_PERIOD), ("/truth", POSE_PERIOD)),
+            f"{simulator}/joints": (("/tf arm", FRAME_PERIOD),),
+            f"{simulator}/laser": (("/laser", POSE_PERIOD),),
+            f"{simulator}/ultrasonic": (("/sonar", POSE_PERIOD),),
+            f"{simulator}/camera": (("/camera", MIN_PERIOD),),
+        }
 
     # -- the translator ----------------------------------------------------------------------
 
@@ -295,6 +306,8 @@ class RobotView:
         try:
             handler = self._handlers.get(rest)
             if handler is not None:
+                if self._skip(rest):
+                    return []
                 return handler(rest, payload)
             if stream.startswith("inbox"):
                 return self._envelope(payload)
@@ -308,6 +321,27 @@ class RobotView:
             self.rejected += 1
             raise
         return []
+
+    def input_rates(self) -> dict[str, float]:
+        """Key -> the messages per second [Hz] a live view takes of it.
+
+        1.5 times its fastest output's rate: arrival jitter must not halve that rate.
+        """
+        return {
+            self.prefix + rest: 1.5e9 / min(p for _, p in periods)
+            for rest, periods in self._input_periods.items()
+        }
+
+    def _skip(self, rest: str) -> bool:
+        """On a live view's clock: an input none of whose outputs is due, dropped unread.
+
+        (It is not used, so not validated; what is used is.) A log's translator reads all.
+        """
+        periods = self._input_periods.get(rest)
+        if self._pace is None or periods is None:
+            return False
+        now = self._pace()
+        return all(now - self._last.get(topic, -(1 << 62)) < p for topic, p in periods)
 
     def _due(self, topic: str, stamp: int, period: int) -> bool:
         """True (and noted) when ``topic`` last went out ``period`` [ns] ago or more."""
@@ -477,20 +511,13 @@ class RobotView:
         stamp = self._stamped(frame.stamp)
         if not self._due("/camera", stamp, MIN_PERIOD):
             return []
-        pixels = cv2.imdecode(
-            np.frombuffer(base64.b64decode(frame.png_base64), np.uint8), cv2.IMREAD_COLOR
-        )
-        if pixels is None or pixels.shape[:2] != (frame.height, frame.width):
-            self.rejected += 1
+        png = base64.b64decode(frame.png_base64)
+        if png[:8] != PNG_MAGIC or struct.unpack(">II", png[16:24]) != (frame.width, frame.height):
+            self.rejected += 1  # not a PNG of the size it says (IHDR: width, height)
             return []
-        image = RawImage(
-            timestamp=timestamp(stamp),
-            frame_id="camera",
-            width=frame.width,
-            height=frame.height,
-            encoding="bgr8",
-            step=frame.width * 3,
-            data=pixels.tobytes(),
+        # as it came: decoding it to a RawImage cost 5x the bytes and ~4 % of the mission's time
+        image = CompressedImage(
+            timestamp=timestamp(stamp), frame_id="camera", format="png", data=png
         )
         fx, fy, cx, cy = frame.fx, frame.fy, frame.cx, frame.cy
         calibration = CameraCalibration(

@@ -69,13 +69,14 @@ def tool_bus(
     credentials: Path | None,
     now: Callable[[], int] = time.time_ns,
     rendezvous: bool = False,
+    downsample: dict[str, float] | None = None,
 ) -> ZenohBus:
     """A tool's bus on a running swarm, authenticated as ``identity`` where there is a keyring.
 
     The robot is ``robot``, else the credential's, else ``default_robot``. ``rendezvous``: where
     nothing listens on a loopback endpoint and no keyring was found, this tool becomes the
     rendezvous (a router listening there), so that replay, record, view and repl meet in any
-    order. Its session ends with the tool's.
+    order. Its session ends with the tool's. ``downsample``: key -> the most Hz taken in.
 
     Raises:
         CredentialError: a credential named but unreadable or too open.
@@ -88,13 +89,19 @@ def tool_bus(
     name = robot or (credential.robot if credential is not None else default_robot)
     try:
         return ZenohBus(
-            name, identity, profile=profile, connect=endpoints, now=now, credential=credential
+            name,
+            identity,
+            profile=profile,
+            connect=endpoints,
+            now=now,
+            credential=credential,
+            downsample=downsample,
         )
     except AgentError:
         raise
     except Exception as exc:  # noqa: BLE001 - zenoh's own error when nobody answers or refuses
         if rendezvous and credential is None and all(is_loopback(e) for e in endpoints):
-            return _rendezvous(name, identity, endpoints, now, profile)
+            return _rendezvous(name, identity, endpoints, now, profile, downsample)
         hint = (
             f"; no credentials for {identity!r} were found (a secured swarm refuses a session "
             "without them: give --credentials runs/<run>/credentials)"
@@ -105,7 +112,12 @@ def tool_bus(
 
 
 def _rendezvous(
-    robot: str, identity: str, endpoints: list[str], now: Callable[[], int], profile: str
+    robot: str,
+    identity: str,
+    endpoints: list[str],
+    now: Callable[[], int],
+    profile: str,
+    downsample: dict[str, float] | None = None,
 ) -> ZenohBus:
     """A bus that is the router on ``endpoints``, or, if another tool got there first, its client.
 
@@ -115,11 +127,21 @@ def _rendezvous(
     from agents.runtime import ZenohBus
 
     try:
-        return ZenohBus(robot, identity, profile="router", connect=[], listen=endpoints, now=now)
+        return ZenohBus(
+            robot,
+            identity,
+            profile="router",
+            connect=[],
+            listen=endpoints,
+            now=now,
+            downsample=downsample,
+        )
     except Exception:  # noqa: BLE001 - the port was taken meanwhile: another tool's router
         pass
     try:
-        return ZenohBus(robot, identity, profile=profile, connect=endpoints, now=now)
+        return ZenohBus(
+            robot, identity, profile=profile, connect=endpoints, now=now, downsample=downsample
+        )
     except Exception as exc:  # noqa: BLE001
         raise SwarmStartError(f"cannot listen nor connect on {', '.join(endpoints)}") from exc
 

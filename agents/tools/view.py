@@ -481,23 +481,27 @@ def view_command(
     clock = SimClock()  # the services' requests on the robot's clock, as the REPL's
     try:
         description = scene_of(scene, swarm, log, endpoint, credentials)
-        name = robot or description.robot
+        description = description.model_copy(update={"robot": robot or description.robot})
+        translator = RobotView(description, pace=time.monotonic_ns)  # rates on wall time
         bus = tool_bus(
             "view",
-            name,
-            name,
+            description.robot,
+            description.robot,
             profile,
             connect,
             credentials,
             now=lambda: clock.now() or time.time_ns(),
             rendezvous=True,
+            # dropped by Zenoh before any callback: what the view draws no faster, and the
+            # 2 kHz clock (the services' stamps need no finer than 50 ms)
+            downsample={**translator.input_rates(), f"mm/{description.robot}/clock": 20.0},
         )
         clock.attach(bus)
     except ERRORS as exc:
         raise fail(exc) from None
     directory = Directory(bus).start()
     services = None if log is not None else ViewServices(bus, description, directory)
-    view = LiveView(bus, RobotView(description, pace=time.monotonic_ns), services, host, port)
+    view = LiveView(bus, translator, services, host, port)
     try:
         view.start()
     except RuntimeError as exc:  # foxglove-sdk's own: the port is taken
@@ -516,7 +520,7 @@ def view_command(
         bus.close()
     console.print(
         f"view: {view.received} received, {view.translated} Foxglove messages, "
-        f"{view.dropped} dropped, {view.rejected} rejected"
+        f"{view.dropped} dropped, {view.rejected} rejected, {time.process_time():.2f} s CPU"
         + (f", {services.calls} service calls" if services else ""),
         highlight=False,
     )

@@ -92,7 +92,7 @@ def test_the_log_opens_with_the_mcap_library_and_every_message_decodes(mission_l
         "/scene": {"foxglove.SceneUpdate"},
         "/laser": {"foxglove.LaserScan"},
         "/sonar": {"foxglove.LaserScan"},
-        "/camera": {"foxglove.RawImage"},
+        "/camera": {"foxglove.CompressedImage"},
         "/camera_info": {"foxglove.CameraCalibration"},
         "/joints": {"foxglove.JointStates"},
         "/odom": {"foxglove.PoseInFrame"},

@@ -19,6 +19,8 @@ import sys
 import time
 from pathlib import Path
 
+import cv2
+import numpy as np
 import yaml
 
 import agents.robot.protocol  # noqa: F401 - the kinds the log's envelopes carry
@@ -120,8 +122,9 @@ def test_launch_view_shows_the_scene_and_a_grasp_from_the_view_grasps_the_cube(t
     assert {f"obstacle/{i}" for i in range(obstacles)} | {"object/cube"} <= entities
     assert len([e for e in entities if e.startswith(("obstacle/", "object/"))]) == obstacles + 1
     image = client.messages["/camera"][-1]
-    assert (image.width, image.height, image.encoding) == (320, 240, "bgr8")
-    assert len(image.data) == 320 * 240 * 3 and image.frame_id == "camera"
+    assert image.format == "png" and image.frame_id == "camera"
+    pixels = cv2.imdecode(np.frombuffer(image.data, np.uint8), cv2.IMREAD_COLOR)
+    assert pixels.shape == (240, 320, 3)  # the robot file's camera: 320 x 240
     assert client.messages["/camera_info"][-1].K[0] > 0
     laser = client.messages["/laser"][-1]
     assert len(laser.ranges) == 181 and laser.frame_id == "laser"

@@ -29,10 +29,13 @@ def zenoh_config(
     connect: list[str] | None = None,
     listen: list[str] | None = None,
     credential: Credential | None = None,
+    downsample: dict[str, float] | None = None,
 ) -> zenoh.Config:
     """A Zenoh config from a shipped profile (or a .json5 file) with endpoints overridden.
 
     With ``credential``, the session authenticates as its identity (and trusts its TLS CA).
+    ``downsample``: key expression -> the most messages per second [Hz] the session takes in
+    (Zenoh drops the rest before any callback: for viewers, never for a recorder).
 
     Raises:
         UnknownNameError: no such profile (the message lists the shipped ones).
@@ -50,6 +53,12 @@ def zenoh_config(
         config.insert_json5("connect/endpoints", json.dumps(connect))
     if listen is not None:
         config.insert_json5("listen/endpoints", json.dumps(listen))
+    if downsample:
+        rules = [{"key_expr": key, "freq": float(hz)} for key, hz in downsample.items()]
+        config.insert_json5(
+            "downsampling",
+            json.dumps([{"messages": ["put"], "flows": ["ingress"], "rules": rules}]),
+        )
     if credential is not None:
         config.insert_json5("transport/auth/usrpwd/user", json.dumps(credential.identity))
         config.insert_json5("transport/auth/usrpwd/password", json.dumps(credential.password))
@@ -82,6 +91,7 @@ class ZenohBus(Bus):
         now: Callable[[], int] = time.time_ns,
         session: zenoh.Session | None = None,
         credential: Credential | None = None,
+        downsample: dict[str, float] | None = None,
     ) -> None:
         """Open a session (or share ``session``).
 
@@ -94,6 +104,7 @@ class ZenohBus(Bus):
             listen: endpoints to listen on, overriding the profile's.
             session: an open session to use instead (not closed by :meth:`close`).
             credential: the identity to authenticate as (its name must be ``name``).
+            downsample: key -> the most messages per second [Hz] taken in (a viewer's).
         """
         super().__init__(robot, name, now)
         if credential is not None and credential.identity != name:
@@ -102,7 +113,7 @@ class ZenohBus(Bus):
         self.session = (
             session
             if session is not None
-            else zenoh.open(zenoh_config(profile, connect, listen, credential))
+            else zenoh.open(zenoh_config(profile, connect, listen, credential, downsample))
         )
         self._publishers: dict[str, zenoh.Publisher] = {}
 
