@@ -141,13 +141,11 @@ def main() -> None:
     )
 
 
-def _view_counts(process: ViewProcess) -> dict[str, int]:
-    """What the view said it did, from its last line: received, dropped, rejected."""
+def _view_counts(process: ViewProcess) -> dict[str, float]:
+    """What the view said it did, from its last line: received, dropped, rejected, CPU [s]."""
     said = " ".join(process.lines[-3:])
-    counts = {
-        k: float(v) for v, k in re.findall(r"([\d.]+) s? ?(received|dropped|rejected|CPU)", said)
-    }
-    return counts
+    pattern = r"([\d.]+) s? ?(received|dropped|rejected|CPU)"
+    return {k: float(v) for v, k in re.findall(pattern, said)}
 
 
 if __name__ == "__main__":
