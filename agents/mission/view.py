@@ -262,6 +262,7 @@ class RobotView:
         self._opening = 0.0
         self._hri: HRIState | None = None
         self._goal: tuple[float, float, float] | None = None
+        self._goal_name = "goal"  # the plan's purpose: "New Position", "goto", ...
         self._activity: dict[str, str] = {}
         self._last: dict[str, int] = {}  # topic -> stamp of its last message
         self._truth_seen = self._sim_joints_seen = False
@@ -543,7 +544,7 @@ class RobotView:
         stamp = self._stamped(plan.stamp)
         poses = [planar_pose(x, y, theta, 0.02) for x, y, theta in plan.poses]
         message = PosesInFrame(timestamp=timestamp(stamp), frame_id="world", poses=poses)
-        self._goal = plan.goal
+        self._goal, self._goal_name = plan.goal, plan.purpose or "goal"
         return [FoxgloveMessage("/path", message, stamp), *self._scene(stamp, force=True)]
 
     def _map(self, payload: bytes) -> list[FoxgloveMessage]:
@@ -744,7 +745,7 @@ class RobotView:
                 font_size=14,
                 scale_invariant=True,
                 color=color((40, 200, 80)),
-                text="goal",
+                text=self._goal_name,
             )
             out.append(self._entity(stamp, "world", "goal", arrows=[arrow], texts=[text]))
         if self._hri is not None:
