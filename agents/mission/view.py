@@ -82,7 +82,7 @@ from agents.robot.streams import (
     PathPlan,
     RangeScan,
 )
-from agents.robot.world import CircleSpec, ObjectSpec, WorldSpec
+from agents.robot.world import CircleSpec, ObjectSpec, WorldSpec, extent_points
 from agents.runtime import Envelope, Heartbeat, SwarmSpec
 from kinematics import MDHArm, Pose2D
 from kinematics.config import MobileManipulatorConfig, SEADeltaAMRConfig, load_robot
@@ -480,15 +480,7 @@ class RobotView:
         stamp = self._stamped(scan.stamp)
         if not self._due("/laser", stamp, POSE_PERIOD):
             return []
-        message = LaserScan(
-            timestamp=timestamp(stamp),
-            frame_id="laser",
-            pose=planar_pose(0.0, 0.0, 0.0),
-            start_angle=0.0,
-            end_angle=self.laser_sweep,
-            ranges=scan.ranges,
-        )
-        return [FoxgloveMessage("/laser", message, stamp)]
+        return [_scan("/laser", stamp, "laser", self.laser_sweep, scan.ranges)]
 
     def _sonar(self, _key: str, payload: bytes) -> list[FoxgloveMessage]:
         """The ring as one scan from the base centre (each ranger faces out on its bearing)."""
@@ -497,15 +489,8 @@ class RobotView:
         n = len(self.sonar_offsets)
         if len(scan.ranges) != n or not self._due("/sonar", stamp, POSE_PERIOD):
             return []
-        message = LaserScan(
-            timestamp=timestamp(stamp),
-            frame_id="base",
-            pose=planar_pose(0.0, 0.0, 0.0),
-            start_angle=0.0,
-            end_angle=2 * math.pi * (n - 1) / n,
-            ranges=[r + offset for r, offset in zip(scan.ranges, self.sonar_offsets, strict=True)],
-        )
-        return [FoxgloveMessage("/sonar", message, stamp)]
+        ranges = [r + offset for r, offset in zip(scan.ranges, self.sonar_offsets, strict=True)]
+        return [_scan("/sonar", stamp, "base", 2 * math.pi * (n - 1) / n, ranges)]
 
     def _camera(self, _key: str, payload: bytes) -> list[FoxgloveMessage]:
         frame = CameraImage.model_validate_json(payload)
@@ -550,13 +535,7 @@ class RobotView:
     def _map(self, payload: bytes) -> list[FoxgloveMessage]:
         state = MapState.model_validate_json(payload)
         stamp = self._stamped(state.stamp)
-        xy = list(state.cells)
-        for spec in state.obstacles:
-            if isinstance(spec, CircleSpec):
-                (x, y), r = spec.center, spec.radius
-                xy += [(x - r, y - r), (x + r, y + r)]
-            else:
-                xy += list(spec.vertices)
+        xy = list(state.cells) + extent_points(state.obstacles)
         if not xy:
             return []
         points = np.asarray(xy, dtype=np.float64)
@@ -765,6 +744,19 @@ class RobotView:
         size = Vector3(x=spec.size[0], y=spec.size[1], z=spec.size[2])
         cube = CubePrimitive(pose=pose(matrix), size=size, color=color(spec.color))
         return self._entity(stamp, frame, f"object/{name}", cubes=[cube])
+
+
+def _scan(topic: str, stamp: int, frame: str, sweep: float, ranges: list[float]) -> FoxgloveMessage:
+    """A LaserScan in ``frame``: ``ranges`` [m] evenly from 0 to ``sweep`` [rad] about z."""
+    message = LaserScan(
+        timestamp=timestamp(stamp),
+        frame_id=frame,
+        pose=planar_pose(0.0, 0.0, 0.0),
+        start_angle=0.0,
+        end_angle=sweep,
+        ranges=ranges,
+    )
+    return FoxgloveMessage(topic, message, stamp)
 
 
 def _z_to(axis: np.ndarray) -> np.ndarray:

@@ -45,6 +45,18 @@ class PolygonSpec(_Spec):
 ObstacleSpec = Annotated[CircleSpec | PolygonSpec, Field(discriminator="type")]
 
 
+def extent_points(obstacles: list[ObstacleSpec]) -> list[tuple[float, float]]:
+    """Points [m] whose bounding box is the obstacles': a polygon's vertices, a circle's box."""
+    xy: list[tuple[float, float]] = []
+    for spec in obstacles:
+        if isinstance(spec, CircleSpec):
+            (x, y), r = spec.center, spec.radius
+            xy += [(x - r, y - r), (x + r, y + r)]
+        else:
+            xy += list(spec.vertices)
+    return xy
+
+
 class EulerSpec(_Spec):
     """Orientation as Euler angles with their sequence named (never an unnamed triple)."""
 
@@ -87,11 +99,6 @@ class WorldSpec(_Spec):
         Grown by ``margin`` [m]: the known map a goal must lie in.
         """
         xy = [p[:2] for p in points] + [o.position[:2] for o in self.objects]
-        for spec in self.obstacles:
-            if isinstance(spec, CircleSpec):
-                (x, y), r = spec.center, spec.radius
-                xy += [(x - r, y - r), (x + r, y + r)]
-            else:
-                xy += list(spec.vertices)
+        xy += extent_points(self.obstacles)
         xs, ys = [p[0] for p in xy] or [0.0], [p[1] for p in xy] or [0.0]
         return (min(xs) - margin, min(ys) - margin, max(xs) + margin, max(ys) + margin)
