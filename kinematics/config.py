@@ -253,6 +253,19 @@ class LaserConfig(Schema):
     )
 
 
+class CollisionMonitorConfig(Schema):
+    """LMRA's collision monitor, below every command (on unless ``enabled: false``)."""
+
+    enabled: bool = True
+    length_unit: LengthUnit = "m"
+    stop_margin: float = Field(
+        default=0.05, gt=0, description="no motion toward an obstacle nearer than this"
+    )
+    time_to_collision: float = Field(
+        default=1.0, gt=0, description="[s] slowed so that contact stays this far ahead"
+    )
+
+
 class SensorsConfig(Schema):
     """The base's range sensors (defaults: RobuTER's 24 ultrasonic rangers and a front laser)."""
 
@@ -270,6 +283,7 @@ class MobileManipulatorConfig(Schema):
     gripper: GripperConfig
     camera: CameraConfig = CameraConfig()
     sensors: SensorsConfig = SensorsConfig()
+    collision_monitor: CollisionMonitorConfig = CollisionMonitorConfig()
 
     @model_validator(mode="after")
     def _footprint(self) -> Self:
@@ -354,6 +368,7 @@ class SEADeltaAMRConfig(Schema):
     mount: Mount
     hri: HRIConfig = HRIConfig()
     sensors: SensorsConfig = SensorsConfig()
+    collision_monitor: CollisionMonitorConfig = CollisionMonitorConfig()
 
 
 def _node_line(node: yaml.Node | None, loc: tuple[int | str, ...]) -> int | None:

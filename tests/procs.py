@@ -43,6 +43,7 @@ def launch(mission: Path, run_dir: Path, *args: str, timeout: float = 240) -> tu
     )
     lines = done.stdout.strip().splitlines()
     report = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
+    assert report.get("collisions", 0) == 0, f"the base hit an obstacle: {report['collisions']}"
     return done.returncode, report, done.stderr
 
 
@@ -165,6 +166,7 @@ def fault_while_driving(run, fault, speed: float, timeout: float = 60.0):  # noq
     killed_sim, killed_wall = run.clock.now(), time.monotonic()
     fault()
     thread.join(timeout)
+    assert result["report"].collisions == 0, "the base hit an obstacle"
     return result["report"], killed_sim, killed_wall
 
 

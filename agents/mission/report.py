@@ -58,6 +58,7 @@ class MissionReport:
     alive_after_s: float | None = None  # [s] from launch until every agent is alive
     ready_after_s: float | None = None  # [s] ... and has heard every stream it follows
     bus_messages: int = 0  # every message on the robot's keys during the mission
+    collisions: int = 0  # the simulator's contacts: times the base ran into an obstacle
     hri: dict[str, Any] = field(default_factory=dict)  # collaborative: loop and latency figures
     lost: list[tuple[str, str]] = field(default_factory=list)
 

@@ -29,6 +29,7 @@ from agents.robot.protocol import (
     StartPerson,
 )
 from agents.robot.streams import (
+    Contact,
     GripperState,
     GroundTruth,
     HRIState,
@@ -99,6 +100,7 @@ class MissionRun:
         self.trace = Trace(self.truth)
         self.records: list[MessageRecord] = []
         self.bus_messages = 0  # everything on mm/<robot>/** while the mission ran
+        self.collisions = 0  # the simulator's contacts
         self._activity: dict[str, str] = {}
         self._lock = threading.Lock()
         self.recorder: Recorder | None = None
@@ -154,6 +156,10 @@ class MissionRun:
         ).start()
         self.swarm.before_close.append(self.recorder.stop)
 
+    def _contact(self, _key: str, contact: Contact) -> None:
+        self.collisions = max(self.collisions, contact.contacts)
+        self._event(SIM, f"contact at ({contact.x:.2f}, {contact.y:.2f}): the base hit an obstacle")
+
     def _count(self, _key: str, _payload: bytes) -> None:
         if self.running:
             self.bus_messages += 1
@@ -194,6 +200,7 @@ class MissionRun:
         bus.subscribe(bus.key(SIM, "truth"), GroundTruth, self.truth.on_pose)
         bus.subscribe(bus.key(SIM, "joints"), JointState, self.truth.on_joints)
         bus.subscribe(bus.key(SIM, "gripper"), GripperState, self.truth.on_gripper)
+        bus.subscribe(bus.key(SIM, "contact"), Contact, self._contact)
         bus.subscribe(bus.key("*", "status"), Heartbeat, self._beat)
         if self.mission.collaborative:
             bus.subscribe(bus.key("lara", "hri"), HRIState, self.trace.on_step)
@@ -261,6 +268,7 @@ class MissionRun:
         # causal order: arrival at an observer is not (a relay may overtake what it relays)
         report.messages = sorted(kept, key=lambda r: r.clock)
         report.bus_messages = self.bus_messages
+        report.collisions = self.collisions
         if self.accomplished is not None:
             report.vision_correction_m = self.accomplished.correction
             report.final_q = self.accomplished.q

@@ -71,6 +71,7 @@ class HRILoop:
         self._samples: queue.SimpleQueue[SEAReading] = queue.SimpleQueue()
         self._headings: deque[tuple[int, float]] = deque(maxlen=512)  # (stamp, theta)
         self._headings_lock = threading.Lock()  # appended on the bus's thread, read on ours
+        self.held = ""  # what LMRA's collision monitor holds back, from its odometry
         self._due = 0  # [ns] the next step's time (sample-driven)
         self._gone_at: int | None = None  # the newest odometry stamp when a wait ran out
         self.heading_waits_out = 0  # waits for odometry that ran out (its stream stopped)
@@ -116,6 +117,7 @@ class HRILoop:
             self._last_stamp, self._new_at = reading.stamp, now
         fresh = now - self._new_at <= int(self.config.stale_after * 1e9)
         odom = self._odom.get()
+        self.held = "" if odom is None else odom.held
         self._step(reading, now, fresh, 0.0 if odom is None else float(odom.theta))
 
     # -- simulation time ---------------------------------------------------------------------
@@ -123,6 +125,7 @@ class HRILoop:
     def _odometry(self, _key: str, reading: OdometryReading) -> None:
         with self._headings_lock:
             self._headings.append((reading.stamp, reading.theta))
+        self.held = reading.held  # the base's collision monitor, shown in the HRI state
 
     def heading_known(self, stamp: int, patience: float = 0.5) -> None:
         """Wait (``patience`` [s] of wall time at most) until :meth:`heading_at` is settled.
@@ -226,7 +229,7 @@ class HRILoop:
                 heading=heading,
                 twist=(vx, vy, wz),
                 stopped=result.stopped,
-                reason=result.reason,
+                reason=result.reason or self.held,
             ),
         )
         self.steps += 1

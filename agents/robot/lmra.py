@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from agents.control.collision import CollisionMonitor
 from agents.control.costmap import CostmapSettings
 from agents.control.limits import MotionLimits, TwistLimiter
 from agents.control.navigation import NavigationStatus, PathFollower, points_from_ranges
@@ -25,7 +26,7 @@ from agents.control.planner import LatticePlanner, PlannedPath
 from agents.control.world_model import ObstacleMap
 from agents.runtime import Agent, Envelope
 from kinematics import Odometry, Pose2D, drive_from_config
-from kinematics.config import load_robot
+from kinematics.config import LENGTH_SCALE, load_robot
 
 from .bus_drivers import BusBaseDriver, BusRangeDriver
 from .protocol import CancelMove, MoveTo, PositionReached, ProtectiveStop, ResumeMotion
@@ -111,6 +112,16 @@ class LMRA(Agent):
         fp = base.footprint_m()
         self.sensors = RangeSensors.from_config(robot.sensors, fp)
         self.follower = PathFollower(self.limits, fp, self.drive.holonomic)
+        monitor = robot.collision_monitor
+        scale = LENGTH_SCALE[monitor.length_unit]
+        self.monitor = CollisionMonitor(
+            fp,
+            self.drive.holonomic,
+            stop_margin=monitor.stop_margin * scale,
+            time_to_collision=monitor.time_to_collision,
+            enabled=monitor.enabled,
+        )
+        self.monitored = ""  # why the monitor holds the base back now (empty: it does not)
         self.planner = LatticePlanner(
             fp, self.drive.holonomic, CostmapSettings(clearance=c.clearance)
         )
@@ -142,7 +153,14 @@ class LMRA(Agent):
         self.action.publish(
             "odom",
             OdometryReading(
-                stamp=self.clock.now(), x=pose.x, y=pose.y, theta=pose.theta, vx=vx, vy=vy, wz=wz
+                stamp=self.clock.now(),
+                x=pose.x,
+                y=pose.y,
+                theta=pose.theta,
+                vx=vx,
+                vy=vy,
+                wz=wz,
+                held=self.monitored[:200],
             ),
         )
 
@@ -326,8 +344,27 @@ class LMRA(Agent):
         elif self.twist.any():  # the watchdog: no fresh command, a protective stop (full braking)
             self.supervision.count("watchdog_stops")
             self.limiter.reset()
+        if wanted.any():  # below every mode: nothing toward what is near, slower toward it
+            following = self.goal_request is not None  # the follower slows near obstacles
+            checked = self.monitor.limit(wanted, self._obstacles(), approach=not following)
+            self._monitored(checked.reason)
+            wanted = checked.twist
+            if checked.limited and not wanted.any():  # held still: brake at once, no ramp
+                self.limiter.reset()
+        elif self.monitored:
+            self._monitored("")
         self.twist = self.limiter(wanted, self.control_period)
         self.base.command_wheel_rates(self.drive.inverse(self.twist), source)
+
+    def _monitored(self, reason: str) -> None:
+        """Note the monitor's reason (the status shows it) and count each new hold."""
+        if reason and not self.monitored:
+            self.supervision.count("monitor_holds")
+        if reason != self.monitored:
+            self.monitored = reason
+            goal = self.goal if self.goal_request is not None else None
+            driving = f"driving to ({goal.x:.2f}, {goal.y:.2f})" if goal is not None else ""
+            self.activity = reason or driving
 
     def _finish(self) -> None:
         request, self.goal_request = self.goal_request, None

@@ -131,6 +131,17 @@ class GroundTruth(Content):
     speed: float
 
 
+class Contact(Content):
+    """The simulator's base ran into an obstacle (it stops there), on ``sim/contact``."""
+
+    kind: Literal["Contact"] = "Contact"
+    stamp: int
+    x: float  # [m, m, rad] the true pose at contact
+    y: float
+    theta: float
+    contacts: int  # in all since the start
+
+
 class OdometryReading(Content):
     """The base pose estimated by LMRA from its encoders [m, rad], and its twist."""
 
@@ -142,6 +153,7 @@ class OdometryReading(Content):
     vx: float = 0.0
     vy: float = 0.0
     wz: float = 0.0
+    held: str = Field(default="", max_length=200)  # what the collision monitor holds back
 
 
 class VelocityCommand(Content):
@@ -253,6 +265,7 @@ __all__ = [
     "MapState",
     "PathPlan",
     "CameraImage",
+    "Contact",
     "EncoderReading",
     "GripperCommand",
     "GripperState",

@@ -34,6 +34,7 @@ class VirtualBase(BaseDriver):
     drive: WheeledBase
     model: WheelModel = field(default_factory=WheelModel)
     pose: Pose2D = field(default_factory=Pose2D)  # ground truth, world frame
+    blocked: bool = False  # against an obstacle this step: the wheels slip, the base stays
 
     def __post_init__(self) -> None:
         n = self.drive.n_wheels
@@ -91,6 +92,8 @@ class VirtualBase(BaseDriver):
 
     @property
     def speed(self) -> float:
-        """Ground-truth linear speed [m/s] of the base's origin."""
+        """Ground-truth linear speed [m/s] of the base's origin (0 against an obstacle)."""
+        if self.blocked:
+            return 0.0
         twist = self.drive.forward(self.rates * (1.0 - self.model.slip))
         return math.hypot(twist.vx, twist.vy)

@@ -13,7 +13,7 @@ from agents.robot.world import WorldSpec
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, drive_from_config
 from kinematics.config import ANGLE_SCALE, LENGTH_SCALE, SEADeltaAMRConfig, load_robot
 from kinematics.frames import homogeneous
-from kinematics.geometry import Footprint, footprint_clearance
+from kinematics.geometry import Footprint, footprint_clearance, near_obstacles, rectangle
 
 from .arm import VirtualArm, VirtualGripper
 from .base import VirtualBase, WheelModel
@@ -40,6 +40,11 @@ class VirtualRobot:
 
     def __post_init__(self) -> None:
         self._scene = Scene2D.of(self.world.obstacle_list())
+        self._obstacles = tuple(self.world.obstacle_list())
+        corners = rectangle(*self.footprint)
+        self._reach = float(np.linalg.norm(corners, axis=1).max())  # [m] origin to a corner
+        self.contacts = 0  # times the base ran into an obstacle (and stopped there)
+        self.in_contact = False
         self._grasps: dict[str, np.ndarray] = {}  # eeMobject of held objects
         self._held_poses: dict[str, np.ndarray] = {}  # objects put down somewhere new
 
@@ -94,8 +99,20 @@ class VirtualRobot:
         )
 
     def step(self, dt: float) -> None:
-        """Advance every part by ``dt`` [s]."""
+        """Advance every part by ``dt`` [s].
+
+        The base cannot enter an obstacle: a step that would take its footprint into one is
+        not taken (the wheels turn, slipping, and the encoders count it), and a new contact
+        is counted in ``contacts``.
+        """
+        before = self.base.pose
         self.base.step(dt)
+        blocked = self.touches(self.base.pose) and not self.touches(before)
+        if blocked:
+            self.base.pose = before
+            if not self.in_contact:
+                self.contacts += 1
+        self.in_contact = self.base.blocked = blocked
         if self.arm is not None:
             self.arm.step(dt)
         if self.gripper is not None:
@@ -103,6 +120,14 @@ class VirtualRobot:
         if self.sea is not None:
             self.sea.step(dt)
         self.time += int(round(dt * 1e9))
+
+    def touches(self, pose: Pose2D) -> bool:
+        """The footprint at ``pose`` overlaps an obstacle."""
+        if not self._obstacles:
+            return False
+        corners = pose.transform_point(rectangle(*self.footprint))
+        near = near_obstacles(np.array([[pose.x, pose.y]]), self._reach, self._obstacles)[0]
+        return any(self._obstacles[i].intersects(corners) for i in np.flatnonzero(near))
 
     def camera_pose(self) -> np.ndarray:
         """worldMcamera (4, 4), the camera looking along its z axis.

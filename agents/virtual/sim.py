@@ -21,6 +21,7 @@ from agents.robot.protocol import PersonStarted, StartPerson
 from agents.robot.settings import RobotSettings
 from agents.robot.streams import (
     CameraImage,
+    Contact,
     EncoderReading,
     GripperCommand,
     GripperState,
@@ -122,6 +123,7 @@ class SimAgent(Agent):
         self._acked = threading.Condition()
         self.person = Person(c.person)
         self.person_start: int | None = None  # [ns] when StartPerson came
+        self._contacts = 0  # of the virtual robot's, published
         self._sea_sent: dict[int, int] = {}  # SEA sample stamp -> wall ns it was published
         self._last_source: int | None = None
         self.latency_sim: deque[int] = deque(maxlen=20_000)  # [ns] SEA sample to wheel command
@@ -239,6 +241,14 @@ class SimAgent(Agent):
             publish(
                 "encoders", EncoderReading(stamp=now, counts=sim.base.encoder_counts().tolist())
             )
+        if sim.contacts != self._contacts:
+            self._contacts = sim.contacts
+            self.supervision.count("contacts")
+            pose = sim.base.pose
+            contact = Contact(
+                stamp=now, x=pose.x, y=pose.y, theta=pose.theta, contacts=sim.contacts
+            )
+            publish("contact", contact)
         if "truth" in due:
             pose = sim.base.pose
             publish(

@@ -42,6 +42,7 @@ def launch_hri(name: str, tmp_path: Path) -> tuple[dict, dict[str, np.ndarray]]:
     assert done.returncode == 0, done.stderr[-2000:] + done.stdout[-2000:]
     report = json.loads(done.stdout.strip().splitlines()[-1])
     assert report["hri"]["hri_errors"] == 0  # no step of the loop raised
+    assert report["collisions"] == 0
     return report, read_trace(trace)
 
 
@@ -121,3 +122,64 @@ def test_killing_lara_mid_push_stops_the_base(tmp_path):
     stop_after = at_rest_after(run, killed)
     print(f"base at rest {stop_after:.3f} s after lara was killed")
     assert stop_after <= 0.5
+
+
+def _pushing(
+    tmp_path: Path, name: str, direction: list[float], obstacles: list[dict], rotation: str
+) -> Path:
+    """A person pushing 20 N for 8 s (switched PI) on a floor with these obstacles."""
+    import yaml
+
+    data = {
+        "name": name,
+        "description": "a push toward an obstacle",
+        "robot": str(ROOT / "configs" / "sea_delta_amr.yaml"),
+        "world": {"obstacles": obstacles},
+        "mission": {
+            "type": "collaborate",
+            "hri": {"translation": "switched_pi", "rotation": rotation},
+            "person": [
+                {"action": "push", "direction": direction, "force": 20, "duration": 8.0},
+                {"action": "release", "duration": 1.0},
+            ],
+            "settle": 0.5,
+        },
+        "speed": 2,
+    }
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+WALL_AHEAD = {"type": "polygon", "vertices": [[1.5, -2], [1.7, -2], [1.7, 2], [1.5, 2]]}
+WALL_LEFT = {"type": "polygon", "vertices": [[-2, 0.6], [6, 0.6], [6, 0.8], [-2, 0.8]]}
+POST = {"type": "circle", "center": [1.2, 0.1], "radius": 0.15}
+
+
+def test_a_push_toward_a_wall_stops_the_base_before_it_and_one_along_a_wall_slides(tmp_path):
+    """The monitor below the HRI loop: no contact, the base rests at its stop margin; a push
+    toward a post while turning ends short of it."""
+    for name, direction, wall, rotation, check in (
+        ("wall_ahead", [1, 0, 0], WALL_AHEAD, "none", "x"),
+        ("wall_left", [1, 1, 0], WALL_LEFT, "none", "y"),
+        ("post_turning", [1, 0, -0.6], POST, "z", "post"),  # pressing down turns it
+    ):
+        mission = _pushing(tmp_path, name, direction, [wall], rotation)
+        done = subprocess.run(
+            [sys.executable, "-m", "agents.tools.cli", "launch", str(mission), "--json"]
+            + ["--run-dir", str(tmp_path / name)],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
+        assert done.returncode == 0, done.stderr[-2000:] + done.stdout[-2000:]
+        report = json.loads(done.stdout.strip().splitlines()[-1])
+        assert report["collisions"] == 0, name
+        pose = report["final_base_pose"]
+        if check == "x":  # the front edge (0.30 m ahead of the centre) short of the wall
+            assert 1.5 - 0.15 < pose["x"] + 0.30 < 1.5, pose
+        elif check == "y":  # the left edge (0.26 m) short of the side wall, and well along it
+            assert 0.6 - 0.15 < pose["y"] + 0.26 < 0.6 and pose["x"] > 1.0, pose
+        else:  # turned while it went, and stopped short of the post (0 contacts above)
+            assert abs(pose["theta"]) > 0.1 and pose["x"] + 0.30 < 1.2 - 0.15, pose

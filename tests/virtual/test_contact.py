@@ -1,0 +1,67 @@
+"""Contact: the virtual base cannot enter an obstacle, whatever it is told, and says so."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from agents.robot.world import WorldSpec
+from agents.virtual.robot import VirtualRobot
+from kinematics import Pose2D
+from tests.conftest import ROOT
+
+HOLONOMIC = ROOT / "configs" / "sea_delta_amr.yaml"
+DIFFERENTIAL = ROOT / "configs" / "robuter_ulm.yaml"
+
+
+def _world(post: tuple[float, float], wall_x: float) -> WorldSpec:
+    return WorldSpec.model_validate(
+        {
+            "obstacles": [
+                {"type": "circle", "center": list(post), "radius": 0.15},
+                {
+                    "type": "polygon",
+                    "vertices": [[wall_x, -3], [wall_x + 0.2, -3], [wall_x + 0.2, 3], [wall_x, 3]],
+                },
+            ]
+        }
+    )
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    st.floats(-math.pi, math.pi),
+    st.floats(0.2, 1.0),
+    st.floats(-0.5, 0.5),
+    st.floats(1.2, 2.0),
+)
+def test_the_base_never_enters_an_obstacle_and_each_run_in_is_one_contact(heading, speed, wz, wall):
+    robot = VirtualRobot.from_config(HOLONOMIC, _world((-1.4, 0.6), wall), Pose2D(0.0, 0.0, 0.0))
+    drive = robot.base.drive
+    vx, vy = speed * math.cos(heading), speed * math.sin(heading)
+    robot.base.command_wheel_rates(drive.inverse(np.array([vx, vy, wz])))
+    for _ in range(1000):  # 10 s at 10 ms: far enough to reach whatever lies that way
+        robot.step(0.01)
+        assert not robot.touches(robot.base.pose)
+    assert robot.contacts <= 3  # running along a wall may touch again, never dig in
+    if robot.in_contact:
+        assert robot.base.speed == 0.0
+
+
+def test_driving_into_a_wall_stops_at_it_with_one_contact():
+    robot = VirtualRobot.from_config(DIFFERENTIAL, _world((5.0, 5.0), 1.5), Pose2D(0.0, 0.0, 0.0))
+    robot.base.command_wheel_rates(robot.base.drive.inverse(np.array([0.5, 0.0, 0.0])))
+    for _ in range(1000):
+        robot.step(0.005)
+    front = robot.base.pose.x + robot.footprint[0][1]
+    assert robot.contacts == 1 and robot.in_contact
+    assert 1.5 - 0.01 < front <= 1.5  # against the wall, not in it
+    robot.base.command_wheel_rates(robot.base.drive.inverse(np.array([-0.3, 0.0, 0.0])))
+    for _ in range(200):
+        robot.step(0.005)
+    assert (
+        not robot.in_contact and robot.base.pose.x < 1.5 - robot.footprint[0][1] - 0.1
+    )  # backs off
