@@ -18,8 +18,9 @@ mecanum base):
 
 Each runs through ``mobman launch FILE --json`` (seven processes, real Zenoh). Reported per
 family: accomplished (or, impossible ones, refused with exit 3 before the base moved),
-collisions (ground-truth steps at which the footprint rectangle touches an obstacle, from the
-log), wall and robot time (median, p95), the planned path over the straight line and over the
+collisions (the simulator's contacts, from the report: the base cannot enter an obstacle, so
+contact is counted where it happens) and the least ground-truth clearance (from the log),
+wall and robot time (median, p95), the planned path over the straight line and over the
 shortest way (a disc of the footprint's half width on a 5 cm grid: a lower bound), planning
 time (p50, p95). Apart: the planner alone on 20 x 20 m floors at 5 cm cells.
 Layouts go round the families in order: N = 100 gives 12 or 13 of each. Quick: one of each.
@@ -458,13 +459,14 @@ def run_layout(layout: Layout, directory: Path) -> Run:
         float(durations.get("wall", time.perf_counter() - began)),
         float(durations.get("sim", math.nan)),
     )
+    run.collisions = int(summary.get("collisions", 0))  # the simulator's contacts
     log = directory / layout.name / f"{layout.name}.mcap"
     if not log.exists():
         return run
     record = BaseRecord.read(log)
     shapes = layout.shapes()
     clearances = record.clearances(FOOTPRINT, shapes)
-    run.collisions = int((clearances <= 0.0).sum())
+    run.collisions += int((clearances < 0.0).sum())  # (none: the base stops at contact)
     run.least_clearance = float(clearances.min()) if len(clearances) else math.inf
     run.moved = record.moved()
     run.planning = [p.planning_time for p in record.paths]
