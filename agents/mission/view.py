@@ -85,7 +85,12 @@ from agents.robot.streams import (
 from agents.robot.world import CircleSpec, ObjectSpec, WorldSpec, extent_points
 from agents.runtime import Envelope, Heartbeat, SwarmSpec
 from kinematics import MDHArm, Pose2D
-from kinematics.config import MobileManipulatorConfig, SEADeltaAMRConfig, load_robot
+from kinematics.config import (
+    LENGTH_SCALE,
+    MobileManipulatorConfig,
+    SEADeltaAMRConfig,
+    load_robot,
+)
 from kinematics.frames import matrix_to_quaternion, quaternion_to_matrix
 
 from .file import GraspTask, Mission
@@ -101,8 +106,6 @@ TWIST_SCALE = 1.0  # [m per m/s] of the twist arrow
 METADATA = "mobman.scene"  # the log's metadata record with the scene description
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-
-RobotConfig = MobileManipulatorConfig | SEADeltaAMRConfig
 
 
 class SceneDescription(BaseModel):
@@ -267,7 +270,8 @@ class RobotView:
         self._last: dict[str, int] = {}  # topic -> stamp of its last message
         self._truth_seen = self._sim_joints_seen = False
         self.now = 0  # [ns] the latest stamp seen
-        self._handlers: dict[str, Callable[[str, bytes], list[FoxgloveMessage]]] = {
+        self._static = self._static_parts()
+        self._handlers: dict[str, Callable[[bytes], list[FoxgloveMessage]]] = {
             f"{simulator}/truth": self._truth,
             "lmra/odom": self._odom,
             f"{simulator}/joints": self._sim_joints,
@@ -309,7 +313,7 @@ class RobotView:
             if handler is not None:
                 if self._skip(rest):
                     return []
-                return handler(rest, payload)
+                return handler(payload)
             if stream.startswith("inbox"):
                 return self._envelope(payload)
             if stream == "status":
@@ -376,7 +380,7 @@ class RobotView:
             out.append(frame_transform(stamp, "ee", "camera", camera))
         return out
 
-    def _truth(self, _key: str, payload: bytes) -> list[FoxgloveMessage]:
+    def _truth(self, payload: bytes) -> list[FoxgloveMessage]:
         truth = GroundTruth.model_validate_json(payload)
         stamp = self._stamped(truth.stamp)
         self._truth_seen, self._base = True, truth
@@ -387,7 +391,7 @@ class RobotView:
             out.append(self._pose("/truth", stamp, truth.x, truth.y, truth.theta))
         return out
 
-    def _odom(self, _key: str, payload: bytes) -> list[FoxgloveMessage]:
+    def _odom(self, payload: bytes) -> list[FoxgloveMessage]:
         odom = OdometryReading.model_validate_json(payload)
         stamp = self._stamped(odom.stamp)
         out = []
@@ -409,11 +413,11 @@ class RobotView:
 
     # -- the arm, the gripper, the handle ----------------------------------------------------
 
-    def _sim_joints(self, key: str, payload: bytes) -> list[FoxgloveMessage]:
+    def _sim_joints(self, payload: bytes) -> list[FoxgloveMessage]:
         self._sim_joints_seen = True
         return self._joints(payload)
 
-    def _lara_joints(self, key: str, payload: bytes) -> list[FoxgloveMessage]:
+    def _lara_joints(self, payload: bytes) -> list[FoxgloveMessage]:
         return [] if self._sim_joints_seen else self._joints(payload)
 
     def _joints(self, payload: bytes) -> list[FoxgloveMessage]:
@@ -444,7 +448,7 @@ class RobotView:
         world_M_base = Pose2D(b.x, b.y, b.theta).homogeneous(self.base_height)
         return world_M_base @ self.base_M_mount @ self.arm.fk(self._q)
 
-    def _gripper(self, _key: str, payload: bytes) -> list[FoxgloveMessage]:
+    def _gripper(self, payload: bytes) -> list[FoxgloveMessage]:
         gripper = GripperState.model_validate_json(payload)
         stamp = self._stamped(gripper.stamp)
         self._opening = gripper.opening
@@ -460,7 +464,7 @@ class RobotView:
             return self._scene(stamp, force=True)
         return self._scene(stamp, dynamic=gripper.moving)
 
-    def _hri_step(self, _key: str, payload: bytes) -> list[FoxgloveMessage]:
+    def _hri_step(self, payload: bytes) -> list[FoxgloveMessage]:
         step = HRIState.model_validate_json(payload)
         stamp = self._stamped(step.stamp)
         self._hri = step
@@ -475,14 +479,14 @@ class RobotView:
 
     # -- the sensors -------------------------------------------------------------------------
 
-    def _laser(self, _key: str, payload: bytes) -> list[FoxgloveMessage]:
+    def _laser(self, payload: bytes) -> list[FoxgloveMessage]:
         scan = RangeScan.model_validate_json(payload)
         stamp = self._stamped(scan.stamp)
         if not self._due("/laser", stamp, POSE_PERIOD):
             return []
         return [_scan("/laser", stamp, "laser", self.laser_sweep, scan.ranges)]
 
-    def _sonar(self, _key: str, payload: bytes) -> list[FoxgloveMessage]:
+    def _sonar(self, payload: bytes) -> list[FoxgloveMessage]:
         """The ring as one scan from the base centre (each ranger faces out on its bearing)."""
         scan = RangeScan.model_validate_json(payload)
         stamp = self._stamped(scan.stamp)
@@ -492,7 +496,7 @@ class RobotView:
         ranges = [r + offset for r, offset in zip(scan.ranges, self.sonar_offsets, strict=True)]
         return [_scan("/sonar", stamp, "base", 2 * math.pi * (n - 1) / n, ranges)]
 
-    def _camera(self, _key: str, payload: bytes) -> list[FoxgloveMessage]:
+    def _camera(self, payload: bytes) -> list[FoxgloveMessage]:
         frame = CameraImage.model_validate_json(payload)
         stamp = self._stamped(frame.stamp)
         if not self._due("/camera", stamp, MIN_PERIOD):
@@ -623,7 +627,12 @@ class RobotView:
         )
 
     def _static_entities(self, stamp: int) -> list[SceneEntity]:
-        out = []
+        """What never changes (obstacles, base, arm links), stamped now."""
+        return [self._entity(stamp, frame, id, **parts) for frame, id, parts in self._static]
+
+    def _static_parts(self) -> list[tuple[str, str, dict[str, Any]]]:
+        """(frame, id, primitives) of what never changes; built once."""
+        out: list[tuple[str, str, dict[str, Any]]] = []
         grey = color((150, 150, 160), 0.9)
         for i, spec in enumerate(self.scene.world.obstacles):
             if isinstance(spec, CircleSpec):
@@ -634,13 +643,13 @@ class RobotView:
                     top_scale=1.0,
                     color=grey,
                 )
-                out.append(self._entity(stamp, "world", f"obstacle/{i}", cylinders=[cylinder]))
+                out.append(("world", f"obstacle/{i}", {"cylinders": [cylinder]}))
             else:
                 corners = _prism(list(spec.vertices), OBSTACLE_HEIGHT)
                 triangles = TriangleListPrimitive(
                     pose=planar_pose(0.0, 0.0, 0.0), points=[point3(c) for c in corners], color=grey
                 )
-                out.append(self._entity(stamp, "world", f"obstacle/{i}", triangles=[triangles]))
+                out.append(("world", f"obstacle/{i}", {"triangles": [triangles]}))
         (x0, x1), (y0, y1) = self.footprint
         top = float(self.base_M_mount[2, 3])
         base = CubePrimitive(
@@ -648,11 +657,10 @@ class RobotView:
             size=Vector3(x=x1 - x0, y=y1 - y0, z=top + self.base_height),
             color=color((60, 90, 160), 0.8),
         )
-        out.append(self._entity(stamp, "base", "robot/base", cubes=[base]))
-        out += self._arm_entities(stamp)
-        return out
+        out.append(("base", "robot/base", {"cubes": [base]}))
+        return out + self._arm_parts()
 
-    def _arm_entities(self, stamp: int) -> list[SceneEntity]:
+    def _arm_parts(self) -> list[tuple[str, str, dict[str, Any]]]:
         """One cylinder per link, from its joint's frame to the next (constant in that frame)."""
         if self.arm is None:
             disc = CylinderPrimitive(
@@ -662,11 +670,11 @@ class RobotView:
                 top_scale=1.0,
                 color=color((90, 90, 90)),
             )
-            return [self._entity(stamp, "delta", "robot/delta", cylinders=[disc])]
+            return [("delta", "robot/delta", {"cylinders": [disc]})]
         q0 = np.zeros(self.arm.nq)
         frames = [np.eye(4), *self.arm.link_poses(q0), self.arm.fk(q0)]
         names = ["arm_base", *(f"link{k}" for k in range(1, self.arm.nq + 1))]
-        out = []
+        out: list[tuple[str, str, dict[str, Any]]] = []
         for k, name in enumerate(names):
             offset = (np.linalg.inv(frames[k]) @ frames[k + 1])[:3, 3]
             length = float(np.linalg.norm(offset))
@@ -683,7 +691,7 @@ class RobotView:
                 top_scale=1.0,
                 color=color((230, 150, 40)),
             )
-            out.append(self._entity(stamp, name, f"robot/{name}", cylinders=[cylinder]))
+            out.append((name, f"robot/{name}", {"cylinders": [cylinder]}))
         return out
 
     def _moving_entities(self, stamp: int) -> list[SceneEntity]:
@@ -697,7 +705,7 @@ class RobotView:
         if self.arm is not None:
             assert isinstance(self.config, MobileManipulatorConfig)
             g = self.config.gripper
-            stroke = g.stroke * (0.001 if g.length_unit == "mm" else 1.0)
+            stroke = g.stroke * LENGTH_SCALE[g.length_unit]
             half = min(max(self._opening, 0.0), max(stroke, 1e-3)) / 2
             fingers = [
                 CubePrimitive(

@@ -331,8 +331,10 @@ class LMRA(Agent):
         velocity = self._cmd_vel.get()
         wanted = np.zeros(3)
         source = None
+        points: np.ndarray | None = None  # the range sensors' points: read once a step
         if self.goal_request is not None:
-            wanted = self.follower.step(self.odometry.pose, self._obstacles(), now * 1e-9)
+            points = self._obstacles()
+            wanted = self.follower.step(self.odometry.pose, points, now * 1e-9)
             if self.follower.status.done:
                 self._finish()
                 wanted = np.zeros(3)
@@ -346,7 +348,8 @@ class LMRA(Agent):
             self.limiter.reset()
         if wanted.any():  # below every mode: nothing toward what is near, slower toward it
             following = self.goal_request is not None  # the follower slows near obstacles
-            checked = self.monitor.limit(wanted, self._obstacles(), approach=not following)
+            points = self._obstacles() if points is None else points
+            checked = self.monitor.limit(wanted, points, approach=not following)
             self._monitored(checked.reason)
             wanted = checked.twist
             if checked.limited and not wanted.any():  # held still: brake at once, no ramp

@@ -234,11 +234,7 @@ class Repl:
     # -- helpers -----------------------------------------------------------------------------
 
     def _ask(self, agent: str, content: Content, timeout: float) -> Envelope:
-        if agent not in self.directory.alive():
-            raise ReplError(
-                f"no agent {agent!r} alive; alive: {', '.join(self.agents()) or 'none'}"
-            )
-        return self.bus.ask(agent, content, timeout)
+        return ask_alive(self.bus, self.directory, agent, content, timeout)
 
     def _request(self, agent: str, content: Content, timeout: float) -> None:
         reply = self._ask(agent, content, timeout)
@@ -254,6 +250,20 @@ class Repl:
     def close(self) -> None:
         """Stop following the directory."""
         self.directory.close()
+
+
+def ask_alive(
+    bus: Bus, directory: Directory, agent: str, content: Content, timeout: float
+) -> Envelope:
+    """``bus.ask`` of an agent the directory knows alive (else a clear error, nothing sent).
+
+    Raises:
+        ReplError: ``agent`` is not alive. NoReply: no answer within ``timeout`` [s].
+    """
+    alive = directory.alive()
+    if agent not in alive:
+        raise ReplError(f"no agent {agent!r} alive; alive: {', '.join(sorted(alive)) or 'none'}")
+    return bus.ask(agent, content, timeout)
 
 
 def grasp_mission(
@@ -466,6 +476,7 @@ __all__ = [
     "Completions",
     "Repl",
     "abort",
+    "ask_alive",
     "describe",
     "goto_move",
     "grasp_mission",

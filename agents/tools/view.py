@@ -124,10 +124,9 @@ class ViewServices:
         return json.dumps(answer).encode()
 
     def _ask(self, agent: str, content: Any, timeout: float) -> dict[str, Any]:
-        if agent not in self.directory.alive():
-            alive = ", ".join(sorted(self.directory.alive())) or "none"
-            raise ReplError(f"no agent {agent!r} alive; alive: {alive}")
-        reply = self.bus.ask(agent, content, timeout)
+        from .repl import ask_alive
+
+        reply = ask_alive(self.bus, self.directory, agent, content, timeout)
         if reply.refused:
             raise ReplError(f"{agent}: {reply.content.kind}: {reply.content.explanation()}")
         return {"agent": agent, "kind": reply.content.kind, **reply.content.model_dump(mode="json")}
@@ -254,6 +253,8 @@ class LiveView:
     def _work(self) -> None:
         from foxglove import Channel
 
+        from agents.logs.foxglove import FOXGLOVE_ENCODING
+
         while not self._stop.is_set():
             with self._ready:
                 while not self._queue and not self._stop.is_set():
@@ -272,7 +273,7 @@ class LiveView:
                     channel = Channel(
                         topic,
                         schema=message.get_schema(),
-                        message_encoding="protobuf",
+                        message_encoding=FOXGLOVE_ENCODING,
                         context=self._context,
                     )
                     self._channels[topic] = channel

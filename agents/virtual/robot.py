@@ -45,6 +45,7 @@ class VirtualRobot:
         self._reach = float(np.linalg.norm(corners, axis=1).max())  # [m] origin to a corner
         self.contacts = 0  # times the base ran into an obstacle (and stopped there)
         self.in_contact = False
+        self._free: tuple[Pose2D | None, bool] = (None, True)  # a pose, and it touches nothing
         self._grasps: dict[str, np.ndarray] = {}  # eeMobject of held objects
         self._held_poses: dict[str, np.ndarray] = {}  # objects put down somewhere new
 
@@ -106,12 +107,15 @@ class VirtualRobot:
         is counted in ``contacts``.
         """
         before = self.base.pose
+        free = self._free if self._free[0] is before else (before, not self.touches(before))
         self.base.step(dt)
-        blocked = self.touches(self.base.pose) and not self.touches(before)
+        inside = self.touches(self.base.pose)
+        blocked = inside and free[1]
         if blocked:
             self.base.pose = before
             if not self.in_contact:
                 self.contacts += 1
+        self._free = free if blocked else (self.base.pose, not inside)  # one test a step
         self.in_contact = self.base.blocked = blocked
         if self.arm is not None:
             self.arm.step(dt)

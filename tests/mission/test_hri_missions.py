@@ -19,15 +19,17 @@ MISSIONS = ROOT / "missions"
 # -- missions with real processes ----------------------------------------------------------------
 
 
-def launch_hri(name: str, tmp_path: Path) -> tuple[dict, dict[str, np.ndarray]]:
-    trace = tmp_path / f"{name}.csv"
+def launch_hri(name: str | Path, tmp_path: Path) -> tuple[dict, dict[str, np.ndarray]]:
+    """A shipped collaborative mission by name, or a file: its report and HRI trace."""
+    mission = name if isinstance(name, Path) else MISSIONS / f"{name}.yaml"
+    trace = tmp_path / f"{mission.stem}.csv"
     done = subprocess.run(
         [
             sys.executable,
             "-m",
             "agents.tools.cli",
             "launch",
-            str(MISSIONS / f"{name}.yaml"),
+            str(mission),
             "--json",
             "--trace",
             str(trace),
@@ -164,17 +166,10 @@ def test_a_push_toward_a_wall_stops_the_base_before_it_and_one_along_a_wall_slid
         ("wall_left", [1, 1, 0], WALL_LEFT, "none", "y"),
         ("post_turning", [1, 0, -0.6], POST, "z", "post"),  # pressing down turns it
     ):
-        mission = _pushing(tmp_path, name, direction, [wall], rotation)
-        done = subprocess.run(
-            [sys.executable, "-m", "agents.tools.cli", "launch", str(mission), "--json"]
-            + ["--run-dir", str(tmp_path / name)],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-            timeout=180,
+        (tmp_path / name).mkdir()
+        report, _ = launch_hri(
+            _pushing(tmp_path, name, direction, [wall], rotation), tmp_path / name
         )
-        assert done.returncode == 0, done.stderr[-2000:] + done.stdout[-2000:]
-        report = json.loads(done.stdout.strip().splitlines()[-1])
         assert report["collisions"] == 0, name
         pose = report["final_base_pose"]
         if check == "x":  # the front edge (0.30 m ahead of the centre) short of the wall
