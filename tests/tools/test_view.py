@@ -4,8 +4,8 @@
 /laser and /camera, decodes each message with the schema the server advertised, and checks
 the frames, one entity per obstacle and object, an image of the camera's size; then a
 ``grasp`` service call ends in the cube grasped, a refused call answers with the error, and
-every call lands in the log. Then the rendezvous: ``record`` and ``replay`` in either order
-with nothing else running.
+every call lands in the log. Then the rendezvous: ``record`` and ``replay`` with nothing
+else running; and ``replay --view`` of that log.
 """
 
 from __future__ import annotations
@@ -143,7 +143,7 @@ def test_launch_view_shows_the_scene_and_a_grasp_from_the_view_grasps_the_cube(t
     assert held and '"held":"cube"' in held[-1].data.decode()
 
 
-def test_record_then_replay_with_nothing_running_loses_nothing(tmp_path):
+def test_record_then_replay_with_nothing_running_loses_nothing_and_replay_shows_it(tmp_path):
     log = tmp_path / "near.mcap"
     subprocess.run(
         [*CLI, "launch", "grasp_near", "--log", str(log), "--run-dir", str(tmp_path / "r")],
@@ -176,6 +176,35 @@ def test_record_then_replay_with_nothing_running_loses_nothing(tmp_path):
     published = int(re.search(r'"published": (\d+)', replay.stdout).group(1))  # type: ignore[union-attr]
     recorded = sum(1 for m in iter_log(out) if m.key.startswith("mm/"))
     assert published > 1000 and recorded == published, said
+
+    # the same log, replayed with a view of its own (its scene from the log; no services)
+    replay_view = subprocess.Popen(
+        [*CLI, "replay", str(log), "--view", "--port", "0", "--loop"]
+        + ["--connect", f"tcp/127.0.0.1:{free_port()}"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        port, _ = _serving(replay_view)
+
+        async def watch() -> ViewClient:
+            client = ViewClient(port)
+            await client.connect()
+            await client.pump(1.5)
+            await client.subscribe("/tf", "/scene")
+            await client.pump(3.0)
+            await client.close()
+            return client
+
+        client = asyncio.run(watch())
+    finally:
+        replay_view.send_signal(signal.SIGINT)
+        replay_view.communicate(timeout=30)
+    assert not client.services  # a log drives nothing
+    assert {m.child_frame_id for m in client.messages["/tf"]} >= {"base", "link1", "ee"}
+    assert "object/cube" in {e.id for u in client.messages["/scene"] for e in u.entities}
 
 
 def test_the_shipped_foxglove_layout_is_the_one_the_code_writes(tmp_path):
