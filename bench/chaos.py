@@ -27,6 +27,7 @@ the simulator, the base's commander HMRA, the launcher), 0 forged executed, 0 or
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -93,6 +94,14 @@ def children(pid: int) -> dict[str, int]:
         if b"agents.runtime.process" in words:
             out[words[words.index(b"agents.runtime.process") + 1].decode()] = kid
     return out
+
+
+def command_line(pid: int) -> str:
+    """Process ``pid``'s command line, its words joined by spaces ('' once it is gone)."""
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode().strip()
+    except OSError:
+        return ""
 
 
 def orphans(marker: str) -> list[int]:
@@ -328,9 +337,12 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
         for pid in children(launcher.pid).values():
             os.kill(pid, signal.SIGCONT)
     time.sleep(0.5)
-    trial.orphans = len(orphans(str(run_dir)))
-    for pid in orphans(str(run_dir)):
-        os.kill(pid, signal.SIGKILL)
+    left = orphans(str(run_dir))
+    trial.orphans = len(left)
+    for pid in left:
+        trial.notes.append(f"orphan {pid}: {command_line(pid)}")
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
     trial.log_readable, forged_in_log = read_back(run_dir, mission.stem, fault_at)
     trial.forged_executed += forged_in_log
     return trial

@@ -195,7 +195,7 @@ class Agent:
         return self._directory
 
     def stop(self) -> None:
-        """Ask :meth:`run` to return (thread- and signal-safe)."""
+        """Ask :meth:`run` to return (from any thread)."""
         if self.state is AgentState.RUNNING:
             self.state = AgentState.STOPPING
         self._stop.set()

@@ -13,6 +13,7 @@ import ctypes
 import os
 import signal
 import sys
+import threading
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -28,9 +29,27 @@ LAUNCHED = "MOBMAN_LAUNCHED"  # set in a child's environment by the launcher
 
 
 def on_signals(callback: Callable[[], object]) -> None:
-    """Call ``callback()`` on SIGINT and SIGTERM to this process (main thread only)."""
+    """Call ``callback()`` on a thread of its own on each SIGINT and SIGTERM (main thread only).
+
+    The handler only writes a byte to a pipe. Python runs a handler on the main thread between
+    two bytecodes, and that may be inside a lock: a callback run there that takes the same lock
+    (``Event.set``, ``Queue.put``) hangs the process for good. That happened when an agent got
+    a burst of SIGTERMs: one each time it was reparented as its launcher's threads died.
+    """
+    read, write = os.pipe()
+    os.set_blocking(write, False)
+
+    def relay() -> None:
+        while os.read(read, 64):
+            callback()
+
+    def handler(*_: object) -> None:
+        with contextlib.suppress(BlockingIOError):  # full: a wake-up is pending anyway
+            os.write(write, b"!")
+
+    threading.Thread(target=relay, name="signals", daemon=True).start()
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: callback())
+        signal.signal(sig, handler)
 
 
 def _prctl(option: int, arg: int) -> None:
