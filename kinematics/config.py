@@ -327,6 +327,9 @@ class SEAConfig(Schema):
     encoder_counts_yoke: int = Field(gt=0, description="counts per revolution")
     encoder_counts_proximal: int = Field(gt=0, description="counts per revolution")
     max_deflection: float = Field(gt=0, description="mechanical stop of yoke - proximal")
+    handle_mass: float = Field(
+        default=0.0, ge=0, description="[kg] platform and handle, hanging on the springs"
+    )
 
 
 class HRIConfig(Schema):
@@ -335,6 +338,11 @@ class HRIConfig(Schema):
     rate: float = Field(default=500.0, gt=0, description="[Hz] control loop")
     translation: Literal["p", "pi", "switched_pi"] = "switched_pi"
     rotation: Literal["none", "z", "orientation_hold"] = "none"
+    input: Literal["force", "displacement"] = Field(
+        default="force",
+        description="what the laws read: force, the measured push over the handle's sideways "
+        "stiffness at rest [m] (along the push); displacement, the paper's position change",
+    )
     kp: float = Field(default=2.0, ge=0, description="[1/s] (m/s per m)")
     ki: float = Field(default=1.0, ge=0, description="[1/s^2]")
     ki_decay: float = Field(default=2.0, ge=0, description="[1/s] switched PI, below e_tol")
@@ -349,6 +357,12 @@ class HRIConfig(Schema):
     )
     force_limit: float = Field(default=140.0, gt=0, description="[N] ISO/TS 15066, hand")
     stale_after: float = Field(default=0.05, gt=0, description="[s] readings older stop")
+    tare_time: float = Field(
+        default=0.2, gt=0, description="[s] of still readings LARA tares the handle over"
+    )
+    tare_limit: float = Field(
+        default=20.0, gt=0, description="[N] the most it tares (more: a hand on the handle)"
+    )
     hold_tolerance: float = Field(
         default=10.0, gt=0, description="[deg] orientation hold: a direction held within this"
     )

@@ -325,6 +325,15 @@ class DeltaKinematics:
         tau = self.stiffness * (yoke - proximal)
         return np.linalg.solve(self.jacobian(proximal).T, tau)
 
+    def handle_stiffness(self, theta: object) -> np.ndarray:
+        """Cartesian stiffness K (3, 3) [N/m] of the handle at joint angles theta (3,).
+
+        K = J^-T k J^-1 (the springs seen at the platform, a small push dF moves it K^-1 dF).
+        At a pose on the delta's axis its x-y block is isotropic (three-fold symmetry).
+        """
+        inverse = np.linalg.inv(self.jacobian(theta))
+        return self.stiffness * inverse.T @ inverse
+
     def spring_energy(self, theta_yoke: object, theta_proximal: object) -> float:
         """U = k/2 |theta_yoke - theta_proximal|^2 [J]."""
         d = check_vector("theta_yoke", theta_yoke, 3) - check_vector(

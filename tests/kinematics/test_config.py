@@ -137,7 +137,7 @@ def test_omni_variant_loads(tmp_path):
     [
         ("  theta_min: -40", "  theta_min: 90", "delta", "greater than theta_max"),
         ("  type: mecanum", "  type: tracked", "base", "does not match any of the expected tags"),
-        ("  stiffness: 8.0 ", "  stiffness: stiff ", "sea.stiffness", "valid number"),
+        ("  stiffness: 56.0 ", "  stiffness: stiff ", "sea.stiffness", "valid number"),
         ("  rf: 120 ", "  rf: 120 \n  rg: 3 ", "delta.rg", "unknown field"),
         ("  half_width: 0.20 ", "  #", "base.mecanum.half_width", "missing"),
         ("  max_speed: 0.25", "  max_speed: -0.25", "hri.max_speed", "greater than 0"),

@@ -27,7 +27,7 @@ def test_config_geometry_in_si():
     g = DELTA.geometry
     assert (g.f, g.e, g.rf, g.re) == pytest.approx((0.100, 0.035, 0.120, 0.300))
     assert np.allclose(np.degrees(g.leg_angles), [-90, 30, 150])
-    assert DELTA.stiffness == 8.0
+    assert DELTA.stiffness == 56.0
     assert np.allclose(DELTA.u[0], [0, -1, 0])  # leg 1 on -y, eq. (2)
 
 
@@ -129,6 +129,26 @@ def test_sea_force_virtual_work_and_energy_gradient(rng):
     theta = np.radians([30, 30, 30])
     assert np.array_equal(DELTA.sea_force(theta, theta), np.zeros(3))
     assert np.array_equal(DELTA.displacement(theta, theta), np.zeros(3))
+
+
+def test_handle_stiffness_is_the_springs_force_gradient_and_isotropic_sideways_at_rest(rng):
+    for _ in range(20):
+        yoke = rng.uniform(0.3, 0.7, 3)
+        stiffness = DELTA.handle_stiffness(yoke)
+        p, h = DELTA.fk(yoke), 1e-6  # F(p) = sea_force(yoke, ik(p)): K = -dF/dp at p = fk(yoke)
+        gradient = np.column_stack(
+            [
+                (
+                    DELTA.sea_force(yoke, DELTA.ik(p + h * e))
+                    - DELTA.sea_force(yoke, DELTA.ik(p - h * e))
+                )
+                / (2 * h)
+                for e in np.eye(3)
+            ]
+        )
+        assert np.allclose(stiffness, -gradient, rtol=1e-5, atol=1e-3)
+    rest = DELTA.handle_stiffness(np.radians([30, 30, 30]))
+    assert math.isclose(rest[0, 0], rest[1, 1], rel_tol=1e-12) and abs(rest[0, 1]) < 1e-9
 
 
 def test_pressing_down_gives_an_upward_spring_force():
