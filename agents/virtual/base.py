@@ -20,6 +20,7 @@ class WheelModel:
 
     time_constant: float = 0.05  # [s] first-order lag of each wheel's rate
     max_acceleration: float = 20.0  # [rad/s^2] per wheel
+    brake_acceleration: float = 80.0  # [rad/s^2] per wheel commanded to stop (driver braking)
     max_rate: float = 30.0  # [rad/s] per wheel
     counts_per_rev: int = 4096
     noise: float = 0.0  # [counts] standard deviation added per step
@@ -68,7 +69,7 @@ class VirtualBase(BaseDriver):
     def step(self, dt: float) -> None:
         """Advance ``dt`` [s]: rates toward targets (lag, acceleration limit), then move.
 
-        A wheel commanded to stop brakes at its acceleration limit (a motor driver's braking),
+        A wheel commanded to stop brakes at ``brake_acceleration`` (a motor driver's braking),
         so it comes to rest in finite time instead of along the lag's exponential tail.
         """
         m = self.model
@@ -79,7 +80,7 @@ class VirtualBase(BaseDriver):
         )
         braking = self.target == 0.0  # a stopping wheel brakes at full deceleration, no lag tail
         wanted = np.where(braking, -self.rates, wanted)
-        limit = m.max_acceleration * dt
+        limit = np.where(braking, m.brake_acceleration, m.max_acceleration) * dt
         previous = self.rates
         self.rates = previous + np.clip(wanted, -limit, limit)
         turned = 0.5 * (previous + self.rates) * dt  # trapezoidal wheel angle increments [rad]

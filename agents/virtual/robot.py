@@ -70,6 +70,8 @@ class VirtualRobot:
                 encoder_counts=amr.sea.encoder_counts_proximal,
                 neutral=amr.delta.neutral * ANGLE_SCALE[amr.delta.angle_unit],
                 max_deflection=amr.sea.max_deflection * ANGLE_SCALE[amr.sea.angle_unit],
+                handle_mass=amr.sea.handle_mass,
+                gravity=tuple(amr.mount.homogeneous()[:3, :3].T @ np.array([0.0, 0.0, -9.81])),
             )
             arm = gripper = manipulator = None
             ee_M_camera = np.eye(4)

@@ -1,11 +1,13 @@
 """The virtual series-elastic delta: yoke servos, springs, damped proximal links, encoders.
 
-An external force on the end effector stands for the person.
+An external force on the end effector stands for the person; the handle's weight adds to it.
 
 Per joint i:  I th_p'' = k (th_y - th_p) - c th_p' + tau_ext_i,  tau_ext = J(th_p)^T F_ext
-(virtual work: the force on the platform seen at the proximal joints). The yoke is a position
-servo (speed-limited). The proximal link stops at the joint limits and at the spring's
-mechanical stop (yoke +- max_deflection). Integrated semi-implicitly at the simulator's step.
+(virtual work: the force on the platform seen at the proximal joints), F_ext the person's force
+plus m g. The damping c is set by a damping ratio of each joint's mode, c = 2 zeta sqrt(k I).
+The yoke is a position servo (speed-limited). The proximal link stops at the joint limits and at
+the spring's mechanical stop (yoke +- max_deflection). Integrated semi-implicitly at the
+simulator's step; it starts at rest under the handle's weight.
 """
 
 from __future__ import annotations
@@ -24,19 +26,27 @@ class VirtualSEADelta:
 
     delta: DeltaKinematics
     inertia: float = 0.004  # [kg m^2] proximal link about its joint (with its share of the forearm)
-    damping: float = 0.08  # [N m s/rad]
+    damping_ratio: float = 0.22  # of each joint's mode (0.08 N m s/rad at 8 N m/rad)
     yoke_speed: float = 3.0  # [rad/s] yoke servo speed limit
     encoder_counts: int = 16384
     neutral: float = math.radians(30)
     yoke: np.ndarray | None = None  # (3,) start [rad]; default: the neutral pose
     max_deflection: float = math.inf  # [rad] mechanical stop of the spring, either way
+    handle_mass: float = 0.0  # [kg] platform and handle
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)  # [m/s^2] in the delta's frame
 
     def __post_init__(self) -> None:
         self.yoke = (
             np.full(3, self.neutral) if self.yoke is None else np.asarray(self.yoke, dtype=float)
         )
         self.yoke_target = self.yoke.copy()
+        self.damping = 2.0 * self.damping_ratio * math.sqrt(self.delta.stiffness * self.inertia)
+        self.weight = self.handle_mass * np.asarray(self.gravity, dtype=float)  # [N]
         self.proximal = self.yoke.copy()
+        for _ in range(50):  # at rest under the weight: k (yoke - p) + J(p)^T m g = 0
+            self.proximal = self.yoke + self.delta.jacobian(self.proximal).T @ self.weight / (
+                self.delta.stiffness
+            )
         self.rate = np.zeros(3)
         self.force = np.zeros(3)  # external force on the platform [N], world-aligned
         self._encoder = Encoder(self.encoder_counts)
@@ -66,9 +76,10 @@ class VirtualSEADelta:
             self.yoke_target - self.yoke, -self.yoke_speed * dt, self.yoke_speed * dt
         )
         external = np.zeros(3)
-        if self.force.any():
+        load = self.force + self.weight
+        if load.any():
             try:
-                external = self.delta.jacobian(self.proximal).T @ self.force
+                external = self.delta.jacobian(self.proximal).T @ load
             except UnreachableError:
                 pass  # a pose the legs cannot take: no force gets through
         torque = (
