@@ -15,6 +15,7 @@ from agents.control.hri import (
     OrientationHold,
     P,
     SwitchedPI,
+    Tare,
     ZRotation,
     at_mechanical_stop,
 )
@@ -56,6 +57,15 @@ def test_switched_pi_decays_without_reversing():
     assert speeds[-1] < 0.01 * speeds[0] * 1.5  # exp(-2 * 4 s) of it
 
 
+def test_switched_pi_drives_a_light_diagonal_push_along_it():
+    """Switched per axis, the smaller component (within e_tol) would decay: 22.5 deg off."""
+    law = SwitchedPI(kp=10.0, ki=5.0, ki_decay=2.0, e_tol=0.003)
+    push = 0.0054 * np.array([math.cos(math.radians(22.5)), math.sin(math.radians(22.5))])
+    for _ in range(500):
+        v = law.step(push, 0.002)
+    assert abs(math.degrees(math.atan2(v[1], v[0])) - 22.5) < 1e-6
+
+
 def test_pi_integral_keeps_its_world_direction_when_the_base_turns():
     law = PI(kp=0.0, ki=1.0)
     law.step(np.array([1.0, 0.0]), 1.0)
@@ -94,9 +104,10 @@ def play(
 ):
     """The virtual SEA, the person and the controller, stepped together (no bus)."""
     delta = DeltaKinematics.from_schema(amr.delta, amr.sea.stiffness)
-    stop = math.radians(amr.sea.max_deflection)
-    sea = VirtualSEADelta(delta, neutral=math.radians(amr.delta.neutral), max_deflection=stop)
-    person, controller = Person(segments), HRIController(config)
+    stop, neutral = math.radians(amr.sea.max_deflection), math.radians(amr.delta.neutral)
+    sea = VirtualSEADelta(delta, neutral=neutral, max_deflection=stop)
+    stiffness = delta.handle_stiffness(np.full(3, neutral))[0, 0]
+    person, controller = Person(segments), HRIController(config, stiffness)
     dt, heading, out = 1.0 / config.rate, 0.0, []
     for i in range(int((person.duration + tail) / dt)):
         f = person.force(i * dt)
@@ -151,8 +162,9 @@ def test_limits_hold_in_every_step(amr, segments, law):
 @pytest.mark.parametrize(
     ("direction", "force", "force_limit", "why"),
     [
-        ((1, 0, 0), 250, 140.0, "mechanical stop"),  # the springs reach their end stops first
-        ((0, 0, -1), 250, 140.0, "mechanical stop"),
+        ((1, 0, 0), 250, 140.0, "force limit"),  # measured: the springs reach 177 N and more
+        ((0, 0, -1), 250, 140.0, "force limit"),
+        ((1, 0, 0), 300, 400.0, "saturation"),  # a limit beyond the springs: the end stops
         ((0, 1, 0), 40, 25.0, "above the limit"),  # a lower limit: the force check fires
     ],
 )
@@ -172,7 +184,7 @@ def test_a_hard_push_stops_the_base_until_the_handle_is_let_go(
 
 
 def test_bad_or_stale_readings_stop_at_once(amr):
-    controller = HRIController(amr.hri)
+    controller = HRIController(amr.hri.model_copy(update={"input": "displacement"}))
     for _ in range(200):
         controller.step(np.array([0.05, 0, 0]), np.zeros(3), 0.0, 0.002)
     assert controller.step(np.array([np.nan, 0, 0]), np.zeros(3), 0.0, 0.002).twist.tolist() == [
@@ -183,3 +195,60 @@ def test_bad_or_stale_readings_stop_at_once(amr):
     assert "non-finite" in controller.reason
     result = controller.step(np.zeros(3), np.zeros(3), 0.0, 0.002, fresh=False)
     assert result.stopped and "stale" in result.reason
+
+
+# -- what the laws read: the force along the push, or the paper's displacement ------------------
+
+
+def command_angles(amr, form: str, force: float) -> list[float]:
+    """The commanded twist's bearing less the push's [deg], for 16 pushes (P law, no caps)."""
+    config = amr.hri.model_copy(
+        update={"input": form, "translation": "p", "max_speed": 10.0, "max_acceleration": 100.0}
+    )
+    errors = []
+    for bearing in np.radians(np.arange(0.0, 360.0, 22.5)):
+        direction = (math.cos(bearing), math.sin(bearing), 0.0)
+        push = [Segment(action="push", direction=direction, force=force, duration=0.6, ramp=0.2)]
+        twist = play(amr, config, push, tail=0.0)[-1][1]
+        errors.append(math.degrees(wrap(math.atan2(twist[1], twist[0]) - bearing)))
+    return errors
+
+
+def wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+@pytest.mark.parametrize("force", [20.0, 120.0])
+def test_the_force_input_commands_along_the_push_in_16_directions(amr, force):
+    assert max(abs(e) for e in command_angles(amr, "force", force)) <= 1.0
+
+
+def test_the_papers_displacement_input_strays_from_a_hard_push(amr):
+    """The delta is symmetric about three planes only: its displacement is off the push."""
+    assert max(abs(e) for e in command_angles(amr, "displacement", 120.0)) > 3.0
+
+
+def test_the_force_input_needs_the_handles_stiffness(amr):
+    with pytest.raises(ValueError, match="stiffness"):
+        HRIController(amr.hri)
+
+
+# -- the tare -----------------------------------------------------------------------------------
+
+
+def test_the_tare_takes_still_readings_and_refuses_a_push():
+    weight, sag = np.array([0.0, 0.0, 5.9]), np.array([0.0, 0.0, -3e-3])
+    tare = Tare(samples=10, limit=20.0)
+    for i in range(9):  # settling: the first readings move, the run starts over
+        assert tare.add(sag, weight * (1 + 0.5 * (i < 3) * (-1) ** i)).startswith("taring")
+    assert not tare.done
+    while tare.add(sag, weight):
+        pass
+    assert tare.done and np.allclose(tare.force, weight) and "5.9 N" in tare.describe()
+    d, f = tare.apply(np.array([0.01, 0, -3e-3]), weight + [0, 0, 1])
+    assert np.allclose(d, [0.01, 0, 0]) and np.allclose(f, [0, 0, 1])
+    held = Tare(samples=5, limit=20.0)
+    for _ in range(20):
+        reason = held.add(np.zeros(3), np.array([30.0, 0, 0]))  # a hand on it at start
+    assert not held.done and held.refused == 4 and "let go" in reason
+    assert "non-finite" in held.add(np.full(3, np.nan), np.zeros(3))

@@ -11,6 +11,7 @@ from .laws import (
     TranslationLaw,
     ZRotation,
 )
+from .tare import Tare
 
 __all__ = [
     "PI",
@@ -21,6 +22,7 @@ __all__ = [
     "P",
     "RotationLaw",
     "SwitchedPI",
+    "Tare",
     "TranslationLaw",
     "ZRotation",
     "at_mechanical_stop",

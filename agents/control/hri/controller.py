@@ -1,12 +1,16 @@
 """The HRI loop's pure part: SEA displacement and force in, a safe body twist out.
 
-deadband -> translation law + rotation law -> speed and acceleration limits -> protective stop.
-The protective stop latches when the estimated force exceeds ``force_limit`` (ISO/TS 15066,
-140 N quasi-static for the hand), a joint reaches a mechanical stop (a spring at its end stop
-or a link at its limit: the force is then more than the springs can tell), or a reading is
-non-finite or stale; it clears once the
-readings are fresh and finite and the handle is back within the deadband (let go), and the laws
-start again from rest.
+what the laws read -> deadband -> translation law + rotation law -> speed and acceleration
+limits -> protective stop. The laws read, by ``input``, either the measured push over the
+handle's sideways stiffness at rest, -F / k_h [m] (``force``: along the push, whatever the
+delta's pose), or the paper's displacement (``displacement``: off the push by up to 5 deg where
+the delta is not symmetric, at large deflections).
+
+The protective stop latches on one of four named causes: ``force limit`` (the measured force
+above ``force_limit``, ISO/TS 15066: 140 N quasi-static for the hand), ``saturation`` (a spring
+at its end stop or a link at its limit: the force is then more than the springs can tell),
+``non-finite`` and ``stale`` readings. It clears once the readings are fresh and finite and the
+handle is back within the deadband (let go), and the laws start again from rest.
 """
 
 from __future__ import annotations
@@ -82,6 +86,7 @@ class HRIController:
     """Deadband, laws, limits and the protective stop, stepped at the loop's rate."""
 
     config: HRIConfig
+    stiffness: float | None = None  # [N/m] the handle's sideways stiffness at rest (force input)
     translation: TranslationLaw = field(init=False)
     rotation: RotationLaw = field(init=False)
     limiter: TwistLimiter = field(init=False)
@@ -92,6 +97,8 @@ class HRIController:
 
     def __post_init__(self) -> None:
         c = self.config
+        if c.input == "force" and not (self.stiffness is not None and self.stiffness > 0):
+            raise ValueError("the force input needs the handle's stiffness > 0 [N/m]")
         self.translation = translation_law(c)
         self.rotation = rotation_law(c)
         self.limiter = TwistLimiter(MotionLimits.of_hri(c))
@@ -107,8 +114,9 @@ class HRIController:
     ) -> HRIStep:
         """One period of the loop.
 
-        Args: displacement (3,) [m] and force (3,) [N] of the handle in the base frame, the
-        base's heading [rad] (odometry), ``dt`` [s], ``fresh``: the reading is new enough,
+        Args: displacement (3,) [m] and force (3,) [N] of the handle in the base frame (the
+        springs' force on the platform: a push reads as its opposite), tared; the base's
+        heading [rad] (odometry), ``dt`` [s], ``fresh``: the reading is new enough,
         ``at_stop``: a joint is at a mechanical stop (the springs measure no more).
         """
         c = self.config
@@ -118,15 +126,24 @@ class HRIController:
         if not (
             d.shape == (3,) and f.shape == (3,) and np.isfinite(d).all() and np.isfinite(f).all()
         ):
-            problem = "non-finite SEA reading"
+            problem = "non-finite: an SEA reading is not a number"
         elif not fresh:
-            problem = f"SEA readings stale (older than {c.stale_after * 1e3:.0f} ms)"
+            problem = f"stale: no SEA reading for {c.stale_after * 1e3:.0f} ms"
         elif at_stop:
-            problem = "the handle is at a mechanical stop: the force is beyond what it measures"
+            problem = (
+                "saturation: the handle is at a mechanical stop, the force is beyond what the "
+                "springs measure"
+            )
         elif float(np.linalg.norm(f)) > c.force_limit:
-            problem = f"force {np.linalg.norm(f):.0f} N above the limit {c.force_limit:.0f} N"
+            problem = (
+                f"force limit: {np.linalg.norm(f):.0f} N measured, above the limit "
+                f"{c.force_limit:.0f} N"
+            )
         if problem:
             return self._stop(problem)
+        if c.input == "force":
+            assert self.stiffness is not None
+            d = -f / self.stiffness  # [m] along the push
         if self.stopped:
             if float(np.linalg.norm(d)) > c.deadband:
                 return HRIStep(np.zeros(3), True, self.reason)  # until the handle is let go

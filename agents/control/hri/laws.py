@@ -87,16 +87,18 @@ class PI(TranslationLaw):
 
 @dataclass
 class SwitchedPI(PI):
-    """Eq. (9), read as a leaky integrator.
+    """Eq. (9), read as a leaky integrator, switched on the planar magnitude |d|.
 
-    Per axis, above ``e_tol`` the PI of eq. (8); within it the P term is off and the integral
-    decays on its own at ``ki_decay``::
+    Above ``e_tol`` the PI of eq. (8); within it the P term is off and the integral decays on
+    its own at ``ki_decay``::
 
         |d| >  e_tol:  dI/dt = d,              v = Kp d + Ki I
         |d| <= e_tol:  dI/dt = -Ki2 I,         v = Ki I      (I -> 0, v -> 0, no reversal)
 
     The printed ``v = -Ki2 integral(x)`` would reverse the base on release; the paper's Fig. 9
-    ("PI controller + decay") shows a speed decaying to zero, which the leak gives.
+    ("PI controller + decay") shows a speed decaying to zero, which the leak gives. The paper
+    switches each axis on its own: a light diagonal push whose smaller component is within
+    ``e_tol`` then drives along the other axis only (22.5 deg off a 10 N push at 22.5 deg).
     """
 
     ki_decay: float = 2.0  # [1/s] Ki2
@@ -105,7 +107,7 @@ class SwitchedPI(PI):
     def step(self, displacement: np.ndarray, dt: float) -> np.ndarray:
         """The switched law, axis by axis."""
         d = np.asarray(displacement, dtype=float)
-        active = np.abs(d) > self.e_tol
+        active = np.full(d.shape, float(np.linalg.norm(d)) > self.e_tol)
         if not self._held:
             self.integral = np.where(
                 active, self.integral + d * dt, self.integral * math.exp(-self.ki_decay * dt)
@@ -169,7 +171,7 @@ class OrientationHold(RotationLaw):
     hold_time: float = 1.0  # [s]
     kp: float = 2.0  # [1/s]
     direction_tolerance: float = math.radians(10)
-    min_displacement: float = 0.01  # [m]
+    min_displacement: float = 0.005  # [m] (about 9 N on the project's handle)
     target: float | None = None  # [rad] world heading to reach
     _direction: float | None = None  # [rad] world bearing of the push being held
     _held_for: float = 0.0  # [s]
