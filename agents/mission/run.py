@@ -315,6 +315,8 @@ class MissionRun:
         task = self.mission.file.mission
         assert isinstance(task, CollaborateTask)
         self.running = True
+        if (untared := self._wait_tared()) is not None:
+            return Outcome.FAILED, untared
         try:
             started = expect_reply(swarm.bus.ask(SIM, StartPerson(), 10.0), PersonStarted)
         except (ReplyError, NoReply) as exc:
@@ -337,6 +339,26 @@ class MissionRun:
             f"the person's profile played ({started.duration:.1f} s); peak speed {peak:.3f} m/s, "
             f"{self.trace.stops()} protective stop(s)"
         )
+
+    def _wait_tared(self, timeout: float = 10.0) -> str | None:
+        """Wait (wall ``timeout`` [s] at most) until LARA has tared the handle; why not, if not.
+
+        The person starts after the tare, as a person takes the handle once the robot says it
+        is ready: a push during the tare would be taken for the handle's rest.
+        """
+        assert self.swarm is not None and self.swarm.bus is not None
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.stop_requested.is_set() or (dead := self._dead_agent()) is not None:
+                return None if self.stop_requested.is_set() else dead
+            try:
+                status = expect_reply(self.swarm.bus.ask("lara", StatusRequest(), 2.0), Status)
+                if status.counters.get("hri_tared", 1):
+                    return None
+            except (ReplyError, NoReply):
+                pass
+            time.sleep(0.02)
+        return f"LARA did not tare the handle within {timeout:.0f} s (was it still?)"
 
     def _hri_figures(self) -> dict[str, Any]:
         """The HRI loop's lateness and the encoder-to-wheel latency, from LARA and the sim."""

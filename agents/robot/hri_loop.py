@@ -26,7 +26,7 @@ from collections import deque
 
 import numpy as np
 
-from agents.control.hri import HRIController, at_mechanical_stop
+from agents.control.hri import HRIController, HRIStep, Tare, at_mechanical_stop
 from agents.runtime import Agent, RateLoop, SimClock
 from kinematics import DeltaKinematics, UnreachableError
 from kinematics.config import HRIConfig
@@ -49,16 +49,22 @@ class HRILoop:
         delta: DeltaKinematics,
         config: HRIConfig,
         max_deflection: float,
+        neutral: float,
         driver: str = "sim",
     ) -> None:
         """Configure; :meth:`start` subscribes and starts the thread.
 
-        ``max_deflection`` [rad]: the springs' mechanical stop; ``driver``: the robot process
-        whose ``sea`` stream it reads.
+        ``max_deflection`` [rad]: the springs' mechanical stop; ``neutral`` [rad]: the joints'
+        rest angle, where the handle's stiffness is taken for the force input; ``driver``: the
+        robot process whose ``sea`` stream it reads.
         """
         self.agent, self.delta, self.config, self.driver = agent, delta, config, driver
         self.max_deflection = max_deflection
-        self.controller = HRIController(config)
+        stiffness = delta.handle_stiffness(np.full(3, neutral))
+        self.stiffness = float(stiffness[0, 0])  # [N/m] sideways, at rest (isotropic in x-y)
+        self.controller = HRIController(config, self.stiffness)
+        # the first still readings are the handle at rest (its weight): subtracted from then on
+        self.tare = Tare(max(1, round(config.tare_time * config.rate)), limit=config.tare_limit)
         self.period = 1.0 / config.rate
         self.loop = RateLoop(
             agent.clock, self.period, self.step, f"{agent.name}-hri", config.priority
@@ -199,26 +205,39 @@ class HRILoop:
             force = self.delta.sea_force(yoke, proximal)
         except (UnreachableError, np.linalg.LinAlgError, ValueError):
             displacement = force = np.full(3, np.nan)  # the controller stops on it
-        result = self.controller.step(
-            displacement,
-            force,
-            heading,
-            self.period,
-            fresh,
-            at_mechanical_stop(self.delta, yoke, proximal, self.max_deflection),
-        )
+        finite = bool(np.isfinite(displacement).all() and np.isfinite(force).all())
+        if finite:  # LARA's sea stream: the kinematics of the encoders, untared
+            raw = {"displacement": vector3(displacement), "force": vector3(force)}
+            self.last = reading.model_copy(update=raw)
+        taring = ""
+        if not self.tare.done:
+            taring = self.tare.add(displacement, force)
+            if self.tare.done:
+                self.agent.activity = f"collaborating; {self.tare.describe()}"
+        displacement, force = self.tare.apply(displacement, force)
+        if taring:
+            result = HRIStep(np.zeros(3), True, taring)
+        else:
+            result = self.controller.step(
+                displacement,
+                force,
+                heading,
+                self.period,
+                fresh,
+                at_mechanical_stop(self.delta, yoke, proximal, self.max_deflection),
+            )
         vx, vy, wz = (float(v) for v in result.twist)
         agent = self.agent
         agent.action.publish(
-            "cmd_vel", VelocityCommand(stamp=now, vx=vx, vy=vy, wz=wz, source_stamp=stamp)
+            "cmd_vel",
+            VelocityCommand(
+                stamp=now, vx=vx, vy=vy, wz=wz, source_stamp=stamp, stop=result.stopped
+            ),
         )
-        finite = bool(np.isfinite(displacement).all() and np.isfinite(force).all())
-        d, f = (
+        d, f = (  # what the laws were given: tared
             vector3(displacement if finite else np.zeros(3)),
             vector3(force if finite else np.zeros(3)),
         )
-        if finite:
-            self.last = reading.model_copy(update={"displacement": d, "force": f})
         agent.action.publish(
             "hri",
             HRIState(

@@ -100,6 +100,7 @@ class LARA(Agent):
                     self.delta,
                     hri,
                     config.sea.max_deflection * ANGLE_SCALE[config.sea.angle_unit],
+                    config.delta.neutral * ANGLE_SCALE[config.delta.angle_unit],
                     self.driver,
                 )
                 self.hri.start()
@@ -203,6 +204,11 @@ class LARA(Agent):
             "hri_heading_waits_out": self.hri.heading_waits_out,
             "hri_stops": self.hri.controller.stops,
             "hri_realtime": int(loop.realtime),
+            "hri_tared": int(self.hri.tare.done),  # the handle's rest reading is subtracted
+            "hri_tare_mN": round(float(np.linalg.norm(self.hri.tare.force)) * 1e3)
+            if self.hri.tare.force is not None
+            else 0,
+            "hri_tares_refused": self.hri.tare.refused,
         }
         return status.model_copy(update={"counters": {**status.counters, **extra}})
 

@@ -343,6 +343,9 @@ class LMRA(Agent):
                 [velocity.vx, velocity.vy if self.drive.holonomic else 0.0, velocity.wz]
             )
             source = velocity.source_stamp
+            if velocity.stop and self.twist.any():  # the commander's protective stop
+                self.supervision.count("commanded_stops")
+                self.limiter.reset()
         elif self.twist.any():  # the watchdog: no fresh command, a protective stop (full braking)
             self.supervision.count("watchdog_stops")
             self.limiter.reset()

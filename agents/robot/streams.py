@@ -35,6 +35,7 @@ class WheelCommand(Content):
     stamp: int
     rates: list[float]
     source_stamp: int | None = None  # [ns] the sensor sample it came from (HRI latency)
+    stop: bool = False  # a protective stop: LMRA brakes at once, without its ramp
 
 
 class JointCommand(Content):
@@ -165,6 +166,7 @@ class VelocityCommand(Content):
     vy: float = 0.0
     wz: float = 0.0
     source_stamp: int | None = None  # [ns] the sensor sample it came from (HRI latency)
+    stop: bool = False  # a protective stop: LMRA brakes at once, without its ramp
 
 
 class CameraImage(Content):
@@ -190,8 +192,8 @@ class HRIState(Content):
     kind: Literal["HRIState"] = "HRIState"
     stamp: int  # [ns] the step
     source_stamp: int  # [ns] the SEA sample used
-    displacement: tuple[float, float, float]  # [m] base frame
-    force: tuple[float, float, float]  # [N] the springs' estimate
+    displacement: tuple[float, float, float]  # [m] base frame, less the handle at rest (tared)
+    force: tuple[float, float, float]  # [N] the springs' estimate, tared
     heading: float = 0.0  # [rad] the odometry heading the step used
     twist: tuple[float, float, float]  # [m/s, m/s, rad/s] commanded
     stopped: bool = False  # a protective stop holds the base

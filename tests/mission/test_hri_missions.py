@@ -52,18 +52,21 @@ def after(trace, t0):
     return trace["t"] >= t0
 
 
-def test_p_mission_swings_after_the_release_and_stops_with_the_spring(tmp_path):
+def test_p_mission_stops_with_the_spring_after_the_release(tmp_path):
     report, trace = launch_hri("hri_p", tmp_path)
     release = report["hri"]["releases"][0]
     vx = trace["vx"][after(trace, release)]
-    moving = vx[np.abs(vx) > 1e-4]
-    assert (np.diff(np.sign(moving)) != 0).sum() >= 1  # the swing of Fig. 7
+    dx = trace["dx"][after(trace, release)]
+    swinging = dx[np.abs(dx) > 2e-4]
+    assert (np.diff(np.sign(swinging)) != 0).sum() >= 1  # the spring's rebound of Fig. 7
+    assert vx.min() >= -0.05 * trace["vx"].max()  # too fast (19 Hz) for the command to follow
     d = np.hypot(trace["dx"], trace["dy"])[after(trace, release)]
     t = trace["t"][after(trace, release)]
     last_moving = t[np.abs(vx) > 1e-6].max()
     last_deflected = t[d > 0.002].max()  # the deadband
     assert abs(last_moving - last_deflected) < 0.05  # it stops when the spring settles
-    assert report["base_travel_m"] > 0.3
+    assert last_moving - release < 0.15
+    assert report["base_travel_m"] > 0.25
 
 
 def test_pi_mission_keeps_moving_after_the_release(tmp_path):
@@ -130,20 +133,27 @@ def _pushing(
     tmp_path: Path, name: str, direction: list[float], obstacles: list[dict], rotation: str
 ) -> Path:
     """A person pushing 20 N for 8 s (switched PI) on a floor with these obstacles."""
+    push = {"action": "push", "direction": direction, "force": 20, "duration": 8.0}
+    return _collaborating(
+        tmp_path, name, [push, {"action": "release", "duration": 1.0}], obstacles, rotation
+    )
+
+
+def _collaborating(
+    tmp_path: Path, name: str, person: list[dict], obstacles: list[dict], rotation: str
+) -> Path:
+    """A collaborative mission file (switched PI, at speed 2) with this person and floor."""
     import yaml
 
     data = {
         "name": name,
-        "description": "a push toward an obstacle",
+        "description": "a person and the collaborative robot",
         "robot": str(ROOT / "configs" / "sea_delta_amr.yaml"),
         "world": {"obstacles": obstacles},
         "mission": {
             "type": "collaborate",
             "hri": {"translation": "switched_pi", "rotation": rotation},
-            "person": [
-                {"action": "push", "direction": direction, "force": 20, "duration": 8.0},
-                {"action": "release", "duration": 1.0},
-            ],
+            "person": person,
             "settle": 0.5,
         },
         "speed": 2,
@@ -151,6 +161,18 @@ def _pushing(
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
+
+
+def test_the_z_law_keeps_still_with_the_handles_weight_on(tmp_path):
+    """0.6 kg on the springs reads 5.9 N up, 3.2 mm as the force input: above the deadband,
+    it would turn the base 8 deg in 3 s. LARA tares it before the person starts."""
+    nobody = [{"action": "release", "duration": 3.0}]
+    report, trace = launch_hri(_collaborating(tmp_path, "weight", nobody, [], "z"), tmp_path)
+    assert report["hri"]["hri_tared"] == 1
+    # within the encoders' resolution: a count of a 14-bit encoder is about 0.35 N along z here
+    assert abs(report["hri"]["hri_tare_mN"] - 0.6 * 9.81 * 1e3) < 500
+    assert abs(np.degrees(report["final_base_pose"]["theta"])) < 0.1
+    assert np.abs(trace["wz"]).max() == 0.0 and report["hri"]["stops"] == 0
 
 
 WALL_AHEAD = {"type": "polygon", "vertices": [[1.5, -2], [1.7, -2], [1.7, 2], [1.5, 2]]}

@@ -39,7 +39,8 @@ def sample_loop(amr):
     yoke, proximal = VirtualSEADelta(
         delta, neutral=math.radians(amr.delta.neutral), max_deflection=stop
     ).encoders()
-    loop = HRILoop(agent, delta, amr.hri, stop)
+    hri = amr.hri.model_copy(update={"tare_time": 0.002})  # tared on the first sample
+    loop = HRILoop(agent, delta, hri, stop, math.radians(amr.delta.neutral))
     steps: list[HRIState] = []
     bus.subscribe(bus.key("lara", "hri"), HRIState, lambda _k, h: steps.append(h))
     sim = LocalBus(hub, "r", "sim", now=clock.now)

@@ -102,7 +102,8 @@ def test_sea_readings_match_the_kinematics_at_equilibrium(tmp_path):
         last = readings[-1]
         expected_displacement = delta.displacement(np.array(last.yoke), np.array(last.proximal))
         assert np.allclose(last.displacement, expected_displacement, atol=1e-12)
-        assert np.allclose(last.force, -np.array(push), atol=0.3)  # springs balance the hand
+        weight = np.array([0.0, 0.0, -0.6 * 9.81])  # the handle's 0.6 kg (the robot file)
+        assert np.allclose(last.force, -(np.array(push) + weight), atol=0.4)  # hand and weight
         assert last.displacement[0] > 0.003 and last.displacement[1] < -0.001
     finally:
         swarm.stop()
