@@ -15,12 +15,16 @@ delta:
   theta_max: 85
   neutral: 30     # rest pose of the handle: platform about 0.33 m below the base
 
+# Springs and travel measure more than the 140 N protective stop in every direction before
+# a mechanical stop: the weakest direction (+y) reaches its stops at about
+# 177 N, and 20 N deflects the handle 10.8 mm (docs/hri.md, "The springs").
 sea:
   angle_unit: deg
-  stiffness: 8.0              # [N m/rad] torsion spring between yoke and proximal link
+  stiffness: 56.0             # [N m/rad] torsion spring between yoke and proximal link
   encoder_counts_yoke: 16384  # 14-bit absolute encoders on both sides of the spring
   encoder_counts_proximal: 16384
   max_deflection: 30          # mechanical stop of the spring
+  handle_mass: 0.6            # [kg] platform, force plate and grip (LARA tares it at start)
 
 # Mecanum base (rollers at 45 deg, X layout); an omni variant:
 #   base: {type: omni, length_unit: m, wheel_radius: 0.05, base_radius: 0.22, n_wheels: 3}
@@ -50,11 +54,12 @@ hri:
   rate: 500
   translation: switched_pi
   rotation: none
-  kp: 2.0
-  ki: 1.0
+  input: force              # the laws read the measured push / the handle's stiffness (1860 N/m)
+  kp: 10.0                  # [1/s] 20 N: 0.11 m/s; the 0.25 m/s cap from about 47 N
+  ki: 5.0
   ki_decay: 2.0
-  e_tol: 0.005
-  kp_rotation: 10.0
+  e_tol: 0.003              # [m] about 6 N
+  kp_rotation: 15.0
   hold_time: 1.0
   deadband: 0.002
   max_speed: 0.25
