@@ -34,6 +34,9 @@ KEYS = {
         "hri_500hz_steps",
         "hri_500hz_latency_p50_us",
         "hri_1000hz_latency_p50_us",
+        "sweep_missions",
+        "sweep_pushes_above_140n",
+        "sweep_rest_after_140n_s_max",
     ),
     "log.py": ("record_per_s", "replay_per_s", "in_log", "replay_received"),
     "mission.py": ("alive_after_s", "mission_wall_s", "mission_sim_s", "bus_messages_per_s"),
@@ -67,6 +70,10 @@ def test_bench_runs_quick(script):
         assert figures["lost"] == 0
     if script == "log.py":
         assert figures["lost"] == 0 and figures["replay_received"] == figures["messages"]
+    if script == "hri.py":  # 20 and 150 N on open floor and toward a wall: a stop at 140 N only
+        assert figures["sweep_accomplished"] == figures["sweep_missions"] == 2
+        assert figures["sweep_contacts"] == 0 and figures["sweep_stops_below_120n"] == 0
+        assert figures["sweep_stop_reasons"] == ["force limit"]
     if script == "mission.py":  # once without the live view, once with it and a viewer
         assert figures["outcomes"] == ["accomplished"] * 2
         assert figures["viewer_messages"][0] > 100 and figures["view_rejected"] == [0]
