@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agents.control.limits import MotionLimits, TwistLimiter
+from agents.errors import InvalidValueError
 from kinematics import DeltaKinematics
 from kinematics.config import HRIConfig
 from kinematics.frames import wrap_angle
@@ -98,7 +99,7 @@ class HRIController:
     def __post_init__(self) -> None:
         c = self.config
         if c.input == "force" and not (self.stiffness is not None and self.stiffness > 0):
-            raise ValueError("the force input needs the handle's stiffness > 0 [N/m]")
+            raise InvalidValueError("the force input needs the handle's stiffness > 0 [N/m]")
         self.translation = translation_law(c)
         self.rotation = rotation_law(c)
         self.limiter = TwistLimiter(MotionLimits.of_hri(c))
