@@ -13,7 +13,10 @@ step on ``lara/hri``. Two ways of keeping time:
   replay of a log through a live LARA reproduces its commands exactly. Staleness is read
   from the stamps too: a sample more than ``stale_after`` after the one before is stepped as
   stale (a protective stop); and when samples stop while the clock goes on, the loop steps
-  on the last one as stale, once ``STALE_GRACE`` of wall time has passed without any.
+  on the last one as stale, once ``STALE_GRACE`` of wall time has passed without any. A loop
+  more than ``CATCH_UP`` behind the clock with newer samples queued (a loaded machine) skips
+  to the newest: its commands would reach LMRA older than its 200 ms watchdog, and stepping the
+  backlog in turn kept it behind, the base stopped in the middle of a push.
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ HEADING_DELAY = 20_000_000  # [ns] odometry used is at least this much older tha
 # runs each subscription's callbacks on a thread of its own, so the clock's can run ahead of
 # the samples' (by tens of ms on a loaded machine) when nothing is missing
 STALE_GRACE = 0.5
+CATCH_UP = 100_000_000  # [ns] behind the clock, with newer samples queued: on to the newest
 
 
 class HRILoop:
@@ -81,6 +85,7 @@ class HRILoop:
         self._due = 0  # [ns] the next step's time (sample-driven)
         self._gone_at: int | None = None  # the newest odometry stamp when a wait ran out
         self.heading_waits_out = 0  # waits for odometry that ran out (its stream stopped)
+        self.samples_skipped = 0  # queued samples passed over to catch up with the clock
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -184,6 +189,11 @@ class HRILoop:
                 continue
             arrived = time.monotonic()
             hole = last is not None and reading.stamp - last.stamp > stale
+            while not self._samples.empty() and self.agent.clock.now() - reading.stamp > CATCH_UP:
+                newer = self._samples.get_nowait()  # commands this late LMRA would not follow
+                hole = hole or newer.stamp - reading.stamp > stale
+                reading = newer
+                self.samples_skipped += 1
             last = reading
             if reading.stamp < self._due:
                 continue  # faster samples than the loop's rate

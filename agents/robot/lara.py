@@ -202,6 +202,7 @@ class LARA(Agent):
             "hri_overruns": loop.overruns,
             "hri_errors": loop.errors,
             "hri_heading_waits_out": self.hri.heading_waits_out,
+            "hri_samples_skipped": self.hri.samples_skipped,
             "hri_stops": self.hri.controller.stops,
             "hri_realtime": int(loop.realtime),
             "hri_tared": int(self.hri.tare.done),  # the handle's rest reading is subtracted

@@ -69,10 +69,25 @@ def test_a_clock_ahead_of_late_samples_is_not_staleness(sample_loop):
     settle(steps, 1)
     tick(200)  # each subscription has its own thread: the clock's can run ahead
     time.sleep(0.1)
-    for ms in range(2, 202, 2):
+    for n, ms in enumerate(range(2, 202, 2), start=2):
         sample(ms)
-    settle(steps, 101)
+        settle(steps, n)  # as they come from the robot: each one is stepped
     assert len(steps) == 101 and not any(s.stopped for s in steps)
+
+
+def test_a_loop_far_behind_the_clock_skips_to_the_newest_sample(sample_loop):
+    """A loaded machine: the clock at 0.9 s, 400 samples (0 to 0.8 s) queued at once; stepped
+    in turn, the loop stayed behind LMRA's watchdog. It goes on to the newest, without a stop."""
+    steps, sample, tick = sample_loop
+    tick(900)
+    time.sleep(0.05)
+    for ms in range(0, 800, 2):
+        sample(ms)
+    deadline = time.monotonic() + 5.0
+    while (not steps or steps[-1].source_stamp != 798_000_000) and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert steps[-1].source_stamp == 798_000_000
+    assert len(steps) < 400 and not any(s.stopped for s in steps)
 
 
 def test_a_hole_in_the_samples_is_a_protective_stop(sample_loop):
