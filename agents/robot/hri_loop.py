@@ -41,7 +41,7 @@ HEADING_DELAY = 20_000_000  # [ns] odometry used is at least this much older tha
 # runs each subscription's callbacks on a thread of its own, so the clock's can run ahead of
 # the samples' (by tens of ms on a loaded machine) when nothing is missing
 STALE_GRACE = 0.5
-CATCH_UP = 100_000_000  # [ns] behind the clock, with newer samples queued: on to the newest
+CATCH_UP = 150_000_000  # [ns] behind the clock, with newer samples queued: on to the newest
 
 
 class HRILoop:

@@ -338,7 +338,7 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
             lambda _k, h: live_states.__setitem__(h.stamp, h),
         )
         time.sleep(0.5)
-        stats = Replayer(swarm.bus, log, rate=2.0, replace=("lara",)).run()
+        stats = Replayer(swarm.bus, log, rate=1.0, replace=("lara",)).run()  # as recorded
         last_sample = max(
             json.loads(m.data)["stamp"] for m in iter_log(log) if m.key.endswith("/sim/sea")
         )
