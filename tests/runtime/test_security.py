@@ -43,6 +43,17 @@ def raw_session(endpoint: str, credential: Credential | None = None) -> zenoh.Se
     return zenoh.open(config)
 
 
+def session_when_listening(credential: Credential, deadline: float) -> zenoh.Session:
+    """A session with a credential written before its router listens (the launcher's order)."""
+    while True:
+        try:
+            return raw_session(credential.endpoints[0], credential)
+        except zenoh.ZError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.1)
+
+
 def envelope(sender: str, receiver: str, content, **fields) -> bytes:  # noqa: ANN001
     return Envelope(
         id=f"{sender}-forged-{time.time_ns()}",
@@ -219,7 +230,7 @@ def test_a_forged_outcome_does_not_end_a_mission(tmp_path):
     while not (run / "credentials" / "hara.json").exists() and time.monotonic() < deadline:
         time.sleep(0.1)
     credential = Credential.read(run / "credentials" / "hara.json")
-    hara = raw_session(credential.endpoints[0], credential)
+    hara = session_when_listening(credential, deadline)
     requests: list[Envelope] = []
     hara.declare_subscriber(
         f"mm/{ROBOT}/sa/inbox/launcher",
