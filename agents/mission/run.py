@@ -316,7 +316,7 @@ class MissionRun:
         assert isinstance(task, CollaborateTask)
         self.running = True
         if (untared := self._wait_tared()) is not None:
-            return Outcome.FAILED, untared
+            return untared
         try:
             started = expect_reply(swarm.bus.ask(SIM, StartPerson(), 10.0), PersonStarted)
         except (ReplyError, NoReply) as exc:
@@ -340,8 +340,8 @@ class MissionRun:
             f"{self.trace.stops()} protective stop(s)"
         )
 
-    def _wait_tared(self, timeout: float = 10.0) -> str | None:
-        """Wait (wall ``timeout`` [s] at most) until LARA has tared the handle; why not, if not.
+    def _wait_tared(self, timeout: float = 10.0) -> tuple[Outcome, str] | None:
+        """Wait (wall ``timeout`` [s] at most) until LARA has tared the handle; the end, if not.
 
         The person starts after the tare, as a person takes the handle once the robot says it
         is ready: a push during the tare would be taken for the handle's rest.
@@ -349,8 +349,10 @@ class MissionRun:
         assert self.swarm is not None and self.swarm.bus is not None
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            if self.stop_requested.is_set() or (dead := self._dead_agent()) is not None:
-                return None if self.stop_requested.is_set() else dead
+            if self.stop_requested.is_set():
+                return Outcome.ABORTED, "stopped by the user"
+            if (dead := self._dead_agent()) is not None:
+                return Outcome.FAILED, dead
             try:
                 status = expect_reply(self.swarm.bus.ask("lara", StatusRequest(), 2.0), Status)
                 if status.counters.get("hri_tared", 1):
@@ -358,7 +360,8 @@ class MissionRun:
             except (ReplyError, NoReply):
                 pass
             time.sleep(0.02)
-        return f"LARA did not tare the handle within {timeout:.0f} s (was it still?)"
+        why = f"LARA did not tare the handle within {timeout:.0f} s (was it still?)"
+        return Outcome.FAILED, why
 
     def _hri_figures(self) -> dict[str, Any]:
         """The HRI loop's lateness and the encoder-to-wheel latency, from LARA and the sim."""
