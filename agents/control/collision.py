@@ -49,12 +49,8 @@ class CollisionMonitor:
     step: float = 0.05  # [s] of the forward simulation
     enabled: bool = True
 
-    def limit(self, twist: np.ndarray, points: np.ndarray, approach: bool = True) -> MonitorResult:
-        """The twist (3,) made safe against ``points`` (N, 2) [m] in the base frame.
-
-        ``approach`` False: the stop zone only (a path follower that slows near obstacles
-        itself keeps its own pace; nothing still moves toward what is within the margin).
-        """
+    def limit(self, twist: np.ndarray, points: np.ndarray) -> MonitorResult:
+        """The twist (3,) made safe against ``points`` (N, 2) [m] in the base frame."""
         twist = np.asarray(twist, dtype=float).copy()
         if not self.enabled or not twist.any() or len(points) == 0:
             return MonitorResult(twist, 1.0, "")
@@ -68,7 +64,7 @@ class CollisionMonitor:
             if reason:
                 scale = _norm(twist) / max(_norm(before), 1e-12) if twist.any() else 0.0
         far = points[~near]
-        if approach and twist.any() and len(far):
+        if twist.any() and len(far):
             margins = self._margins(normal[near], gap[near])
             t, side = self._time_to_contact(twist, far, margins)
             if t < self.time_to_collision:

@@ -350,9 +350,8 @@ class LMRA(Agent):
             self.supervision.count("watchdog_stops")
             self.limiter.reset()
         if wanted.any():  # below every mode: nothing toward what is near, slower toward it
-            following = self.goal_request is not None  # the follower slows near obstacles
             points = self._obstacles() if points is None else points
-            checked = self.monitor.limit(wanted, points, approach=not following)
+            checked = self.monitor.limit(wanted, points)
             self._monitored(checked.reason)
             wanted = checked.twist
             if checked.limited and not wanted.any():  # held still: brake at once, no ramp
