@@ -47,6 +47,7 @@ from agents.mission import load_mission, read_trace, swarm_for  # noqa: E402
 from agents.robot.protocol import StartPerson  # noqa: E402
 from agents.runtime import StatusRequest  # noqa: E402
 from agents.runtime.swarm import Swarm, SwarmSpec  # noqa: E402
+from kinematics.config import load_robot  # noqa: E402
 
 
 def spec_at(rate: float) -> SwarmSpec:
@@ -100,7 +101,7 @@ def measure(rate: float, seconds: float, directory: Path) -> dict[str, int]:
 FORCES = (10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 120.0, 150.0)  # [N]
 RAMP, HOLD, LET_GO = 0.3, 1.2, 0.8  # [s] of each push
 WALL_GAP = 0.8  # [m] from the footprint to the wall, along the push
-FOOTPRINT = (0.30, 0.26)  # [m] half length, half width (configs/sea_delta_amr.yaml)
+ROBOT = ROOT / "configs" / "sea_delta_amr.yaml"
 REST_SPEED = 0.01  # [m/s]
 
 
@@ -116,14 +117,15 @@ def sweep_mission(path: Path, bearing: float, forces: tuple[float, ...], floor: 
         person.append({"action": "release", "duration": LET_GO})
     obstacles = []
     if floor == "wall":  # a wall across the push, WALL_GAP ahead of the footprint's edge
-        near = FOOTPRINT[0] * abs(c) + FOOTPRINT[1] * abs(s) + WALL_GAP
+        (_, front), (_, side) = load_robot(ROBOT).base.footprint_m()  # a centred rectangle
+        near = front * abs(c) + side * abs(s) + WALL_GAP
         ends = [(near, -2.0), (near + 0.2, -2.0), (near + 0.2, 2.0), (near, 2.0)]
         vertices = [[x * c - y * s, x * s + y * c] for x, y in ends]
         obstacles.append({"type": "polygon", "vertices": vertices})
     data = {
         "name": path.stem,
         "description": f"pushes of {forces[0]:.0f}-{forces[-1]:.0f} N along {bearing:.2f} rad",
-        "robot": str(ROOT / "configs" / "sea_delta_amr.yaml"),
+        "robot": str(ROBOT),
         "world": {"obstacles": obstacles},
         "mission": {
             "type": "collaborate",

@@ -35,7 +35,6 @@ class WheelCommand(Content):
     stamp: int
     rates: list[float]
     source_stamp: int | None = None  # [ns] the sensor sample it came from (HRI latency)
-    stop: bool = False  # a protective stop: LMRA brakes at once, without its ramp
 
 
 class JointCommand(Content):
