@@ -56,6 +56,50 @@ def _edges_intersect(p: np.ndarray, q: np.ndarray) -> bool:
     return bool((((d1 > 0) != (d2 > 0)) & ((d3 > 0) != (d4 > 0))).any())
 
 
+_SMALL = 16  # vertices up to which a test runs on plain floats
+
+
+def _inside(x: float, y: float, vertices: list[list[float]] | list[tuple[float, float]]) -> bool:
+    """Even-odd rule for one point, on plain floats (as :func:`point_in_polygon`)."""
+    inside = False
+    x1, y1 = vertices[-1]
+    for x2, y2 in vertices:
+        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+        x1, y1 = x2, y2
+    return inside
+
+
+def _closest_squared(x: float, y: float, vertices: list[list[float]]) -> float:
+    """Squared distance from (x, y) to the closed polygon's edges, on plain floats."""
+    best = math.inf
+    ax, ay = vertices[-1]
+    for bx, by in vertices:
+        ex, ey = bx - ax, by - ay
+        length = ex * ex + ey * ey
+        t = ((x - ax) * ex + (y - ay) * ey) / length if length > 0.0 else 0.0
+        t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+        dx, dy = ax + t * ex - x, ay + t * ey - y
+        best = min(best, dx * dx + dy * dy)
+        ax, ay = bx, by
+    return best
+
+
+def _edges_cross(p: list[tuple[float, float]], q: list[list[float]]) -> bool:
+    """:func:`_edges_intersect` on plain floats (the same strict test)."""
+    for i, (ax, ay) in enumerate(p):
+        bx, by = p[(i + 1) % len(p)]
+        for j, (cx, cy) in enumerate(q):
+            dx, dy = q[(j + 1) % len(q)]
+            d1 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
+            d2 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
+            d3 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+            d4 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
+            if ((d1 > 0) != (d2 > 0)) and ((d3 > 0) != (d4 > 0)):
+                return True
+    return False
+
+
 @dataclass(frozen=True)
 class Circle:
     """A round obstacle: centre (x, y) [m] and radius [m]."""
@@ -80,6 +124,11 @@ class Circle:
 
     def intersects(self, polygon: np.ndarray) -> bool:
         """True if the circle overlaps the closed polygon (N, 2)."""
+        if len(polygon) <= _SMALL:  # a footprint: plain floats beat NumPy's overhead
+            vertices = polygon.tolist()
+            if _inside(self.x, self.y, vertices):
+                return True
+            return _closest_squared(self.x, self.y, vertices) < self.radius * self.radius
         centre = np.array([self.x, self.y])
         if point_in_polygon(centre[None], polygon)[0]:
             return True
@@ -124,6 +173,11 @@ class Polygon:
 
     def intersects(self, polygon: np.ndarray) -> bool:
         """True if this polygon overlaps the closed polygon (N, 2)."""
+        if len(polygon) * len(self.vertices) <= _SMALL * _SMALL:
+            vertices, theirs = list(self.vertices), polygon.tolist()
+            (x, y), (u, v) = theirs[0], vertices[0]
+            inside = _inside(x, y, vertices) or _inside(u, v, theirs)
+            return inside or _edges_cross(vertices, theirs)
         mine = self.array
         if point_in_polygon(polygon[:1], mine)[0] or point_in_polygon(mine[:1], polygon)[0]:
             return True
@@ -173,3 +227,58 @@ def footprint_clearance(
             gaps += [float(_segment_distances(p, mine).min()) for p in polygon]
             best = min(best, *gaps)
     return best
+
+
+class NearIndex:
+    """Which obstacles may touch a disc of radius ``reach`` [m], by a precomputed grid.
+
+    The broad phase of a footprint test (a footprint lies inside the disc of its farthest
+    corner): each node of a square grid of ``cell`` [m] over the obstacles keeps the obstacles
+    within ``reach`` plus half a cell's diagonal of it, exactly (each obstacle's own distance),
+    so a point's nearest node names every obstacle within ``reach`` of the point, and most
+    points name none. The grid covers the obstacles grown by ``reach`` and a cell: a point off
+    it is near none.
+    """
+
+    MAX_NODES = 250_000  # a larger floor gets larger cells
+
+    def __init__(self, obstacles: tuple[Obstacle, ...], reach: float, cell: float = 0.1) -> None:
+        """Index ``obstacles`` for discs of radius ``reach`` [m] on a grid of ``cell`` [m]."""
+        self.obstacles, self.reach = obstacles, reach
+        self._candidates: dict[tuple[int, int], tuple[int, ...]] = {}
+        self._origin = (0.0, 0.0)
+        self._shape = (0, 0)
+        if not obstacles:
+            self.cell = cell
+            return
+        bounds = np.array([obstacle.bounds for obstacle in obstacles])  # (O, 3)
+        grow = reach + cell
+        lo = (bounds[:, :2] - bounds[:, 2:]).min(axis=0) - grow
+        hi = (bounds[:, :2] + bounds[:, 2:]).max(axis=0) + grow
+        cell = max(cell, math.sqrt(float(np.prod(hi - lo)) / self.MAX_NODES))
+        self.cell = cell
+        cols, rows = (np.ceil((hi - lo) / cell).astype(int) + 1).tolist()
+        self._origin, self._shape = (float(lo[0]), float(lo[1])), (rows, cols)
+        xs, ys = np.meshgrid(lo[0] + cell * np.arange(cols), lo[1] + cell * np.arange(rows))
+        nodes = np.column_stack([xs.ravel(), ys.ravel()])  # (rows * cols, 2), row-major
+        limit = reach + cell * math.sqrt(0.5)
+        near: dict[int, list[int]] = {}
+        for index, obstacle in enumerate(obstacles):
+            x, y, radius = obstacle.bounds
+            box = (np.abs(nodes[:, 0] - x) <= radius + limit) & (
+                np.abs(nodes[:, 1] - y) <= radius + limit
+            )
+            ids = np.flatnonzero(box)
+            close = ids[obstacle.distance_to(nodes[ids]) <= limit]
+            for node in close.tolist():
+                near.setdefault(node, []).append(index)
+        self._candidates = {divmod(node, cols): tuple(ids) for node, ids in near.items()}
+
+    def near(self, x: float, y: float) -> tuple[int, ...]:
+        """Indices of the obstacles that may come within ``reach`` of (x, y) [m]."""
+        rows, cols = self._shape
+        col = round((x - self._origin[0]) / self.cell)
+        row = round((y - self._origin[1]) / self.cell)
+        if 0 <= row < rows and 0 <= col < cols:
+            return self._candidates.get((row, col), ())
+        return ()

@@ -29,13 +29,19 @@ def _sinc_cosc(t: float) -> tuple[float, float]:
     return math.sin(t) / t, (1.0 - math.cos(t)) / t
 
 
-def integrate_twist(dx: float, dy: float, dtheta: float) -> Pose2D:
+def integrate_twist(dx: float, dy: float, dtheta: float, start: Pose2D | None = None) -> Pose2D:
     """exp in SE(2) of a constant body twist whose integral over the step is (dx, dy, dtheta).
 
-    The pose reached from the origin [m, m, rad].
+    The pose reached from ``start`` (default: the origin) [m, m, rad]: ``start @ exp(...)``.
     """
     s, c = _sinc_cosc(dtheta)
-    return Pose2D(dx * s - dy * c, dx * c + dy * s, dtheta)
+    ex, ey = dx * s - dy * c, dx * c + dy * s
+    if start is None:
+        return Pose2D(ex, ey, dtheta)
+    cos, sin = math.cos(start.theta), math.sin(start.theta)
+    return Pose2D(
+        start.x + cos * ex - sin * ey, start.y + sin * ex + cos * ey, start.theta + dtheta
+    )
 
 
 class Encoder:
@@ -100,7 +106,7 @@ class Odometry:
         dx, dy, dtheta = self.drive.body_displacement(
             check_vector("wheel_angle_increments", wheel_angle_increments, self.drive.n_wheels)
         ).tolist()
-        self._pose = self._pose @ integrate_twist(dx, dy, dtheta)
+        self._pose = integrate_twist(dx, dy, dtheta, self._pose)
         return self._pose
 
     def update_counts(self, count_increments: object) -> Pose2D:
