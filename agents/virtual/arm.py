@@ -25,6 +25,8 @@ class VirtualArm:
         )
         self.target = self.q.copy()
         self.velocity = np.zeros_like(self.q)
+        self._settled = True  # on the target, still: a step changes nothing
+        self.version = 0  # counts the steps that moved a joint
 
     def command_positions(self, q: np.ndarray) -> bool:
         """Set a target (n,) [rad]; refused (False) if non-finite or out of limits."""
@@ -37,6 +39,7 @@ class VirtualArm:
         ):
             return False
         self.target = q.copy()
+        self._settled = False
         return True
 
     def positions(self) -> np.ndarray:
@@ -45,10 +48,20 @@ class VirtualArm:
 
     def step(self, dt: float) -> None:
         """Advance ``dt`` [s] toward the target at the speed limits."""
+        if self._settled:
+            return
+        self.version += 1
         error = self.target - self.q
         move = np.clip(error, -self.max_velocity * dt, self.max_velocity * dt)
         self.velocity = move / dt if dt > 0 else np.zeros_like(move)
         self.q = np.clip(self.q + move, self.lower, self.upper)
+        if not move.any():
+            self._settled = True
+
+    @property
+    def settled(self) -> bool:
+        """On the target and still: a step changes nothing."""
+        return self._settled
 
     @property
     def moving(self) -> bool:
@@ -67,22 +80,27 @@ class VirtualGripper:
     held: str | None = None  # the object between the closed fingers
     _block: float = 0.0  # width of the object the fingers are closing on [m]
 
+    version: int = 0  # counts the changes: commands, and steps that moved the fingers
+
     def open(self) -> None:
         """Open fully (releases what it holds)."""
         self.target, self.held, self._block = self.stroke, None, 0.0
+        self.version += 1
 
     def close(self, object_name: str | None = None, width: float = 0.0) -> None:
         """Close; with an object of ``width`` [m] between the fingers, stop on it and hold it."""
         self.target = 0.0
+        self.version += 1
         if object_name is not None and 0.0 < width < self.opening:
             self.held, self._block = object_name, width
 
     def step(self, dt: float) -> None:
         """Advance ``dt`` [s]."""
-        speed = self.stroke / self.stroke_time
+        step = self.stroke / self.stroke_time * dt
         goal = max(self.target, self._block)
-        delta = np.clip(goal - self.opening, -speed * dt, speed * dt)
-        self.opening = float(self.opening + delta)
+        if goal != self.opening:
+            self.version += 1
+            self.opening = float(self.opening + max(-step, min(step, goal - self.opening)))
 
     @property
     def moving(self) -> bool:

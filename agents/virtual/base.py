@@ -23,7 +23,7 @@ class WheelModel:
     brake_acceleration: float = 80.0  # [rad/s^2] per wheel commanded to stop (driver braking)
     max_rate: float = 30.0  # [rad/s] per wheel
     counts_per_rev: int = 4096
-    noise: float = 0.0  # [counts] standard deviation added per step
+    noise: float = 0.0  # [counts] standard deviation added to each reading
     slip: float = 0.0  # fraction of wheel travel lost at the ground (0..1)
     seed: int = 0
 
@@ -39,30 +39,56 @@ class VirtualBase(BaseDriver):
 
     def __post_init__(self) -> None:
         n = self.drive.n_wheels
-        self.target = np.zeros(n)  # [rad/s]
-        self.rates = np.zeros(n)  # [rad/s] actual
-        self.angles = np.zeros(n)  # [rad] wheel angles (what the encoders see)
+        # plain floats: a step on two to four wheels costs a tenth of the same in NumPy
+        self._target = [0.0] * n  # [rad/s]
+        self._rates = [0.0] * n  # [rad/s] actual
+        self._angles = [0.0] * n  # [rad] wheel angles (what the encoders see)
+        self._forward = self.drive.forward_matrix().tolist()  # (3, n) twist per wheel rate
         self._rng = np.random.default_rng(self.model.seed)
-        self._noise = np.zeros(n)
+        self.version = 0  # counts the steps that changed anything (readings of a still base)
+
+    @property
+    def target(self) -> np.ndarray:
+        """Commanded wheel rates (n,) [rad/s]."""
+        return np.array(self._target)
+
+    @property
+    def rates(self) -> np.ndarray:
+        """Actual wheel rates (n,) [rad/s]."""
+        return np.array(self._rates)
+
+    @property
+    def angles(self) -> np.ndarray:
+        """Wheel angles (n,) [rad] (what the encoders see)."""
+        return np.array(self._angles)
+
+    @property
+    def at_rest(self) -> bool:
+        """Commanded to stop and stopped: a step changes nothing."""
+        return not any(self._target) and not any(self._rates)
 
     # -- BaseDriver ------------------------------------------------------------------------
 
     def command_wheel_rates(self, rates: np.ndarray, source_stamp: int | None = None) -> None:
         """Targets (n,) [rad/s]; non-finite values stop the wheels, excess is clipped."""
         rates = np.asarray(rates, dtype=float)
-        if rates.shape != self.target.shape or not np.isfinite(rates).all():
-            self.target = np.zeros_like(self.target)
+        if rates.shape != (len(self._target),) or not np.isfinite(rates).all():
+            self.stop()
             return
-        self.target = np.clip(rates, -self.model.max_rate, self.model.max_rate)
+        self._target = np.clip(rates, -self.model.max_rate, self.model.max_rate).tolist()
 
     def encoder_counts(self) -> np.ndarray:
-        """Cumulative counts (n,), with the configured noise."""
+        """Cumulative counts (n,), with the configured noise (drawn anew at each reading)."""
         per_count = 2 * math.pi / self.model.counts_per_rev
-        return np.floor((self.angles + self._noise * per_count) / per_count).astype(np.int64)
+        if self.model.noise <= 0:
+            return np.array([math.floor(a / per_count) for a in self._angles], dtype=np.int64)
+        angles = np.array(self._angles)
+        angles += self._rng.normal(0.0, self.model.noise, size=angles.shape) * per_count
+        return np.floor(angles / per_count).astype(np.int64)
 
     def stop(self) -> None:
         """Targets zero."""
-        self.target = np.zeros_like(self.target)
+        self._target = [0.0] * len(self._target)
 
     # -- physics ---------------------------------------------------------------------------
 
@@ -72,29 +98,36 @@ class VirtualBase(BaseDriver):
         A wheel commanded to stop brakes at ``brake_acceleration`` (a motor driver's braking),
         so it comes to rest in finite time instead of along the lag's exponential tail.
         """
+        if self.at_rest:
+            return
+        self.version += 1
         m = self.model
-        wanted = (
-            (self.target - self.rates) * min(1.0, dt / m.time_constant)
-            if m.time_constant > 0
-            else (self.target - self.rates)
+        lag = min(1.0, dt / m.time_constant) if m.time_constant > 0 else 1.0
+        accelerate, brake = m.max_acceleration * dt, m.brake_acceleration * dt
+        rates, turned = [], []
+        for target, rate in zip(self._target, self._rates, strict=True):
+            if target == 0.0:  # a stopping wheel brakes at full deceleration, no lag tail
+                change = max(-brake, min(brake, -rate))
+            else:
+                change = max(-accelerate, min(accelerate, (target - rate) * lag))
+            rates.append(rate + change)
+            turned.append((rate + 0.5 * change) * dt)  # trapezoidal angle increment [rad]
+        self._rates = rates
+        self._angles = [angle + step for angle, step in zip(self._angles, turned, strict=True)]
+        ground = 1.0 - m.slip
+        dx, dy, dtheta = (
+            ground * sum(f * t for f, t in zip(row, turned, strict=True)) for row in self._forward
         )
-        braking = self.target == 0.0  # a stopping wheel brakes at full deceleration, no lag tail
-        wanted = np.where(braking, -self.rates, wanted)
-        limit = np.where(braking, m.brake_acceleration, m.max_acceleration) * dt
-        previous = self.rates
-        self.rates = previous + np.clip(wanted, -limit, limit)
-        turned = 0.5 * (previous + self.rates) * dt  # trapezoidal wheel angle increments [rad]
-        self.angles = self.angles + turned
-        if m.noise > 0:
-            self._noise = self._rng.normal(0.0, m.noise, size=self._noise.shape)
-        ground = turned * (1.0 - m.slip)
-        dx, dy, dtheta = self.drive.body_displacement(ground).tolist()
-        self.pose = self.pose @ integrate_twist(dx, dy, dtheta)
+        self.pose = integrate_twist(dx, dy, dtheta, self.pose)
 
     @property
     def speed(self) -> float:
         """Ground-truth linear speed [m/s] of the base's origin (0 against an obstacle)."""
         if self.blocked:
             return 0.0
-        twist = self.drive.forward(self.rates * (1.0 - self.model.slip))
-        return math.hypot(twist.vx, twist.vy)
+        ground = 1.0 - self.model.slip
+        vx, vy = (
+            ground * sum(f * r for f, r in zip(row, self._rates, strict=True))
+            for row in self._forward[:2]
+        )
+        return math.hypot(vx, vy)

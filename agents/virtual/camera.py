@@ -18,9 +18,18 @@ from kinematics.frames import inverse
 _FACES = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
 
 
+NOISE_FRAMES = 8  # independent noise fields drawn at start; each frame adds one at random
+
+
 @dataclass
 class CameraRenderer:
-    """Renders RGB images (H, W, 3) uint8 of a world seen by a :class:`PinholeCamera`."""
+    """Renders RGB images (H, W, 3) uint8 of a world seen by a :class:`PinholeCamera`.
+
+    Cheap enough to run at the camera's rate on a loaded machine: the floor is one polygon
+    (the pixels whose ray points down form a half-plane of the image), the boxes are filled
+    far to near, and the sensor noise comes from a few noise fields drawn at start and added
+    with saturation.
+    """
 
     camera: PinholeCamera = field(default_factory=PinholeCamera.default)
     floor_color: tuple[int, int, int] = (110, 110, 110)
@@ -31,10 +40,40 @@ class CameraRenderer:
     def __post_init__(self) -> None:
         self._rng = np.random.default_rng(self.seed)
         cam = self.camera
-        u, v = np.meshgrid(np.arange(cam.width) + 0.5, np.arange(cam.height) + 0.5)
-        self._rays = np.stack(
-            [(u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, np.ones_like(u)], axis=-1
-        )
+        shape = (cam.height, cam.width, 3)
+        self._noise: list[tuple[np.ndarray, np.ndarray]] = []  # (added, taken away) uint8
+        for _ in range(NOISE_FRAMES if self.noise > 0 else 0):
+            field_ = np.rint(self._rng.normal(0.0, self.noise, shape)).clip(-255, 255)
+            self._noise.append(
+                (field_.clip(0, None).astype(np.uint8), (-field_).clip(0, None).astype(np.uint8))
+            )
+
+    def floor_polygon(self, worldMcamera: np.ndarray) -> np.ndarray:  # noqa: N803
+        """Image corners (K, 2) [px] of the region whose rays meet the floor (K = 0: none).
+
+        A pixel's ray (u - cx)/fx, (v - cy)/fy, 1 points down where the world z of its
+        direction, linear in (u, v), is negative: the image rectangle cut by a line.
+        """
+        cam = self.camera
+        a, b, c = worldMcamera[2, :3]
+        alpha, beta = a / cam.fx, b / cam.fy
+        gamma = c - alpha * cam.cx - beta * cam.cy
+
+        def down(point: tuple[float, float]) -> float:  # < 0: the ray through it points down
+            return alpha * point[0] + beta * point[1] + gamma
+
+        w, h = float(cam.width), float(cam.height)
+        corners = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
+        polygon: list[tuple[float, float]] = []
+        for i, p in enumerate(corners):  # Sutherland-Hodgman against one half-plane
+            q = corners[(i + 1) % 4]
+            dp, dq = down(p), down(q)
+            if dp < 0:
+                polygon.append(p)
+            if (dp < 0) != (dq < 0):
+                t = dp / (dp - dq)
+                polygon.append((p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])))
+        return np.array(polygon, dtype=float).reshape(-1, 2)
 
     def render(
         self,
@@ -44,11 +83,11 @@ class CameraRenderer:
     ) -> np.ndarray:
         """One frame; ``poses`` overrides objects' poses (e.g. one held by the gripper)."""
         cam = self.camera
-        rays_world = self._rays @ worldMcamera[:3, :3].T  # (H, W, 3) directions in the world
-        floor = rays_world[..., 2] < -1e-9  # rays going down meet the floor (z = 0) ahead
         image = np.empty((cam.height, cam.width, 3), dtype=np.uint8)
         image[:] = self.wall_color
-        image[floor] = self.floor_color
+        floor = self.floor_polygon(worldMcamera)
+        if len(floor) >= 3:
+            cv2.fillConvexPoly(image, np.round(floor * 16).astype(np.int32), self.floor_color, 8, 4)
         cameraMworld = inverse(worldMcamera)  # noqa: N806
         faces = []
         for spec in objects:
@@ -66,9 +105,7 @@ class CameraRenderer:
             cv2.fillConvexPoly(
                 image, np.round(polygon * 16).astype(np.int32), color, cv2.LINE_AA, shift=4
             )
-        if self.noise > 0:
-            noisy = image.astype(np.int16) + self._rng.normal(0, self.noise, image.shape).astype(
-                np.int16
-            )
-            image = np.clip(noisy, 0, 255).astype(np.uint8)
-        return image
+        if not self._noise:
+            return image
+        added, taken = self._noise[int(self._rng.integers(len(self._noise)))]
+        return np.asarray(cv2.subtract(cv2.add(image, added), taken), dtype=np.uint8)

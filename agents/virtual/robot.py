@@ -13,7 +13,7 @@ from agents.robot.world import WorldSpec
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, drive_from_config
 from kinematics.config import ANGLE_SCALE, LENGTH_SCALE, SEADeltaAMRConfig, load_robot
 from kinematics.frames import homogeneous
-from kinematics.geometry import Footprint, footprint_clearance, near_obstacles, rectangle
+from kinematics.geometry import Footprint, NearIndex, footprint_clearance, rectangle
 
 from .arm import VirtualArm, VirtualGripper
 from .base import VirtualBase, WheelModel
@@ -43,11 +43,14 @@ class VirtualRobot:
         self._obstacles = tuple(self.world.obstacle_list())
         corners = rectangle(*self.footprint)
         self._reach = float(np.linalg.norm(corners, axis=1).max())  # [m] origin to a corner
+        self._near = NearIndex(self._obstacles, self._reach)
+        self._corners = corners
         self.contacts = 0  # times the base ran into an obstacle (and stopped there)
         self.in_contact = False
         self._free: tuple[Pose2D | None, bool] = (None, True)  # a pose, and it touches nothing
         self._grasps: dict[str, np.ndarray] = {}  # eeMobject of held objects
         self._held_poses: dict[str, np.ndarray] = {}  # objects put down somewhere new
+        self._scans: dict[str, tuple[Pose2D, np.ndarray]] = {}  # ring -> (pose, ranges)
 
     @classmethod
     def from_config(
@@ -108,6 +111,10 @@ class VirtualRobot:
         not taken (the wheels turn, slipping, and the encoders count it), and a new contact
         is counted in ``contacts``.
         """
+        if self.base.at_rest:  # nothing moves it: no contact test (most of an idle world)
+            self.in_contact = self.base.blocked = False
+            self._step_parts(dt)
+            return
         before = self.base.pose
         free = self._free if self._free[0] is before else (before, not self.touches(before))
         self.base.step(dt)
@@ -119,6 +126,29 @@ class VirtualRobot:
                 self.contacts += 1
         self._free = free if blocked else (self.base.pose, not inside)  # one test a step
         self.in_contact = self.base.blocked = blocked
+        self._step_parts(dt)
+
+    @property
+    def still(self) -> bool:
+        """Nothing moves and nothing will until commanded: a step only passes time.
+
+        The SEA delta never is (a spring and a mass ring down, a person may push).
+        """
+        return (
+            self.base.at_rest
+            and self.sea is None
+            and (self.arm is None or self.arm.settled)
+            and (self.gripper is None or not self.gripper.moving)
+        )
+
+    def wait(self, steps: int, dt: float) -> None:
+        """Let ``steps`` steps of ``dt`` [s] pass while :attr:`still` (as many steps would)."""
+        assert self.still, "only a still robot may skip its steps"
+        self.in_contact = self.base.blocked = False
+        self.time += steps * int(round(dt * 1e9))
+
+    def _step_parts(self, dt: float) -> None:
+        """The arm, the gripper, the SEA delta and the clock."""
         if self.arm is not None:
             self.arm.step(dt)
         if self.gripper is not None:
@@ -129,11 +159,11 @@ class VirtualRobot:
 
     def touches(self, pose: Pose2D) -> bool:
         """The footprint at ``pose`` overlaps an obstacle."""
-        if not self._obstacles:
+        near = self._near.near(pose.x, pose.y)
+        if not near:
             return False
-        corners = pose.transform_point(rectangle(*self.footprint))
-        near = near_obstacles(np.array([[pose.x, pose.y]]), self._reach, self._obstacles)[0]
-        return any(self._obstacles[i].intersects(corners) for i in np.flatnonzero(near))
+        corners = pose.transform_point(self._corners)
+        return any(self._obstacles[i].intersects(corners) for i in near)
 
     def camera_pose(self) -> np.ndarray:
         """worldMcamera (4, 4), the camera looking along its z axis.
@@ -195,11 +225,19 @@ class VirtualRobot:
 
     def read_ultrasonic(self) -> np.ndarray:
         """The ring's ranges [m] at the true pose."""
-        return self._scene.read(self.ultrasonic, self.base.pose)
+        return self._ranges("ultrasonic", self.ultrasonic)
 
     def read_laser(self) -> np.ndarray:
         """The laser's ranges [m] at the true pose."""
-        return self._scene.read(self.laser, self.base.pose)
+        return self._ranges("laser", self.laser)
+
+    def _ranges(self, name: str, ring: RangeSensorRing) -> np.ndarray:
+        """A ring's ranges, cast again only once the base has moved (the world stands still)."""
+        pose = self.base.pose
+        cached = self._scans.get(name)
+        if cached is None or cached[0] is not pose:
+            cached = self._scans[name] = (pose, self._scene.read(ring, pose))
+        return cached[1].copy()
 
     def clearance(self) -> float:
         """Smallest distance from the true footprint to any obstacle [m] (negative: inside)."""
