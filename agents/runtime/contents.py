@@ -5,7 +5,9 @@ from __future__ import annotations
 import enum
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
+
+from agents.errors import InvalidValueError
 
 from .envelope import Content
 
@@ -61,10 +63,24 @@ class Heartbeat(Content):
 
 
 class ClockTick(Content):
-    """Simulation time [ns], published on ``mm/<robot>/clock`` by the clock owner."""
+    """Simulation time, published on ``mm/<robot>/clock`` by the clock owner.
+
+    A follower's time goes on between ticks at ``rate`` (the owner's simulated seconds per
+    wall second), never past ``until`` before the next tick comes: a stalled owner stops its
+    followers' time within one tick. ``rate`` 0 (lock-step, a paused owner): time stands
+    still until the next tick.
+    """
 
     kind: Literal["ClockTick"] = "ClockTick"
-    time: int = Field(ge=0)
+    time: int = Field(ge=0)  # [ns]
+    rate: float = Field(default=0.0, ge=0.0, le=1e6)  # [s/s] simulated per wall second
+    until: int | None = Field(default=None, ge=0)  # [ns] the next tick's time at the latest
+
+    @model_validator(mode="after")
+    def _ahead(self) -> ClockTick:
+        if self.until is not None and self.until < self.time:
+            raise InvalidValueError(f"until ({self.until} ns) is before time ({self.time} ns)")
+        return self
 
 
 class StatusRequest(Content):
