@@ -37,7 +37,7 @@ from .process import on_signals, run_agent
 from .registry import agent_class
 from .security import Credential, Keyring, advertised_keyring, find_credential
 from .swarm import AgentSpec, LaunchSummary, Swarm, SwarmSpec, free_port, load_swarm
-from .timing import RateLoop, percentile_us
+from .timing import RateLoop, cpu_seconds, percentile_us
 
 __all__ = [
     "Credential",
@@ -86,6 +86,7 @@ __all__ = [
     "key_matches",
     "load_swarm",
     "on_signals",
+    "cpu_seconds",
     "percentile_us",
     "run_agent",
 ]

@@ -76,7 +76,8 @@ class Agent:
 
     kind: ClassVar[str] = "agent"
     clock_owner: ClassVar[bool] = False  # the simulator advances its own clock
-    heartbeat_hz: ClassVar[float] = 20.0
+    deliver_inline: ClassVar[bool] = True  # a message finding the agent idle: handled at once
+    heartbeat_hz: ClassVar[float] = 5.0  # and at once whenever state, activity or inputs change
     lockstep_followers: list[str]  # a clock owner in lock-step waits for these agents
 
     def __init__(
@@ -122,12 +123,12 @@ class Agent:
     def setup(self, bus: Bus) -> None:
         """Open the inbox, declare liveliness, start the heartbeat, then :meth:`on_setup`."""
         self._bus = bus
-        self.clock.on_tick(lambda _now: self.communication.wake())
+        if not self.clock_owner:  # a tick may bring a timer's time; the owner's loop is its own
+            self.clock.on_tick(lambda _now: self.communication.wake())
         self.communication.open(bus)
         self.on_setup()
         bus.declare_token()
         self.every(1.0 / self.heartbeat_hz, self.supervision.heartbeat, wall=True)
-        self.every(0.01, self.supervision.check_deadlines, wall=True)
         self.state = AgentState.READY
 
     def on_setup(self) -> None:
@@ -139,14 +140,31 @@ class Agent:
         An agent whose request drives something (a move) stops it here.
         """
 
-    def every(self, period: float, callback: Callable[[], None], wall: bool = False) -> None:
-        """Run ``callback`` every ``period`` [s] on the agent's clock (``wall``: wall time)."""
+    def every(self, period: float, callback: Callable[[], None], wall: bool = False) -> _Timer:
+        """Run ``callback`` every ``period`` [s] on the agent's clock (``wall``: wall time).
+
+        Returns the timer, whose period :meth:`set_period` changes.
+        """
         period_ns = max(1, int(period * 1e9))
         now = time.monotonic_ns() if wall else self.clock.now()
-        heapq.heappush(
-            self._timers[wall],
-            _Timer(now + period_ns, next(self._order), period_ns, callback, wall),
-        )
+        timer = _Timer(now + period_ns, next(self._order), period_ns, callback, wall)
+        heapq.heappush(self._timers[wall], timer)
+        return timer
+
+    def set_period(self, timer: _Timer, period: float) -> None:
+        """Run ``timer`` every ``period`` [s] from now on; a shorter one takes effect at once.
+
+        For a behaviour with nothing to do at times: a loop that slows down while idle wakes
+        its agent, and the machine, less often (each wake costs tens of microseconds here).
+        """
+        period_ns = max(1, int(period * 1e9))
+        if period_ns == timer.period:
+            return
+        timer.period = period_ns
+        now = time.monotonic_ns() if timer.wall else self.clock.now()
+        if timer.due > now + period_ns:
+            timer.due = now + period_ns
+            heapq.heapify(self._timers[timer.wall])
 
     def background(
         self,
@@ -186,9 +204,7 @@ class Agent:
         so that a moment of load on a busy machine does not abort a mission.
         """
         if self._directory is None:
-            period = 1.0 / self.heartbeat_hz
-            missed = Directory.MISSED_BEATS + round(grace / period)
-            self._directory = Directory(self.bus, period, missed).start()
+            self._directory = Directory(self.bus, Directory.PATIENCE + grace).start()
         self._directory.on_leave(
             lambda name, reason: self.communication.call(on_lost, name, reason)
         )
@@ -219,6 +235,12 @@ class Agent:
         Waits at most ``timeout`` [s] for the first item.
         """
         handled = 0
+        if timeout <= 0 and self.communication.queue.empty():
+            if self._timers_due():
+                with self.communication.turn, in_handler():
+                    self._run_timers()
+                    self.supervision.beat_on_change()
+            return 0
         try:
             item = (
                 self.communication.queue.get(timeout=timeout)
@@ -238,6 +260,7 @@ class Agent:
             pass
         with self.communication.turn, in_handler():
             self._run_timers()
+            self.supervision.beat_on_change()
         return handled
 
     def shutdown(self) -> None:
@@ -279,7 +302,19 @@ class Agent:
             self.supervision.count("handler_errors")
             log.exception("%s: callback failed", self.name)
 
+    def _timers_due(self) -> bool:
+        wall, clock = self._timers[True], self._timers[False]
+        if wall and wall[0].due <= time.monotonic_ns():
+            return True
+        due = self.supervision.next_deadline()
+        now = self.clock.now()
+        return bool((clock and clock[0].due <= now) or (due is not None and due <= now))
+
     def _run_timers(self) -> None:
+        """The due timers, then the deadlines that have passed (a request's, an ask's)."""
+        deadline = self.supervision.next_deadline()
+        if deadline is not None and deadline <= self.clock.now():
+            self._guard(self.supervision.check_deadlines)
         for wall, timers in self._timers.items():
             now = time.monotonic_ns() if wall else self.clock.now()
             while timers and timers[0].due <= now:
@@ -291,11 +326,16 @@ class Agent:
                 self._guard(timer.callback)
 
     def _wait(self) -> float:
+        """Wall seconds until the next timer or deadline is due (at most 50 ms)."""
         wait = 0.05
         if self._timers[True]:
             wait = min(wait, max(0.0, (self._timers[True][0].due - time.monotonic_ns()) * 1e-9))
-        if self._timers[False]:
-            wait = min(wait, self.clock.wall_seconds_until(self._timers[False][0].due))
+        due = [t[0].due for t in (self._timers[False],) if t]
+        deadline = self.supervision.next_deadline()
+        if deadline is not None:
+            due.append(deadline)
+        if due:
+            wait = min(wait, self.clock.wall_seconds_until(min(due)))
         return wait
 
     def status(self) -> Status:

@@ -2,7 +2,7 @@
 
 A process killed outright loses its token at once (the socket closes); a process that hangs
 keeps its token (the Zenoh session lives in its own threads) but stops beating, and is
-declared lost after ``missed_beats`` heartbeat periods. Runs on wall time: liveness is about
+declared lost after ``patience`` seconds of silence. Runs on wall time: liveness is about
 real processes, whatever the simulation clock does.
 """
 
@@ -38,18 +38,17 @@ _P = TypeVar("_P", set[str], dict[str, list[str]])  # what a wait still lacks; e
 class Directory:
     """Tracks the agents of one robot on a bus."""
 
-    MISSED_BEATS = 10  # default: silent for half a second at 20 Hz
-    FIRST_BEAT = 2.0  # [s] from its token to its first beat, whatever missed_beats (its setup)
+    PATIENCE = 0.6  # [s] of silence: three beats missed at 5 Hz
+    FIRST_BEAT = 2.0  # [s] from its token to its first beat, whatever the patience (its setup)
 
-    def __init__(self, bus: Bus, period: float = 0.05, missed_beats: int = MISSED_BEATS) -> None:
+    def __init__(self, bus: Bus, patience: float = PATIENCE) -> None:
         """Watch a robot.
 
         Args:
             bus: where to watch.
-            period: heartbeat period [s].
-            missed_beats: beats of silence after which an agent with a token is lost.
+            patience: seconds of silence after which an agent with a token is lost.
         """
-        self.bus, self.period, self.missed_beats = bus, period, missed_beats
+        self.bus, self.patience = bus, patience
         self._members: dict[str, Member] = {}
         self._lock = threading.Lock()
         self._on_join: list[Event] = []
@@ -118,7 +117,7 @@ class Directory:
                 left = deadline - time.monotonic()
                 if not left_over or left <= 0:
                     return left_over
-                self._changed.wait(min(left, self.period))
+                self._changed.wait(min(left, self.patience / 4))
 
     def _missing(self, name: str) -> list[str]:
         """What ``name`` still lacks to be ready (hold the lock)."""
@@ -158,7 +157,7 @@ class Directory:
         self._update(beat.agent, "heartbeat")
 
     def _watch(self) -> None:
-        while not self._stop.wait(self.period / 2):
+        while not self._stop.wait(self.patience / 4):
             with self._lock:
                 names = [m.name for m in self._members.values() if m.alive]
             for name in names:
@@ -168,7 +167,7 @@ class Directory:
         now = time.monotonic()
         with self._lock:
             member = self._members[name]
-            patience = self.missed_beats * self.period
+            patience = self.patience
             if member.state is None:  # setting up: no beat yet since its token came
                 patience = max(patience, self.FIRST_BEAT)
             silent = now - member.last_beat > patience

@@ -27,7 +27,7 @@ from pydantic import BaseModel
 
 from agents.errors import AgentError, NoReply, ReplyError
 
-from .bus import Bus, Handle, in_handler
+from .bus import Bus, Handle, Latest, in_handler
 from .contents import AgentState, Failure, Heartbeat
 from .envelope import Content, Envelope, Performative
 from .timing import percentile_us
@@ -104,12 +104,14 @@ class Communication:
 
     def deliver(self, item: Item) -> None:
         """Handle ``item`` now if the agent is idle, else queue it."""
-        if self.agent.state is AgentState.RUNNING and self.turn.acquire(blocking=False):
+        agent = self.agent
+        inline = agent.deliver_inline and agent.state is AgentState.RUNNING
+        if inline and self.turn.acquire(blocking=False):
             try:
                 idle = self._unhandled == 0
                 if idle:
                     with in_handler():
-                        self.agent.handle(item)
+                        agent.handle(item)
             finally:
                 self.turn.release()
             if idle:
@@ -144,6 +146,7 @@ class Perception:
         self.values: dict[str, BaseModel] = {}
         self._followed: list[str] = []
         self._heard: set[str] = set()
+        self._latest: dict[str, Latest[Any]] = {}
 
     def follow(
         self, key_expr: str, model: type[M], callback: Callable[[str, M], None] | None = None
@@ -166,9 +169,30 @@ class Perception:
 
         return self.agent.bus.subscribe(key_expr, model, deliver)
 
+    def latest(self, key: str, model: type[M]) -> Latest[M]:
+        """The newest valid message on ``key``, taken when asked for (``.get()``).
+
+        For an input only read when deciding (the base's pose when a mission comes): nothing
+        runs per message on the agent's thread, and the transport keeps one message. It is an
+        input the agent waits for until a valid message has been taken.
+        """
+        latest = self.agent.bus.latest(key, model)
+        self._followed.append(key)
+        self._latest[key] = latest
+        return latest
+
     def waiting_for(self) -> list[str]:
-        """The followed key expressions with no message handled yet."""
-        return [key for key in self._followed if key not in self._heard]
+        """The followed key expressions with no message handled (or taken) yet."""
+        waiting = []
+        for key in self._followed:
+            if key in self._heard:
+                continue
+            latest = self._latest.get(key)
+            if latest is not None and latest.get() is not None:
+                self._heard.add(key)
+                continue
+            waiting.append(key)
+        return waiting
 
 
 class Decision:
@@ -225,6 +249,7 @@ class Action:
     def __init__(self, agent: Agent) -> None:
         self.agent = agent
         self._keys: dict[str, str] = {}  # stream -> its key
+        self._sent: dict[str, BaseModel] = {}  # stream -> the last message sent on it
 
     def tell(self, receiver: str, content: Content, conversation_id: str | None = None) -> Envelope:
         """Inform ``receiver``."""
@@ -280,6 +305,28 @@ class Action:
         if key is None:
             key = self._keys[stream] = self.agent.bus.key(self.agent.name, stream)
         self.agent.bus.publish(key, message)
+        self._sent[stream] = message
+
+    def publish_changed(self, stream: str, message: BaseModel, keepalive: float = 1.0) -> bool:
+        """Publish ``message`` unless it repeats the last one sent on ``stream``; True if sent.
+
+        A repeat (every field the same but ``stamp`` [ns], which the message must have) goes
+        out again only once the last one sent is ``keepalive`` [s] old by the stamps: a robot
+        at rest in a still world does not say the same thing 100 times a second, and a reader
+        that joins late, or looks at the stamps, still hears it. Every message sent is a
+        whole reading, as always.
+        """
+        last = self._sent.get(stream)
+        age = getattr(message, "stamp") - getattr(last, "stamp", 0)  # noqa: B009 - any stream
+        if last is not None and age < keepalive * 1e9:
+            if all(
+                getattr(message, name) == getattr(last, name)
+                for name in type(message).model_fields
+                if name != "stamp"
+            ):
+                return False
+        self.publish(stream, message)
+        return True
 
 
 @dataclass
@@ -291,6 +338,7 @@ class Supervision:
     open_requests: dict[str, Envelope] = field(default_factory=dict)
     beat: int = 0
     lateness: deque[int] = field(default_factory=lambda: deque(maxlen=4096))  # [ns] of clock timers
+    _said: tuple[AgentState, str, tuple[str, ...]] | None = None  # what the last beat said
 
     def late_percentile(self, q: float) -> int:
         """The q-th percentile [0, 100] of the periodic behaviours' lateness [us]."""
@@ -308,6 +356,17 @@ class Supervision:
     def answered(self, request_id: str) -> None:
         """The request was answered."""
         self.open_requests.pop(request_id, None)
+
+    def next_deadline(self) -> int | None:
+        """The earliest deadline [ns] on the agent's clock: of an open request or its own ask."""
+        bus = self.agent.bus
+        if not self.open_requests and not bus.pending:
+            return None  # the common case, without a lock
+        deadlines = [r.reply_by for r in self.open_requests.values() if r.reply_by is not None]
+        own = bus.next_deadline()
+        if own is not None:
+            deadlines.append(own)
+        return min(deadlines, default=None)
 
     def check_deadlines(self) -> None:
         """Answer ``failure`` to requests left open past their deadline; expire own asks."""
@@ -329,6 +388,8 @@ class Supervision:
         """Publish a :class:`Heartbeat` with the counters."""
         agent = self.agent
         counters = agent.bus.counters
+        waiting = agent.perception.waiting_for()
+        self._said = (agent.state, agent.activity, tuple(waiting))
         agent.action.publish(
             "status",
             Heartbeat(
@@ -336,13 +397,25 @@ class Supervision:
                 state=agent.state,
                 beat=self.beat,
                 activity=agent.activity,
-                waiting_for=agent.perception.waiting_for(),
+                waiting_for=waiting,
                 received=counters.received,
                 sent=counters.sent,
                 rejected=counters.rejected,
             ),
         )
         self.beat += 1
+
+    def beat_on_change(self) -> None:
+        """Beat now if state, activity or the inputs waited for changed since the last beat.
+
+        The periodic beat is slow (liveness); news is not kept waiting for it.
+        """
+        agent = self.agent
+        said = self._said
+        if said is None or said[0] is not agent.state or said[1] != agent.activity:
+            self.heartbeat()
+        elif said[2] and tuple(agent.perception.waiting_for()) != said[2]:
+            self.heartbeat()
 
 
 __all__ = [

@@ -40,6 +40,7 @@ from .keys import check_name
 from .process import LAUNCHED, on_signals
 from .registry import agent_class
 from .security import Credential, Keyring, advertise, withdraw
+from .timing import cpu_seconds
 
 
 class AgentSpec(BaseModel):
@@ -161,14 +162,14 @@ class Swarm:
         log_dir: Path | None = None,
         clock: Clock | None = None,
         endpoint: str | None = None,
-        missed_beats: int = Directory.MISSED_BEATS,
+        patience: float = Directory.PATIENCE,
         credentials: Path | None = None,
     ) -> None:
         """Args: spec and the file it came from (the children read it); stop_timeout [s].
 
         ``clock`` stamps the launcher's own messages (default: wall time); ``endpoint`` the
         launcher listens on, for the agents and for others (a REPL); default: a free port;
-        ``missed_beats``: the heartbeats of silence after which the directory calls one lost;
+        ``patience``: the seconds of silence after which the directory calls one lost;
         ``credentials``: the keyring's directory (default: ``log_dir/credentials``, or a
         temporary one); with ``spec.connect``, the keyring the router there was given.
         """
@@ -182,7 +183,7 @@ class Swarm:
         self.directory: Directory | None = None
         self._stopped = threading.Event()
         self._now = (clock or WallClock()).now
-        self.missed_beats = missed_beats
+        self.patience = patience
         self.on_bus: list[Callable[[ZenohBus], None]] = []  # run before the agents start
         self.credentials = credentials
         self.keyring: Keyring | None = None
@@ -213,7 +214,7 @@ class Swarm:
             )
         for hook in self.on_bus:
             hook(self.bus)
-        self.directory = Directory(self.bus, missed_beats=self.missed_beats).start()
+        self.directory = Directory(self.bus, self.patience).start()
         self.directory.on_leave(
             lambda name, reason: (
                 None if self._stopped.is_set() else self.summary.lost.append((name, reason))
@@ -273,6 +274,17 @@ class Swarm:
             return None
         self.keyring = Keyring(self.credentials, self.spec.robot, {})
         return self.keyring.credential(identity)
+
+    def cpu_seconds(self) -> dict[str, float]:
+        """CPU time [s] used so far by each agent's process that runs, and by ``launcher``.
+
+        The launcher is this process: its router, recorder and whatever else it hosts.
+        """
+        used = {"launcher": cpu_seconds()}
+        for name, process in self.processes.items():
+            if process.poll() is None:
+                used[name] = cpu_seconds(process.pid)
+        return {name: seconds for name, seconds in used.items() if seconds is not None}
 
     def alive(self) -> set[str]:
         """The agents the directory sees alive."""

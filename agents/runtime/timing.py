@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import os
 import threading
+import time
 from collections import deque
 from collections.abc import Callable, Iterable
 
@@ -88,6 +89,22 @@ class RateLoop:
         return percentile_us(self.lateness, q)
 
 
+def cpu_seconds(pid: int | None = None) -> float | None:
+    """CPU time [s] (user and system, all threads) used so far by process ``pid``.
+
+    This process when ``pid`` is None; from ``/proc`` for another one (Linux), None where it
+    cannot be read (gone, or no ``/proc``).
+    """
+    if pid is None or pid == os.getpid():
+        return time.process_time()
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as stat:
+            fields = stat.read().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime, stime
+
+
 def percentile_us(samples: Iterable[int], q: float) -> int:
     """The q-th percentile [0, 100] of durations in ns, in us (0 without samples)."""
     ordered = sorted(samples)
@@ -96,4 +113,4 @@ def percentile_us(samples: Iterable[int], q: float) -> int:
     return int(ordered[min(len(ordered) - 1, int(q / 100 * len(ordered)))] / 1000)
 
 
-__all__ = ["RateLoop", "percentile_us"]
+__all__ = ["RateLoop", "cpu_seconds", "percentile_us"]

@@ -130,7 +130,7 @@ def test_relay_between_two_agents_and_tell(world):
 
 def test_heartbeats_and_directory(world):
     hub, clock, client, replies = world
-    directory = Directory(LocalBus(hub, "r", "watcher"), period=0.05, missed_beats=10).start()
+    directory = Directory(LocalBus(hub, "r", "watcher"), patience=0.5).start()
     events = []
     directory.on_join(lambda name, reason: events.append(("join", name)))
     directory.on_leave(lambda name, reason: events.append(("leave", name, reason)))
@@ -173,7 +173,7 @@ class Follower(Agent):
 
 def test_an_agent_waits_for_each_input_it_follows_until_a_valid_message_arrives(world):
     hub, clock, client, replies = world
-    directory = Directory(LocalBus(hub, "r", "watcher"), period=0.05).start()
+    directory = Directory(LocalBus(hub, "r", "watcher")).start()
     agent = start(hub, clock, Follower, "follower")
     assert directory.wait_until_ready(["follower"], 0.0) == {"follower": ["heartbeat"]}
     agent.supervision.heartbeat()

@@ -217,6 +217,10 @@ class Bus(ABC):
         """``callback(key, alive)`` for tokens on ``key_expr``, the current ones first."""
 
     @abstractmethod
+    def _matching(self, key: str) -> bool:
+        """Whether any subscriber (this endpoint's own included) would receive a put on ``key``."""
+
+    @abstractmethod
     def _close_transport(self) -> None:
         """Release the transport."""
 
@@ -251,6 +255,16 @@ class Bus(ABC):
         self._put(key, message.__pydantic_serializer__.to_json(message))
         with self.counters.lock:
             self.counters.published += 1
+
+    def has_subscribers(self, key: str) -> bool:
+        """Whether anyone subscribes to ``key`` now.
+
+        A stream costly to make (a camera's frames) is made only then. A recorder on
+        ``mm/<robot>/**`` counts: what it records, it gets.
+        """
+        self._check_open()
+        self._check_publishable(key)
+        return self._matching(key)
 
     def publish_raw(self, key: str, payload: bytes) -> None:
         """Publish bytes as they are on a concrete key of this robot (replay)."""
@@ -480,6 +494,11 @@ class Bus(ABC):
     def pending(self) -> int:
         """Requests sent and not yet answered or expired."""
         return len(self._pending)
+
+    def next_deadline(self) -> int | None:
+        """The earliest deadline [ns] of the requests pending (None: none pending)."""
+        with self._lock:
+            return min((p.deadline for p in self._pending.values()), default=None)
 
     # -- inbound ---------------------------------------------------------------------------
 

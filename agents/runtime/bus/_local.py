@@ -31,6 +31,11 @@ class LocalHub:
         for callback in targets:
             callback(key, payload)
 
+    def matching(self, key: str) -> bool:
+        """Whether a put on ``key`` would reach a subscriber."""
+        with self._lock:
+            return any(key_matches(expr, key) for expr, _ in self._subscribers.values())
+
     def subscribe(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
         """Register a subscriber."""
         with self._lock:
@@ -96,6 +101,9 @@ class LocalBus(Bus):
             return value
 
         return pull, self.hub.subscribe(key_expr, keep)
+
+    def _matching(self, key: str) -> bool:
+        return self.hub.matching(key)
 
     def _declare_token(self, key: str) -> Handle:
         return self.hub.declare_token(key)

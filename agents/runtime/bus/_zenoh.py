@@ -117,7 +117,7 @@ class ZenohBus(Bus):
         )
         self._publishers: dict[str, zenoh.Publisher] = {}
 
-    def _put(self, key: str, payload: bytes) -> None:
+    def _publisher(self, key: str) -> zenoh.Publisher:
         publisher = self._publishers.get(key)
         if publisher is None:
             publisher = self.session.declare_publisher(
@@ -127,7 +127,14 @@ class ZenohBus(Bus):
             )
             if len(self._publishers) < 1024:
                 self._publishers[key] = publisher
-        publisher.put(payload)
+        return publisher
+
+    def _put(self, key: str, payload: bytes) -> None:
+        self._publisher(key).put(payload)
+
+    def _matching(self, key: str) -> bool:
+        status = self._publisher(key).matching_status  # 1.10: a MatchingStatus (stubs: bool)
+        return bool(getattr(status, "matching", status))
 
     def _subscribe(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
         def on_sample(sample: zenoh.Sample) -> None:
