@@ -7,14 +7,16 @@ on ``mm/<robot>/sim/<stream>``.
 from __future__ import annotations
 
 import base64
+import math
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from typing import Any
 
 import cv2
 import numpy as np
-from pydantic import Field
+from pydantic import BaseModel, Field
 
 from agents.control.vision import PinholeCamera
 from agents.robot.protocol import PersonStarted, StartPerson
@@ -52,6 +54,9 @@ from .camera import CameraRenderer
 from .person import Person, Segment
 from .robot import VirtualRobot
 
+PACE = 0.001  # [s] of wall time the simulation may run ahead of its schedule before it sleeps
+LOCKSTEP_TICK = 0.01  # [s] of simulation time between ticks in lock-step
+
 STREAM_RATES = {
     "camera": CameraConfig().rate,  # the robot file's camera rate, where it has one
     "encoders": 100.0,
@@ -71,14 +76,17 @@ class SimAgent(Agent):
     ``arm_start`` [rad] (the arm's initial joints), ``dt`` [s] (0.002), ``speed`` (1: real
     time; N: N times faster; 0: as fast as it can), ``command_timeout`` [s] (0.5: wheels stop
     without fresh commands, like a motor driver's own watchdog), ``rates`` {stream: Hz}
-    overriding :data:`STREAM_RATES` (the camera's from the robot file), ``wheels`` (fields of
-    :class:`~agents.virtual.base.WheelModel`: lag, limits, noise, slip; the encoder resolution
-    comes from the robot config).
+    overriding :data:`STREAM_RATES` (the camera's from the robot file), ``keepalive`` [s] (1: a
+    reading that repeats the last waits this long before it goes out again; the SEA's and the
+    camera's go out at their rates whatever they say), ``clock_rate`` [Hz] (20 ticks a wall
+    second), ``wheels`` (fields of :class:`~agents.virtual.base.WheelModel`: lag, limits,
+    noise, slip; the encoder resolution comes from the robot config).
     """
 
     kind = "sim"
 
     clock_owner = True
+    deliver_inline = False  # every message wakes the loop, which may be waiting (run)
 
     class Settings(RobotSettings):
         """The simulator's settings."""
@@ -87,10 +95,18 @@ class SimAgent(Agent):
         start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m, m, rad]
         dt: float = Field(default=0.002, gt=0, le=0.05, description="[s] physics step")
         speed: float = Field(default=1.0, ge=0, description="x real time; 0: as fast as it can")
+        clock_rate: float = Field(
+            default=20.0, gt=0, le=1000, description="[Hz] of wall time: clock ticks"
+        )
         command_timeout: float = Field(
             default=0.5, gt=0, description="[s] wheels stop without commands"
         )
         rates: dict[str, float] = Field(default_factory=dict, description="[Hz] per stream")
+        keepalive: float = Field(
+            default=1.0,
+            ge=0,
+            description="[s] an unchanged reading goes out again after this (0: at every rate)",
+        )
         wheels: dict[str, float] | None = None  # WheelModel fields: lag, limits, noise, slip
         arm_start: list[float] | None = Field(default=None, description="[rad] initial joints")
         person: list[Segment] = Field(
@@ -118,12 +134,19 @@ class SimAgent(Agent):
         self.dt, self.speed = c.dt, c.speed
         self.command_timeout = int(c.command_timeout * 1e9)
         self.rates = {**STREAM_RATES, **c.rates}
+        self.keepalive = c.keepalive
+        self.step_ns = int(round(self.dt * 1e9))
         self.sim: VirtualRobot | None = None
+        self._next_tick = 0  # [ns] the next ClockTick's time
+        self._ticked: tuple[int, int] | None = None  # (sim, wall monotonic) [ns] of the last
+        self._rate = self.speed or 1.0  # [s/s] measured, smoothed
         self._acks: dict[str, int] = {}
         self._acked = threading.Condition()
         self.person = Person(c.person)
         self.person_start: int | None = None  # [ns] when StartPerson came
         self._contacts = 0  # of the virtual robot's, published
+        self._last_frame: tuple[np.ndarray, CameraImage] | None = None  # (its scene, the frame)
+        self._versions: dict[str, tuple[int | None, int]] = {}  # stream -> (version, sent at)
         self._sea_sent: dict[int, int] = {}  # SEA sample stamp -> wall ns it was published
         self._last_source: int | None = None
         self.latency_sim: deque[int] = deque(maxlen=20_000)  # [ns] SEA sample to wheel command
@@ -147,6 +170,14 @@ class SimAgent(Agent):
         self._gripper = bus.latest(bus.key(c.arm_from, "gripper_cmd"), GripperCommand)
         self._yoke = bus.latest(bus.key(c.arm_from, "yoke_cmd"), YokeCommand)
         self._force = bus.latest(bus.key(c.person_from, "human_force"), HumanForce)
+        for source, stream in (
+            (c.base_from, "wheel_cmd"),
+            (c.arm_from, "joint_cmd"),
+            (c.arm_from, "gripper_cmd"),
+            (c.arm_from, "yoke_cmd"),
+            (c.person_from, "human_force"),
+        ):  # a command ends a still robot's wait (run): it takes effect at once
+            bus.subscribe_raw(bus.key(source, stream), lambda _k, _p: self.communication.wake())
         self._last_wheels: WheelCommand | None = None
         self._wheels_at = 0  # [ns] simulation time the newest wheel command arrived
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
@@ -155,25 +186,51 @@ class SimAgent(Agent):
             PinholeCamera.default() if camera is None else PinholeCamera.from_config(camera),
             seed=c.seed,
         )
+        absent = {"sea"} if self.sim.sea is None else {"joints", "gripper"}
         self._every = {
-            name: max(1, int(round(1.0 / (rate * self.dt)))) for name, rate in self.rates.items()
+            name: max(1, int(round(1.0 / (rate * self.dt))))
+            for name, rate in self.rates.items()
+            if name not in absent
         }
+        self._camera_key = bus.key(self.name, "camera")
+        self._cycle = math.lcm(*self._every.values())
+        # the streams due at each step of the cycle, once (a set per step would cost more)
+        self._due = (
+            [frozenset(n for n, k in self._every.items() if i % k == 0) for i in range(self._cycle)]
+            if self._cycle <= 100_000
+            else None
+        )
 
     def run(self, stop: threading.Event | None = None) -> None:
-        """Step, publish, pace to ``speed`` times real time, until stopped."""
+        """Step, publish, pace to ``speed`` times real time, until stopped.
+
+        Paced by sleeping once the simulation is :data:`PACE` ahead of its schedule, not at
+        every 2 ms step: at ``--speed 5`` a sleep per step cost more than the step. A still
+        robot (:meth:`_still_steps`) lets time pass in one wait up to the next thing to say,
+        and a command or a message ends the wait at once.
+        """
         assert self.sim is not None
         self.state = AgentState.RUNNING
         flags = [self._stop] + ([stop] if stop is not None else [])
         wall0, sim0, k = time.monotonic(), self.sim.time, 0
         while not any(flag.is_set() for flag in flags):
-            self.step(0.0)
-            self.advance()
+            still = self._still_steps() - 1  # steps that may pass before the next advance
+            if still > 0 and self.speed > 0:
+                until = wall0 + (self.sim.time + still * self.step_ns - sim0) * 1e-9 / self.speed
+                self.step(max(0.0, until - time.monotonic()))  # a command, a message: awake
+                elapsed = (time.monotonic() - wall0) * self.speed * 1e9 - (self.sim.time - sim0)
+                still = max(0, min(still, int(elapsed // self.step_ns)))
+            else:
+                self.step(0.0)
+            if still > 0:
+                self.sim.wait(still, self.dt)
+            ticked = self.advance()
             k += 1
-            if self.lockstep_followers:
+            if self.lockstep_followers and ticked:
                 self._wait_for_followers(self.sim.time)
             if self.speed > 0:
                 lag = wall0 + (self.sim.time - sim0) * 1e-9 / self.speed - time.monotonic()
-                if lag > 0:
+                if lag > PACE:
                     time.sleep(lag)
             elif k % 50 == 0:
                 time.sleep(0)  # let the agents' threads in
@@ -225,52 +282,103 @@ class SimAgent(Agent):
                     return
                 self._acked.wait(left)
 
-    def advance(self) -> None:
-        """One step: commands in, physics, clock and readings out."""
+    def _still_steps(self) -> int:
+        """Steps until the next one that may have something to say, while the robot is still.
+
+        1 unless still (and no person plays): then up to the next tick, camera frame (if
+        anyone looks) or reading whose keepalive is due, since every other reading would
+        repeat the last. A command ends the wait at once (:meth:`run`).
+        """
+        sim = self.sim
+        assert sim is not None
+        if self.person_start is not None or not sim.still:
+            return 1
+        now, step_ns = sim.time, self.step_ns
+        step = now // step_ns
+        steps = max(1, (self._next_tick - now) // step_ns)
+        every = self._every.get("camera")
+        if every is not None and self.bus.has_subscribers(self._camera_key):
+            steps = min(steps, every - step % every or every)
+        keepalive = int(self.keepalive * 1e9)
+        for name, every in self._every.items():
+            if name in ("camera", "sea"):
+                continue
+            said = self._versions.get(name)
+            due = 0 if said is None or not keepalive else said[1] + keepalive
+            first = -(-max(due, now + step_ns) // (every * step_ns)) * every  # on its grid
+            steps = min(steps, first - step)
+        return max(1, steps)
+
+    def advance(self) -> bool:
+        """One step: commands in, physics, clock and readings out; True if it ticked."""
         sim = self.sim
         assert sim is not None
         self._apply_commands()
         sim.step(self.dt)
         now = sim.time
         self.sim_clock.advance(now)
-        self.bus.publish(self.bus.clock_key, ClockTick(time=now))
-        step = now // int(round(self.dt * 1e9))
-        due = {name for name, every in self._every.items() if step % every == 0}
-        publish = self.action.publish
+        ticked = now >= self._next_tick
+        if ticked:
+            self._tick(now)
+        step = now // self.step_ns
+        due = (
+            self._due[step % self._cycle]
+            if self._due is not None
+            else {name for name, every in self._every.items() if step % every == 0}
+        )
+        if not due and sim.contacts == self._contacts:
+            return ticked
+        publish, reading = self.action.publish, self._reading
+        base = sim.base
+        noisy = base.model.noise > 0  # a new reading every time
         if "encoders" in due:
-            publish(
-                "encoders", EncoderReading(stamp=now, counts=sim.base.encoder_counts().tolist())
+            reading(
+                "encoders",
+                None if noisy else base.version,
+                lambda: EncoderReading(stamp=now, counts=base.encoder_counts().tolist()),
             )
         if sim.contacts != self._contacts:
             self._contacts = sim.contacts
             self.supervision.count("contacts")
-            pose = sim.base.pose
+            pose = base.pose
             contact = Contact(
                 stamp=now, x=pose.x, y=pose.y, theta=pose.theta, contacts=sim.contacts
             )
             publish("contact", contact)
         if "truth" in due:
-            pose = sim.base.pose
-            publish(
+            pose = base.pose
+            reading(
                 "truth",
-                GroundTruth(stamp=now, x=pose.x, y=pose.y, theta=pose.theta, speed=sim.base.speed),
+                base.version,
+                lambda: GroundTruth(
+                    stamp=now, x=pose.x, y=pose.y, theta=pose.theta, speed=base.speed
+                ),
             )
         if "laser" in due:
-            publish("laser", RangeScan(stamp=now, sensor="laser", ranges=sim.read_laser().tolist()))
+            reading(
+                "laser",
+                base.version,
+                lambda: RangeScan(stamp=now, sensor="laser", ranges=sim.read_laser().tolist()),
+            )
         if "ultrasonic" in due:
-            publish(
+            reading(
                 "ultrasonic",
-                RangeScan(stamp=now, sensor="ultrasonic", ranges=sim.read_ultrasonic().tolist()),
+                base.version,
+                lambda: RangeScan(
+                    stamp=now, sensor="ultrasonic", ranges=sim.read_ultrasonic().tolist()
+                ),
             )
-        if sim.arm is not None and "joints" in due:
-            publish(
-                "joints", JointState(stamp=now, q=sim.arm.q.tolist(), v=sim.arm.velocity.tolist())
+        if (arm := sim.arm) is not None and "joints" in due:
+            reading(
+                "joints",
+                arm.version,
+                lambda: JointState(stamp=now, q=arm.q.tolist(), v=arm.velocity.tolist()),
             )
-        if sim.gripper is not None and "gripper" in due:
-            g = sim.gripper
-            publish(
+        if (g := sim.gripper) is not None and "gripper" in due:
+            reading(
                 "gripper",
-                GripperState(
+                g.version,
+                lambda: GripperState(
                     stamp=now,
                     opening=g.opening,
                     moving=g.moving,
@@ -278,8 +386,8 @@ class SimAgent(Agent):
                     opening_commanded=g.target > 0,
                 ),
             )
-        if "camera" in due:
-            publish("camera", self._frame(now))
+        if "camera" in due and self.bus.has_subscribers(self._camera_key):
+            publish("camera", self._frame(now))  # rendered only for someone
         if sim.sea is not None and "sea" in due:
             yoke, proximal = sim.sea.encoders()
             publish("sea", SEAReading(stamp=now, yoke=yoke.tolist(), proximal=proximal.tolist()))
@@ -289,15 +397,62 @@ class SimAgent(Agent):
                     del self._sea_sent[stamp]
         if "truth" in due and (person := self.person_force()) is not None:
             publish("person", HumanForce(stamp=now, force=(person[0], person[1], person[2])))
+        return ticked
+
+    def _reading(self, stream: str, version: int | None, read: Callable[[], BaseModel]) -> None:
+        """A reading made by ``read()``; one that repeats the last waits for the keepalive.
+
+        ``version`` counts the changes of what it reads (None: every reading is new, as with
+        noise): while it stands, the reading is not even made until the keepalive is due.
+        """
+        if self.keepalive <= 0:
+            self.action.publish(stream, read())
+            return
+        now = self.sim_clock.now()
+        last = self._versions.get(stream)
+        if version is not None and last is not None and last[0] == version:
+            if now - last[1] < self.keepalive * 1e9:
+                return  # nothing changed, and it was said not long ago
+        if self.action.publish_changed(stream, read(), self.keepalive) or last is None:
+            self._versions[stream] = (version, now)
+        elif version != last[0]:
+            self._versions[stream] = (version, last[1])  # the same reading, said at last[1]
+
+    def _tick(self, now: int) -> None:
+        """Publish the clock: its time, the rate it goes at, the next tick's time.
+
+        A tick every ``1 / clock_rate`` of wall time at the expected rate (``speed``, or the
+        measured one at speed 0); in lock-step every :data:`LOCKSTEP_TICK`, and time stands
+        still between ticks.
+        """
+        wall = time.monotonic_ns()
+        if self._ticked is not None and wall > self._ticked[1]:
+            measured = (now - self._ticked[0]) / (wall - self._ticked[1])
+            self._rate += 0.3 * (measured - self._rate)
+        self._ticked = (now, wall)
+        if self.lockstep_followers:
+            rate, period = 0.0, LOCKSTEP_TICK
+        else:
+            rate = min(self.speed, self._rate) if self.speed > 0 else self._rate
+            period = (self.speed or self._rate) / self.config.clock_rate
+        steps = max(1, int(period * 1e9) // self.step_ns)
+        self._next_tick = now + steps * self.step_ns
+        tick = ClockTick(time=now, rate=max(0.0, rate), until=self._next_tick)
+        self.bus.publish(self.bus.clock_key, tick)
 
     def _frame(self, now: int) -> CameraImage:
+        """A frame: rendered anew once the camera or an object has moved, else the last one."""
         sim = self.sim
         assert sim is not None
-        pose = sim.camera_pose()
-        image = self.renderer.render(pose, sim.world.objects, sim.object_poses())
+        pose, objects = sim.camera_pose(), sim.object_poses()
+        scene = np.concatenate([pose.ravel(), *(m.ravel() for m in objects.values())])
+        last = self._last_frame
+        if last is not None and np.array_equal(last[0], scene):
+            return last[1].model_copy(update={"stamp": now})
+        image = self.renderer.render(pose, sim.world.objects, objects)
         ok, png = cv2.imencode(".png", image[..., ::-1])  # RGB to OpenCV's BGR
         cam = self.renderer.camera
-        return CameraImage(
+        frame = CameraImage(
             stamp=now,
             width=cam.width,
             height=cam.height,
@@ -308,6 +463,8 @@ class SimAgent(Agent):
             cx=cam.cx,
             cy=cam.cy,
         )
+        self._last_frame = (scene, frame)
+        return frame
 
     def _apply_commands(self) -> None:
         sim = self.sim
