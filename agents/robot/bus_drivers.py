@@ -58,15 +58,19 @@ class BusBaseDriver(_BusPart, BaseDriver):
         self._counts: np.ndarray | None = None
 
     def command_wheel_rates(self, rates: np.ndarray, source_stamp: int | None = None) -> None:
-        """Publish the targets, stamped on the agent's clock."""
-        self.agent.action.publish(
-            "wheel_cmd",
-            WheelCommand(
-                stamp=self.agent.clock.now(),
-                rates=list(map(float, rates)),
-                source_stamp=source_stamp,
-            ),
+        """Publish the targets, stamped on the agent's clock.
+
+        A command to stand still that repeats the last goes out once a second: a stopped
+        wheel stays stopped when commands cease (the motor driver's watchdog), and every
+        other command is sent each time.
+        """
+        command = WheelCommand(
+            stamp=self.agent.clock.now(), rates=list(map(float, rates)), source_stamp=source_stamp
         )
+        if any(command.rates) or source_stamp is not None:
+            self.agent.action.publish("wheel_cmd", command)
+        else:
+            self.agent.action.publish_changed("wheel_cmd", command)
 
     def encoder_counts(self) -> np.ndarray | None:
         """The newest counts (None before the first reading)."""

@@ -90,25 +90,27 @@ class HARA(Agent):
         """Configure only."""
         super().__init__(*args, **kwargs)
         self.grasp: _Grasp | None = None
-        self.odometry: OdometryReading | None = None
-        self.joints: JointState | None = None
 
     def on_setup(self) -> None:
         """Load the robot; follow odometry and joints; handlers."""
         config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
         self.manipulator = MobileManipulator.from_schema(config)
-        self.perception.follow(self.bus.key("lmra", "odom"), OdometryReading, self._odom)
-        self.perception.follow(self.bus.key("lara", "joints"), JointState, self._joints)
+        self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
+        self._joints = self.perception.latest(self.bus.key("lara", "joints"), JointState)
         self.decision.on(GraspObject, self._grasp)
         self.decision.on(AbortMission, self._abort)
         self.watch_peers(self._lost)
         self.activity = "idle"
 
-    def _odom(self, _key: str, reading: OdometryReading) -> None:
-        self.odometry = reading
+    @property
+    def odometry(self) -> OdometryReading | None:
+        """LMRA's newest odometry (None before the first)."""
+        return self._odometry.get()
 
-    def _joints(self, _key: str, reading: JointState) -> None:
-        self.joints = reading
+    @property
+    def joints(self) -> JointState | None:
+        """LARA's newest joint state (None before the first)."""
+        return self._joints.get()
 
     # -- the mission -----------------------------------------------------------------------
 

@@ -56,13 +56,12 @@ class HMRA(Agent):
         super().__init__(*args, **kwargs)
         self.world = ObstacleMap([o.obstacle() for o in self.config.obstacles])
         self.move: _Move | None = None  # the MoveBase being served
-        self.odometry: OdometryReading | None = None
         self.readings = 0  # obstacle readings taken in so far
 
     def on_setup(self) -> None:
         """Load the robot; follow LMRA; handlers."""
         self.manipulator, self.planner = self.config.load()
-        self.perception.follow(self.bus.key("lmra", "odom"), OdometryReading, self._odom)
+        self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
         self.perception.follow(self.bus.key("lmra", "obstacles"), ObstaclePoints, self._points)
         self.decision.on(MoveBase, self._move_base)
         self.decision.on(CancelMove, self._cancel)
@@ -72,8 +71,10 @@ class HMRA(Agent):
 
     # -- perception ------------------------------------------------------------------------
 
-    def _odom(self, _key: str, reading: OdometryReading) -> None:
-        self.odometry = reading
+    @property
+    def odometry(self) -> OdometryReading | None:
+        """LMRA's newest odometry (None before the first)."""
+        return self._odometry.get()
 
     def _points(self, _key: str, reading: ObstaclePoints) -> None:
         self.world.add_points(Pose2D(*reading.pose), np.array(reading.points).reshape(-1, 2))

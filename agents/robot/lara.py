@@ -34,6 +34,8 @@ from .protocol import (
 from .settings import RobotSettings
 from .streams import JointState, SEAReading, vector3
 
+IDLE_PERIOD = 0.2  # [s] of the joint watch while no move or grip is asked and the arm rests
+
 
 class _ArmMove(NamedTuple):
     """A MoveArm being served."""
@@ -111,7 +113,7 @@ class LARA(Agent):
             self.decision.on(MoveArm, self._move_arm)
             self.decision.on(OpenGripper, self._open)
             self.decision.on(CloseGripper, self._close)
-            self.every(self.period, self._watch)
+            self._watcher = self.every(self.period, self._watch)
         self.decision.on(ProtectiveStop, self._protective_stop)
 
     # -- arm ----------------------------------------------------------------------------------
@@ -130,6 +132,7 @@ class LARA(Agent):
             self.action.fail(self._arm_request.request, "replaced by a new MoveArm", "cancelled")
         self.joints.command_positions(q)
         self._arm_request = _ArmMove(request, q, move.tolerance)
+        self.set_period(self._watcher, self.period)
 
     def _protective_stop(self, request: Envelope, stop: ProtectiveStop) -> ProtectiveStop:
         """Hold the arm where it is now; the arm's and the gripper's requests fail."""
@@ -154,15 +157,19 @@ class LARA(Agent):
     def _grip(self, request: Envelope, action: GripperAction) -> None:
         self.gripper.command(action)
         self._gripper_request = _GripperMove(request, action, self.clock.now())
+        self.set_period(self._watcher, self.period)
 
     def _watch(self) -> None:
+        """Publish the joints; answer a move or a grip once done; slow down while idle."""
         q = self.joints.positions()
         state = self.gripper.state()
         now = self.clock.now()
+        v = None
         if q is not None:
             v = self.joints.velocities()
             assert v is not None  # read together with q
-            self.action.publish("joints", JointState(stamp=now, q=q.tolist(), v=v.tolist()))
+            joints = JointState(stamp=now, q=q.tolist(), v=v.tolist())
+            self.action.publish_changed("joints", joints)  # a still arm: once a second
             if (move := self._arm_request) is not None:
                 error = float(np.abs(q - move.target).max())
                 if error <= move.tolerance:
@@ -179,6 +186,9 @@ class LARA(Agent):
                     self.action.reply(
                         grip.request, GripperClosed(opening=state.opening, held=state.held)
                     )
+        moving = (v is not None and v.any()) if q is not None else False
+        busy = moving or self._arm_request is not None or self._gripper_request is not None
+        self.set_period(self._watcher, self.period if busy else max(self.period, IDLE_PERIOD))
 
     def _refuse(self, request: Envelope, reason: str) -> None:
         self.supervision.count("refused_targets")

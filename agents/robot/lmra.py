@@ -35,6 +35,8 @@ from .settings import RobotSettings
 from .streams import ObstaclePoints, OdometryReading, VelocityCommand, path_message
 
 LIMITS = MotionLimits()  # the defaults of the settings
+ODOM_KEEPALIVE = 0.2  # [s] an unchanged odometry reading goes out again after this
+IDLE_PERIOD = 0.2  # [s] of the odometry and control loops while LMRA has nothing to do
 
 
 class LMRA(Agent):
@@ -101,6 +103,10 @@ class LMRA(Agent):
         self.replans = 0  # of a MoveTo that came without a path
         self.twist = np.zeros(3)
         self.stopped = ""  # the reason of a latched protective stop: no velocity mode until reset
+        self.following = False  # fresh velocity commands come in: odometry at its full rate
+        self._odom_said: tuple[int, str] = (-(2**62), "")  # stamp and hold of the last odometry
+        # the laser's last obstacle message: (pose, scan, message, times the map counted it)
+        self._seen_last: tuple[Pose2D, np.ndarray, ObstaclePoints, int] | None = None
 
     def on_setup(self) -> None:
         """Load the base's geometry; subscribe; register handlers and loops."""
@@ -108,6 +114,7 @@ class LMRA(Agent):
         robot = load_robot(self.config.robot_config)
         base = robot.base
         self.drive = drive_from_config(base)
+        self._still = np.zeros(self.drive.n_wheels)  # [rad/s] the wheel rates of rest
         self.odometry = Odometry(self.drive, Pose2D(*c.start), counts_per_rev=base.encoder_counts)
         fp = base.footprint_m()
         self.sensors = RangeSensors.from_config(robot.sensors, fp)
@@ -136,33 +143,44 @@ class LMRA(Agent):
         self.decision.on(ProtectiveStop, self._protective_stop)
         self.decision.on(ResumeMotion, self._resume)
         self.watch_peers(self._peer_lost)
-        self.every(self.odom_period, self._odometry)
+        self._loops = (  # (timer, its period when busy) of the loops that slow when idle
+            (self.every(self.odom_period, self._odometry), self.odom_period),
+            (self.every(self.control_period, self._control), self.control_period),
+        )
         self.every(1.0 / c.obstacle_rate, self._publish_obstacles)
-        self.every(self.control_period, self._control)
 
     # -- perception ------------------------------------------------------------------------
 
     def _odometry(self) -> None:
         counts = self.base.encoder_counts()
-        if counts is not None:
-            if self._counts is not None:
-                self.odometry.update_counts(counts - self._counts)
+        moved = False
+        if counts is not None and counts is not self._counts:  # a new reading
+            if self._counts is not None and (increments := counts - self._counts).any():
+                self.odometry.update_counts(increments)
+                moved = True
             self._counts = counts
+        now = self.clock.now()
+        quiet = not (self.following or moved or self.twist.any())
+        said = self._odom_said
+        if quiet and said[1] == self.monitored and now - said[0] < ODOM_KEEPALIVE * 1e9:
+            return  # at rest, nothing new, and said not long ago
         pose = self.odometry.pose
         vx, vy, wz = self.twist.tolist()
-        self.action.publish(
-            "odom",
-            OdometryReading(
-                stamp=self.clock.now(),
-                x=pose.x,
-                y=pose.y,
-                theta=pose.theta,
-                vx=vx,
-                vy=vy,
-                wz=wz,
-                held=self.monitored[:200],
-            ),
+        reading = OdometryReading(
+            stamp=now,
+            x=pose.x,
+            y=pose.y,
+            theta=pose.theta,
+            vx=vx,
+            vy=vy,
+            wz=wz,
+            held=self.monitored[:200],
         )
+        if self.following:  # a velocity commander (LARA's HRI loop) steps on each reading
+            self.action.publish("odom", reading)
+        elif not self.action.publish_changed("odom", reading, ODOM_KEEPALIVE):
+            return  # at rest, an unchanged pose goes out at ODOM_KEEPALIVE
+        self._odom_said = (now, self.monitored)
 
     def _obstacles(self, ultrasonic: bool = True) -> np.ndarray:
         """Points (N, 2) the range sensors see now, in the base frame.
@@ -180,18 +198,24 @@ class LMRA(Agent):
         return np.vstack(parts) if parts else np.zeros((0, 2))
 
     def _publish_obstacles(self) -> None:
-        """What the laser sees, for HMRA's world model (and LMRA's own)."""
-        pose = self.odometry.pose
+        """What the laser sees, for HMRA's world model (and LMRA's own).
+
+        At rest with the same scan, the last message again with a new stamp: its points are
+        the same, and the map has counted them often enough to hold them.
+        """
+        pose, scan, now = self.odometry.pose, self.ranges.laser(), self.clock.now()
+        last = self._seen_last
+        if last is not None and last[0] == pose and last[1] is scan and last[3] >= 2:
+            self.action.publish("obstacles", last[2].model_copy(update={"stamp": now}))
+            return
         points = self._obstacles(ultrasonic=False)
         self.seen.add_points(pose, points)
-        self.action.publish(
-            "obstacles",
-            ObstaclePoints(
-                stamp=self.clock.now(),
-                pose=(pose.x, pose.y, pose.theta),
-                points=[(float(x), float(y)) for x, y in points],
-            ),
+        message = ObstaclePoints(
+            stamp=now, pose=(pose.x, pose.y, pose.theta), points=points.tolist()
         )
+        same = last is not None and last[0] == pose and last[1] is scan
+        self._seen_last = (pose, scan, message, last[3] + 1 if same and last else 1)
+        self.action.publish("obstacles", message)
 
     # -- decision --------------------------------------------------------------------------
 
@@ -205,6 +229,7 @@ class LMRA(Agent):
         if self.goal_request is not None:
             self.action.fail(self.goal_request, "replaced by a new MoveTo", "cancelled")
         self.goal_request = request  # answered when the base arrives or gives up
+        self._pace(busy=True)
         self.goal, self.replans = goal, 0
         if goal.path:
             self._follow(request, goal, [Pose2D(*p) for p in goal.path])
@@ -329,6 +354,14 @@ class LMRA(Agent):
     def _control(self) -> None:
         now = self.clock.now()
         velocity = self._cmd_vel.get()
+        self.following = velocity is not None and now - velocity.stamp <= self.watchdog
+        if self.goal_request is None and not self.following and not self.twist.any():
+            if self.monitored:
+                self._monitored("")
+            self.base.command_wheel_rates(self._still)  # at rest, nothing asked: nothing to do
+            self._pace(busy=False)
+            return
+        self._pace(busy=True)
         wanted = np.zeros(3)
         source = None
         points: np.ndarray | None = None  # the range sensors' points: read once a step
@@ -338,7 +371,7 @@ class LMRA(Agent):
             if self.follower.status.done:
                 self._finish()
                 wanted = np.zeros(3)
-        elif velocity is not None and now - velocity.stamp <= self.watchdog and not self.stopped:
+        elif velocity is not None and self.following and not self.stopped:
             wanted = np.array(
                 [velocity.vx, velocity.vy if self.drive.holonomic else 0.0, velocity.wz]
             )
@@ -360,6 +393,15 @@ class LMRA(Agent):
             self._monitored("")
         self.twist = self.limiter(wanted, self.control_period)
         self.base.command_wheel_rates(self.drive.inverse(self.twist), source)
+
+    def _pace(self, busy: bool) -> None:
+        """Odometry and control at their rates while busy, at IDLE_PERIOD while idle.
+
+        Idle: at rest, no MoveTo, no fresh velocity command. A MoveTo speeds them up at once;
+        the first velocity command after idle is seen within IDLE_PERIOD.
+        """
+        for timer, period in self._loops:
+            self.set_period(timer, period if busy else max(period, IDLE_PERIOD))
 
     def _monitored(self, reason: str) -> None:
         """Note the monitor's reason (the status shows it) and count each new hold."""

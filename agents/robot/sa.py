@@ -60,20 +60,21 @@ class SA(Agent):
         super().__init__(*args, **kwargs)
         self.obstacles = [o.obstacle() for o in self.config.obstacles]
         self.mission: Envelope | None = None
-        self.odometry: OdometryReading | None = None
 
     def on_setup(self) -> None:
         """Load the robot; follow the odometry; handlers; watch the mission agents."""
         self.manipulator, self.planner = self.config.load()
-        self.perception.follow(self.bus.key("lmra", "odom"), OdometryReading, self._odom)
+        self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
         self.decision.on(GraspMission, self._grasp_mission)
         self.decision.on(AbortMission, self._abort_request)
         self.watch_peers(self._lost)
         self.background(lambda: self.manipulator.workspace, lambda _workspace: None)  # warm up
         self.activity = "idle"
 
-    def _odom(self, _key: str, reading: OdometryReading) -> None:
-        self.odometry = reading
+    @property
+    def odometry(self) -> OdometryReading | None:
+        """LMRA's newest odometry (None before the first)."""
+        return self._odometry.get()
 
     # -- decision --------------------------------------------------------------------------
 

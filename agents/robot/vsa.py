@@ -65,8 +65,6 @@ class VSA(Agent):
         """Configure only."""
         super().__init__(*args, **kwargs)
         self.pending: list[_Query] = []  # answered with the first frame after each
-        self.odometry: OdometryReading | None = None
-        self.joints: JointState | None = None
 
     def on_setup(self) -> None:
         """Load the robot and camera; follow the camera, odometry and joints."""
@@ -74,17 +72,21 @@ class VSA(Agent):
         self.manipulator = MobileManipulator.from_schema(config)
         self.camera = PinholeCamera.from_config(config.camera)
         self.ee_M_camera = config.camera.mount.homogeneous()
-        follow = self.perception.follow
-        follow(self.bus.key(self.config.driver, "camera"), CameraImage, self._frame)
-        follow(self.bus.key("lmra", "odom"), OdometryReading, self._odom)
-        follow(self.bus.key("lara", "joints"), JointState, self._joints)
+        perception = self.perception
+        perception.follow(self.bus.key(self.config.driver, "camera"), CameraImage, self._frame)
+        self._odometry = perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
+        self._joints = perception.latest(self.bus.key("lara", "joints"), JointState)
         self.decision.on(LocateObject, self._locate)
 
-    def _odom(self, _key: str, reading: OdometryReading) -> None:
-        self.odometry = reading
+    @property
+    def odometry(self) -> OdometryReading | None:
+        """LMRA's newest odometry (None before the first)."""
+        return self._odometry.get()
 
-    def _joints(self, _key: str, reading: JointState) -> None:
-        self.joints = reading
+    @property
+    def joints(self) -> JointState | None:
+        """LARA's newest joint state (None before the first)."""
+        return self._joints.get()
 
     def _locate(self, request: Envelope, query: LocateObject) -> None:
         self.pending.append(_Query(request, query, self.clock.now()))
