@@ -57,7 +57,8 @@ from .view import RobotView, SceneDescription
 
 SIM = "sim"  # the simulator's name in a mission's swarm (its streams: mm/<robot>/sim/*)
 START_TIMEOUT = 20.0  # [s] for the swarm to come alive and hear its inputs
-LOST_AFTER_BEATS = 15  # the launcher's directory: 0.75 s of silence at 20 Hz (SA's patience too)
+LOST_AFTER = 0.8  # [s] of silence before the launcher's directory calls an agent lost
+QUIET = 100_000_000  # [ns] of robot time without a new ground truth: nothing changed
 
 
 class MissionRun:
@@ -181,7 +182,7 @@ class MissionRun:
             log_dir=self.run_dir,
             clock=self.clock,
             endpoint=self.endpoint,
-            missed_beats=LOST_AFTER_BEATS,
+            patience=LOST_AFTER,
         )
         if self.log_path is not None:
             swarm.on_bus.append(self._record)
@@ -228,6 +229,7 @@ class MissionRun:
             report.alive_after_s = self.swarm.summary.alive_after
             report.ready_after_s = self.swarm.summary.ready_after
             sim0, wall_mission = self.clock.now(), time.monotonic()
+            cpu0 = self.swarm.cpu_seconds()
             try:
                 if self.idle:
                     outcome, reason = self._wait_idle()
@@ -239,6 +241,8 @@ class MissionRun:
                 self.running = False
                 self.ended_at = time.monotonic()
             report.outcome, report.reason = outcome, reason
+            cpu1 = self.swarm.cpu_seconds()
+            report.cpu_s = {n: round(c - cpu0[n], 3) for n, c in cpu1.items() if n in cpu0}
             if outcome not in (Outcome.ACCOMPLISHED, Outcome.IMPOSSIBLE):  # refused: never moved
                 self._protective_stop(f"the launcher: {outcome.value}: {reason}")
             report.duration_s = {
@@ -279,7 +283,7 @@ class MissionRun:
     def _dead_agent(self, names: tuple[str, ...] | None = None) -> str | None:
         """An agent (of ``names``, default all) whose process exited or that is lost.
 
-        The launcher's directory waits LOST_AFTER_BEATS of silence, so a busy moment (a slow
+        The launcher's directory waits LOST_AFTER of silence, so a busy moment (a slow
         start) is not taken for a death.
         """
         swarm = self.swarm
@@ -381,14 +385,22 @@ class MissionRun:
         return figures
 
     def _settle(self, timeout: float = 3.0) -> None:
-        """Wait (wall ``timeout`` [s] at most) until the base is at rest: the final pose is."""
+        """Wait (wall ``timeout`` [s] at most) until the base is at rest: the final pose is.
+
+        At rest: three readings of zero speed, or one that nothing has followed for
+        :data:`QUIET` of robot time (the simulator repeats an unchanged reading only now and
+        then).
+        """
         deadline = time.monotonic() + timeout
         time.sleep(0.1)
         while time.monotonic() < deadline:
             with self.truth.lock:
                 speeds = self.truth.speeds[-3:]
-            if speeds and all(abs(v) < 1e-6 for _, v in speeds):
-                return
+            if speeds and abs(speeds[-1][1]) < 1e-6:
+                if len(speeds) == 3 and all(abs(v) < 1e-6 for _, v in speeds):
+                    return
+                if self.clock.now() - speeds[-1][0] > QUIET:
+                    return
             time.sleep(0.02)
 
     def _hand_over(self) -> tuple[Outcome, str]:
