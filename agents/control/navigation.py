@@ -116,12 +116,13 @@ def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: floa
 
     Readings at the maximum range mean nothing seen and are dropped.
     """
-    points = [
-        (m.x + r * math.cos(m.theta), m.y + r * math.sin(m.theta))
-        for r, m in zip(ranges, mounts, strict=True)
-        if r < max_range - 1e-6
-    ]
-    return np.array(points).reshape(-1, 2)
+    ranges = np.asarray(ranges, dtype=float)
+    if len(ranges) != len(mounts):
+        raise ValueError(f"{len(ranges)} ranges for {len(mounts)} sensors")
+    mount = np.array([(m.x, m.y, m.theta) for m in mounts]).reshape(-1, 3)  # (N, 3)
+    seen = ranges < max_range - 1e-6
+    r, x, y, theta = ranges[seen], mount[seen, 0], mount[seen, 1], mount[seen, 2]
+    return np.column_stack([x + r * np.cos(theta), y + r * np.sin(theta)])
 
 
 def twist_poses(
