@@ -4,8 +4,9 @@
 
 Real-time factor: simulated seconds per wall second of the simulator stepping as fast as it
 can with every sensor and stream on (laser, ultrasonic ring, encoders, joints, gripper, SEA,
-camera frames, ground truth, the clock), publishing on a real Zenoh session, for the RobuTER/ULM
-and the SEA-delta AMR (goal >= 10x, so that ``--speed 5`` missions are honest). Lateness of
+camera frames, ground truth, the clock), publishing on a real Zenoh session to a subscriber of
+every key, the base driving and the arm moving, for the RobuTER/ULM and the SEA-delta AMR
+(goal >= 10x, so that ``--speed 5`` missions are honest). Lateness of
 LMRA's and LARA's periodic loops (p50, p99 [us]) with the simulator at real time and LMRA
 driving a MoveTo, every agent its own process.
 """
@@ -27,6 +28,7 @@ sys.path.insert(1, str(ROOT / "bench"))
 from _report import report  # noqa: E402
 
 from agents.robot.protocol import MoveTo  # noqa: E402
+from agents.robot.streams import JointCommand, WheelCommand  # noqa: E402
 from agents.runtime import StatusRequest  # noqa: E402
 from agents.runtime.bus import ZenohBus, open_router  # noqa: E402
 from agents.runtime.swarm import Swarm, free_port, load_swarm  # noqa: E402
@@ -42,14 +44,34 @@ WORLD = {
 
 
 def realtime_factor(config: Path, seconds: float) -> float:
-    """Simulated / wall seconds of the simulator alone, all streams on, on Zenoh."""
+    """Simulated / wall seconds of the simulator alone, all streams on, on Zenoh.
+
+    The base drives an arc and the arm moves (a still robot costs next to nothing), and a
+    subscriber takes every key, as the recorder does, so the camera renders its frames.
+    """
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     session = open_router([endpoint])
     sim = SimAgent("sim", "bench", {"robot_config": str(config), "speed": 0, "world": WORLD})
     sim.setup(ZenohBus("bench", "sim", session=session))
+    assert sim.sim is not None
+    taken = [0]
+    recorder = ZenohBus("bench", "recorder", session=session)
+    recorder.subscribe_raw("mm/bench/**", lambda _key, _data: taken.__setitem__(0, taken[0] + 1))
+    lmra, lara = (
+        ZenohBus("bench", "lmra", session=session),
+        ZenohBus("bench", "lara", session=session),
+    )
+    rates = [float(r) for r in sim.sim.base.drive.inverse([0.3, 0.0, 0.2])]
+    if sim.sim.arm is not None:
+        arm = sim.sim.arm
+        target = (arm.lower + 0.8 * (arm.upper - arm.lower)).tolist()
+        lara.publish(lara.key("lara", "joint_cmd"), JointCommand(stamp=0, q=target))
     steps = int(seconds / sim.dt)
     start = time.perf_counter()
-    for _ in range(steps):
+    for k in range(steps):
+        if k % 25 == 0:  # LMRA's 20 Hz
+            command = WheelCommand(stamp=sim.sim.time, rates=rates)
+            lmra.publish(lmra.key("lmra", "wheel_cmd"), command)
         sim.advance()
     wall = time.perf_counter() - start
     sim.shutdown()

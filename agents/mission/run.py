@@ -56,7 +56,7 @@ from .truth import Truth
 from .view import RobotView, SceneDescription
 
 SIM = "sim"  # the simulator's name in a mission's swarm (its streams: mm/<robot>/sim/*)
-START_TIMEOUT = 20.0  # [s] for the swarm to come alive and hear its inputs
+START_TIMEOUT = 20.0  # [s] without progress while the swarm comes alive and hears its inputs
 LOST_AFTER = 0.8  # [s] of silence before the launcher's directory calls an agent lost
 QUIET = 100_000_000  # [ns] of robot time without a new ground truth: nothing changed
 
@@ -161,6 +161,10 @@ class MissionRun:
         self.collisions = max(self.collisions, contact.contacts)
         self._event(SIM, f"contact at ({contact.x:.2f}, {contact.y:.2f}): the base hit an obstacle")
 
+    def _recorded(self) -> int:
+        """Messages the recorder has received so far (0 without one)."""
+        return 0 if self.recorder is None else self.recorder.received
+
     def _count(self, _key: str, _payload: bytes) -> None:
         if self.running:
             self.bus_messages += 1
@@ -192,10 +196,13 @@ class MissionRun:
         swarm.directory.on_leave(lambda name, why: self._event(name, f"lost ({why})"))
         if summary.alive_after is None:
             missing = sorted(set(summary.agents) - swarm.alive())
-            raise SwarmStartError(f"agents did not come alive within {START_TIMEOUT} s: {missing}")
+            raise SwarmStartError(
+                f"agents did not come alive ({START_TIMEOUT} s without progress): {missing}"
+            )
         if summary.waiting:
             raise SwarmStartError(
-                f"agents without their inputs after {START_TIMEOUT} s: {summary.waiting_text()}"
+                f"agents without their inputs ({START_TIMEOUT} s without progress): "
+                f"{summary.waiting_text()}"
             )
         self.clock.attach(bus)
         bus.subscribe(bus.key(SIM, "truth"), GroundTruth, self.truth.on_pose)
@@ -209,7 +216,8 @@ class MissionRun:
         odom = threading.Event()
         bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda *_: odom.set())
         bus.subscribe_raw(bus.inbox_of("*"), self._inbox)
-        bus.subscribe_raw(bus.all_keys, self._count)
+        if self.recorder is None:  # the recorder counts what it gets: one subscription, not two
+            bus.subscribe_raw(bus.all_keys, self._count)
         for hook in self.on_swarm:
             hook(swarm)
         deadline = time.monotonic() + 10.0
@@ -230,6 +238,7 @@ class MissionRun:
             report.ready_after_s = self.swarm.summary.ready_after
             sim0, wall_mission = self.clock.now(), time.monotonic()
             cpu0 = self.swarm.cpu_seconds()
+            recorded0 = self._recorded()
             try:
                 if self.idle:
                     outcome, reason = self._wait_idle()
@@ -242,6 +251,8 @@ class MissionRun:
                 self.ended_at = time.monotonic()
             report.outcome, report.reason = outcome, reason
             cpu1 = self.swarm.cpu_seconds()
+            if self.recorder is not None:
+                self.bus_messages = self._recorded() - recorded0
             report.cpu_s = {n: round(c - cpu0[n], 3) for n, c in cpu1.items() if n in cpu0}
             if outcome not in (Outcome.ACCOMPLISHED, Outcome.IMPOSSIBLE):  # refused: never moved
                 self._protective_stop(f"the launcher: {outcome.value}: {reason}")

@@ -83,37 +83,52 @@ class Directory:
         with self._lock:
             return self._members.get(name)
 
-    def wait_for(self, names: Iterable[str], timeout: float, alive: bool = True) -> bool:
-        """Block until all ``names`` are alive (or all gone, ``alive=False``); False on timeout."""
+    def wait_for(
+        self, names: Iterable[str], timeout: float, alive: bool = True, patient: bool = False
+    ) -> bool:
+        """Block until all ``names`` are alive (or all gone, ``alive=False``); False on timeout.
+
+        ``patient``: ``timeout`` [s] counts from the last progress (one more there), so that a
+        slow machine is slow, not failed.
+        """
         wanted = set(names)
 
         def pending() -> set[str]:
             current = {m.name for m in self._members.values() if m.alive}
             return wanted - current if alive else wanted & current
 
-        return not self._wait(pending, timeout)
+        return not self._wait(pending, timeout, patient)
 
-    def wait_until_ready(self, names: Iterable[str], timeout: float) -> dict[str, list[str]]:
+    def wait_until_ready(
+        self, names: Iterable[str], timeout: float, patient: bool = False
+    ) -> dict[str, list[str]]:
         """Block until all ``names`` are alive and have heard every input they follow.
 
         Returns what is still missing after ``timeout`` [s], ``{agent: [key, ...]}``: an agent
         not alive waits for ``["alive"]``, one alive by its token but not heard beating yet for
-        ``["heartbeat"]``; empty when all are ready.
+        ``["heartbeat"]``; empty when all are ready. ``patient``: as :meth:`wait_for`.
         """
         wanted = sorted(set(names))
         return self._wait(
-            lambda: {name: keys for name in wanted if (keys := self._missing(name))}, timeout
+            lambda: {name: keys for name in wanted if (keys := self._missing(name))},
+            timeout,
+            patient,
         )
 
-    def _wait(self, pending: Callable[[], _P], timeout: float) -> _P:
+    def _wait(self, pending: Callable[[], _P], timeout: float, patient: bool = False) -> _P:
         """Wait until ``pending()`` (run under the lock at each change) is empty; its last value.
 
-        Gives up after ``timeout`` [s].
+        Gives up after ``timeout`` [s]; ``patient``: after ``timeout`` without a change of what
+        is pending.
         """
         deadline = time.monotonic() + timeout
+        last: _P | None = None
         with self._changed:
             while True:
                 left_over = pending()
+                if patient and last is not None and left_over != last:
+                    deadline = time.monotonic() + timeout  # progress: the wait starts again
+                last = left_over
                 left = deadline - time.monotonic()
                 if not left_over or left <= 0:
                     return left_over

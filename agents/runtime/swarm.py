@@ -192,10 +192,11 @@ class Swarm:
         self.before_close: list[Callable[[], None]] = []  # run once they have all exited
 
     def start(self, timeout: float = 10.0) -> LaunchSummary:
-        """Start every agent; wait (``timeout`` [s] in all) until all are alive and ready.
+        """Start every agent; wait until all are alive, then until all are ready.
 
-        Ready: each has heard every stream it follows; ``summary.waiting`` names the inputs
-        still missing when the time is up.
+        Each wait gives up after ``timeout`` [s] without progress (one more agent alive, or an
+        input heard): a slow machine takes longer, a hung agent fails it. Ready: each has heard
+        every stream it follows; ``summary.waiting`` names the inputs still missing.
         """
         if not self.spec.connect:
             keyring = self._issue_keyring() if self.spec.secure else None
@@ -243,10 +244,10 @@ class Swarm:
                 self.processes[entry.name] = subprocess.Popen(
                     command, env=env, stdout=out, stderr=subprocess.STDOUT
                 )
-        if self.directory.wait_for(self.summary.agents, timeout):
+        if self.directory.wait_for(self.summary.agents, timeout, patient=True):
             self.summary.alive_after = time.monotonic() - started
-            left = timeout - self.summary.alive_after
-            self.summary.waiting = self.directory.wait_until_ready(self.summary.agents, left)
+            agents = self.summary.agents
+            self.summary.waiting = self.directory.wait_until_ready(agents, timeout, patient=True)
             if not self.summary.waiting:
                 self.summary.ready_after = time.monotonic() - started
         return self.summary
