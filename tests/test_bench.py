@@ -39,7 +39,15 @@ KEYS = {
         "sweep_rest_after_140n_s_max",
     ),
     "log.py": ("record_per_s", "replay_per_s", "in_log", "replay_received"),
-    "mission.py": ("alive_after_s", "mission_wall_s", "mission_sim_s", "bus_messages_per_s"),
+    "mission.py": (
+        "alive_after_s",
+        "mission_wall_s",
+        "mission_sim_s",
+        "bus_messages_per_s",
+        "speed_ratio",
+        "cpu_per_robot_s_total",
+        "idle_cores_total",
+    ),
     "layouts.py": ("layouts", "planning_20m_ms_p50", "planning_20m_ms_p95", "wall_s_median"),
     "chaos.py": ("trials", "ended_as_expected", "log_readable"),
 }
@@ -76,7 +84,7 @@ def test_bench_runs_quick(script):
         assert figures["sweep_stop_reasons"] == ["force limit"]
     if script == "mission.py":  # once without the live view, once with it and a viewer
         assert figures["outcomes"] == ["accomplished"] * 2
-        assert figures["viewer_messages"][0] > 100 and figures["view_rejected"] == [0]
+        assert figures["viewer_messages"][0] > 50 and figures["view_rejected"] == [0]
     if script == "layouts.py":  # one layout of each family, the impossible ones refused
         assert set(figures["families"]) == {
             "open",

@@ -118,7 +118,7 @@ def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: floa
     """
     ranges = np.asarray(ranges, dtype=float)
     if len(ranges) != len(mounts):
-        raise ValueError(f"{len(ranges)} ranges for {len(mounts)} sensors")
+        raise InvalidValueError(f"{len(ranges)} ranges for {len(mounts)} sensors")
     mount = np.array([(m.x, m.y, m.theta) for m in mounts]).reshape(-1, 3)  # (N, 3)
     seen = ranges < max_range - 1e-6
     r, x, y, theta = ranges[seen], mount[seen, 0], mount[seen, 1], mount[seen, 2]

@@ -37,6 +37,7 @@ from .streams import ObstaclePoints, OdometryReading, VelocityCommand, path_mess
 LIMITS = MotionLimits()  # the defaults of the settings
 ODOM_KEEPALIVE = 0.2  # [s] an unchanged odometry reading goes out again after this
 IDLE_PERIOD = 0.2  # [s] of the odometry and control loops while LMRA has nothing to do
+IDLE_AFTER = 2.0  # [s] without a velocity command (and from the start) before LMRA idles
 
 
 class LMRA(Agent):
@@ -103,7 +104,8 @@ class LMRA(Agent):
         self.replans = 0  # of a MoveTo that came without a path
         self.twist = np.zeros(3)
         self.stopped = ""  # the reason of a latched protective stop: no velocity mode until reset
-        self.following = False  # fresh velocity commands come in: odometry at its full rate
+        self.following = False  # fresh velocity commands come in (within the watchdog)
+        self.commanded = False  # velocity commands came lately: odometry at its full rate
         self._odom_said: tuple[int, str] = (-(2**62), "")  # stamp and hold of the last odometry
         # the laser's last obstacle message: (pose, scan, message, times the map counted it)
         self._seen_last: tuple[Pose2D, np.ndarray, ObstaclePoints, int] | None = None
@@ -148,6 +150,7 @@ class LMRA(Agent):
             (self.every(self.control_period, self._control), self.control_period),
         )
         self.every(1.0 / c.obstacle_rate, self._publish_obstacles)
+        self._awake_until = self.clock.now() + int(IDLE_AFTER * 1e9)  # a commander may start
 
     # -- perception ------------------------------------------------------------------------
 
@@ -160,7 +163,7 @@ class LMRA(Agent):
                 moved = True
             self._counts = counts
         now = self.clock.now()
-        quiet = not (self.following or moved or self.twist.any())
+        quiet = not (self.commanded or moved or self.twist.any())
         said = self._odom_said
         if quiet and said[1] == self.monitored and now - said[0] < ODOM_KEEPALIVE * 1e9:
             return  # at rest, nothing new, and said not long ago
@@ -176,7 +179,7 @@ class LMRA(Agent):
             wz=wz,
             held=self.monitored[:200],
         )
-        if self.following:  # a velocity commander (LARA's HRI loop) steps on each reading
+        if self.commanded:  # a velocity commander (LARA's HRI loop) steps on each reading
             self.action.publish("odom", reading)
         elif not self.action.publish_changed("odom", reading, ODOM_KEEPALIVE):
             return  # at rest, an unchanged pose goes out at ODOM_KEEPALIVE
@@ -355,7 +358,10 @@ class LMRA(Agent):
         now = self.clock.now()
         velocity = self._cmd_vel.get()
         self.following = velocity is not None and now - velocity.stamp <= self.watchdog
-        if self.goal_request is None and not self.following and not self.twist.any():
+        # a commander heard lately may step on every odometry reading (LARA's HRI loop)
+        self.commanded = velocity is not None and now - velocity.stamp <= IDLE_AFTER * 1e9
+        idle = not (self.commanded or self.twist.any() or now < self._awake_until)
+        if self.goal_request is None and idle:
             if self.monitored:
                 self._monitored("")
             self.base.command_wheel_rates(self._still)  # at rest, nothing asked: nothing to do
@@ -397,8 +403,8 @@ class LMRA(Agent):
     def _pace(self, busy: bool) -> None:
         """Odometry and control at their rates while busy, at IDLE_PERIOD while idle.
 
-        Idle: at rest, no MoveTo, no fresh velocity command. A MoveTo speeds them up at once;
-        the first velocity command after idle is seen within IDLE_PERIOD.
+        Idle: at rest, no MoveTo, no velocity command for IDLE_AFTER. A MoveTo speeds them up
+        at once; the first velocity command after idle is seen within IDLE_PERIOD.
         """
         for timer, period in self._loops:
             self.set_period(timer, period if busy else max(period, IDLE_PERIOD))

@@ -165,7 +165,9 @@ def test_a_tools_credential_drives_nothing(idle_swarm):
             attacker.put(f"mm/{ROBOT}/lmra/inbox/recorder", envelope("recorder", "lmra", move))
             time.sleep(0.05)
         time.sleep(0.5)
-        assert watch.mark() - start > 50  # the observer heard the robot all along
+        # the observer heard the robot all along: a still base's true pose comes once a second
+        # of robot time (20 in 2.5 s at speed 5), a moving one's 50 times
+        assert watch.mark() - start >= 8
         assert watch.moved_since(start) < 1e-3
         assert not any(k.endswith("/wheel_cmd") and "/lmra/" not in k for k in watch.keys)
     finally:

@@ -175,7 +175,8 @@ def test_record_then_replay_with_nothing_running_loses_nothing_and_replay_shows_
     assert replay.returncode == 0, replay.stdout + replay.stderr
     published = int(re.search(r'"published": (\d+)', replay.stdout).group(1))  # type: ignore[union-attr]
     recorded = sum(1 for m in iter_log(out) if m.key.startswith("mm/"))
-    assert published > 1000 and recorded == published, said
+    # ~440 messages: a robot that stands still repeats its readings once a second, not 50 times
+    assert published > 300 and recorded == published, said
 
     # the same log, replayed with a view of its own (its scene from the log; no services)
     replay_view = subprocess.Popen(
