@@ -194,7 +194,11 @@ class DeltaKinematics:
 
         The same construction as :meth:`fk_batch` in scalar arithmetic, for control loops.
         """
-        t1, t2, t3 = check_vector("theta", theta, 3).tolist()
+        return np.array(self.fk_floats(check_vector("theta", theta, 3).tolist()))
+
+    def fk_floats(self, theta: Sequence[float]) -> tuple[float, float, float]:
+        """:meth:`fk` on plain floats, unchecked: for loops that step at 500 Hz."""
+        t1, t2, t3 = theta
         g, (u1, u2, u3) = self.geometry, self._u
         c1, c2, c3 = (_sphere_centre(g, u, angle) for u, angle in ((u1, t1), (u2, t2), (u3, t3)))
         a = (c1[0] - c3[0], c1[1] - c3[1], c1[2] - c3[2])
@@ -211,7 +215,11 @@ class DeltaKinematics:
                 "common point"
             )
         scale = math.sqrt(h2 / n2) * (-1.0 if axb[2] > 0 else 1.0)  # down: the lower solution
-        return np.array([c3[k] + offset[k] + scale * axb[k] for k in range(3)])
+        return (
+            c3[0] + offset[0] + scale * axb[0],
+            c3[1] + offset[1] + scale * axb[1],
+            c3[2] + offset[2] + scale * axb[2],
+        )
 
     # -- inverse kinematics ------------------------------------------------------------------
 
@@ -299,15 +307,25 @@ class DeltaKinematics:
         D_i the forearm vector, so J = A^-1 B with A rows D_i, B = diag(D_i . dE_i/dtheta_i).
         """
         theta = check_vector("theta", theta, 3)
-        p = self.fk(theta)
-        forearm = p + self.geometry.e * self.u - self.elbows(theta)  # D_i (3, 3)
+        return np.array(self.jacobian_floats(theta.tolist()))
+
+    def jacobian_floats(self, theta: Sequence[float]) -> list[list[float]]:
+        """:meth:`jacobian` on plain floats (rows), unchecked: for loops that step at 500 Hz."""
+        px, py, pz = self.fk_floats(theta)
         g = self.geometry
-        d_elbow = -g.rf * np.sin(theta)[:, None] * self.u
-        d_elbow[:, 2] = -g.rf * np.cos(theta)
-        b = np.einsum("ij,ij->i", forearm, d_elbow)
-        if abs(np.linalg.det(forearm)) < 1e-12 * g.re**3:
-            raise UnreachableError(f"theta = {theta.tolist()} rad is singular: forearms coplanar")
-        return np.linalg.solve(forearm, np.diag(b))
+        rows, b = [], []
+        for (ux, uy, _), angle in zip(self._u, theta, strict=True):
+            reach, sin, cos = g.f + g.rf * math.cos(angle), math.sin(angle), math.cos(angle)
+            d = (px + (g.e - reach) * ux, py + (g.e - reach) * uy, pz + g.rf * sin)  # D_i
+            rows.append(d)
+            b.append(-g.rf * sin * (d[0] * ux + d[1] * uy) - g.rf * cos * d[2])  # D_i . dE_i
+        d0, d1, d2 = rows
+        det = _dot(d0, _cross(d1, d2))
+        if abs(det) < 1e-12 * g.re**3:
+            raise UnreachableError(f"theta = {list(theta)} rad is singular: forearms coplanar")
+        # A^-1 has the columns d1 x d2, d2 x d0, d0 x d1 over det (A's rows d0, d1, d2)
+        columns = (_cross(d1, d2), _cross(d2, d0), _cross(d0, d1))
+        return [[columns[i][k] * b[i] / det for i in range(3)] for k in range(3)]
 
     def displacement(self, theta_yoke: object, theta_proximal: object) -> np.ndarray:
         """The paper's position change fk(proximal) - fk(yoke) (3,) [m]."""

@@ -50,6 +50,7 @@ class VirtualSEADelta:
         self.rate = np.zeros(3)
         self.force = np.zeros(3)  # external force on the platform [N], world-aligned
         self._encoder = Encoder(self.encoder_counts)
+        self._lower, self._upper = self.delta.lower.tolist(), self.delta.upper.tolist()
 
     def apply_force(self, force: np.ndarray) -> None:
         """The force a person applies to the end effector (3,) [N] (non-finite: none)."""
@@ -71,30 +72,39 @@ class VirtualSEADelta:
         return True
 
     def step(self, dt: float) -> None:
-        """Advance ``dt`` [s]."""
-        self.yoke = self.yoke + np.clip(
-            self.yoke_target - self.yoke, -self.yoke_speed * dt, self.yoke_speed * dt
-        )
-        external = np.zeros(3)
-        load = self.force + self.weight
-        if load.any():
+        """Advance ``dt`` [s] (on plain floats: three joints cost less so than in NumPy)."""
+        assert self.yoke is not None  # set at start
+        speed = self.yoke_speed * dt
+        yoke = [
+            y + max(-speed, min(speed, t - y))
+            for y, t in zip(self.yoke.tolist(), self.yoke_target.tolist(), strict=True)
+        ]
+        proximal, rate = self.proximal.tolist(), self.rate.tolist()
+        external = [0.0, 0.0, 0.0]
+        load = (self.force + self.weight).tolist()
+        if any(load):
             try:
-                external = self.delta.jacobian(self.proximal).T @ load
+                jacobian = self.delta.jacobian_floats(proximal)  # tau = J^T F
+                external = [sum(jacobian[k][i] * load[k] for k in range(3)) for i in range(3)]
             except UnreachableError:
                 pass  # a pose the legs cannot take: no force gets through
-        torque = (
-            self.delta.stiffness * (self.yoke - self.proximal) - self.damping * self.rate + external
-        )
-        self.rate = self.rate + torque / self.inertia * dt
-        free = self.proximal + self.rate * dt
-        low = np.maximum(self.delta.lower, self.yoke - self.max_deflection)
-        high = np.minimum(self.delta.upper, self.yoke + self.max_deflection)
-        self.proximal = np.clip(free, low, high)
-        self.rate = np.where(self.proximal != free, 0.0, self.rate)  # on a stop, at rest
+        k, c, inertia, stop = self.delta.stiffness, self.damping, self.inertia, self.max_deflection
+        for i in range(3):
+            torque = k * (yoke[i] - proximal[i]) - c * rate[i] + external[i]
+            rate[i] += torque / inertia * dt
+            free = proximal[i] + rate[i] * dt
+            low = max(self._lower[i], yoke[i] - stop)
+            high = min(self._upper[i], yoke[i] + stop)
+            proximal[i] = min(max(free, low), high)
+            if proximal[i] != free:
+                rate[i] = 0.0  # on a stop, at rest
+        self.yoke, self.proximal, self.rate = np.array(yoke), np.array(proximal), np.array(rate)
 
     def encoders(self) -> tuple[np.ndarray, np.ndarray]:
         """Yoke and proximal readings (3,), (3,) [rad], quantised by the encoders."""
+        assert self.yoke is not None  # set at start
+        per_count = self._encoder.radians_per_count
         return (
-            self._encoder.angle(self._encoder.counts(self.yoke)),
-            self._encoder.angle(self._encoder.counts(self.proximal)),
+            np.rint(self.yoke / per_count) * per_count,
+            np.rint(self.proximal / per_count) * per_count,
         )

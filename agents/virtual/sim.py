@@ -179,6 +179,9 @@ class SimAgent(Agent):
         ):  # a command ends a still robot's wait (run): it takes effect at once
             bus.subscribe_raw(bus.key(source, stream), lambda _k, _p: self.communication.wake())
         self._last_wheels: WheelCommand | None = None
+        self._applied: dict[str, BaseModel | None] = dict.fromkeys(
+            ("arm", "gripper", "yoke", "force")
+        )
         self._wheels_at = 0  # [ns] simulation time the newest wheel command arrived
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
         self.decision.on(StartPerson, self._start_person)
@@ -484,16 +487,25 @@ class SimAgent(Agent):
         # stamp is on its sender's, which in a wall-clock swarm is not the simulation's
         if self._last_wheels is None or now - self._wheels_at > self.command_timeout:
             sim.base.stop()
-        if sim.arm is not None and (joints := self._joints.get()) is not None:
-            sim.arm.command_positions(np.array(joints.q))
+        # each command once, as it comes (a servo keeps its target); closing fingers that hold
+        # nothing yet catch what comes between them, at each step until they stop
+        if sim.arm is not None and (joints := self._joints.get()) is not self._applied["arm"]:
+            self._applied["arm"] = joints
+            if joints is not None:
+                sim.arm.command_positions(np.array(joints.q))
         if sim.gripper is not None and (grip := self._gripper.get()) is not None:
-            if grip.action == "open":
-                sim.open_gripper()
-            else:
-                sim.close_gripper()
+            closing = grip.action == "close" and sim.gripper.moving and sim.gripper.held is None
+            if grip is not self._applied["gripper"] or closing:
+                self._applied["gripper"] = grip
+                if grip.action == "open":
+                    sim.open_gripper()
+                else:
+                    sim.close_gripper()
         if sim.sea is not None:
-            if (yoke := self._yoke.get()) is not None:
-                sim.sea.command_yoke(np.array(yoke.theta))
+            if (yoke := self._yoke.get()) is not self._applied["yoke"]:
+                self._applied["yoke"] = yoke
+                if yoke is not None:
+                    sim.sea.command_yoke(np.array(yoke.theta))
             person = self.person_force()
             if person is not None:  # the scripted person pushes in the world: into the delta
                 c, s = np.cos(sim.base.pose.theta), np.sin(sim.base.pose.theta)
@@ -502,5 +514,7 @@ class SimAgent(Agent):
                         [c * person[0] + s * person[1], -s * person[0] + c * person[1], person[2]]
                     )
                 )
-            elif (force := self._force.get()) is not None:
-                sim.sea.apply_force(np.array(force.force))
+            elif (force := self._force.get()) is not self._applied["force"]:
+                self._applied["force"] = force
+                if force is not None:
+                    sim.sea.apply_force(np.array(force.force))
