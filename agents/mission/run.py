@@ -40,7 +40,6 @@ from agents.robot.streams import (
 from agents.runtime import (
     Bus,
     Envelope,
-    Heartbeat,
     SimClock,
     Status,
     StatusRequest,
@@ -102,7 +101,6 @@ class MissionRun:
         self.records: list[MessageRecord] = []
         self.bus_messages = 0  # everything on mm/<robot>/** while the mission ran
         self.collisions = 0  # the simulator's contacts
-        self._activity: dict[str, str] = {}
         self._lock = threading.Lock()
         self.recorder: Recorder | None = None
         self.swarm: Swarm | None = None
@@ -173,11 +171,6 @@ class MissionRun:
         if self.running and self.on_event is not None:
             self.on_event(agent, text)
 
-    def _beat(self, _key: str, beat: Heartbeat) -> None:
-        if beat.activity and self._activity.get(beat.agent) != beat.activity:
-            self._activity[beat.agent] = beat.activity
-            self._event(beat.agent, beat.activity)
-
     def start(self) -> None:
         """Start the swarm and wait until every agent is alive and the streams flow."""
         swarm = self.swarm = Swarm(
@@ -209,7 +202,7 @@ class MissionRun:
         bus.subscribe(bus.key(SIM, "joints"), JointState, self.truth.on_joints)
         bus.subscribe(bus.key(SIM, "gripper"), GripperState, self.truth.on_gripper)
         bus.subscribe(bus.key(SIM, "contact"), Contact, self._contact)
-        bus.subscribe(bus.key("*", "status"), Heartbeat, self._beat)
+        swarm.directory.on_activity(self._event)  # the directory reads the heartbeats already
         if self.mission.collaborative:
             bus.subscribe(bus.key("lara", "hri"), HRIState, self.trace.on_step)
             bus.subscribe(bus.key(SIM, "person"), HumanForce, self.trace.on_person)

@@ -263,6 +263,7 @@ class RobotView:
         self._base: GroundTruth | OdometryReading | None = None
         self._q: list[float] | None = None
         self._opening = 0.0
+        self._intrinsics: tuple[float, ...] = ()  # of the last CameraCalibration sent
         self._hri: HRIState | None = None
         self._goal: tuple[float, float, float] | None = None
         self._goal_name = "goal"  # the plan's purpose: "New Position", "goto", ...
@@ -521,10 +522,12 @@ class RobotView:
             R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
             P=[fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
         )
-        return [
-            FoxgloveMessage("/camera", image, stamp),
-            FoxgloveMessage("/camera_info", calibration, stamp),
-        ]
+        out = [FoxgloveMessage("/camera", image, stamp)]
+        intrinsics = (frame.width, frame.height, fx, fy, cx, cy)
+        if intrinsics != self._intrinsics or self._due("/camera_info", stamp, SCENE_PERIOD):
+            self._intrinsics = intrinsics  # the calibration when it changes, and once a second
+            out.append(FoxgloveMessage("/camera_info", calibration, stamp))
+        return out
 
     # -- plans and maps ----------------------------------------------------------------------
 

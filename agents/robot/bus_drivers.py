@@ -55,6 +55,7 @@ class BusBaseDriver(_BusPart, BaseDriver):
     def __init__(self, agent: Agent, source: str = "sim") -> None:
         super().__init__(agent, source)
         self._encoders = self._latest("encoders", EncoderReading)
+        self._reading: EncoderReading | None = None
         self._counts: np.ndarray | None = None
 
     def command_wheel_rates(self, rates: np.ndarray, source_stamp: int | None = None) -> None:
@@ -73,10 +74,10 @@ class BusBaseDriver(_BusPart, BaseDriver):
             self.agent.action.publish_changed("wheel_cmd", command)
 
     def encoder_counts(self) -> np.ndarray | None:
-        """The newest counts (None before the first reading)."""
+        """The newest counts (None before the first reading); the same array until a new one."""
         reading = self._encoders.get()
-        if reading is not None:
-            self._counts = np.array(reading.counts, dtype=np.int64)
+        if reading is not None and reading is not self._reading:
+            self._reading, self._counts = reading, np.array(reading.counts, dtype=np.int64)
         return self._counts
 
     def stop(self) -> None:
@@ -94,12 +95,15 @@ class BusRangeDriver(_BusPart, RangeDriver):
             "laser": self._latest("laser", RangeScan),
         }
         self._last: dict[str, np.ndarray] = {}
+        self._scans: dict[str, RangeScan] = {}
+        self._none = np.zeros(0)
 
     def _read(self, name: str) -> np.ndarray:
+        """The newest ranges; the same array until a new scan comes."""
         scan = self._streams[name].get()
-        if scan is not None:
-            self._last[name] = np.array(scan.ranges)
-        return self._last.get(name, np.zeros(0))
+        if scan is not None and scan is not self._scans.get(name):
+            self._scans[name], self._last[name] = scan, np.array(scan.ranges)
+        return self._last.get(name, self._none)
 
     def ultrasonic(self) -> np.ndarray:
         """Latest ring ranges [m] (empty before the first)."""

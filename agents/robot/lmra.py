@@ -35,7 +35,7 @@ from .settings import RobotSettings
 from .streams import ObstaclePoints, OdometryReading, VelocityCommand, path_message
 
 LIMITS = MotionLimits()  # the defaults of the settings
-ODOM_KEEPALIVE = 0.2  # [s] an unchanged odometry reading goes out again after this
+ODOM_KEEPALIVE = 1.0  # [s] an unchanged odometry reading goes out again after this
 IDLE_PERIOD = 0.2  # [s] of the odometry and control loops while LMRA has nothing to do
 IDLE_AFTER = 2.0  # [s] without a velocity command (and from the start) before LMRA idles
 
@@ -203,13 +203,14 @@ class LMRA(Agent):
     def _publish_obstacles(self) -> None:
         """What the laser sees, for HMRA's world model (and LMRA's own).
 
-        At rest with the same scan, the last message again with a new stamp: its points are
-        the same, and the map has counted them often enough to hold them.
+        At rest with the same scan, the last message again once a second: its points are the
+        same, and the maps have counted them often enough to hold them.
         """
         pose, scan, now = self.odometry.pose, self.ranges.laser(), self.clock.now()
         last = self._seen_last
         if last is not None and last[0] == pose and last[1] is scan and last[3] >= 2:
-            self.action.publish("obstacles", last[2].model_copy(update={"stamp": now}))
+            repeat = last[2].model_copy(update={"stamp": now})
+            self.action.publish_changed("obstacles", repeat)  # once a second
             return
         points = self._obstacles(ultrasonic=False)
         self.seen.add_points(pose, points)

@@ -78,6 +78,7 @@ class Agent:
     clock_owner: ClassVar[bool] = False  # the simulator advances its own clock
     deliver_inline: ClassVar[bool] = True  # a message finding the agent idle: handled at once
     heartbeat_hz: ClassVar[float] = 5.0  # and at once whenever state, activity or inputs change
+    MAX_WAIT: ClassVar[float] = 0.25  # [s] of wall time the loop waits at most before it looks
     lockstep_followers: list[str]  # a clock owner in lock-step waits for these agents
 
     def __init__(
@@ -124,7 +125,7 @@ class Agent:
         """Open the inbox, declare liveliness, start the heartbeat, then :meth:`on_setup`."""
         self._bus = bus
         if not self.clock_owner:  # a tick may bring a timer's time; the owner's loop is its own
-            self.clock.on_tick(lambda _now: self.communication.wake())
+            self.clock.on_tick(self._on_tick)
         self.communication.open(bus)
         self.on_setup()
         bus.declare_token()
@@ -302,6 +303,19 @@ class Agent:
             self.supervision.count("handler_errors")
             log.exception("%s: callback failed", self.name)
 
+    def _on_tick(self, now: int) -> None:
+        """A tick came: wake the loop if it may let something come due (a transport thread).
+
+        A loop waiting on the local clock wakes by itself; one waiting for time the last tick
+        did not allow, or for time standing still (lock-step), needs the tick.
+        """
+        clock = self.clock
+        due = self._timers[False][0].due if self._timers[False] else None
+        until = clock.until if isinstance(clock, SimClock) else now
+        standing = not isinstance(clock, SimClock) or not clock.rate
+        if standing or (due is not None and due <= until) or self.supervision.next_deadline():
+            self.communication.wake()
+
     def _timers_due(self) -> bool:
         wall, clock = self._timers[True], self._timers[False]
         if wall and wall[0].due <= time.monotonic_ns():
@@ -326,8 +340,11 @@ class Agent:
                 self._guard(timer.callback)
 
     def _wait(self) -> float:
-        """Wall seconds until the next timer or deadline is due (at most 50 ms)."""
-        wait = 0.05
+        """Wall seconds until the next timer or deadline is due (at most MAX_WAIT).
+
+        A message, a tick that brings something due, or :meth:`stop` wakes it sooner.
+        """
+        wait = self.MAX_WAIT
         if self._timers[True]:
             wait = min(wait, max(0.0, (self._timers[True][0].due - time.monotonic_ns()) * 1e-9))
         due = [t[0].due for t in (self._timers[False],) if t]

@@ -133,6 +133,11 @@ class SimClock(Clock):
         """Simulated seconds per wall second until the next tick (0: time stands still)."""
         return self._anchor.rate
 
+    @property
+    def until(self) -> int:
+        """[ns] the time goes on to at most before the next tick."""
+        return self._anchor.until
+
     def on_tick(self, callback: Callable[[int], None]) -> None:
         """Call ``callback(now)`` on every tick."""
         self._callbacks.append(callback)

@@ -53,6 +53,7 @@ class Directory:
         self._lock = threading.Lock()
         self._on_join: list[Event] = []
         self._on_leave: list[Event] = []
+        self._on_activity: list[Event] = []
         self._changed = threading.Condition(self._lock)
         self._stop = threading.Event()
         self._watcher: threading.Thread | None = None
@@ -68,6 +69,10 @@ class Directory:
     def on_join(self, callback: Event) -> None:
         """Call ``callback(agent, reason)`` when an agent becomes alive."""
         self._on_join.append(callback)
+
+    def on_activity(self, callback: Event) -> None:
+        """Call ``callback(agent, activity)`` when an agent's heartbeat says something new."""
+        self._on_activity.append(callback)
 
     def on_leave(self, callback: Event) -> None:
         """Call ``callback(agent, reason)`` when an agent is lost (token gone or silent)."""
@@ -164,11 +169,15 @@ class Directory:
             member = self._members.setdefault(beat.agent, Member(beat.agent))
             member.last_beat = time.monotonic()
             member.state = beat.state
+            news = bool(beat.activity) and beat.activity != member.activity
             member.activity = beat.activity
             waiting = tuple(beat.waiting_for)
             if waiting != member.waiting_for:
                 member.waiting_for = waiting
                 self._changed.notify_all()
+        if news:
+            for callback in self._on_activity:
+                callback(beat.agent, beat.activity)
         self._update(beat.agent, "heartbeat")
 
     def _watch(self) -> None:

@@ -218,9 +218,9 @@ class SimAgent(Agent):
         wall0, sim0, k = time.monotonic(), self.sim.time, 0
         while not any(flag.is_set() for flag in flags):
             still = self._still_steps() - 1  # steps that may pass before the next advance
-            if still > 0 and self.speed > 0:
-                until = wall0 + (self.sim.time + still * self.step_ns - sim0) * 1e-9 / self.speed
-                self.step(max(0.0, until - time.monotonic()))  # a command, a message: awake
+            if still > 0 and self.speed > 0:  # wait for the wall time of the advance's step
+                ahead = (self.sim.time + (still + 1) * self.step_ns - sim0) * 1e-9 / self.speed
+                self.step(max(0.0, wall0 + ahead - time.monotonic()))  # a command: awake at once
                 elapsed = (time.monotonic() - wall0) * self.speed * 1e9 - (self.sim.time - sim0)
                 still = max(0, min(still, int(elapsed // self.step_ns)))
             else:
