@@ -166,30 +166,34 @@ class CollisionMonitor:
         if len(close) == 0:
             return math.inf, none
         mx, mnx, my, mny = margins
-        for k in range(1, int(math.ceil(self.time_to_collision / self.step)) + 1):
-            t = k * self.step
-            c, s, dx, dy = _moved(twist, t)
-            # the points in the frame of the base moved by t: R^T (p - d)
-            px = c * (close[:, 0] - dx) + s * (close[:, 1] - dy)
-            py = -s * (close[:, 0] - dx) + c * (close[:, 1] - dy)
-            inside = (px > x0 - mnx) & (px < x1 + mx) & (py > y0 - mny) & (py < y1 + my)
-            if inside.any():
-                moved = np.column_stack([px[inside], py[inside]])
-                gaps, normals, _ = self._gaps(moved)
-                return t - self.step, normals[int(np.argmin(gaps))]
-        return math.inf, none
+        t = self.step * np.arange(1, int(math.ceil(self.time_to_collision / self.step)) + 1)
+        c, s, dx, dy = (v[:, None] for v in _moved_at(twist, t))  # (K, 1) each
+        # the points in the frame of the base moved by each t: R^T (p - d), (K, N)
+        qx, qy = close[None, :, 0] - dx, close[None, :, 1] - dy
+        px, py = c * qx + s * qy, c * qy - s * qx
+        inside = (px > x0 - mnx) & (px < x1 + mx) & (py > y0 - mny) & (py < y1 + my)
+        hit = inside.any(axis=1)
+        if not hit.any():
+            return math.inf, none
+        k = int(np.argmax(hit))  # the first step a point is inside
+        moved = np.column_stack([px[k, inside[k]], py[k, inside[k]]])
+        gaps, normals, _ = self._gaps(moved)
+        return float(t[k]) - self.step, normals[int(np.argmin(gaps))]
 
 
-def _moved(twist: np.ndarray, t: float) -> tuple[float, float, float, float]:
-    """cos, sin of the heading and the displacement after ``t`` [s] at a constant twist."""
+def _moved_at(
+    twist: np.ndarray, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """cos, sin of the heading and the displacement (K,) each, after times ``t`` (K,) [s].
+
+    At a constant twist: the exact arc.
+    """
     vx, vy, wz = (float(v) for v in twist)
-    theta = wz * t
     if abs(wz) < 1e-9:
-        return 1.0, 0.0, vx * t, vy * t
-    s, c = math.sin(theta), math.cos(theta)
-    dx = (vx * s - vy * (1 - c)) / wz
-    dy = (vx * (1 - c) + vy * s) / wz
-    return c, s, dx, dy
+        return np.ones_like(t), np.zeros_like(t), vx * t, vy * t
+    theta = wz * t
+    s, c = np.sin(theta), np.cos(theta)
+    return c, s, (vx * s - vy * (1 - c)) / wz, (vx * (1 - c) + vy * s) / wz
 
 
 def _norm(v: np.ndarray) -> float:

@@ -54,7 +54,7 @@ from .camera import CameraRenderer
 from .person import Person, Segment
 from .robot import VirtualRobot
 
-PACE = 0.001  # [s] of wall time the simulation may run ahead of its schedule before it sleeps
+PACE = 0.004  # [s] of wall time the simulation may run ahead of its schedule before it waits
 LOCKSTEP_TICK = 0.01  # [s] of simulation time between ticks in lock-step
 
 STREAM_RATES = {
@@ -207,10 +207,10 @@ class SimAgent(Agent):
     def run(self, stop: threading.Event | None = None) -> None:
         """Step, publish, pace to ``speed`` times real time, until stopped.
 
-        Paced by sleeping once the simulation is :data:`PACE` ahead of its schedule, not at
-        every 2 ms step: at ``--speed 5`` a sleep per step cost more than the step. A still
-        robot (:meth:`_still_steps`) lets time pass in one wait up to the next thing to say,
-        and a command or a message ends the wait at once.
+        Paced by waiting once the simulation is :data:`PACE` ahead of its schedule, not at
+        every 2 ms step (at ``--speed 5`` a sleep per step cost more than the step). A still
+        robot (:meth:`_still_steps`) lets time pass in one wait up to the next thing to say.
+        A command or a message ends either wait, so it takes effect at once.
         """
         assert self.sim is not None
         self.state = AgentState.RUNNING
@@ -234,7 +234,7 @@ class SimAgent(Agent):
             if self.speed > 0:
                 lag = wall0 + (self.sim.time - sim0) * 1e-9 / self.speed - time.monotonic()
                 if lag > PACE:
-                    time.sleep(lag)
+                    self.step(lag)  # ahead of the schedule: wait, but a command ends the wait
             elif k % 50 == 0:
                 time.sleep(0)  # let the agents' threads in
 
