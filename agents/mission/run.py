@@ -12,7 +12,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import Future
+from concurrent.futures import Future, wait
 from pathlib import Path
 from typing import Any
 
@@ -58,6 +58,7 @@ SIM = "sim"  # the simulator's name in a mission's swarm (its streams: mm/<robot
 START_TIMEOUT = 20.0  # [s] without progress while the swarm comes alive and hears its inputs
 LOST_AFTER = 0.8  # [s] of silence before the launcher's directory calls an agent lost
 QUIET = 100_000_000  # [ns] of robot time without a new ground truth: nothing changed
+WATCH_PERIOD = 0.05  # [s] between two looks at the agents while a mission runs
 
 
 class MissionRun:
@@ -341,7 +342,7 @@ class MissionRun:
                 return Outcome.FAILED, dead
             if time.monotonic() > wall_limit:
                 return Outcome.FAILED, "the robot's clock stopped advancing"
-            time.sleep(0.01)
+            time.sleep(WATCH_PERIOD)
         peak = self.trace.peak_speed()
         return Outcome.ACCOMPLISHED, (
             f"the person's profile played ({started.duration:.1f} s); peak speed {peak:.3f} m/s, "
@@ -424,7 +425,7 @@ class MissionRun:
             if (dead := self._dead_agent(self.clock_owners)) is not None:
                 return Outcome.FAILED, f"{dead}: the robot's clock stopped"
             bus.expire(self.clock.now())
-            time.sleep(0.01)
+            wait([future], timeout=WATCH_PERIOD)  # the outcome ends the wait at once
         try:
             reply = future.result()
         except NoReply as exc:

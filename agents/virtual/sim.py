@@ -59,7 +59,7 @@ LOCKSTEP_TICK = 0.01  # [s] of simulation time between ticks in lock-step
 
 STREAM_RATES = {
     "camera": CameraConfig().rate,  # the robot file's camera rate, where it has one
-    "encoders": 100.0,
+    "encoders": 50.0,  # LMRA's odometry reads them at 50 Hz
     "laser": 10.0,
     "ultrasonic": 10.0,
     "joints": 50.0,
