@@ -27,14 +27,20 @@ def _stat(pid: int) -> tuple[int, float] | None:
 
 
 def _name(pid: int, root: int) -> str:
-    """``launcher`` for the root, the agent's name for a swarm's child, else the program."""
+    """``launcher`` for the root, the agent's name for a swarm's agent, else the program."""
     if pid == root:
         return "launcher"
     try:
+        with open(f"/proc/{pid}/comm", encoding="utf-8") as comm:
+            name = comm.read().strip()
         with open(f"/proc/{pid}/cmdline", "rb") as line:
             argv = line.read().decode(errors="replace").split("\0")
     except OSError:
         return "?"
+    if name.startswith("mm."):  # an agent forked by the swarm's zygote
+        return name[3:]
+    if "agents.runtime.zygote" in argv:
+        return "zygote"
     if AGENT in argv and argv.index(AGENT) + 1 < len(argv):
         return argv[argv.index(AGENT) + 1]
     return os.path.basename(argv[0]) if argv and argv[0] else "?"

@@ -79,20 +79,30 @@ QUICK = ("kill:hmra", "kill:sim", "stop:lmra", "sigint:launcher", "kill:launcher
 
 
 def children(pid: int) -> dict[str, int]:
-    """The launcher's agent processes: {agent name: pid} (Linux /proc)."""
+    """The launcher's agent processes: {agent name: pid} (Linux /proc).
+
+    An agent is a process below the launcher named ``mm.<agent>`` (a fork of the swarm's
+    zygote) or started as ``python -m agents.runtime.process NAME``.
+    """
     out: dict[str, int] = {}
-    try:
-        tasks = Path(f"/proc/{pid}/task").iterdir()
-        kids = [int(c) for t in tasks for c in (t / "children").read_text().split()]
-    except OSError:
-        return out
-    for kid in kids:
+    todo = [pid]
+    while todo:
         try:
-            words = Path(f"/proc/{kid}/cmdline").read_bytes().split(b"\0")
+            tasks = list(Path(f"/proc/{todo.pop()}/task").iterdir())
+            kids = [int(c) for t in tasks for c in (t / "children").read_text().split()]
         except OSError:
             continue
-        if b"agents.runtime.process" in words:
-            out[words[words.index(b"agents.runtime.process") + 1].decode()] = kid
+        todo += kids
+        for kid in kids:
+            try:
+                comm = Path(f"/proc/{kid}/comm").read_text().strip()
+                words = Path(f"/proc/{kid}/cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if comm.startswith("mm."):
+                out[comm[3:]] = kid
+            elif b"agents.runtime.process" in words:
+                out[words[words.index(b"agents.runtime.process") + 1].decode()] = kid
     return out
 
 

@@ -58,6 +58,16 @@ def _prctl(option: int, arg: int) -> None:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(option, arg, 0, 0, 0)
 
 
+def name_process(name: str) -> None:
+    """Linux: call this process ``mm.<name>`` in ``/proc/PID/comm`` (ps, top; 15 bytes)."""
+    _prctl_name(f"mm.{name}"[:15].encode())
+
+
+def _prctl_name(name: bytes) -> None:
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(15, ctypes.c_char_p(name), 0, 0, 0)
+
+
 def die_with_parent() -> None:
     """Linux: SIGTERM this process when its parent dies (no orphans)."""
     _prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG

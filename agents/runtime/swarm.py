@@ -13,6 +13,7 @@ child also asks the kernel to end it if the launcher dies (:mod:`agents.runtime.
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import shutil
 import signal
@@ -41,6 +42,10 @@ from .process import LAUNCHED, on_signals
 from .registry import agent_class
 from .security import Credential, Keyring, advertise, withdraw
 from .timing import cpu_seconds
+from .zygote import Forked, ForkServerError, Zygote
+
+FORK = "MOBMAN_FORK"  # "0": every agent its own python, not a fork of the swarm's zygote
+logger = logging.getLogger("mobman.swarm")
 
 
 class AgentSpec(BaseModel):
@@ -164,6 +169,7 @@ class Swarm:
         endpoint: str | None = None,
         patience: float = Directory.PATIENCE,
         credentials: Path | None = None,
+        fork: bool | None = None,
     ) -> None:
         """Args: spec and the file it came from (the children read it); stop_timeout [s].
 
@@ -171,11 +177,17 @@ class Swarm:
         launcher listens on, for the agents and for others (a REPL); default: a free port;
         ``patience``: the seconds of silence after which the directory calls one lost;
         ``credentials``: the keyring's directory (default: ``log_dir/credentials``, or a
-        temporary one); with ``spec.connect``, the keyring the router there was given.
+        temporary one); with ``spec.connect``, the keyring the router there was given;
+        ``fork``: the agents are forks of a :class:`~agents.runtime.zygote.Zygote` (default:
+        yes, unless ``MOBMAN_FORK=0``), else each its own ``python``.
         """
         self.spec, self.spec_path, self.stop_timeout = spec, spec_path, stop_timeout
         self.log_dir = log_dir
-        self.processes: dict[str, subprocess.Popen[bytes]] = {}
+        self.processes: dict[str, subprocess.Popen[bytes] | Forked] = {}
+        # fork the agents from one process that imported their modules once (Linux, macOS)
+        self.fork = fork if fork is not None else os.environ.get(FORK, "1") != "0"
+        self.fork = self.fork and hasattr(os, "fork")
+        self.zygote: Zygote | None = None
         self.summary = LaunchSummary([a.name for a in spec.agents])
         self.endpoint = spec.connect or [endpoint or f"tcp/127.0.0.1:{free_port()}"]
         self._hub: Any = None
@@ -223,26 +235,33 @@ class Swarm:
         )
         started = time.monotonic()
         env = dict(os.environ, PYTHONUNBUFFERED="1", **{LAUNCHED: "1"})
+        if self.fork:
+            kinds = sorted({entry.kind for entry in self.spec.agents})
+            try:
+                self.zygote = Zygote(kinds, env, marker=str(self.spec_path)).start()
+            except ForkServerError as exc:  # each agent its own python, as without fork
+                logger.warning("%s; starting each agent on its own", exc)
         for entry in self.spec.agents:
-            command = [
-                sys.executable,
-                "-m",
-                "agents.runtime.process",
-                entry.name,
-                str(self.spec_path),
-            ]
+            argv = [entry.name, str(self.spec_path)]
             for endpoint in self.endpoint:
-                command += ["--connect", endpoint]
+                argv += ["--connect", endpoint]
             if self.keyring is not None:
-                command += ["--credentials", str(self.keyring.credential_path(entry.name))]
+                argv += ["--credentials", str(self.keyring.credential_path(entry.name))]
+            log_path = None if self.log_dir is None else self.log_dir / f"{entry.name}.log"
+            if self.zygote is not None:
+                self.processes[entry.name] = self.zygote.fork(argv, log_path)
+                continue
             log = (
                 contextlib.nullcontext(subprocess.DEVNULL)
-                if self.log_dir is None
-                else open(self.log_dir / f"{entry.name}.log", "wb")  # the child keeps its own copy
+                if log_path is None
+                else open(log_path, "wb")  # the child keeps its own copy
             )
             with log as out:
                 self.processes[entry.name] = subprocess.Popen(
-                    command, env=env, stdout=out, stderr=subprocess.STDOUT
+                    [sys.executable, "-m", "agents.runtime.process", *argv],
+                    env=env,
+                    stdout=out,
+                    stderr=subprocess.STDOUT,
                 )
         if self.directory.wait_for(self.summary.agents, timeout, patient=True):
             self.summary.alive_after = time.monotonic() - started
@@ -313,6 +332,9 @@ class Swarm:
                 self.summary.killed.append(name)
             self.summary.exit_codes[name] = process.returncode
         self.summary.stopped_after = time.monotonic() - begun
+        if self.zygote is not None:
+            self.zygote.close()
+            self.zygote = None
         for hook in self.before_close:
             hook()
         self.before_close.clear()
