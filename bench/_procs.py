@@ -39,7 +39,7 @@ def _name(pid: int, root: int) -> str:
         return "?"
     if name.startswith("mm."):  # an agent forked by the swarm's zygote
         return name[3:]
-    if "agents.runtime.zygote" in argv:
+    if any("agents.runtime.zygote" in word for word in argv):
         return "zygote"
     if AGENT in argv and argv.index(AGENT) + 1 < len(argv):
         return argv[argv.index(AGENT) + 1]

@@ -1,9 +1,21 @@
-"""What every bench script ends with: its figures one a line, then one JSON object."""
+"""What every bench script ends with: its figures one a line, then one JSON object.
+
+And what bounds a bench's waits: :func:`patience`.
+"""
 
 from __future__ import annotations
 
 import json
+import os
 from typing import Any
+
+
+def patience(seconds: float) -> float:
+    """A time limit [s] of a bench, on this machine: times ``MOBMAN_SLOWDOWN`` (the tests set it).
+
+    A limit bounds a hang; a slower machine waits longer (tests/slowdown.py).
+    """
+    return seconds * max(1.0, float(os.environ.get("MOBMAN_SLOWDOWN", "1")))
 
 
 def report(figures: dict[str, Any]) -> None:

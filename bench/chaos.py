@@ -48,7 +48,7 @@ import yaml
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from _report import report  # noqa: E402
+from _report import patience, report  # noqa: E402
 from layouts import Floors  # noqa: E402
 
 from agents.logs import iter_log  # noqa: E402
@@ -301,7 +301,7 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
         fault_at = time.monotonic()
         trial.forged_executed += inject(fault, launcher, keyring, observer)
         try:
-            out, _ = launcher.communicate(timeout=180)
+            out, _ = launcher.communicate(timeout=patience(180))
         except subprocess.TimeoutExpired:
             launcher.kill()
             out, _ = launcher.communicate()

@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(1, str(ROOT / "bench"))
 
-from _report import report  # noqa: E402
+from _report import patience, report  # noqa: E402
 
 from agents.logs import iter_log  # noqa: E402
 from agents.mission import load_mission, read_trace, swarm_for  # noqa: E402
@@ -166,7 +166,7 @@ def sweep_one(directory: Path, bearing: float, forces: tuple[float, ...], floor:
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=patience(300),
     )
     summary = json.loads(done.stdout.strip().splitlines()[-1])
     trace = read_trace(trace_path)

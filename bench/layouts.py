@@ -49,7 +49,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(1, str(ROOT / "bench"))
 
-from _report import report  # noqa: E402
+from _report import patience, report  # noqa: E402
 
 from agents.control.costmap import Costmap, CostmapSettings  # noqa: E402
 from agents.control.planner import LatticePlanner  # noqa: E402
@@ -445,7 +445,7 @@ def run_layout(layout: Layout, directory: Path) -> Run:
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=400,
+        timeout=patience(400),
         env=dict(os.environ, COLUMNS="200"),
     )
     lines = done.stdout.strip().splitlines()

@@ -4,9 +4,21 @@ import numpy as np
 import pytest
 
 from kinematics import MDHArm, MobileManipulator
+from tests.slowdown import SLOWDOWN
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = ROOT / "configs" / "robuter_ulm.yaml"
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_configure(config: pytest.Config) -> None:
+    """pytest-timeout's limit bounds a hang: it grows with the machine's slowdown."""
+    if getattr(config, "_env_timeout", None):
+        config._env_timeout *= SLOWDOWN  # type: ignore[attr-defined]
+
+
+def pytest_report_header(config: pytest.Config) -> str:
+    return f"time limits x{SLOWDOWN:.2f} (this machine against the reference, tests/slowdown.py)"
 
 
 @pytest.fixture(scope="session")

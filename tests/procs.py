@@ -17,6 +17,7 @@ import yaml
 from agents.runtime.bus import ZenohBus, open_router
 from agents.runtime.security import Keyring, advertise, withdraw
 from agents.runtime.swarm import free_port, load_swarm
+from tests.slowdown import patience
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -38,7 +39,7 @@ def launch(mission: Path, run_dir: Path, *args: str, timeout: float = 240) -> tu
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=timeout,
+        timeout=patience(timeout),
         env=dict(os.environ, COLUMNS="200"),
     )
     lines = done.stdout.strip().splitlines()
@@ -147,7 +148,7 @@ def fault_while_driving(run, fault, speed: float, timeout: float = 60.0):  # noq
     result: dict = {}
     thread = threading.Thread(target=lambda: result.setdefault("report", run.run()), daemon=True)
     thread.start()
-    deadline = time.monotonic() + timeout
+    deadline = time.monotonic() + patience(timeout)
     while time.monotonic() < deadline:
         speeds = run.truth.speeds
         if speeds and speeds[-1][1] > speed:
@@ -165,7 +166,7 @@ def fault_while_driving(run, fault, speed: float, timeout: float = 60.0):  # noq
     assert run.swarm is not None
     killed_sim, killed_wall = run.clock.now(), time.monotonic()
     fault()
-    thread.join(timeout)
+    thread.join(patience(timeout))
     assert result["report"].collisions == 0, "the base hit an obstacle"
     return result["report"], killed_sim, killed_wall
 

@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from tests.conftest import ROOT
+from tests.slowdown import patience
 
 KEYS = {
     "kinematics.py": (
@@ -64,7 +65,7 @@ def test_bench_runs_quick(script):
         [sys.executable, str(ROOT / "bench" / script), "--quick"],
         capture_output=True,
         text=True,
-        timeout=TIMEOUTS.get(script, 300),
+        timeout=patience(TIMEOUTS.get(script, 300)),
         check=True,
         cwd=ROOT,
     )

@@ -25,6 +25,7 @@ from agents import shipped
 from agents.errors import FileError, MissionFileError, UnknownNameError
 from agents.mission import find_mission, load_mission
 from tests.conftest import ROOT
+from tests.slowdown import patience
 
 SOURCES = ("pyproject.toml", "README.md", "agents", "kinematics", "configs", "missions")
 
@@ -84,7 +85,7 @@ def installed(tmp_path_factory):
         [*pip, "wheel", "--no-deps", "--no-build-isolation", "-w", str(dist), str(source)],
         check=True,
         capture_output=True,
-        timeout=300,
+        timeout=patience(300),
     )
     (wheel,) = dist.glob("mobman-*.whl")
     env = base / "env"
@@ -94,7 +95,7 @@ def installed(tmp_path_factory):
         [*pip, "--python", str(python), "install", "--no-deps", "--no-index", str(wheel)],
         check=True,
         capture_output=True,
-        timeout=300,
+        timeout=patience(300),
     )
     purelib = subprocess.run(
         [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],

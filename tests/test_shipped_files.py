@@ -7,6 +7,7 @@ from agents.runtime.bus import zenoh_config
 from agents.runtime.swarm import load_swarm
 from kinematics import MobileManipulatorConfig, SEADeltaAMRConfig, load_yaml
 from tests.conftest import ROOT
+from tests.slowdown import patience
 
 ROBOTS = {
     "robuter_ulm.yaml": MobileManipulatorConfig,
@@ -65,7 +66,7 @@ def test_mobman_validate_checks_every_shipped_file():
         capture_output=True,
         text=True,
         cwd=ROOT,
-        timeout=120,
+        timeout=patience(120),
     )
     assert done.returncode == 0, done.stdout
     assert done.stdout.count("ok") == len(files)

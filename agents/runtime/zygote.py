@@ -2,7 +2,7 @@
 
 Seven Python processes that each import NumPy, Pinocchio, pydantic, Zenoh, SciPy and OpenCV
 spent 7-10 CPU-s on two cores before the first agent was up (4-5 s of wall time at every launch,
-at every mission test). :class:`Zygote` starts ``python -m agents.runtime.zygote KIND...``, which
+at every mission test). :class:`Zygote` starts a server (:func:`main`, ``KIND...``), which
 imports the agent kinds' modules and waits; each agent is then ``os.fork()`` of it, with the
 imports already done (copy-on-write: the pages are shared too), and runs
 :func:`agents.runtime.process.main` as a launched child would. It is CPython's ``forkserver``
@@ -36,6 +36,7 @@ from typing import Any
 from agents.errors import AgentError
 
 THREAD_LIMITS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+SERVE = "import sys; from agents.runtime.zygote import main; sys.exit(main(sys.argv[1:]))"
 
 
 class ForkServerError(AgentError):
@@ -116,7 +117,8 @@ class Zygote:
 
     def start(self, timeout: float = 60.0) -> Zygote:
         """Start the server and wait until it has imported everything (ForkServerError)."""
-        command = [sys.executable, "-m", "agents.runtime.zygote", *self.kinds]
+        # -c, not -m: the package imports this module, and runpy would warn of it on stderr
+        command = [sys.executable, "-c", SERVE, *self.kinds]
         if self.marker:
             command += ["--marker", self.marker]
         self._process = subprocess.Popen(
@@ -288,10 +290,8 @@ def _reap(out: Any) -> None:
 
 
 def main(argv: list[str]) -> int:
-    """``python -m agents.runtime.zygote KIND... [--marker TEXT]``."""
+    """The server's command line: ``KIND... [--marker TEXT]``."""
     kinds = argv[: argv.index("--marker")] if "--marker" in argv else argv
     return serve(kinds)
 
 
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))

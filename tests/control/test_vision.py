@@ -32,6 +32,7 @@ from kinematics import MobileManipulator, Pose2D, euler_to_matrix
 from kinematics.config import load_yaml
 from kinematics.frames import homogeneous
 from tests.conftest import ROBOT
+from tests.slowdown import patience
 
 TARGET = euler_to_matrix("ZXZ", [-152, -128, -76], degrees=True)  # the paper's gripper pose
 
@@ -192,7 +193,7 @@ def test_vsa_agent_locates_the_cube_from_odometry_and_joints(scene):
             cy=camera.cy,
         )
         tester.publish(tester.key("sim", "camera"), frame)
-        reply = future.result(timeout=5.0)
+        reply = future.result(timeout=patience(5.0))
     finally:
         stop.set()
         thread.join(2.0)

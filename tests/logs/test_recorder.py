@@ -24,6 +24,7 @@ from agents.runtime.bus import ZenohBus
 from tests.conftest import ROOT
 from tests.foxglove_client import decode
 from tests.procs import hub
+from tests.slowdown import SLOWDOWN, patience
 
 
 @pytest.fixture(scope="module")
@@ -120,7 +121,7 @@ def test_a_log_cut_short_reads_up_to_its_last_chunk(mission_log, tmp_path):
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=patience(60),
     )
     assert done.returncode == 0 and "ends early" in done.stdout
 
@@ -141,7 +142,7 @@ def test_log_echo_filters_by_kind(mission_log):
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=patience(60),
     )
     lines = done.stdout.strip().splitlines()
     assert len(lines) == 1
@@ -159,7 +160,7 @@ def synthetic_log(path: Path, n: int = 300) -> Path:
                 other.key("lmra", "odom"), OdometryReading(stamp=i, x=float(i), y=0, theta=0)
             )
             time.sleep(0.002)
-        deadline = time.monotonic() + 5
+        deadline = time.monotonic() + patience(5)
         while recorder.received < n and time.monotonic() < deadline:
             time.sleep(0.01)
         recorder.stop()
@@ -190,11 +191,11 @@ def test_replay_delivers_every_message_in_order(tmp_path, rate):
             cwd=ROOT,
             capture_output=True,
             text=True,
-            timeout=120,
+            timeout=patience(120),
         )
         assert done.returncode == 0, done.stderr
         stats = json.loads(done.stdout.strip().splitlines()[-1])
-        deadline = time.monotonic() + 5
+        deadline = time.monotonic() + patience(5)
         while len(got) < 300 and time.monotonic() < deadline:
             time.sleep(0.01)
     assert stats["published"] == 300 and stats["read"] == 300
@@ -236,7 +237,7 @@ def test_a_paused_replay_steps_with_n_and_resumes_with_space_in_a_terminal(tmp_p
             assert got == [0, 1, 2]  # one message a key, then held
             os.write(terminal, b" ")
             wait_for(50)
-            out, err = replay.communicate(timeout=30)
+            out, err = replay.communicate(timeout=patience(30))
         finally:
             replay.kill()
             os.close(terminal)
@@ -253,7 +254,7 @@ def test_paused_without_a_terminal_is_refused_and_a_missing_log_named(tmp_path):
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=patience(60),
     )
     assert missing.returncode == 2 and "none.mcap" in missing.stdout
     done = subprocess.run(
@@ -262,7 +263,7 @@ def test_paused_without_a_terminal_is_refused_and_a_missing_log_named(tmp_path):
         stdin=subprocess.DEVNULL,
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=patience(60),
     )
     assert done.returncode == 2 and "needs a terminal" in done.stdout
 
@@ -338,11 +339,14 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
             lambda _k, h: live_states.__setitem__(h.stamp, h),
         )
         time.sleep(0.5)
-        stats = Replayer(swarm.bus, log, rate=1.0, replace=("lara",)).run()  # as recorded
+        # as recorded, or slower on a slower machine: the live loop steps on every sample
+        stats = Replayer(swarm.bus, log, rate=1.0 / SLOWDOWN, replace=("lara",)).run()
         last_sample = max(
             json.loads(m.data)["stamp"] for m in iter_log(log) if m.key.endswith("/sim/sea")
         )
-        deadline = time.monotonic() + 30  # a loaded machine: the live loop may lag the replay
+        deadline = time.monotonic() + patience(
+            30
+        )  # a loaded machine: the live loop may lag the replay
         while last_sample not in live and time.monotonic() < deadline:
             time.sleep(0.05)
         status = swarm.bus.ask("lara", StatusRequest(), 5.0).content

@@ -12,6 +12,7 @@ import sys
 import pytest
 
 from tests.conftest import ROOT
+from tests.slowdown import patience
 
 BASE = (
     (ROOT / "missions" / "grasp_near.yaml")
@@ -72,7 +73,7 @@ def mobman(*args: str) -> subprocess.CompletedProcess[str]:
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=patience(60),
     )
 
 

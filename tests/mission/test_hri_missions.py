@@ -12,6 +12,7 @@ import numpy as np
 from agents.mission import MissionRun, load_mission, read_trace
 from tests.conftest import ROOT
 from tests.procs import at_rest_after, kill_while_driving
+from tests.slowdown import patience
 
 MISSIONS = ROOT / "missions"
 
@@ -39,7 +40,7 @@ def launch_hri(name: str | Path, tmp_path: Path) -> tuple[dict, dict[str, np.nda
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=patience(120),
     )
     assert done.returncode == 0, done.stderr[-2000:] + done.stdout[-2000:]
     report = json.loads(done.stdout.strip().splitlines()[-1])
@@ -115,7 +116,7 @@ def test_orientation_hold_mission_turns_to_minus_90_while_sliding(tmp_path):
         cwd=ROOT,
         check=True,
         capture_output=True,
-        timeout=120,
+        timeout=patience(120),
     )
     assert png.stat().st_size > 10_000
 

@@ -12,6 +12,7 @@ from agents.mission import load_mission, swarm_for
 from agents.mission.run import MissionRun
 from tests.conftest import ROOT
 from tests.procs import at_rest_after, fault_while_driving, kill_while_driving, launch
+from tests.slowdown import patience
 
 MISSIONS = ROOT / "missions"
 FIG6 = ["M1", "M2", "M3", "M4", "M4", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
@@ -134,7 +135,7 @@ def test_a_bad_mission_file_exits_2_naming_line_and_field(tmp_path, fields, wher
     path = tmp_path / "bad.yaml"
     path.write_text(BAD.format(**values))
     run_dir = tmp_path / "run"
-    code, report, error = launch(path, run_dir, timeout=60)
+    code, report, error = launch(path, run_dir, timeout=patience(60))
     assert code == 2
     assert f"{path}{where}" in " ".join(error.split()), error
     assert not run_dir.exists()  # nothing started

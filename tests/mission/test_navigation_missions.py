@@ -18,6 +18,7 @@ from agents.mission import load_mission
 from agents.mission.record import BaseRecord
 from tests.conftest import ROOT
 from tests.procs import launch
+from tests.slowdown import patience
 
 MISSIONS = ROOT / "missions"
 FOOTPRINT = ((-0.50, 0.50), (-0.34, 0.34))
@@ -63,7 +64,7 @@ def test_plot_mission_draws_the_floor(u_trap_runs, tmp_path):
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=patience(120),
     )
     assert done.returncode == 0, done.stderr
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -14,6 +14,7 @@ from agents.virtual.sea import VirtualSEADelta
 from kinematics import DeltaKinematics
 from kinematics.config import SEADeltaAMRConfig, load_yaml
 from tests.conftest import ROOT
+from tests.slowdown import patience
 
 AMR = ROOT / "configs" / "sea_delta_amr.yaml"
 
@@ -83,7 +84,7 @@ def test_a_loop_far_behind_the_clock_skips_to_the_newest_sample(sample_loop):
     time.sleep(0.05)
     for ms in range(0, 800, 2):
         sample(ms)
-    deadline = time.monotonic() + 5.0
+    deadline = time.monotonic() + patience(5.0)
     while (not steps or steps[-1].source_stamp != 798_000_000) and time.monotonic() < deadline:
         time.sleep(0.005)
     assert steps[-1].source_stamp == 798_000_000

@@ -14,6 +14,7 @@ from agents.runtime import Performative
 from agents.runtime.swarm import Swarm, load_swarm
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, matrix_to_euler
 from tests.conftest import ROBOT, ROOT
+from tests.slowdown import patience
 
 AMR = ROOT / "configs" / "sea_delta_amr.yaml"
 GRASP_Q = [-0.9, 0.4, 0.8, 0.3, -0.4, 0.2]  # [rad] within the limits
@@ -38,7 +39,7 @@ def start(tmp_path: Path, robot: str, config: Path, world: dict) -> Swarm:
         )
     )
     swarm = Swarm(load_swarm(path), path)
-    assert swarm.start(20).alive_after is not None
+    assert swarm.start(patience(20)).alive_after is not None
     return swarm
 
 
@@ -65,10 +66,10 @@ def test_bad_targets_are_refused_naming_the_joint_and_nothing_moves(arm_swarm):
     time.sleep(0.5)
     before = joints[-1].q
     reply = swarm.bus.ask(
-        "lara", MoveArm(q=[0, 0, 0, 0, 2.0, 0]), timeout=5.0
+        "lara", MoveArm(q=[0, 0, 0, 0, 2.0, 0]), timeout=patience(5.0)
     )  # q5 upper limit is 40 deg
     assert reply.performative == Performative.FAILURE and "joint q5" in reply.content.reason
-    reply = swarm.bus.ask("lara", MoveArm(q=[0, 0, 0]), timeout=5.0)
+    reply = swarm.bus.ask("lara", MoveArm(q=[0, 0, 0]), timeout=patience(5.0))
     assert reply.performative == Performative.FAILURE and "6 joint angles" in reply.content.reason
     time.sleep(0.3)
     assert np.allclose(joints[-1].q, before)
@@ -76,12 +77,14 @@ def test_bad_targets_are_refused_naming_the_joint_and_nothing_moves(arm_swarm):
 
 def test_move_open_and_grasp(arm_swarm):
     swarm, joints = arm_swarm
-    assert swarm.bus.ask("lara", OpenGripper(), timeout=10.0).content.kind == "GripperOpened"
-    reply = swarm.bus.ask("lara", MoveArm(q=GRASP_Q), timeout=30.0)
+    assert (
+        swarm.bus.ask("lara", OpenGripper(), timeout=patience(10.0)).content.kind == "GripperOpened"
+    )
+    reply = swarm.bus.ask("lara", MoveArm(q=GRASP_Q), timeout=patience(30.0))
     assert reply.performative == Performative.INFORM and reply.content.kind == "ArmInPosition"
     assert np.abs(np.array(reply.content.q) - GRASP_Q).max() <= 0.005
     assert max(np.abs(j.v).max() for j in joints) > 0.1  # LARA streams the servos' real speed
-    closed = swarm.bus.ask("lara", CloseGripper(), timeout=10.0).content
+    closed = swarm.bus.ask("lara", CloseGripper(), timeout=patience(10.0)).content
     assert (
         closed.kind == "GripperClosed"
         and closed.held == "cube"
@@ -117,10 +120,13 @@ def test_the_gripper_camera_sees_the_held_cube(arm_swarm):
     from agents.robot.streams import CameraImage
 
     swarm, joints = arm_swarm
-    assert swarm.bus.ask("lara", MoveArm(q=GRASP_Q), timeout=30.0).content.kind == "ArmInPosition"
+    assert (
+        swarm.bus.ask("lara", MoveArm(q=GRASP_Q), timeout=patience(30.0)).content.kind
+        == "ArmInPosition"
+    )
     frames: list[CameraImage] = []
     swarm.bus.subscribe("mm/ulm/sim/camera", CameraImage, lambda key, m: frames.append(m))
-    deadline = time.monotonic() + 5
+    deadline = time.monotonic() + patience(5)
     while not frames and time.monotonic() < deadline:
         time.sleep(0.05)
     frame = frames[-1]

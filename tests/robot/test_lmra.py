@@ -16,6 +16,7 @@ from agents.runtime.swarm import Swarm, load_swarm
 from kinematics import Pose2D
 from kinematics.geometry import footprint_clearance, rectangle
 from tests.conftest import ROBOT
+from tests.slowdown import patience
 
 FIG8 = [  # obstacles between the start (0, 0) and the goal (6, 0), after Fig. 8
     {"type": "circle", "center": [2.0, 0.1], "radius": 0.35},
@@ -53,7 +54,7 @@ def swarm(tmp_path_factory):
         )
     )
     swarm = Swarm(load_swarm(path), path)
-    assert swarm.start(20).alive_after is not None
+    assert swarm.start(patience(20)).alive_after is not None
     truth: list[GroundTruth] = []
     odom: list[OdometryReading] = []
     swarm.bus.subscribe("mm/fig8/sim/truth", GroundTruth, lambda key, m: truth.append(m))
@@ -80,7 +81,7 @@ def clearance(samples):
 def test_move_to_a_goal_6_m_away_past_obstacles(swarm):
     swarm, truth, odom, clock = swarm
     start = len(truth)
-    reply = swarm.bus.ask("lmra", MoveTo(x=6.0, y=0.0, theta=0.0), timeout=90.0)
+    reply = swarm.bus.ask("lmra", MoveTo(x=6.0, y=0.0, theta=0.0), timeout=patience(90.0))
     assert reply.performative == Performative.INFORM, reply.content
     assert reply.content.position_error <= 0.02 and reply.content.heading_error <= math.radians(2)
     time.sleep(0.3)
@@ -97,7 +98,7 @@ def test_a_goal_inside_an_obstacle_fails_in_bounded_time(swarm):
     swarm, truth, odom, clock = swarm
     begun = clock.now()
     reply = swarm.bus.ask(
-        "lmra", MoveTo(x=2.0, y=0.1, theta=0.0), timeout=90.0
+        "lmra", MoveTo(x=2.0, y=0.1, theta=0.0), timeout=patience(90.0)
     )  # the circle's centre
     assert reply.performative == Performative.FAILURE
     assert "blocked" in reply.content.reason or "in collision" in reply.content.reason
@@ -106,7 +107,7 @@ def test_a_goal_inside_an_obstacle_fails_in_bounded_time(swarm):
 
 def test_watchdog_stops_the_base_when_commands_stop(swarm):
     swarm, truth, odom, clock = swarm
-    deadline, last_stamp, sent = time.monotonic() + 10.0, 0, 0
+    deadline, last_stamp, sent = time.monotonic() + patience(10.0), 0, 0
     while time.monotonic() < deadline:  # command until the base really moves
         last_stamp = clock.now()
         swarm.bus.publish("mm/fig8/lara/cmd_vel", VelocityCommand(stamp=last_stamp, vx=0.2, wz=0.3))
@@ -152,9 +153,12 @@ def test_cancel_stops_a_move(swarm):
     from agents.robot.protocol import CancelMove
 
     swarm, truth, odom, clock = swarm
-    pending = swarm.bus.ask_async("lmra", MoveTo(x=0.0, y=-3.0, theta=0.0), timeout=60.0)
+    pending = swarm.bus.ask_async("lmra", MoveTo(x=0.0, y=-3.0, theta=0.0), timeout=patience(60.0))
     time.sleep(1.0)
-    assert swarm.bus.ask("lmra", CancelMove(), timeout=5.0).performative == Performative.INFORM
+    assert (
+        swarm.bus.ask("lmra", CancelMove(), timeout=patience(5.0)).performative
+        == Performative.INFORM
+    )
     reply = pending.result(5.0)
     assert reply.performative == Performative.FAILURE and reply.content.reason == "cancelled"
     time.sleep(1.5 / 5 + 0.5)
@@ -219,7 +223,7 @@ def test_a_move_past_its_deadline_stops_the_base(swarm):
 def test_a_goal_beyond_range_or_off_the_map_is_refused(swarm, goal, why):
     swarm, truth, odom, clock = swarm
     before = truth[-1]
-    reply = swarm.bus.ask("lmra", MoveTo(x=goal[0], y=goal[1], theta=0.0), timeout=5.0)
+    reply = swarm.bus.ask("lmra", MoveTo(x=goal[0], y=goal[1], theta=0.0), timeout=patience(5.0))
     assert reply.performative == Performative.FAILURE and why in reply.content.reason
     time.sleep(0.5)
     assert math.hypot(truth[-1].x - before.x, truth[-1].y - before.y) < 1e-6
@@ -251,17 +255,17 @@ def test_lockstep_runs_the_mission_with_no_late_loop(tmp_path):
     )
     swarm = Swarm(load_swarm(path), path)
     try:
-        assert swarm.start(20).alive_after is not None
+        assert swarm.start(patience(20)).alive_after is not None
         begun = time.monotonic()
-        reply = swarm.bus.ask("lmra", MoveTo(x=6.0, y=0.0, theta=0.0), timeout=120.0)
+        reply = swarm.bus.ask("lmra", MoveTo(x=6.0, y=0.0, theta=0.0), timeout=patience(120.0))
         wall = time.monotonic() - begun
         assert reply.performative == Performative.INFORM, reply.content
-        counters = swarm.bus.ask("lmra", StatusRequest(), timeout=5.0).content.counters
+        counters = swarm.bus.ask("lmra", StatusRequest(), timeout=patience(5.0)).content.counters
         assert (
             counters["late_p99_us"] <= 2000
         )  # at most one 2 ms tick late: the world waited for it
-        sim_counters = swarm.bus.ask("sim", StatusRequest(), timeout=5.0).content.counters
+        sim_counters = swarm.bus.ask("sim", StatusRequest(), timeout=patience(5.0)).content.counters
         assert sim_counters.get("lockstep_timeouts", 0) == 0
-        assert wall < 100
+        assert wall < patience(100)
     finally:
         swarm.stop()

@@ -36,6 +36,7 @@ from agents.runtime.bus import LocalBus, LocalHub
 from kinematics import euler_to_matrix
 from kinematics.frames import homogeneous
 from tests.conftest import ROBOT
+from tests.slowdown import patience
 
 NEAR = (0.4001, -0.7157, 0.6653)  # where the paper's Q puts the tool from the origin
 PAPER = euler_to_matrix("ZXZ", [-152, -128, -76], degrees=True)
@@ -119,7 +120,7 @@ def running(*agents: Agent, hub: LocalHub) -> Iterator[LocalBus]:
 
 def grasp(tester: LocalBus, **fields: Any) -> Envelope:
     goal = GraspObject(object="cube", target=target(), size=(0.04, 0.04, 0.04), **fields)
-    return tester.ask("hara", goal, timeout=30.0)
+    return tester.ask("hara", goal, timeout=patience(30.0))
 
 
 def test_hara_looks_then_grasps_in_the_order_of_fig6():
@@ -187,7 +188,7 @@ def test_hmra_has_no_new_position_for_a_target_out_of_reach():
     hub = LocalHub()
     hmra = HMRA("hmra", "r", {"robot_config": str(ROBOT)})
     with running(hmra, hub=hub) as tester:
-        reply = tester.ask("hmra", MoveBase(target=target((2.0, 1.0, 2.5))), timeout=30.0)
+        reply = tester.ask("hmra", MoveBase(target=target((2.0, 1.0, 2.5))), timeout=patience(30.0))
     assert reply.performative == Performative.FAILURE
     assert "no New Position" in reply.content.reason  # type: ignore[attr-defined]
     assert "vertical reach" in reply.content.reason  # type: ignore[attr-defined]
@@ -199,8 +200,8 @@ def test_sa_refuses_without_its_agents_and_for_an_unreachable_target():
     lonely = SA("lonely", "r", {"robot_config": str(ROBOT)})
     mission = GraspMission(object="cube", target=target((2.0, 1.0, 2.5)), size=(0.04,) * 3)
     with running(sa, lonely, hub=hub) as tester:
-        alone = tester.ask("lonely", mission, timeout=30.0)
-        high = tester.ask("sa", mission, timeout=30.0)
+        alone = tester.ask("lonely", mission, timeout=patience(30.0))
+        high = tester.ask("sa", mission, timeout=patience(30.0))
     assert alone.performative == Performative.REFUSE
     assert isinstance(alone.content, MissionImpossible)
     assert "agents not alive: hara, hmra, lara, lmra, vsa" in alone.content.reason

@@ -20,6 +20,7 @@ from agents.runtime.clock import SimClock
 from agents.runtime.directory import Directory
 from agents.runtime.modules import CallItem
 from agents.runtime.testing import Echo, EchoAgent, Note, Relay, Slow
+from tests.slowdown import patience
 
 
 class Boom(Content):
@@ -102,7 +103,7 @@ def test_open_request_gets_a_failure_at_its_deadline_on_sim_time(world):
 def test_late_answer_follows_the_sim_clock(world):
     hub, clock, client, replies = world
     agent = start(hub, clock, EchoAgent, "echo")
-    future = client.ask_async("echo", Slow(delay=0.5), timeout=5.0)
+    future = client.ask_async("echo", Slow(delay=0.5), timeout=patience(5.0))
     agent.step()
     for t in range(1, 10):  # ticks of 0.1 s of simulation time
         hub.put("mm/r/clock", ClockTick(time=int(t * 1e8)).model_dump_json().encode())
@@ -115,7 +116,9 @@ def test_late_answer_follows_the_sim_clock(world):
 def test_relay_between_two_agents_and_tell(world):
     hub, clock, client, replies = world
     relay, echo = start(hub, clock, EchoAgent, "relay"), start(hub, clock, EchoAgent, "echo")
-    future = client.ask_async("relay", Relay(target="echo", text="hello", note=True), timeout=5.0)
+    future = client.ask_async(
+        "relay", Relay(target="echo", text="hello", note=True), timeout=patience(5.0)
+    )
     for _ in range(3):
         relay.step()
         echo.step()

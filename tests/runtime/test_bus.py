@@ -3,6 +3,7 @@ import pytest
 from agents.errors import KeyGuardError, NoReply
 from agents.runtime import Envelope, Failure, Heartbeat, Performative, Ping, Pong
 from agents.runtime.bus import LocalBus, LocalHub, check_key, key_matches
+from tests.slowdown import patience
 
 
 @pytest.fixture
@@ -113,7 +114,7 @@ def test_bad_input_is_answered_and_counted(hub):
 
 def test_close_fails_pending_and_refuses_use(hub):
     client = LocalBus(hub, "r", "client")
-    future = client.ask_async("nobody", Ping(), timeout=10)
+    future = client.ask_async("nobody", Ping(), timeout=patience(10))
     client.close()
     with pytest.raises(NoReply, match="closed"):
         future.result(0)

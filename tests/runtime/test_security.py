@@ -27,6 +27,7 @@ from agents.runtime import Credential, Envelope, Performative, StatusRequest
 from agents.runtime.security import Keyring, Role, access_control
 from agents.runtime.swarm import free_port
 from tests.procs import ROOT, launch
+from tests.slowdown import patience
 
 ROBOT = "robuter_ulm"
 
@@ -116,7 +117,7 @@ def idle_swarm(tmp_path_factory):
         text=True,
     )
     assert swarm.stdout is not None
-    seen, deadline = "", time.monotonic() + 60
+    seen, deadline = "", time.monotonic() + patience(60)
     while "idle:" not in seen and time.monotonic() < deadline:
         seen += swarm.stdout.readline()
     assert "idle:" in seen, seen
@@ -124,7 +125,7 @@ def idle_swarm(tmp_path_factory):
         yield endpoint, run / "credentials"
     finally:
         swarm.send_signal(signal.SIGINT)
-        swarm.communicate(timeout=30)
+        swarm.communicate(timeout=patience(30))
 
 
 def test_the_keyring_is_private(idle_swarm):
@@ -197,7 +198,7 @@ def test_a_compromised_agent_cannot_speak_as_another(idle_swarm):
             time.sleep(0.05)
         status = Envelope.from_json(envelope("hara", "lmra", StatusRequest()))
         hara.put(f"mm/{ROBOT}/lmra/inbox/hara", status.to_json())
-        deadline = time.monotonic() + 5
+        deadline = time.monotonic() + patience(5)
         while time.monotonic() < deadline and not any(r.in_reply_to == status.id for r in replies):
             time.sleep(0.05)
         assert watch.moved_since(start) < 1e-3
@@ -228,7 +229,7 @@ def test_a_forged_outcome_does_not_end_a_mission(tmp_path):
 
     worker = threading.Thread(target=mission)
     worker.start()
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + patience(60)
     while not (run / "credentials" / "hara.json").exists() and time.monotonic() < deadline:
         time.sleep(0.1)
     credential = Credential.read(run / "credentials" / "hara.json")
@@ -302,5 +303,5 @@ def test_the_router_refuses_to_listen_off_loopback_without_tls(tmp_path, listen,
     command = [sys.executable, "-m", "agents.tools.cli", "router", "--listen", listen]
     if config:
         command += ["--config", str(swarm), "--credentials", str(tmp_path / "k")]
-    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=60)
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=patience(60))
     assert done.returncode == 2 and message in done.stdout, done.stdout

@@ -6,6 +6,7 @@ import sys
 import time
 
 from tests.procs import ROOT
+from tests.slowdown import patience
 
 BUSY = """
 import queue, sys, threading, time
@@ -43,7 +44,7 @@ def test_a_burst_of_sigterms_to_a_busy_process_stops_it():
             while time.monotonic() < end and busy.poll() is None:
                 busy.send_signal(signal.SIGTERM)
                 time.sleep(0.0005)
-            out, _ = busy.communicate(timeout=10)
+            out, _ = busy.communicate(timeout=patience(10))
         finally:
             busy.kill()
         assert busy.returncode == 0 and out == "stopped\n"

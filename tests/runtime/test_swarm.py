@@ -21,9 +21,11 @@ from agents.runtime.directory import Directory
 from agents.runtime.swarm import Swarm, load_swarm
 from agents.runtime.testing import Echo, Relay, Slow
 from tests.procs import ROOT, hub, spawn, stop, write_swarm
+from tests.slowdown import patience
 
 
 def wait_alive(directory: Directory, names, timeout=10.0):
+    timeout = patience(timeout)
     assert directory.wait_for(names, timeout), (
         f"not alive within {timeout} s: {names} (alive: {directory.alive()})"
     )
@@ -38,14 +40,19 @@ def test_two_agents_converse_across_processes(tmp_path):
             wait_alive(directory, {"relay", "echo"})
             # the tester asks relay; relay (one process) asks echo (another) and tells it a note
             reply = bus.ask(
-                "relay", Relay(target="echo", text="over the wire", note=True), timeout=3.0
+                "relay",
+                Relay(target="echo", text="over the wire", note=True),
+                timeout=patience(3.0),
             )
             assert reply.performative == Performative.INFORM and reply.content == Echo(
                 text="over the wire"
             )
-            status = bus.ask("echo", StatusRequest(), timeout=3.0).content
+            status = bus.ask("echo", StatusRequest(), timeout=patience(3.0)).content
             assert status.counters["notes"] == 1 and status.counters["received"] >= 2
-            assert bus.ask("echo", Echo(text="x", value=2.5), timeout=3.0).content.value == 2.5
+            assert (
+                bus.ask("echo", Echo(text="x", value=2.5), timeout=patience(3.0)).content.value
+                == 2.5
+            )
         finally:
             for p in procs:
                 assert stop(p) == 0
@@ -113,9 +120,9 @@ def test_agent_survives_fuzzed_inboxes_and_still_answers(tmp_path):
                 ):
                     bus._put(f"mm/fuzz/{name}/inbox/fuzzer", payload)
             for name in ("target", "second"):
-                reply = bus.ask(name, Echo(text="still here", value=3.0), timeout=10.0)
+                reply = bus.ask(name, Echo(text="still here", value=3.0), timeout=patience(10.0))
                 assert reply.content == Echo(text="still here", value=3.0)
-                counters = bus.ask(name, StatusRequest(), timeout=5.0).content.counters
+                counters = bus.ask(name, StatusRequest(), timeout=patience(5.0)).content.counters
                 assert counters["rejected"] >= 0.85 * count, (
                     counters
                 )  # the rest decoded as valid Echo
@@ -158,7 +165,9 @@ def test_a_frozen_agent_is_lost_within_1_5_s(tmp_path):
         proc = spawn(spec, "sleepy", endpoint)
         try:
             wait_alive(directory, {"sleepy"})
-            deadline = time.monotonic() + 10  # frozen while running: it has beaten (before
+            deadline = time.monotonic() + patience(
+                10
+            )  # frozen while running: it has beaten (before
             while directory.member("sleepy").state is None and time.monotonic() < deadline:
                 time.sleep(0.01)  # its first beat, a setting-up agent has 2 s)
             os.kill(proc.pid, signal.SIGSTOP)
@@ -193,7 +202,7 @@ def test_launcher_starts_six_and_stops_them_twenty_times(tmp_path):
     alive_after, stopped_after = [], []
     for _ in range(20):
         swarm = Swarm(spec, spec_path)
-        summary = swarm.start(timeout=10.0)
+        summary = swarm.start(timeout=patience(10.0))
         assert summary.alive_after is not None, f"alive: {swarm.alive()}"
         summary = swarm.stop()
         alive_after.append(summary.alive_after)
@@ -220,7 +229,7 @@ def test_ctrl_c_stops_a_swarm_command_within_2_s(tmp_path):
         assert "alive after" in line, line
         interrupted = time.monotonic()
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=10)
+        out, _ = proc.communicate(timeout=patience(10))
         stopped = time.monotonic() - interrupted
         left = leftovers(str(spec))
     finally:  # a failed test leaves no swarm behind
@@ -251,7 +260,7 @@ from agents.runtime.bus import ZenohBus
 from agents.runtime.testing import Echo
 credential = Credential.read("{credential}")
 bus = ZenohBus("netns", "repl", profile="client", connect=["{endpoint}"], credential=credential)
-deadline = time.monotonic() + 20
+deadline = time.monotonic() + patience(20)
 while True:
     try:
         print(bus.ask("far", Echo(text="across"), timeout=1.0).content.text)
@@ -399,7 +408,7 @@ def test_agents_in_two_network_namespaces_talk_through_the_router(tmp_path):
             cwd=ROOT,
             capture_output=True,
             text=True,
-            timeout=60,
+            timeout=patience(60),
             env=dict(os.environ, PYTHONPATH=str(ROOT)),
         )
         assert client.returncode == 0, client.stderr
@@ -426,7 +435,7 @@ def test_latest_value_on_zenoh_keeps_only_the_newest_command():
                 producer.publish(
                     "mm/ring/producer/cmd", Heartbeat(agent="producer", state="running", beat=beat)
                 )
-            deadline = time.monotonic() + 3
+            deadline = time.monotonic() + patience(3)
             seen = []
             while time.monotonic() < deadline and (not seen or seen[-1] != 199):
                 value = latest.get()
@@ -471,7 +480,7 @@ def test_the_launcher_waits_until_each_agent_has_heard_the_streams_it_follows(tm
     )
     swarm = Swarm(load_swarm(spec_path), spec_path)
     try:
-        summary = swarm.start(timeout=8.0)
+        summary = swarm.start(timeout=patience(4.0))  # 4 s without progress: it gives up
         assert summary.alive_after is not None, f"alive: {swarm.alive()}"
         assert summary.ready_after is None
         assert summary.waiting == {"sa": ["mm/lonely/lmra/odom"]}, summary.waiting

@@ -11,6 +11,7 @@ from agents.runtime import Agent
 from agents.runtime.swarm import Swarm, load_swarm
 from agents.runtime.zygote import THREAD_LIMITS
 from tests.procs import write_swarm
+from tests.slowdown import patience
 
 
 class Failing(Agent):
@@ -44,7 +45,7 @@ def test_forked_agents_live_are_named_and_report_their_exits(tmp_path):
     path = write_swarm(tmp_path / "s.yaml", "forks", {"a": "idle", "b": "idle", "c": "echo"})
     swarm = Swarm(load_swarm(path), path, log_dir=tmp_path)
     try:
-        summary = swarm.start(timeout=20)
+        summary = swarm.start(timeout=patience(20))
         assert summary.alive_after is not None, summary
         assert swarm.zygote is not None and swarm.zygote.pid is not None
         zygote = swarm.zygote.pid
@@ -59,7 +60,7 @@ def test_forked_agents_live_are_named_and_report_their_exits(tmp_path):
         }
         assert all(parent(pid) == zygote for pid in pids.values())  # forks of the zygote
         os.kill(pids["a"], signal.SIGKILL)
-        assert swarm.processes["a"].wait(5) == -signal.SIGKILL
+        assert swarm.processes["a"].wait(patience(5)) == -signal.SIGKILL
         assert swarm.processes["b"].poll() is None
     finally:
         summary = swarm.stop()
@@ -74,8 +75,8 @@ def test_an_agent_that_raises_in_setup_exits_1_with_its_error_in_its_log(tmp_pat
     path = write_swarm(tmp_path / "s.yaml", "raises", {"bad": kind, "good": "idle"})
     swarm = Swarm(load_swarm(path), path, log_dir=tmp_path)
     try:
-        swarm.start(timeout=5)
-        assert swarm.processes["bad"].wait(10) == 1
+        swarm.start(timeout=patience(5))
+        assert swarm.processes["bad"].wait(patience(10)) == 1
         assert swarm.processes["good"].poll() is None
     finally:
         swarm.stop()
@@ -87,7 +88,7 @@ def test_killing_the_zygote_takes_its_agents_along(tmp_path):
     path = write_swarm(tmp_path / "s.yaml", "orphans", {"a": "idle", "b": "idle"})
     swarm = Swarm(load_swarm(path), path)
     try:
-        assert swarm.start(timeout=20).alive_after is not None
+        assert swarm.start(timeout=patience(20)).alive_after is not None
         assert swarm.zygote is not None and swarm.zygote.pid is not None
         pids = [process.pid for process in swarm.processes.values()]
         os.kill(swarm.zygote.pid, signal.SIGKILL)
@@ -102,7 +103,7 @@ def test_without_fork_each_agent_is_its_own_python(tmp_path, monkeypatch):
     path = write_swarm(tmp_path / "s.yaml", "spawned", {"a": "idle"})
     swarm = Swarm(load_swarm(path), path)
     try:
-        assert swarm.start(timeout=20).alive_after is not None
+        assert swarm.start(timeout=patience(20)).alive_after is not None
         assert swarm.zygote is None
     finally:
         assert swarm.stop().exit_codes == {"a": 0}

@@ -12,6 +12,7 @@ from agents.runtime.bus import LocalBus, LocalHub
 from agents.runtime.swarm import free_port
 from agents.tools.repl import COMMANDS, Completions, Repl
 from tests.conftest import ROOT
+from tests.slowdown import patience
 
 
 class _Repl:
@@ -79,7 +80,7 @@ def test_a_scripted_session_injects_a_grasp_into_an_idle_swarm(tmp_path):
         text=True,
     )
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + patience(60)
         assert swarm.stdout is not None
         seen = ""
         while "idle:" not in seen and time.monotonic() < deadline:
@@ -91,11 +92,11 @@ def test_a_scripted_session_injects_a_grasp_into_an_idle_swarm(tmp_path):
             cwd=ROOT,
             capture_output=True,
             text=True,
-            timeout=180,
+            timeout=patience(180),
         )
     finally:
         swarm.send_signal(signal.SIGINT)
-        rest, _ = swarm.communicate(timeout=30)
+        rest, _ = swarm.communicate(timeout=patience(30))
     out = done.stdout
     assert done.returncode == 0, done.stderr
     assert "error: no agent 'nobody' alive" in out
@@ -140,7 +141,7 @@ def test_far_goals_are_refused_and_abort_from_another_repl_stops_a_goto(tmp_path
     first = second = None
     try:
         assert swarm.stdout is not None
-        seen, deadline = "", time.monotonic() + 60
+        seen, deadline = "", time.monotonic() + patience(60)
         while "idle:" not in seen and time.monotonic() < deadline:
             seen += swarm.stdout.readline()
         credential = find_credential("recorder", endpoint)
@@ -174,19 +175,19 @@ def test_far_goals_are_refused_and_abort_from_another_repl_stops_a_goto(tmp_path
         assert first.stdin is not None
         first.stdin.write("goto 1e9 1e9 0\ngoto 3 0 0\n")
         first.stdin.flush()
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + patience(60)
         while not (truth and truth[-1].speed > 0.1) and time.monotonic() < deadline:
             time.sleep(0.02)
         assert truth and truth[-1].speed > 0.1, "the goto never got going"
         second.stdin.write("abort\n")
         second.stdin.close()
         said = second.stdout.read()
-        second.wait(60)
+        second.wait(patience(60))
         assert "abort sent to sa, lmra, lara" in said, said
         first.stdin.close()
         assert first.stdout is not None
         out = first.stdout.read()
-        first.wait(60)
+        first.wait(patience(60))
         time.sleep(0.5)
         watch.close()
     finally:
@@ -194,7 +195,7 @@ def test_far_goals_are_refused_and_abort_from_another_repl_stops_a_goto(tmp_path
             if repl is not None and repl.poll() is None:
                 repl.kill()
         swarm.send_signal(signal.SIGINT)
-        swarm.communicate(timeout=30)
+        swarm.communicate(timeout=patience(30))
     assert "beyond max_goal_distance" in out
     assert "protective stop: abort from the REPL" in out  # the goto's answer
     rest = next(t.stamp for t in truth if t.stamp > stops[0] and t.speed < 1e-6)

@@ -28,6 +28,7 @@ from agents.logs import iter_log, read_log
 from agents.runtime import Envelope, free_port
 from tests.conftest import ROOT
 from tests.foxglove_client import ViewClient
+from tests.slowdown import patience
 
 CLI = [sys.executable, "-m", "agents.tools.cli"]
 
@@ -72,7 +73,7 @@ async def _session(port: int) -> ViewClient:
     await client.call("grasp", {"object": "sphere"}, 2)  # no such object: refused
     await client.call("goto", {"x": "far"}, 3)  # invalid: refused
     await client.call("grasp", {"object": "cube"}, 4)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + patience(120)
     while time.monotonic() < deadline:
         if any(call == 4 for call, _ in client.messages["(service reply)"]):
             break
@@ -110,7 +111,7 @@ def test_launch_view_shows_the_scene_and_a_grasp_from_the_view_grasps_the_cube(t
         client = asyncio.run(_session(port))
     finally:
         launch.send_signal(signal.SIGINT)
-        rest, _ = launch.communicate(timeout=60)
+        rest, _ = launch.communicate(timeout=patience(60))
     assert launch.returncode == 0, rest
 
     assert {"grasp", "goto", "abort", "status"} <= set(client.services)
@@ -149,7 +150,7 @@ def test_record_then_replay_with_nothing_running_loses_nothing_and_replay_shows_
         [*CLI, "launch", "grasp_near", "--log", str(log), "--run-dir", str(tmp_path / "r")],
         cwd=ROOT,
         capture_output=True,
-        timeout=240,
+        timeout=patience(240),
         check=True,
     )
     endpoint = f"tcp/127.0.0.1:{free_port()}"
@@ -167,11 +168,11 @@ def test_record_then_replay_with_nothing_running_loses_nothing_and_replay_shows_
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=patience(120),
     )
     time.sleep(1.0)
     record.send_signal(signal.SIGINT)
-    said, _ = record.communicate(timeout=30)
+    said, _ = record.communicate(timeout=patience(30))
     assert replay.returncode == 0, replay.stdout + replay.stderr
     published = int(re.search(r'"published": (\d+)', replay.stdout).group(1))  # type: ignore[union-attr]
     recorded = sum(1 for m in iter_log(out) if m.key.startswith("mm/"))
@@ -202,7 +203,7 @@ def test_record_then_replay_with_nothing_running_loses_nothing_and_replay_shows_
         client = asyncio.run(watch())
     finally:
         replay_view.send_signal(signal.SIGINT)
-        replay_view.communicate(timeout=30)
+        replay_view.communicate(timeout=patience(30))
     assert not client.services  # a log drives nothing
     assert {m.child_frame_id for m in client.messages["/tf"]} >= {"base", "link1", "ee"}
     assert "object/cube" in {e.id for u in client.messages["/scene"] for e in u.entities}
