@@ -73,8 +73,12 @@ def swarm_for(mission: Mission, speed: float | None = None, profile: str = "loca
         for name, (kind, settings) in defaults.items()
     ]
     try:
+        # --speed 0, as fast as the swarm can: the simulator waits for every agent at each tick
+        # (free-running, a still world would go a hundred times faster than its agents think)
+        fast = agents[0]["settings"].get("speed") == 0
+        clock = "lockstep" if fast else "sim"
         return SwarmSpec.model_validate(
-            {"robot": mission.robot_name, "profile": profile, "clock": "sim", "agents": agents}
+            {"robot": mission.robot_name, "profile": profile, "clock": clock, "agents": agents}
         )
     except ValidationError as exc:
         first = exc.errors(include_url=False)[0]

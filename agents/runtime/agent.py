@@ -51,7 +51,9 @@ log = logging.getLogger("mobman.agent")
 
 
 @dataclass(order=True)
-class _Timer:
+class Timer:
+    """A periodic behaviour of an agent (:meth:`Agent.every`): due next at ``due`` [ns]."""
+
     due: int
     order: int
     period: int = field(compare=False)
@@ -101,7 +103,7 @@ class Agent:
         self.action = Action(self)
         self.supervision = Supervision(self)
         # two heaps: deadlines on the wall clock and on the agent's clock are not comparable
-        self._timers: dict[bool, list[_Timer]] = {True: [], False: []}
+        self._timers: dict[bool, list[Timer]] = {True: [], False: []}
         self._order = itertools.count()
         self._stop = threading.Event()
         self._bus: Bus | None = None
@@ -141,18 +143,18 @@ class Agent:
         An agent whose request drives something (a move) stops it here.
         """
 
-    def every(self, period: float, callback: Callable[[], None], wall: bool = False) -> _Timer:
+    def every(self, period: float, callback: Callable[[], None], wall: bool = False) -> Timer:
         """Run ``callback`` every ``period`` [s] on the agent's clock (``wall``: wall time).
 
         Returns the timer, whose period :meth:`set_period` changes.
         """
         period_ns = max(1, int(period * 1e9))
         now = time.monotonic_ns() if wall else self.clock.now()
-        timer = _Timer(now + period_ns, next(self._order), period_ns, callback, wall)
+        timer = Timer(now + period_ns, next(self._order), period_ns, callback, wall)
         heapq.heappush(self._timers[wall], timer)
         return timer
 
-    def set_period(self, timer: _Timer, period: float) -> None:
+    def set_period(self, timer: Timer, period: float) -> None:
         """Run ``timer`` every ``period`` [s] from now on; a shorter one takes effect at once.
 
         For a behaviour with nothing to do at times: a loop that slows down while idle wakes
@@ -310,7 +312,10 @@ class Agent:
         did not allow, or for time standing still (lock-step), needs the tick.
         """
         clock = self.clock
-        due = self._timers[False][0].due if self._timers[False] else None
+        try:  # the agent's thread may be changing the heap meanwhile: read, never rely
+            due: int | None = self._timers[False][0].due
+        except IndexError:
+            due = None
         until = clock.until if isinstance(clock, SimClock) else now
         standing = not isinstance(clock, SimClock) or not clock.rate
         if standing or (due is not None and due <= until) or self.supervision.next_deadline():

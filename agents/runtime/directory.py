@@ -181,7 +181,7 @@ class Directory:
         self._update(beat.agent, "heartbeat")
 
     def _watch(self) -> None:
-        while not self._stop.wait(self.patience / 4):
+        while not self._stop.wait(min(0.05, self.patience / 4)):  # silence seen within 50 ms
             with self._lock:
                 names = [m.name for m in self._members.values() if m.alive]
             for name in names:

@@ -42,7 +42,7 @@ from .process import LAUNCHED, on_signals
 from .registry import agent_class
 from .security import Credential, Keyring, advertise, withdraw
 from .timing import cpu_seconds
-from .zygote import Forked, ForkServerError, Zygote
+from .zygote import Forked, ForkServerError, Zygote, shared_zygote
 
 FORK = "MOBMAN_FORK"  # "0": every agent its own python, not a fork of the swarm's zygote
 logger = logging.getLogger("mobman.swarm")
@@ -238,7 +238,7 @@ class Swarm:
         if self.fork:
             kinds = sorted({entry.kind for entry in self.spec.agents})
             try:
-                self.zygote = Zygote(kinds, env, marker=str(self.spec_path)).start()
+                self.zygote = shared_zygote(kinds, env, marker=str(self.spec_path))
             except ForkServerError as exc:  # each agent its own python, as without fork
                 logger.warning("%s; starting each agent on its own", exc)
         for entry in self.spec.agents:
@@ -332,9 +332,7 @@ class Swarm:
                 self.summary.killed.append(name)
             self.summary.exit_codes[name] = process.returncode
         self.summary.stopped_after = time.monotonic() - begun
-        if self.zygote is not None:
-            self.zygote.close()
-            self.zygote = None
+        self.zygote = None  # the process's: it serves the next swarm too
         for hook in self.before_close:
             hook()
         self.before_close.clear()

@@ -11,14 +11,17 @@ start method, for our agents.
 What a fork must not inherit is taken care of: the server starts no thread and opens no Zenoh
 session before it forks (both would be unusable in the child), BLAS runs one thread (a pool's
 threads do not survive a fork), and the child resets the signals, reseeds ``random``, names
-itself (``/proc/PID/comm`` is ``mm.<agent>``) and sends its output to the agent's log. Every
-process dies with its parent: the server with the launcher, the agents with the server.
+itself (``/proc/PID/comm`` is ``mm.<agent>``) and sends its output to the agent's log. The
+server ends when its standard input does (the launcher's process is gone, killed or not), and
+each agent dies with the server (``PR_SET_PDEATHSIG``). One server serves every swarm of a
+process (:func:`shared_zygote`).
 The server tells the launcher each agent's pid and exit (code, or minus the signal); a
 :class:`Forked` answers as ``subprocess.Popen`` would.
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import json
 import os
@@ -114,6 +117,7 @@ class Zygote:
         self._forks: dict[int, Forked] = {}
         self._exits: dict[int, int] = {}  # exits heard before the fork was registered
         self._lock = threading.Lock()
+        self._forking = threading.Lock()
 
     def start(self, timeout: float = 60.0) -> Zygote:
         """Start the server and wait until it has imported everything (ForkServerError)."""
@@ -151,9 +155,10 @@ class Zygote:
             raise ForkServerError("the fork server is not running")
         request = {"argv": argv, "log": None if log is None else str(log)}
         try:
-            process.stdin.write(json.dumps(request) + "\n")
-            process.stdin.flush()
-            reply = self._pids.get(timeout=30.0)
+            with self._forking:  # one request and its answer at a time
+                process.stdin.write(json.dumps(request) + "\n")
+                process.stdin.flush()
+                reply = self._pids.get(timeout=30.0)
         except Exception as exc:  # noqa: BLE001 - a broken pipe, or no answer
             raise ForkServerError(f"the fork server did not fork {argv[:1]}: {exc!r}") from None
         if "pid" not in reply:
@@ -202,6 +207,28 @@ class Zygote:
         self.gone = True
 
 
+_shared: dict[tuple[tuple[str, str], ...], Zygote] = {}
+_shared_lock = threading.Lock()
+
+
+def shared_zygote(kinds: list[str], env: dict[str, str], marker: str = "") -> Zygote:
+    """This process's zygote for agents of this environment: started once, reused by every swarm.
+
+    It imports every registered kind and ``kinds``; a kind it did not import, its fork imports
+    on its own. Started again if it has died; it ends with this process.
+    """
+    key = tuple(sorted(env.items()))
+    with _shared_lock:
+        zygote = _shared.get(key)
+        if zygote is None or zygote.gone:
+            from .registry import kinds as registered
+
+            every = sorted(set(registered()) | set(kinds))
+            zygote = _shared[key] = Zygote(every, env, marker).start()
+            atexit.register(zygote.close)
+        return zygote
+
+
 # -- the server ------------------------------------------------------------------------------
 
 
@@ -237,10 +264,11 @@ def _child(argv: list[str], log: str | None, channel: tuple[int, int]) -> None:
 
 def serve(kinds: list[str]) -> int:
     """The server: import, say ready, fork on each request, report exits, until stdin closes."""
-    from .process import die_with_parent, no_transparent_hugepages
+    from .process import no_transparent_hugepages
     from .registry import agent_class
 
-    die_with_parent()
+    # no PR_SET_PDEATHSIG here: it follows the thread that started the server, which may end
+    # long before its process; the end of stdin (the launcher's process gone) ends the server
     no_transparent_hugepages()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C is the launcher's to handle
     errors = []
@@ -293,5 +321,3 @@ def main(argv: list[str]) -> int:
     """The server's command line: ``KIND... [--marker TEXT]``."""
     kinds = argv[: argv.index("--marker")] if "--marker" in argv else argv
     return serve(kinds)
-
-

@@ -183,16 +183,28 @@ def test_a_frozen_agent_is_lost_within_1_5_s(tmp_path):
             stop(proc)
 
 
-def leftovers(marker: str) -> list[str]:
+def leftovers(marker: str, names=()) -> list[str]:
+    """Processes left of a swarm: whose command line names ``marker``, or its agents by name.
+
+    An agent forked by a zygote is called ``mm.<agent>`` and has the command line of the
+    zygote; this process's own zygote serves its next swarm too (it is not a leftover).
+    """
     found = []
+    wanted = {f"mm.{name}"[:15] for name in names}
     for pid in os.listdir("/proc"):
         if pid.isdigit():
             try:
                 with open(f"/proc/{pid}/cmdline", "rb") as f:
-                    if marker.encode() in f.read():
-                        found.append(pid)
+                    words = f.read()
+                with open(f"/proc/{pid}/comm") as f:
+                    comm = f.read().strip()
+                with open(f"/proc/{pid}/stat") as f:
+                    parent = int(f.read().rsplit(")", 1)[1].split()[1])
             except OSError:
-                pass
+                continue
+            ours = b"agents.runtime.zygote" in words and parent == os.getpid()
+            if (marker.encode() in words and not ours) or comm in wanted:
+                found.append(pid)
     return found
 
 
@@ -208,7 +220,7 @@ def test_launcher_starts_six_and_stops_them_twenty_times(tmp_path):
         alive_after.append(summary.alive_after)
         stopped_after.append(summary.stopped_after)
         assert summary.killed == [] and set(summary.exit_codes.values()) == {0}
-        assert leftovers(str(spec_path)) == []
+        assert leftovers(str(spec_path), spec.clock_owners()) == []
     # 19 of 20 cycles within 3 s: one outlier is allowed on a loaded 2-core machine (the others
     # ran at about 1.1 s here), none beyond 6 s
     assert sorted(alive_after)[-2] <= 3.0 and max(alive_after) <= 6.0, alive_after
@@ -260,7 +272,7 @@ from agents.runtime.bus import ZenohBus
 from agents.runtime.testing import Echo
 credential = Credential.read("{credential}")
 bus = ZenohBus("netns", "repl", profile="client", connect=["{endpoint}"], credential=credential)
-deadline = time.monotonic() + patience(20)
+deadline = time.monotonic() + {patience}
 while True:
     try:
         print(bus.ask("far", Echo(text="across"), timeout=1.0).content.text)
@@ -401,7 +413,11 @@ def test_agents_in_two_network_namespaces_talk_through_the_router(tmp_path):
         )
         script = tmp_path / "near.py"
         script.write_text(
-            NEAR.format(endpoint=f"tls/10.231.2.1:{port}", credential=keyring / "repl.json")
+            NEAR.format(
+                endpoint=f"tls/10.231.2.1:{port}",
+                credential=keyring / "repl.json",
+                patience=patience(20),
+            )
         )
         client = subprocess.run(
             ["ip", "netns", "exec", spaces[1][0], sys.executable, str(script)],

@@ -66,8 +66,14 @@ def test_forked_agents_live_are_named_and_report_their_exits(tmp_path):
         summary = swarm.stop()
     assert summary.exit_codes == {"a": -signal.SIGKILL, "b": 0, "c": 0}
     assert not summary.killed
-    assert gone(zygote, 3.0), "the zygote outlived its swarm"
     assert (tmp_path / "b.log").exists()
+    again = Swarm(load_swarm(path), path)  # the process's zygote serves its next swarm
+    try:
+        assert again.start(timeout=patience(20)).alive_after is not None
+        assert again.zygote is not None and again.zygote.pid == zygote
+        assert all(parent(process.pid) == zygote for process in again.processes.values())
+    finally:
+        assert set(again.stop().exit_codes.values()) == {0}
 
 
 def test_an_agent_that_raises_in_setup_exits_1_with_its_error_in_its_log(tmp_path):
