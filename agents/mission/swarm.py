@@ -75,8 +75,7 @@ def swarm_for(mission: Mission, speed: float | None = None, profile: str = "loca
     try:
         # --speed 0, as fast as the swarm can: the simulator waits for every agent at each tick
         # (free-running, a still world would go a hundred times faster than its agents think)
-        fast = agents[0]["settings"].get("speed") == 0
-        clock = "lockstep" if fast else "sim"
+        clock = "lockstep" if (spec.speed if speed is None else speed) == 0 else "sim"
         return SwarmSpec.model_validate(
             {"robot": mission.robot_name, "profile": profile, "clock": clock, "agents": agents}
         )

@@ -42,8 +42,8 @@ from .protocol import (
     Pose3D,
     PositionReached,
 )
+from .robot_state import RobotState
 from .settings import RobotSettings
-from .streams import JointState, OdometryReading
 
 T = TypeVar("T")
 
@@ -95,22 +95,11 @@ class HARA(Agent):
         """Load the robot; follow odometry and joints; handlers."""
         config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
         self.manipulator = MobileManipulator.from_schema(config)
-        self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
-        self._joints = self.perception.latest(self.bus.key("lara", "joints"), JointState)
+        self.robot_state = RobotState(self)
         self.decision.on(GraspObject, self._grasp)
         self.decision.on(AbortMission, self._abort)
         self.watch_peers(self._lost)
         self.activity = "idle"
-
-    @property
-    def odometry(self) -> OdometryReading | None:
-        """LMRA's newest odometry (None before the first)."""
-        return self._odometry.get()
-
-    @property
-    def joints(self) -> JointState | None:
-        """LARA's newest joint state (None before the first)."""
-        return self._joints.get()
 
     # -- the mission -----------------------------------------------------------------------
 
@@ -118,11 +107,11 @@ class HARA(Agent):
         if self.grasp is not None:
             self.action.fail(request, "busy with another grasp", "busy")
             return
-        if self.odometry is None or self.joints is None:
+        o = self.robot_state.odometry
+        if o is None or self.robot_state.joints is None:
             self.action.fail(request, "no odometry or joint state yet", "not_ready")
             return
         self.grasp = _Grasp(request, goal.target.matrix(), goal)
-        o = self.odometry
         self._plan(Pose2D(o.x, o.y, o.theta))
 
     def pregrasp(self, target: np.ndarray) -> np.ndarray:
@@ -132,8 +121,9 @@ class HARA(Agent):
         return out
 
     def _q(self) -> np.ndarray:
-        assert self.joints is not None
-        return np.array(self.joints.q)
+        joints = self.robot_state.joints
+        assert joints is not None
+        return np.array(joints.q)
 
     def _plan(self, pose: Pose2D) -> None:
         """Workspace test from ``pose`` (on the worker thread), then :meth:`_planned`."""
@@ -335,8 +325,8 @@ class HARA(Agent):
 
     def _hold(self) -> None:
         """Bring the arm to rest where it is and stop the base."""
-        if self.joints is not None:
-            self.action.ask("lara", MoveArm(q=self.joints.q, tolerance=0.05), ArmInPosition, 5.0)
+        if (joints := self.robot_state.joints) is not None:
+            self.action.ask("lara", MoveArm(q=joints.q, tolerance=0.05), ArmInPosition, 5.0)
         self.bus.tell("hmra", CancelMove())
 
     def _abort(self, _request: Envelope, abort: AbortMission) -> None:

@@ -31,8 +31,9 @@ from kinematics.config import MobileManipulatorConfig, load_yaml
 from kinematics.frames import quaternion_to_matrix
 
 from .protocol import LocateObject, ObjectLocated
+from .robot_state import RobotState
 from .settings import RobotSettings
-from .streams import CameraImage, JointState, OdometryReading, vector3
+from .streams import CameraImage, vector3
 
 
 class _Query(NamedTuple):
@@ -74,19 +75,8 @@ class VSA(Agent):
         self.ee_M_camera = config.camera.mount.homogeneous()
         perception = self.perception
         perception.follow(self.bus.key(self.config.driver, "camera"), CameraImage, self._frame)
-        self._odometry = perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
-        self._joints = perception.latest(self.bus.key("lara", "joints"), JointState)
+        self.robot_state = RobotState(self)
         self.decision.on(LocateObject, self._locate)
-
-    @property
-    def odometry(self) -> OdometryReading | None:
-        """LMRA's newest odometry (None before the first)."""
-        return self._odometry.get()
-
-    @property
-    def joints(self) -> JointState | None:
-        """LARA's newest joint state (None before the first)."""
-        return self._joints.get()
 
     def _locate(self, request: Envelope, query: LocateObject) -> None:
         self.pending.append(_Query(request, query, self.clock.now()))
@@ -94,11 +84,11 @@ class VSA(Agent):
 
     def world_M_camera(self) -> np.ndarray | None:
         """The camera's pose (4, 4) from odometry and joints (None before both are known)."""
-        if self.odometry is None or self.joints is None:
+        o, joints = self.robot_state.odometry, self.robot_state.joints
+        if o is None or joints is None:
             return None
-        o = self.odometry
         base = Pose2D(o.x, o.y, o.theta)
-        return self.manipulator.ee_pose(base, np.array(self.joints.q)) @ self.ee_M_camera
+        return self.manipulator.ee_pose(base, np.array(joints.q)) @ self.ee_M_camera
 
     def _frame(self, _key: str, image: CameraImage) -> None:
         if not self.pending:
