@@ -236,13 +236,13 @@ def test_watch_peers_forgives_a_moment_of_silence_but_not_a_death():
         thread.join(1)
 
     beat(0.5)
-    time.sleep(0.8)  # silent longer than the directory's usual 0.5 s...
+    time.sleep(0.8)  # silent longer than the directory's usual 0.6 s...
     beat(0.5)  # ...and back within the grace
     time.sleep(0.3)
     assert lost == []
     time.sleep(2.0)  # silent for good
     assert lost and lost[0][0] == "peer" and lost[0][1].startswith("silent for")
-    assert float(lost[0][1].split()[2]) >= 1.5  # the usual 0.5 s and the 1.0 s grace
+    assert float(lost[0][1].split()[2]) >= 1.5  # the usual 0.6 s and the 1.0 s grace
     lost.clear()
     beat(0.3)
     peer.shutdown()  # its token goes: lost at once
