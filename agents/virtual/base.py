@@ -63,6 +63,11 @@ class VirtualBase(BaseDriver):
         return np.array(self._angles)
 
     @property
+    def driven(self) -> bool:
+        """Commanded to turn a wheel."""
+        return any(self._target)
+
+    @property
     def at_rest(self) -> bool:
         """Commanded to stop and stopped: a step changes nothing."""
         return not any(self._target) and not any(self._rates)

@@ -56,6 +56,7 @@ from .robot import VirtualRobot
 
 PACE = 0.004  # [s] of wall time the simulation may run ahead of its schedule before it waits
 LOCKSTEP_TICK = 0.01  # [s] of simulation time between ticks in lock-step
+COMMANDER_WAIT = 0.25  # [s] of wall time the world waits at most for a late wheel command
 
 STREAM_RATES = {
     "camera": CameraConfig().rate,  # the robot file's camera rate, where it has one
@@ -79,8 +80,10 @@ class SimAgent(Agent):
     overriding :data:`STREAM_RATES` (the camera's from the robot file), ``keepalive`` [s] (1: a
     reading that repeats the last waits this long before it goes out again; the SEA's and the
     camera's go out at their rates whatever they say), ``clock_rate`` [Hz] (20 ticks a wall
-    second), ``wheels`` (fields of :class:`~agents.virtual.base.WheelModel`: lag, limits,
-    noise, slip; the encoder resolution comes from the robot config).
+    second), ``wait_for_commander`` (on: the world waits for a late wheel command, see
+    :meth:`_wait_for_commander`), ``wheels`` (fields of
+    :class:`~agents.virtual.base.WheelModel`: lag, limits, noise, slip; the encoder resolution
+    comes from the robot config).
     """
 
     kind = "sim"
@@ -106,6 +109,11 @@ class SimAgent(Agent):
             default=1.0,
             ge=0,
             description="[s] an unchanged reading goes out again after this (0: at every rate)",
+        )
+        wait_for_commander: bool = Field(
+            default=True,
+            description="the base drives no longer on one wheel command than two of its "
+            "commander's periods: the world waits for the next",
         )
         wheels: dict[str, float] | None = None  # WheelModel fields: lag, limits, noise, slip
         arm_start: list[float] | None = Field(default=None, description="[rad] initial joints")
@@ -183,6 +191,8 @@ class SimAgent(Agent):
             ("arm", "gripper", "yoke", "force")
         )
         self._wheels_at = 0  # [ns] simulation time the newest wheel command arrived
+        self._periods: deque[int] = deque(maxlen=16)  # [ns] between its commander's stamps
+        self._waited_for: WheelCommand | None = None  # the command a wait for the next timed out
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
         self.decision.on(StartPerson, self._start_person)
         self.renderer = CameraRenderer(
@@ -217,6 +227,8 @@ class SimAgent(Agent):
         flags = [self._stop] + ([stop] if stop is not None else [])
         wall0, sim0, k = time.monotonic(), self.sim.time, 0
         while not any(flag.is_set() for flag in flags):
+            if self.config.wait_for_commander and self._wait_for_commander(flags):
+                wall0, sim0 = time.monotonic(), self.sim.time  # the world waited: no catching up
             still = self._still_steps() - 1  # steps that may pass before the next advance
             if still > 0 and self.speed > 0:  # wait for the wall time of the advance's step
                 ahead = (self.sim.time + (still + 1) * self.step_ns - sim0) * 1e-9 / self.speed
@@ -237,6 +249,37 @@ class SimAgent(Agent):
                     self.step(lag)  # ahead of the schedule: wait, but a command ends the wait
             elif k % 50 == 0:
                 time.sleep(0)  # let the agents' threads in
+
+    def _wait_for_commander(self, flags: list[threading.Event]) -> bool:
+        """Hold the world while the base drives on a command older than two of its periods.
+
+        The commander (LMRA) steers at its rate in simulation time; at ``--speed 5`` that is
+        100 commands a wall second, which a loaded machine may not give it. Without this the
+        base would drive on an old command for as long as LMRA is late, and the outcome would
+        depend on the machine's load (a base that stopped 4 cm from an obstacle instead of
+        12). The period is the smallest gap between the commander's stamps (the last 16); the
+        wait lasts at most :data:`COMMANDER_WAIT` of wall time once per command, after which
+        the motor driver's watchdog (``command_timeout``) takes over. True if it waited.
+        """
+        sim = self.sim
+        assert sim is not None
+        last = self._wheels.get()
+        if last is not self._last_wheels or last is None or last is self._waited_for:
+            return False  # a new command (it applies at this step), none yet, or waited out
+        if not self._periods or not sim.base.driven:
+            return False
+        if sim.time - self._wheels_at < 2 * min(self._periods):
+            return False
+        deadline = time.monotonic() + COMMANDER_WAIT
+        while self._wheels.get() is last and not any(flag.is_set() for flag in flags):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                self._waited_for = last
+                self.supervision.count("commander_waits_timed_out")
+                return True
+            self.step(left)  # a wheel command ends the wait
+        self.supervision.count("commander_waits")
+        return True
 
     def _start_person(self, _request: Envelope, _start: StartPerson) -> PersonStarted:
         assert self.sim is not None
@@ -475,6 +518,8 @@ class SimAgent(Agent):
         now = sim.time
         wheels = self._wheels.get()
         if wheels is not None and wheels is not self._last_wheels:
+            if self._last_wheels is not None and wheels.stamp > self._last_wheels.stamp:
+                self._periods.append(wheels.stamp - self._last_wheels.stamp)
             self._last_wheels, self._wheels_at = wheels, now
             sim.base.command_wheel_rates(np.array(wheels.rates))
             source = wheels.source_stamp
