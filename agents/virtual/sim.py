@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import base64
 import math
+import statistics
 import threading
 import time
 from collections import deque
@@ -192,6 +193,7 @@ class SimAgent(Agent):
         )
         self._wheels_at = 0  # [ns] simulation time the newest wheel command arrived
         self._periods: deque[int] = deque(maxlen=16)  # [ns] between its commander's stamps
+        self._waited = 0  # [ns] of wall time waited for the commander since the last tick
         self._waited_for: WheelCommand | None = None  # the command a wait for the next timed out
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
         self.decision.on(StartPerson, self._start_person)
@@ -257,7 +259,7 @@ class SimAgent(Agent):
         100 commands a wall second, which a loaded machine may not give it. Without this the
         base would drive on an old command for as long as LMRA is late, and the outcome would
         depend on the machine's load (a base that stopped 4 cm from an obstacle instead of
-        12). The period is the smallest gap between the commander's stamps (the last 16); the
+        12). The period is the median gap between the commander's stamps (the last 16); the
         wait lasts at most :data:`COMMANDER_WAIT` of wall time once per command, after which
         the motor driver's watchdog (``command_timeout``) takes over. True if it waited.
         """
@@ -268,17 +270,20 @@ class SimAgent(Agent):
             return False  # a new command (it applies at this step), none yet, or waited out
         if not self._periods or not sim.base.driven:
             return False
-        if sim.time - self._wheels_at < 2 * min(self._periods):
+        if sim.time - self._wheels_at < 2 * statistics.median_low(self._periods):
             return False
-        deadline = time.monotonic() + COMMANDER_WAIT
+        began = time.monotonic_ns()
+        deadline = began + int(COMMANDER_WAIT * 1e9)
         while self._wheels.get() is last and not any(flag.is_set() for flag in flags):
-            left = deadline - time.monotonic()
+            left = deadline - time.monotonic_ns()
             if left <= 0:
                 self._waited_for = last
                 self.supervision.count("commander_waits_timed_out")
-                return True
-            self.step(left)  # a wheel command ends the wait
-        self.supervision.count("commander_waits")
+                break
+            self.step(left * 1e-9)  # a wheel command ends the wait
+        else:
+            self.supervision.count("commander_waits")
+        self._waited += time.monotonic_ns() - began  # not the simulator's own slowness
         return True
 
     def _start_person(self, _request: Envelope, _start: StartPerson) -> PersonStarted:
@@ -472,10 +477,12 @@ class SimAgent(Agent):
         still between ticks.
         """
         wall = time.monotonic_ns()
-        if self._ticked is not None and wall > self._ticked[1]:
-            measured = (now - self._ticked[0]) / (wall - self._ticked[1])
+        if self._ticked is not None and wall - self._waited > self._ticked[1]:
+            # the time waited for a late commander is left out: followers that went slower
+            # for it would command later, and the world would wait longer (a spiral down)
+            measured = (now - self._ticked[0]) / (wall - self._waited - self._ticked[1])
             self._rate += 0.3 * (measured - self._rate)
-        self._ticked = (now, wall)
+        self._ticked, self._waited = (now, wall), 0
         if self.lockstep_followers:
             rate, period = 0.0, LOCKSTEP_TICK
         else:
