@@ -52,7 +52,7 @@ def on_signals(callback: Callable[[], object]) -> None:
         signal.signal(sig, handler)
 
 
-def _prctl(option: int, arg: int) -> None:
+def _prctl(option: int, arg: int | ctypes.c_char_p) -> None:
     """Linux ``prctl(option, arg)`` for this process; nothing where there is no libc.so.6."""
     with contextlib.suppress(OSError, AttributeError):
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(option, arg, 0, 0, 0)
@@ -60,12 +60,7 @@ def _prctl(option: int, arg: int) -> None:
 
 def name_process(name: str) -> None:
     """Linux: call this process ``mm.<name>`` in ``/proc/PID/comm`` (ps, top; 15 bytes)."""
-    _prctl_name(f"mm.{name}"[:15].encode())
-
-
-def _prctl_name(name: bytes) -> None:
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(15, ctypes.c_char_p(name), 0, 0, 0)
+    _prctl(15, ctypes.c_char_p(f"mm.{name}"[:15].encode()))  # PR_SET_NAME
 
 
 def die_with_parent() -> None:

@@ -193,6 +193,7 @@ class SimAgent(Agent):
         )
         self._wheels_at = 0  # [ns] simulation time the newest wheel command arrived
         self._periods: deque[int] = deque(maxlen=16)  # [ns] between its commander's stamps
+        self._hold: int | None = None  # [ns] two median periods: the base drives no longer
         self._waited = 0  # [ns] of wall time waited for the commander since the last tick
         self._waited_for: WheelCommand | None = None  # the command a wait for the next timed out
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
@@ -265,13 +266,12 @@ class SimAgent(Agent):
         """
         sim = self.sim
         assert sim is not None
+        hold = self._hold
+        if hold is None or not sim.base.driven or sim.time - self._wheels_at < hold:
+            return False  # no period known yet, nothing driven, or the command is fresh
         last = self._wheels.get()
-        if last is not self._last_wheels or last is None or last is self._waited_for:
-            return False  # a new command (it applies at this step), none yet, or waited out
-        if not self._periods or not sim.base.driven:
-            return False
-        if sim.time - self._wheels_at < 2 * statistics.median_low(self._periods):
-            return False
+        if last is not self._last_wheels or last is self._waited_for:
+            return False  # a new command (it applies at this step), or one waited out
         began = time.monotonic_ns()
         deadline = began + int(COMMANDER_WAIT * 1e9)
         while self._wheels.get() is last and not any(flag.is_set() for flag in flags):
@@ -527,6 +527,7 @@ class SimAgent(Agent):
         if wheels is not None and wheels is not self._last_wheels:
             if self._last_wheels is not None and wheels.stamp > self._last_wheels.stamp:
                 self._periods.append(wheels.stamp - self._last_wheels.stamp)
+                self._hold = 2 * statistics.median_low(self._periods)
             self._last_wheels, self._wheels_at = wheels, now
             sim.base.command_wheel_rates(np.array(wheels.rates))
             source = wheels.source_stamp
