@@ -129,6 +129,7 @@ class Agent:
         if not self.clock_owner:  # a tick may bring a timer's time; the owner's loop is its own
             self.clock.on_tick(self._on_tick)
         self.communication.open(bus)
+        bus.watch_tokens(self.action.joined)  # a newcomer hears the quiet readings soon
         self.on_setup()
         bus.declare_token()
         self.every(1.0 / self.heartbeat_hz, self.supervision.heartbeat, wall=True)
@@ -168,6 +169,15 @@ class Agent:
         if timer.due > now + period_ns:
             timer.due = now + period_ns
             heapq.heapify(self._timers[timer.wall])
+
+    def lengthened_to_wall(self, period: float) -> float:
+        """``period`` [s] of the agent's clock, made long enough to be ``period`` of wall time too.
+
+        For the period of a loop with nothing to do: at ``--speed 5``, 0.2 s of robot time
+        would wake the machine 25 times a wall second for nothing.
+        """
+        clock = self.clock
+        return period * max(1.0, clock.rate) if isinstance(clock, SimClock) else period
 
     def background(
         self,

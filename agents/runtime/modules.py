@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 import queue
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future
@@ -40,6 +41,9 @@ C = TypeVar("C", bound=Content)
 R = TypeVar("R", bound=Content)
 Handler = Callable[[Envelope, Any], Content | None]  # (request, its typed content) -> answer
 log = logging.getLogger("mobman.agent")
+# [s] of wall time after an agent's token comes during which a repeated reading counts only by
+# its stamps: the newcomer has subscribed (its token follows its setup) but heard nothing yet
+JOIN_WINDOW = 1.0
 
 
 class StreamItem(NamedTuple):
@@ -249,7 +253,8 @@ class Action:
     def __init__(self, agent: Agent) -> None:
         self.agent = agent
         self._keys: dict[str, str] = {}  # stream -> its key
-        self._sent: dict[str, BaseModel] = {}  # stream -> the last message sent on it
+        self._sent: dict[str, tuple[BaseModel, int]] = {}  # stream -> (last sent, wall ns)
+        self._joined = time.monotonic_ns()  # [ns] when an agent of the robot last came
 
     def tell(self, receiver: str, content: Content, conversation_id: str | None = None) -> Envelope:
         """Inform ``receiver``."""
@@ -299,34 +304,50 @@ class Action:
         """Answer ``request`` with a ``failure`` saying why (``error``: a short class of it)."""
         return self.reply(request, Failure(reason=reason, error=error), Performative.FAILURE)
 
+    def joined(self, _agent: str, present: bool) -> None:
+        """An agent's token came (or went): readers may be subscribing (:meth:`joining`)."""
+        if present:
+            self._joined = time.monotonic_ns()
+
+    def joining(self) -> bool:
+        """Whether an agent of the robot came less than :data:`JOIN_WINDOW` of wall time ago."""
+        return time.monotonic_ns() - self._joined < JOIN_WINDOW * 1e9
+
     def publish(self, stream: str, message: BaseModel) -> None:
         """Publish on ``mm/<robot>/<agent>/<stream>``."""
         key = self._keys.get(stream)
         if key is None:
             key = self._keys[stream] = self.agent.bus.key(self.agent.name, stream)
         self.agent.bus.publish(key, message)
-        self._sent[stream] = message
+        self._sent[stream] = (message, time.monotonic_ns())
 
     def publish_changed(self, stream: str, message: BaseModel, keepalive: float = 1.0) -> bool:
         """Publish ``message`` unless it repeats the last one sent on ``stream``; True if sent.
 
         A repeat (every field the same but ``stamp`` [ns], which the message must have) goes
-        out again only once the last one sent is ``keepalive`` [s] old by the stamps: a robot
-        at rest in a still world does not say the same thing 100 times a second, and a reader
-        that joins late, or looks at the stamps, still hears it. Every message sent is a
-        whole reading, as always.
+        out again only once the last one sent is ``keepalive`` [s] old, both by the stamps and
+        on the wall clock: a robot at rest in a still world does not say the same thing 100
+        times a second, nor 5 times a wall second at ``--speed 5``, and a reader that joins
+        late, or looks at the stamps, still hears it. Every message sent is a whole reading.
+        While agents join (:meth:`joining`) only the stamps count: their readers hear soon.
         """
         last = self._sent.get(stream)
-        age = getattr(message, "stamp") - getattr(last, "stamp", 0)  # noqa: B009 - any stream
-        if last is not None and age < keepalive * 1e9:
-            if all(
-                getattr(message, name) == getattr(last, name)
-                for name in type(message).model_fields
-                if name != "stamp"
-            ):
+        if last is not None and repeats(message, last[0]):
+            period = int(keepalive * 1e9)
+            age = getattr(message, "stamp") - getattr(last[0], "stamp")  # noqa: B009
+            if age < period or (time.monotonic_ns() - last[1] < period and not self.joining()):
                 return False
         self.publish(stream, message)
         return True
+
+
+def repeats(message: BaseModel, last: BaseModel) -> bool:
+    """Whether ``message`` says what ``last`` said: every field the same but ``stamp``."""
+    return type(message) is type(last) and all(
+        getattr(message, name) == getattr(last, name)
+        for name in type(message).model_fields
+        if name != "stamp"
+    )
 
 
 @dataclass

@@ -13,6 +13,7 @@ from agents.runtime import (
     Ping,
     Pong,
     StatusRequest,
+    modules,
 )
 from agents.runtime.agent import Agent
 from agents.runtime.bus import LocalBus, LocalHub
@@ -308,3 +309,33 @@ def test_handlers_get_the_content_typed_by_its_class():
     client.tell("typed", Echo(text="x"))
     agent.step()
     assert seen == [("client", Echo(text="x"))] and isinstance(seen[0][1], Echo)
+
+
+class Reading(Content):
+    kind: Literal["TestReading"] = "TestReading"
+    stamp: int
+    value: float = 0.0
+
+
+def test_a_repeated_reading_waits_its_keepalive_on_both_clocks_but_not_for_a_newcomer(
+    monkeypatch,
+):
+    hub = LocalHub()
+    agent = EchoAgent("sensor", "r")
+    agent.setup(LocalBus(hub, "r", "sensor"))
+    heard: list[int] = []
+    reader = LocalBus(hub, "r", "reader")
+    reader.subscribe(reader.key("sensor", "reading"), Reading, lambda _k, m: heard.append(m.stamp))
+    monkeypatch.setattr(modules, "JOIN_WINDOW", 0.0)  # nobody joins
+    say = agent.action.publish_changed
+    assert say("reading", Reading(stamp=0), keepalive=1.0)
+    assert not say("reading", Reading(stamp=500_000_000), keepalive=1.0)  # 0.5 s by the stamps
+    # 5 s by the stamps (--speed 5 goes that fast) but not a second of wall time: not yet
+    assert not say("reading", Reading(stamp=5_000_000_000), keepalive=1.0)
+    assert say("reading", Reading(stamp=5_000_000_000, value=1.0), keepalive=1.0)  # news: at once
+    monkeypatch.setattr(modules, "JOIN_WINDOW", 10.0)
+    LocalBus(hub, "r", "newcomer").declare_token()
+    assert agent.action.joining()  # its token came: it hears the next repeat by the stamps
+    assert say("reading", Reading(stamp=6_000_000_000, value=1.0), keepalive=1.0)
+    assert heard == [0, 5_000_000_000, 6_000_000_000]
+    agent.shutdown()

@@ -167,8 +167,8 @@ def test_a_tools_credential_drives_nothing(idle_swarm):
             time.sleep(0.05)
         time.sleep(0.5)
         # the observer heard the robot all along: a still base's true pose comes once a second
-        # of robot time (20 in 2.5 s at speed 5), a moving one's 50 times
-        assert watch.mark() - start >= 8
+        # of robot and of wall time (3 in these 3 s at speed 5), a moving one's 50 times a second
+        assert watch.mark() - start >= 2
         assert watch.moved_since(start) < 1e-3
         assert not any(k.endswith("/wheel_cmd") and "/lmra/" not in k for k in watch.keys)
     finally:
