@@ -185,6 +185,17 @@ class CameraImage(Content):
     cy: float
 
 
+class CameraTrigger(Content):
+    """A frame stamped after ``stamp`` [ns], asked of the camera (VSA's software trigger).
+
+    A camera in a still world says an unchanged frame only once a keepalive (as every quiet
+    reading does); a trigger brings a new frame at once. A free-running camera ignores it.
+    """
+
+    kind: Literal["CameraTrigger"] = "CameraTrigger"
+    stamp: int
+
+
 class HRIState(Content):
     """One step of LARA's HRI loop, on ``lara/hri``: what it read and what it commanded."""
 
@@ -266,6 +277,7 @@ __all__ = [
     "MapState",
     "PathPlan",
     "CameraImage",
+    "CameraTrigger",
     "Contact",
     "EncoderReading",
     "GripperCommand",

@@ -1,7 +1,8 @@
 """VSA, the Vision System Agent: camera frames to the 2D and 3D coordinates of an object.
 
-On :class:`LocateObject` it takes the first camera frame stamped after the request (the arm
-is at rest by then), and runs :mod:`agents.control.vision`: filter, binarise, segment, the
+On :class:`LocateObject` it asks the camera for a frame (a :class:`CameraTrigger`: a still
+camera says its frame only now and then) and takes the first one stamped after the request
+(the arm is at rest by then), and runs :mod:`agents.control.vision`: filter, binarise, segment, the
 blob nearest the object's predicted image, its centroid and box, and the object's centre in
 the world. The
 camera's pose is the robot's own estimate, worldMbase (LMRA's odometry) . baseMarm .
@@ -33,7 +34,7 @@ from kinematics.frames import quaternion_to_matrix
 from .protocol import LocateObject, ObjectLocated
 from .robot_state import RobotState
 from .settings import RobotSettings
-from .streams import CameraImage, vector3
+from .streams import CameraImage, CameraTrigger, vector3
 
 
 class _Query(NamedTuple):
@@ -79,7 +80,9 @@ class VSA(Agent):
         self.decision.on(LocateObject, self._locate)
 
     def _locate(self, request: Envelope, query: LocateObject) -> None:
-        self.pending.append(_Query(request, query, self.clock.now()))
+        now = self.clock.now()
+        self.pending.append(_Query(request, query, now))
+        self.action.publish("camera_trigger", CameraTrigger(stamp=now))  # a still camera waits
         self.activity = "waiting for a frame"  # answered with the next frame
 
     def world_M_camera(self) -> np.ndarray | None:

@@ -12,8 +12,8 @@ import statistics
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Hashable
+from typing import Any, NamedTuple
 
 import cv2
 import numpy as np
@@ -24,6 +24,7 @@ from agents.robot.protocol import PersonStarted, StartPerson
 from agents.robot.settings import RobotSettings
 from agents.robot.streams import (
     CameraImage,
+    CameraTrigger,
     Contact,
     EncoderReading,
     GripperCommand,
@@ -71,6 +72,14 @@ STREAM_RATES = {
 }  # [Hz] of simulation time
 
 
+class _Said(NamedTuple):
+    """A reading that went out: the version of what it read, and when [ns]."""
+
+    version: Hashable  # of what it read (SimAgent._version); None: every reading is new
+    time: int  # simulation time
+    wall: int  # time.monotonic_ns()
+
+
 class SimAgent(Agent):
     """The virtual robot's process.
 
@@ -79,12 +88,13 @@ class SimAgent(Agent):
     time; N: N times faster; 0: as fast as it can), ``command_timeout`` [s] (0.5: wheels stop
     without fresh commands, like a motor driver's own watchdog), ``rates`` {stream: Hz}
     overriding :data:`STREAM_RATES` (the camera's from the robot file), ``keepalive`` [s] (1: a
-    reading that repeats the last waits this long before it goes out again; the SEA's and the
-    camera's go out at their rates whatever they say), ``clock_rate`` [Hz] (20 ticks a wall
-    second), ``wait_for_commander`` (on: the world waits for a late wheel command, see
-    :meth:`_wait_for_commander`), ``wheels`` (fields of
-    :class:`~agents.virtual.base.WheelModel`: lag, limits, noise, slip; the encoder resolution
-    comes from the robot config).
+    reading that repeats the last waits this long, of robot and of wall time, before it goes
+    out again; the SEA's go out at their rate whatever they say; the camera's frame of a still
+    scene comes at once when ``camera_from`` (VSA) triggers it), ``clock_rate`` [Hz] (20 ticks
+    a wall second; ``still_clock_rate``, 5, while the world is still), ``wait_for_commander``
+    (on: the world waits for a late wheel command, see :meth:`_wait_for_commander`), ``wheels``
+    (fields of :class:`~agents.virtual.base.WheelModel`: lag, limits, noise, slip; the encoder
+    resolution comes from the robot config).
     """
 
     kind = "sim"
@@ -101,6 +111,9 @@ class SimAgent(Agent):
         speed: float = Field(default=1.0, ge=0, description="x real time; 0: as fast as it can")
         clock_rate: float = Field(
             default=20.0, gt=0, le=1000, description="[Hz] of wall time: clock ticks"
+        )
+        still_clock_rate: float = Field(
+            default=5.0, gt=0, le=1000, description="[Hz] of wall time: ticks of a still world"
         )
         command_timeout: float = Field(
             default=0.5, gt=0, description="[s] wheels stop without commands"
@@ -131,6 +144,9 @@ class SimAgent(Agent):
         person_from: str = Field(
             default="launcher", description="who may publish a person's force (tests, tools)"
         )
+        camera_from: str = Field(
+            default="vsa", description="the agent whose camera triggers it obeys"
+        )
 
     config: Settings
 
@@ -147,6 +163,7 @@ class SimAgent(Agent):
         self.step_ns = int(round(self.dt * 1e9))
         self.sim: VirtualRobot | None = None
         self._next_tick = 0  # [ns] the next ClockTick's time
+        self._ticking_slow = False  # at still_clock_rate: a world that stirs ticks at once
         self._ticked: tuple[int, int] | None = None  # (sim, wall monotonic) [ns] of the last
         self._rate = self.speed or 1.0  # [s/s] measured, smoothed
         self._acks: dict[str, int] = {}
@@ -155,7 +172,7 @@ class SimAgent(Agent):
         self.person_start: int | None = None  # [ns] when StartPerson came
         self._contacts = 0  # of the virtual robot's, published
         self._last_frame: tuple[np.ndarray, CameraImage] | None = None  # (its scene, the frame)
-        self._versions: dict[str, tuple[int | None, int]] = {}  # stream -> (version, sent at)
+        self._versions: dict[str, _Said] = {}  # stream -> what was said last, and when
         self._sea_sent: dict[int, int] = {}  # SEA sample stamp -> wall ns it was published
         self._last_source: int | None = None
         self.latency_sim: deque[int] = deque(maxlen=20_000)  # [ns] SEA sample to wheel command
@@ -179,7 +196,11 @@ class SimAgent(Agent):
         self._gripper = bus.latest(bus.key(c.arm_from, "gripper_cmd"), GripperCommand)
         self._yoke = bus.latest(bus.key(c.arm_from, "yoke_cmd"), YokeCommand)
         self._force = bus.latest(bus.key(c.person_from, "human_force"), HumanForce)
+        self._trigger = bus.latest(bus.key(c.camera_from, "camera_trigger"), CameraTrigger)
+        self._last_trigger: CameraTrigger | None = None
+        self._frame_after: int | None = None  # [ns] a trigger asks for a frame stamped after
         for source, stream in (
+            (c.camera_from, "camera_trigger"),
             (c.base_from, "wheel_cmd"),
             (c.arm_from, "joint_cmd"),
             (c.arm_from, "gripper_cmd"),
@@ -347,15 +368,16 @@ class SimAgent(Agent):
         now, step_ns = sim.time, self.step_ns
         step = now // step_ns
         steps = max(1, (self._next_tick - now) // step_ns)
-        every = self._every.get("camera")
-        if every is not None and self.bus.has_subscribers(self._camera_key):
-            steps = min(steps, every - step % every or every)
+        if self._frame_after is not None:  # a triggered frame: the first step after
+            steps = min(steps, max(1, (self._frame_after - now) // step_ns + 1))
+        looked_at = self.bus.has_subscribers(self._camera_key)
         keepalive = int(self.keepalive * 1e9)
         for name, every in self._every.items():
-            if name in ("camera", "sea"):
+            if name == "sea" or (name == "camera" and not looked_at):
                 continue
-            said = self._versions.get(name)
-            due = 0 if said is None or not keepalive else said[1] + keepalive
+            said, version = self._versions.get(name), self._version(name)
+            new = said is None or version is None or version != said.version
+            due = 0 if said is None or new or not keepalive else self._repeat_due(said, now)
             first = -(-max(due, now + step_ns) // (every * step_ns)) * every  # on its grid
             steps = min(steps, first - step)
         return max(1, steps)
@@ -368,7 +390,7 @@ class SimAgent(Agent):
         sim.step(self.dt)
         now = sim.time
         self.sim_clock.advance(now)
-        ticked = now >= self._next_tick
+        ticked = now >= self._next_tick or (self._ticking_slow and not self._quiet())
         if ticked:
             self._tick(now)
         step = now // self.step_ns
@@ -377,15 +399,15 @@ class SimAgent(Agent):
             if self._due is not None
             else {name for name, every in self._every.items() if step % every == 0}
         )
-        if not due and sim.contacts == self._contacts:
+        triggered = self._frame_after is not None and now > self._frame_after
+        if not due and not triggered and sim.contacts == self._contacts:
             return ticked
-        publish, reading = self.action.publish, self._reading
+        publish, reading, version = self.action.publish, self._reading, self._version
         base = sim.base
-        noisy = base.model.noise > 0  # a new reading every time
         if "encoders" in due:
             reading(
                 "encoders",
-                None if noisy else base.version,
+                version("encoders"),
                 lambda: EncoderReading(stamp=now, counts=base.encoder_counts().tolist()),
             )
         if sim.contacts != self._contacts:
@@ -400,7 +422,7 @@ class SimAgent(Agent):
             pose = base.pose
             reading(
                 "truth",
-                base.version,
+                version("truth"),
                 lambda: GroundTruth(
                     stamp=now, x=pose.x, y=pose.y, theta=pose.theta, speed=base.speed
                 ),
@@ -408,13 +430,13 @@ class SimAgent(Agent):
         if "laser" in due:
             reading(
                 "laser",
-                base.version,
+                version("laser"),
                 lambda: RangeScan(stamp=now, sensor="laser", ranges=sim.read_laser().tolist()),
             )
         if "ultrasonic" in due:
             reading(
                 "ultrasonic",
-                base.version,
+                version("ultrasonic"),
                 lambda: RangeScan(
                     stamp=now, sensor="ultrasonic", ranges=sim.read_ultrasonic().tolist()
                 ),
@@ -422,13 +444,13 @@ class SimAgent(Agent):
         if (arm := sim.arm) is not None and "joints" in due:
             reading(
                 "joints",
-                arm.version,
+                version("joints"),
                 lambda: JointState(stamp=now, q=arm.q.tolist(), v=arm.velocity.tolist()),
             )
         if (g := sim.gripper) is not None and "gripper" in due:
             reading(
                 "gripper",
-                g.version,
+                version("gripper"),
                 lambda: GripperState(
                     stamp=now,
                     opening=g.opening,
@@ -437,8 +459,8 @@ class SimAgent(Agent):
                     opening_commanded=g.target > 0,
                 ),
             )
-        if "camera" in due and self.bus.has_subscribers(self._camera_key):
-            publish("camera", self._frame(now))  # rendered only for someone
+        if ("camera" in due or triggered) and self.bus.has_subscribers(self._camera_key):
+            self._camera(now, triggered)  # rendered only for someone
         if sim.sea is not None and "sea" in due:
             yoke, proximal = sim.sea.encoders()
             publish("sea", SEAReading(stamp=now, yoke=yoke.tolist(), proximal=proximal.tolist()))
@@ -450,7 +472,27 @@ class SimAgent(Agent):
             publish("person", HumanForce(stamp=now, force=(person[0], person[1], person[2])))
         return ticked
 
-    def _reading(self, stream: str, version: int | None, read: Callable[[], BaseModel]) -> None:
+    def _version(self, stream: str) -> Hashable:
+        """What a reading of ``stream`` reads, as a value that changes when it does.
+
+        None: every reading is new (noisy encoders). The camera's changes with the base, the
+        arm and the fingers (an object moves only with them).
+        """
+        sim = self.sim
+        assert sim is not None
+        base, arm, gripper = sim.base, sim.arm, sim.gripper
+        if stream == "encoders":
+            return None if base.model.noise > 0 else base.version
+        if stream == "joints":
+            return None if arm is None else arm.version
+        if stream == "gripper":
+            return None if gripper is None else gripper.version
+        if stream == "camera":
+            arms = (arm.version if arm else 0, gripper.version if gripper else 0)
+            return (base.version, *arms)
+        return base.version  # truth, laser, ultrasonic
+
+    def _reading(self, stream: str, version: Hashable, read: Callable[[], BaseModel]) -> None:
         """A reading made by ``read()``; one that repeats the last waits for the keepalive.
 
         ``version`` counts the changes of what it reads (None: every reading is new, as with
@@ -461,20 +503,33 @@ class SimAgent(Agent):
             return
         now = self.sim_clock.now()
         last = self._versions.get(stream)
-        if version is not None and last is not None and last[0] == version:
-            if now - last[1] < self.keepalive * 1e9:
+        if version is not None and last is not None and last.version == version:
+            if now < self._repeat_due(last, now):
                 return  # nothing changed, and it was said not long ago
         if self.action.publish_changed(stream, read(), self.keepalive) or last is None:
-            self._versions[stream] = (version, now)
-        elif version != last[0]:
-            self._versions[stream] = (version, last[1])  # the same reading, said at last[1]
+            self._versions[stream] = _Said(version, now, time.monotonic_ns())
+        elif version != last.version:
+            self._versions[stream] = last._replace(version=version)  # the same reading
+
+    def _repeat_due(self, said: _Said, now: int) -> int:
+        """[ns] of simulation time when a reading that repeats ``said`` may go out again.
+
+        Once the keepalive has passed on both clocks (as :meth:`Action.publish_changed`
+        counts it, and by the stamps alone while an agent joins): the wall clock's share is
+        taken at the rate the world goes at.
+        """
+        keepalive = int(self.keepalive * 1e9)
+        wall_left = 0 if self.action.joining() else said.wall + keepalive - time.monotonic_ns()
+        wall_left = max(0, wall_left)
+        return max(said.time + keepalive, now + int(wall_left * (self.speed or self._rate)))
 
     def _tick(self, now: int) -> None:
         """Publish the clock: its time, the rate it goes at, the next tick's time.
 
         A tick every ``1 / clock_rate`` of wall time at the expected rate (``speed``, or the
-        measured one at speed 0); in lock-step every :data:`LOCKSTEP_TICK`, and time stands
-        still between ticks.
+        measured one at speed 0), every ``1 / still_clock_rate`` while the world is still (the
+        first step that stirs it ticks at once); in lock-step every :data:`LOCKSTEP_TICK`, and
+        time stands still between ticks.
         """
         wall = time.monotonic_ns()
         if self._ticked is not None and wall - self._waited > self._ticked[1]:
@@ -483,25 +538,54 @@ class SimAgent(Agent):
             measured = (now - self._ticked[0]) / (wall - self._waited - self._ticked[1])
             self._rate += 0.3 * (measured - self._rate)
         self._ticked, self._waited = (now, wall), 0
+        self._ticking_slow = False
         if self.lockstep_followers:
             rate, period = 0.0, LOCKSTEP_TICK
         else:
             rate = min(self.speed, self._rate) if self.speed > 0 else self._rate
             period = (self.speed or self._rate) / self.config.clock_rate
+            if self.speed > 0 and self._quiet():  # nothing to follow closely
+                self._ticking_slow = True
+                period = self.speed / self.config.still_clock_rate
         steps = max(1, int(period * 1e9) // self.step_ns)
         self._next_tick = now + steps * self.step_ns
         tick = ClockTick(time=now, rate=max(0.0, rate), until=self._next_tick)
         self.bus.publish(self.bus.clock_key, tick)
 
-    def _frame(self, now: int) -> CameraImage:
-        """A frame: rendered anew once the camera or an object has moved, else the last one."""
+    def _quiet(self) -> bool:
+        """The world is still and no person plays: its clock may tick slowly."""
+        sim = self.sim
+        return sim is not None and sim.still and self.person_start is None
+
+    def _camera(self, now: int, triggered: bool) -> None:
+        """A frame at the camera's rate while the scene changes; else once a keepalive.
+
+        A still scene's frame is a quiet reading (as :meth:`_reading` says the others); a
+        trigger (VSA's, when it is asked where an object is) brings one at once whatever the
+        scene. A frame is rendered anew only once the camera or an object has moved.
+        """
         sim = self.sim
         assert sim is not None
         pose, objects = sim.camera_pose(), sim.object_poses()
         scene = np.concatenate([pose.ravel(), *(m.ravel() for m in objects.values())])
-        last = self._last_frame
+        last, said = self._last_frame, self._versions.get("camera")
+        if triggered:
+            self._frame_after = None
         if last is not None and np.array_equal(last[0], scene):
-            return last[1].model_copy(update={"stamp": now})
+            if not triggered and said is not None and self.keepalive > 0:
+                if now < self._repeat_due(said, now):
+                    return  # a still scene, said not long ago
+            frame = last[1].model_copy(update={"stamp": now})
+        else:
+            frame = self._render(now, pose, objects)
+            self._last_frame = (scene, frame)
+        self.action.publish("camera", frame)
+        self._versions["camera"] = _Said(self._version("camera"), now, time.monotonic_ns())
+
+    def _render(self, now: int, pose: np.ndarray, objects: dict[str, np.ndarray]) -> CameraImage:
+        """The camera's frame of the scene now (``pose`` (4, 4), the objects' poses)."""
+        sim = self.sim
+        assert sim is not None
         image = self.renderer.render(pose, sim.world.objects, objects)
         ok, png = cv2.imencode(".png", image[..., ::-1])  # RGB to OpenCV's BGR
         cam = self.renderer.camera
@@ -516,7 +600,6 @@ class SimAgent(Agent):
             cx=cam.cx,
             cy=cam.cy,
         )
-        self._last_frame = (scene, frame)
         return frame
 
     def _apply_commands(self) -> None:
@@ -524,6 +607,9 @@ class SimAgent(Agent):
         assert sim is not None
         now = sim.time
         wheels = self._wheels.get()
+        if (trigger := self._trigger.get()) is not self._last_trigger and trigger is not None:
+            self._last_trigger = trigger  # a frame after its stamp, at once
+            self._frame_after = trigger.stamp
         if wheels is not None and wheels is not self._last_wheels:
             if self._last_wheels is not None and wheels.stamp > self._last_wheels.stamp:
                 self._periods.append(wheels.stamp - self._last_wheels.stamp)

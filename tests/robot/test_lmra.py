@@ -116,8 +116,11 @@ def test_watchdog_stops_the_base_when_commands_stop(swarm):
         if sent > 50 and truth and truth[-1].speed > 0.1:
             break
     assert truth[-1].speed > 0.1, "the base never moved"
-    time.sleep(1.0 / 5 + 0.5)
-    # the watchdog counts from the last command's stamp, on the robot's clock
+    # the watchdog counts from the last command's stamp, on the robot's clock; a base at rest
+    # says its true pose again once a second of robot and of wall time: wait for one
+    deadline = time.monotonic() + patience(5.0)
+    while time.monotonic() < deadline and truth[-1].stamp < last_stamp + int(0.5e9):
+        time.sleep(0.05)
     after = [t for t in truth if t.stamp >= last_stamp + int(0.5e9)]
     assert after and all(t.speed < 1e-3 for t in after), [t.speed for t in after[:5]]
 

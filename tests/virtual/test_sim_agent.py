@@ -1,13 +1,15 @@
-"""The simulator's loop on the in-memory bus: the world waits for a late wheel command."""
+"""The simulator's loop on the in-memory bus: the world waits for a late wheel command; a
+still world's readings, the camera's included, are quiet until something changes or asks."""
 
 import threading
 import time
 
 import pytest
 
-from agents.robot.streams import WheelCommand
+from agents.robot.streams import CameraImage, CameraTrigger, GripperState, WheelCommand
+from agents.runtime import modules
 from agents.runtime.bus import LocalBus, LocalHub
-from agents.virtual.sim import COMMANDER_WAIT, SimAgent
+from agents.virtual.sim import COMMANDER_WAIT, STREAM_RATES, SimAgent
 from tests.conftest import ROBOT
 
 PERIOD = 50_000_000  # [ns] the commander's (LMRA's 20 Hz)
@@ -64,3 +66,52 @@ def test_without_the_wait_the_world_goes_on(drive):
     time.sleep(0.1)
     assert sim.sim.time > 10 * PERIOD
     assert "commander_waits_timed_out" not in sim.status().counters
+
+
+def still_sim(monkeypatch: pytest.MonkeyPatch) -> tuple[SimAgent, LocalBus]:
+    """A simulator at 1x in a still world stepped by hand, past the join window, and VSA."""
+    monkeypatch.setattr(modules, "JOIN_WINDOW", 0.0)  # nobody is joining
+    hub = LocalHub()
+    sim = SimAgent("sim", "r", {"robot_config": str(ROBOT), "speed": 1})
+    sim.setup(LocalBus(hub, "r", "sim"))
+    return sim, LocalBus(hub, "r", "vsa")
+
+
+def test_a_still_camera_is_quiet_and_a_trigger_brings_a_frame_at_once(monkeypatch):
+    sim, vsa = still_sim(monkeypatch)
+    frames: list[int] = []
+    vsa.subscribe(vsa.key("sim", "camera"), CameraImage, lambda _k, f: frames.append(f.stamp))
+    began = time.monotonic()
+    for _ in range(1000):  # 2 s of a still world: its frame once, unless a wall second passed
+        sim.advance()
+    assert sim.sim is not None and sim.sim.still
+    assert len(frames) == 1 + (time.monotonic() - began >= sim.keepalive), frames
+    asked = sim.sim.time + 5_000_000  # VSA's clock may be ahead of the world's
+    vsa.publish(vsa.key("vsa", "camera_trigger"), CameraTrigger(stamp=asked))
+    seen, steps = len(frames), 0
+    while len(frames) == seen and steps < 100:
+        sim.advance()
+        steps += 1
+    assert frames[-1] > asked and steps <= 4  # the first step after the stamp asked
+    for _ in range(100):  # and then quiet again
+        sim.advance()
+    assert len(frames) == seen + 1
+
+
+def test_a_reading_that_changed_is_not_kept_for_the_keepalive(monkeypatch):
+    sim, vsa = still_sim(monkeypatch)
+    assert sim.sim is not None and sim.sim.gripper is not None
+    states: list[GripperState] = []
+    vsa.subscribe(vsa.key("sim", "gripper"), GripperState, lambda _k, g: states.append(g))
+    for _ in range(50):
+        sim.advance()
+    sim.sim.open_gripper()
+    while not sim.sim.still:  # the fingers travel
+        sim.advance()
+    stopped = sim.sim.time
+    # a still world waits up to the next thing to say: the fingers' last reading comes first
+    steps = sim._still_steps()
+    for _ in range(steps):
+        sim.advance()
+    assert not states[-1].moving and states[-1].opening > 0
+    assert states[-1].stamp - stopped <= 1e9 / STREAM_RATES["gripper"] + sim.step_ns
