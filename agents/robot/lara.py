@@ -188,7 +188,8 @@ class LARA(Agent):
                     )
         moving = (v is not None and v.any()) if q is not None else False
         busy = moving or self._arm_request is not None or self._gripper_request is not None
-        self.set_period(self._watcher, self.period if busy else max(self.period, IDLE_PERIOD))
+        idle = self.lengthened_to_wall(IDLE_PERIOD)
+        self.set_period(self._watcher, self.period if busy else max(self.period, idle))
 
     def _refuse(self, request: Envelope, reason: str) -> None:
         self.supervision.count("refused_targets")

@@ -24,7 +24,7 @@ from agents.control.limits import MotionLimits, TwistLimiter
 from agents.control.navigation import NavigationStatus, PathFollower, points_from_ranges
 from agents.control.planner import LatticePlanner, PlannedPath
 from agents.control.world_model import ObstacleMap
-from agents.runtime import Agent, Envelope
+from agents.runtime import Agent, Envelope, Handle
 from kinematics import Odometry, Pose2D, drive_from_config
 from kinematics.config import LENGTH_SCALE, load_robot
 
@@ -138,7 +138,9 @@ class LMRA(Agent):
         bus = self.bus
         self.base = BusBaseDriver(self, self.driver)
         self.ranges = BusRangeDriver(self, self.driver)
-        self._cmd_vel = bus.latest(bus.key(c.cmd_vel_from, "cmd_vel"), VelocityCommand)
+        self._cmd_vel_key = bus.key(c.cmd_vel_from, "cmd_vel")
+        self._cmd_vel = bus.latest(self._cmd_vel_key, VelocityCommand)
+        self._doorbell: Handle | None = None  # while idle: the first velocity command wakes
         self._counts: np.ndarray | None = None
         self.decision.on(MoveTo, self._move_to)
         self.decision.on(CancelMove, self._cancel)
@@ -148,8 +150,8 @@ class LMRA(Agent):
         self._loops = (  # (timer, its period when busy) of the loops that slow when idle
             (self.every(self.odom_period, self._odometry), self.odom_period),
             (self.every(self.control_period, self._control), self.control_period),
+            (self.every(1.0 / c.obstacle_rate, self._publish_obstacles), 1.0 / c.obstacle_rate),
         )
-        self.every(1.0 / c.obstacle_rate, self._publish_obstacles)
         self._awake_until = self.clock.now() + int(IDLE_AFTER * 1e9)  # a commander may start
 
     # -- perception ------------------------------------------------------------------------
@@ -402,13 +404,28 @@ class LMRA(Agent):
         self.base.command_wheel_rates(self.drive.inverse(self.twist), source)
 
     def _pace(self, busy: bool) -> None:
-        """Odometry and control at their rates while busy, at IDLE_PERIOD while idle.
+        """Odometry, control and obstacles at their rates while busy, slower while idle.
 
-        Idle: at rest, no MoveTo, no velocity command for IDLE_AFTER. A MoveTo speeds them up
-        at once; the first velocity command after idle is seen within IDLE_PERIOD.
+        Idle: at rest, no MoveTo, no velocity command for IDLE_AFTER. The loops then run every
+        IDLE_PERIOD of robot time and of wall time (the longer), and a doorbell on the
+        velocity commands wakes them: a MoveTo or the first command after idle speeds them up
+        at once.
         """
+        idle = self.lengthened_to_wall(IDLE_PERIOD)
         for timer, period in self._loops:
-            self.set_period(timer, period if busy else max(period, IDLE_PERIOD))
+            self.set_period(timer, period if busy else max(period, idle))
+        if busy and self._doorbell is not None:
+            self._doorbell.close()
+            self._doorbell = None
+        elif not busy and self._doorbell is None:
+            self._doorbell = self.bus.subscribe_raw(
+                self._cmd_vel_key, lambda _key, _payload: self.communication.call(self._rung)
+            )
+
+    def _rung(self) -> None:
+        """A velocity command came while idle: run the loops at their rates (from now on)."""
+        if self._doorbell is not None:
+            self._pace(busy=True)
 
     def _monitored(self, reason: str) -> None:
         """Note the monitor's reason (the status shows it) and count each new hold."""

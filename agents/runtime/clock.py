@@ -77,7 +77,8 @@ class SimClock(Clock):
     back: a tick behind what the follower has already shown holds it there until it passes.
     """
 
-    MAX_WAIT = 0.05  # [s] of wall time a sleeper waits at most before it looks again
+    MAX_WAIT = 0.05  # [s] of wall time a sleeper waits at most before it looks at its stop
+    BEYOND = 1.0  # [s] of wall time: the bound given for a time no tick has allowed yet
 
     def __init__(self, start: int = 0, lockstep: bool = False) -> None:
         """Follow the simulation.
@@ -145,16 +146,17 @@ class SimClock(Clock):
     def wall_seconds_until(self, deadline: int) -> float:
         """Wall seconds until ``deadline`` [ns] comes at the current rate; a tick wakes the rest.
 
-        Past the time the newest tick allows (or with time standing still), at most
-        :data:`MAX_WAIT`: the next tick decides.
+        Past the time the newest tick allows (or with time standing still), :data:`BEYOND`:
+        only a tick can bring it, and a tick wakes the sleepers (:meth:`sleep_until`, and an
+        agent's loop through :meth:`on_tick`). A tick that changes the rate wakes them too.
         """
         anchor = self._anchor
         now = anchor.at(time.monotonic_ns())
         if deadline <= now:
             return 0.0
         if anchor.rate and deadline <= anchor.until:
-            return min(self.MAX_WAIT, (deadline - now) * 1e-9 / anchor.rate)
-        return self.MAX_WAIT
+            return (deadline - now) * 1e-9 / anchor.rate
+        return self.BEYOND
 
     def sleep_until(self, deadline: int, stop: threading.Event) -> bool:
         """Wait until time reaches ``deadline`` (checking ``stop`` every 50 ms at most)."""
@@ -165,7 +167,7 @@ class SimClock(Clock):
                 wait = self.wall_seconds_until(deadline)
                 if wait <= 0.0:
                     return True
-                self._ticked.wait(wait)
+                self._ticked.wait(min(wait, self.MAX_WAIT))
 
 
 __all__ = ["Clock", "SimClock", "WallClock"]

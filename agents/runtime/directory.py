@@ -56,6 +56,7 @@ class Directory:
         self._on_activity: list[Event] = []
         self._changed = threading.Condition(self._lock)
         self._stop = threading.Event()
+        self._rescan = threading.Event()  # a member's patience got shorter: look again
         self._watcher: threading.Thread | None = None
 
     def start(self) -> Directory:
@@ -151,6 +152,7 @@ class Directory:
     def close(self) -> None:
         """Stop the silence check (the bus owns the subscriptions)."""
         self._stop.set()
+        self._rescan.set()
 
     # -- inputs ------------------------------------------------------------------------------
 
@@ -168,6 +170,8 @@ class Directory:
         with self._lock:
             member = self._members.setdefault(beat.agent, Member(beat.agent))
             member.last_beat = time.monotonic()
+            if member.state is None:  # set up: from FIRST_BEAT to the usual patience
+                self._rescan.set()
             member.state = beat.state
             news = bool(beat.activity) and beat.activity != member.activity
             member.activity = beat.activity
@@ -181,20 +185,30 @@ class Directory:
         self._update(beat.agent, "heartbeat")
 
     def _watch(self) -> None:
-        while not self._stop.wait(min(0.05, self.patience / 4)):  # silence seen within 50 ms
+        """Declare the silent lost, waking when the first alive one may have fallen silent."""
+        wait = self.patience / 4
+        while True:
+            self._rescan.wait(wait)
+            self._rescan.clear()
+            if self._stop.is_set():
+                return
             with self._lock:
                 names = [m.name for m in self._members.values() if m.alive]
             for name in names:
                 self._update(name, "silent")
+            with self._lock:  # a member that joins later falls silent later: no need to wake
+                ends = [m.last_beat + self._patience(m) for m in self._members.values() if m.alive]
+            wait = max(0.005, min(ends) - time.monotonic() + 0.001) if ends else self.patience / 4
+
+    def _patience(self, member: Member) -> float:
+        """[s] of silence after which ``member`` is lost (longer while it sets up)."""
+        return self.patience if member.state is not None else max(self.patience, self.FIRST_BEAT)
 
     def _update(self, name: str, cause: str) -> None:
         now = time.monotonic()
         with self._lock:
             member = self._members[name]
-            patience = self.patience
-            if member.state is None:  # setting up: no beat yet since its token came
-                patience = max(patience, self.FIRST_BEAT)
-            silent = now - member.last_beat > patience
+            silent = now - member.last_beat > self._patience(member)
             alive = member.token and not silent and member.state is not AgentState.STOPPED
             changed = alive != member.alive
             member.alive = alive
