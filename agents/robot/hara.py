@@ -98,7 +98,7 @@ class HARA(Agent):
         self.robot_state = RobotState(self)
         self.decision.on(GraspObject, self._grasp)
         self.decision.on(AbortMission, self._abort)
-        self.watch_peers(self._lost)
+        self.watch_peers(self._lost, while_serving=True)
         self.activity = "idle"
 
     # -- the mission -----------------------------------------------------------------------

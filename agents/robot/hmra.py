@@ -66,7 +66,7 @@ class HMRA(Agent):
         self.decision.on(MoveBase, self._move_base)
         self.decision.on(CancelMove, self._cancel)
         self.decision.on(AbortMission, self._abort)
-        self.watch_peers(self._lost)
+        self.watch_peers(self._lost, while_serving=True)
         self.background(lambda: self.manipulator.workspace, lambda _workspace: None)  # warm up
 
     # -- perception ------------------------------------------------------------------------

@@ -146,7 +146,7 @@ class LMRA(Agent):
         self.decision.on(CancelMove, self._cancel)
         self.decision.on(ProtectiveStop, self._protective_stop)
         self.decision.on(ResumeMotion, self._resume)
-        self.watch_peers(self._peer_lost)
+        self.watch_peers(self._peer_lost, while_serving=True)
         self._loops = (  # (timer, its period when busy) of the loops that slow when idle
             (self.every(self.odom_period, self._odometry), self.odom_period),
             (self.every(self.control_period, self._control), self.control_period),
@@ -415,7 +415,7 @@ class LMRA(Agent):
         for timer, period in self._loops:
             self.set_period(timer, period if busy else max(period, idle))
         if busy and self._doorbell is not None:
-            self._doorbell.close()
+            self.bus.release(self._doorbell)
             self._doorbell = None
         elif not busy and self._doorbell is None:
             self._doorbell = self.bus.subscribe_raw(

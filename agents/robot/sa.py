@@ -67,7 +67,7 @@ class SA(Agent):
         self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
         self.decision.on(GraspMission, self._grasp_mission)
         self.decision.on(AbortMission, self._abort_request)
-        self.watch_peers(self._lost)
+        self.watch_peers(self._lost, while_serving=True)
         self.background(lambda: self.manipulator.workspace, lambda _workspace: None)  # warm up
         self.activity = "idle"
 

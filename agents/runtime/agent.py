@@ -108,6 +108,7 @@ class Agent:
         self._stop = threading.Event()
         self._bus: Bus | None = None
         self._directory: Directory | None = None
+        self._listen_while_serving = False  # its directory hears beats only while serving
         self._worker: ThreadPoolExecutor | None = None
         self.lockstep_followers = []
         self.decision.on(Ping, lambda _envelope, ping: Pong(payload=ping.payload))
@@ -209,15 +210,25 @@ class Agent:
         future.add_done_callback(done)
         return future
 
-    def watch_peers(self, on_lost: Callable[[str, str], None], grace: float = 0.25) -> Directory:
+    def watch_peers(
+        self,
+        on_lost: Callable[[str, str], None],
+        grace: float = 0.25,
+        while_serving: bool = False,
+    ) -> Directory:
         """Follow who is alive; ``on_lost(agent, reason)`` runs on the agent's thread.
 
         A peer whose token is gone (its process died) or that stopped is lost at once; one
         that only fell silent is lost ``grace`` [s] later than the directory's usual silence,
         so that a moment of load on a busy machine does not abort a mission.
+        ``while_serving``: hear the heartbeats (and so see a frozen peer) only while a request
+        is open here; an idle agent then sees deaths (tokens) alone, and receives no beats.
         """
         if self._directory is None:
-            self._directory = Directory(self.bus, Directory.PATIENCE + grace).start()
+            self._directory = Directory(self.bus, Directory.PATIENCE + grace).start(
+                listening=not while_serving
+            )
+            self._listen_while_serving = while_serving
         self._directory.on_leave(
             lambda name, reason: self.communication.call(on_lost, name, reason)
         )
@@ -274,6 +285,10 @@ class Agent:
         with self.communication.turn, in_handler():
             self._run_timers()
             self.supervision.beat_on_change()
+        if self._listen_while_serving and self._directory is not None:
+            serving = bool(self.supervision.open_requests)
+            if serving != self._directory.listening:
+                self._directory.listen(serving)
         return handled
 
     def shutdown(self) -> None:

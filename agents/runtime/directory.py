@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import TypeVar
 
-from .bus import Bus
+from .bus import Bus, Handle
 from .contents import AgentState, Heartbeat
 
 
@@ -58,14 +58,38 @@ class Directory:
         self._stop = threading.Event()
         self._rescan = threading.Event()  # a member's patience got shorter: look again
         self._watcher: threading.Thread | None = None
+        self._beats: Handle | None = None  # the heartbeats' subscription, while listening
 
-    def start(self) -> Directory:
-        """Subscribe to tokens and heartbeats and start the silence check."""
+    def start(self, listening: bool = True) -> Directory:
+        """Subscribe to tokens (and heartbeats, ``listening``) and start the silence check."""
         self.bus.watch_tokens(self._token)
-        self.bus.subscribe(self.bus.key("*", "status"), Heartbeat, self._beat)
+        self.listen(listening)
         self._watcher = threading.Thread(target=self._watch, name="directory", daemon=True)
         self._watcher.start()
         return self
+
+    @property
+    def listening(self) -> bool:
+        """Whether it hears the heartbeats (and so judges silence)."""
+        return self._beats is not None
+
+    def listen(self, on: bool) -> None:
+        """Hear the heartbeats (on), or follow the tokens alone (off: nobody falls silent).
+
+        For a watcher that needs a frozen peer only while it serves a request: idle, it
+        receives no heartbeats at all, and still sees a death (a token that goes). Back on,
+        every member's silence counts from now.
+        """
+        if on and self._beats is None:
+            with self._lock:
+                now = time.monotonic()
+                for member in self._members.values():
+                    member.last_beat = now
+            self._beats = self.bus.subscribe(self.bus.key("*", "status"), Heartbeat, self._beat)
+            self._rescan.set()
+        elif not on and self._beats is not None:
+            self.bus.release(self._beats)
+            self._beats = None
 
     def on_join(self, callback: Event) -> None:
         """Call ``callback(agent, reason)`` when an agent becomes alive."""
@@ -186,7 +210,7 @@ class Directory:
 
     def _watch(self) -> None:
         """Declare the silent lost, waking when the first alive one may have fallen silent."""
-        wait = self.patience / 4
+        wait: float | None = self.patience / 4
         while True:
             self._rescan.wait(wait)
             self._rescan.clear()
@@ -198,7 +222,12 @@ class Directory:
                 self._update(name, "silent")
             with self._lock:  # a member that joins later falls silent later: no need to wake
                 ends = [m.last_beat + self._patience(m) for m in self._members.values() if m.alive]
-            wait = max(0.005, min(ends) - time.monotonic() + 0.001) if ends else self.patience / 4
+            if not self.listening:
+                wait = None  # nobody falls silent: until it listens again (or closes)
+            elif ends:
+                wait = max(0.005, min(ends) - time.monotonic() + 0.001)
+            else:
+                wait = self.patience / 4
 
     def _patience(self, member: Member) -> float:
         """[s] of silence after which ``member`` is lost (longer while it sets up)."""
@@ -208,7 +237,7 @@ class Directory:
         now = time.monotonic()
         with self._lock:
             member = self._members[name]
-            silent = now - member.last_beat > self._patience(member)
+            silent = self.listening and now - member.last_beat > self._patience(member)
             alive = member.token and not silent and member.state is not AgentState.STOPPED
             changed = alive != member.alive
             member.alive = alive

@@ -312,7 +312,7 @@ def test_handlers_get_the_content_typed_by_its_class():
 
 
 class Reading(Content):
-    kind: Literal["TestReading"] = "TestReading"
+    kind: Literal["TestStampedReading"] = "TestStampedReading"
     stamp: int
     value: float = 0.0
 
@@ -339,3 +339,32 @@ def test_a_repeated_reading_waits_its_keepalive_on_both_clocks_but_not_for_a_new
     assert say("reading", Reading(stamp=6_000_000_000, value=1.0), keepalive=1.0)
     assert heard == [0, 5_000_000_000, 6_000_000_000]
     agent.shutdown()
+
+
+def test_a_peer_watch_while_serving_hears_beats_only_with_a_request_open():
+    import threading
+    import time
+
+    hub = LocalHub()
+    watcher, peer = EchoAgent("watcher", "r"), EchoAgent("peer", "r")
+    lost: list[tuple[str, str]] = []
+    watcher.setup(LocalBus(hub, "r", "watcher"))
+    directory = watcher.watch_peers(lambda *who: lost.append(who), grace=0.0, while_serving=True)
+    peer.setup(LocalBus(hub, "r", "peer"))
+    peer.supervision.heartbeat()  # one beat, then silent (it never runs): frozen
+    stop = threading.Event()
+    threading.Thread(target=watcher.run, args=(stop,), daemon=True).start()
+    try:
+        time.sleep(1.0)  # longer than the patience, but nothing is served: not judged
+        assert not directory.listening and lost == [] and "peer" in directory.alive()
+        client = LocalBus(hub, "r", "client")
+        client.open_inbox(lambda _envelope: None)
+        client.ask_async("watcher", Slow(delay=-1.0), 10.0)  # never answered: open
+        deadline = time.monotonic() + patience(3.0)
+        while not lost and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert directory.listening
+        assert lost and lost[0][0] == "peer" and lost[0][1].startswith("silent for"), lost
+    finally:
+        stop.set()
+        watcher.shutdown()

@@ -572,6 +572,12 @@ class Bus(ABC):
 
     # -- lifecycle -------------------------------------------------------------------------
 
+    def release(self, handle: Handle) -> None:
+        """Undeclare ``handle`` now (a subscription wanted only for a while) and forget it."""
+        if handle in self._handles:
+            self._handles.remove(handle)
+        handle.close()
+
     def _keep(self, handle: Handle) -> Handle:
         self._handles.append(handle)
         return handle
