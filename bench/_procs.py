@@ -115,12 +115,13 @@ def run_marked(
     marks: dict[str, Callable[[str], bool]],
     cwd: str | None = None,
     stop_after: float | None = None,
+    settle: float = 0.0,
 ) -> tuple[Sampler, list[str]]:
     """Run ``command``; mark ``name`` at the first output line where ``marks[name](line)``.
 
     ``stop_after`` [s]: that long after the last mark, mark ``stopped`` and SIGINT the
-    command. Returns the sampler (with marks ``begin`` and ``end`` of the whole run too) and
-    the output lines.
+    command; ``settle`` [s] after the last mark (before the stop), mark ``settled``. Returns
+    the sampler (with marks ``begin`` and ``end`` of the whole run too) and the output lines.
     """
     process = subprocess.Popen(
         command,
@@ -135,7 +136,7 @@ def run_marked(
     sampler.mark("begin")
     lines: list[str] = []
     waiting = dict(marks)
-    interrupt: threading.Timer | None = None
+    timers: list[threading.Timer] = []
     assert process.stdout is not None
     for line in process.stdout:
         lines.append(line.rstrip("\n"))
@@ -149,11 +150,13 @@ def run_marked(
                         sampler.mark("stopped")
                         process.send_signal(2)  # SIGINT, as Ctrl-C
 
-                    interrupt = threading.Timer(stop_after, stop)
-                    interrupt.start()
+                    timers.append(threading.Timer(settle, sampler.mark, ("settled",)))
+                    timers.append(threading.Timer(stop_after, stop))
+                    for timer in timers:
+                        timer.start()
     process.wait()
-    if interrupt is not None:
-        interrupt.cancel()
+    for timer in timers:
+        timer.cancel()
     sampler.stop()
     sampler.marks["end"] = dict(sampler.cpu)
     return sampler, lines

@@ -136,11 +136,12 @@ def external(checkout: Path, speed: float, idle_seconds: float, folder: Path) ->
         {"idle": lambda line: "idle: missions from" in line},
         cwd=str(folder),
         stop_after=idle_seconds + 2.0,
+        settle=2.0,
     )
     idle.marks.setdefault("stopped", idle.marks["end"])
     idle_cpu: dict[str, float] = {}
-    if "idle" in idle.marks:  # from 2 s after the swarm is up until the stop
-        used = idle.between("idle", "stopped")
+    if "settled" in idle.marks:  # from 2 s after the swarm is up until the stop
+        used = idle.between("settled", "stopped")
         idle_cpu = {name: round(seconds / idle_seconds, 4) for name, seconds in used.items()}
     return {
         "outcome": outcome.split(":")[0].strip(),
