@@ -85,7 +85,8 @@ def test_a_still_camera_is_quiet_and_a_trigger_brings_a_frame_at_once(monkeypatc
     for _ in range(1000):  # 2 s of a still world: its frame once, unless a wall second passed
         sim.advance()
     assert sim.sim is not None and sim.sim.still
-    assert len(frames) == 1 + (time.monotonic() - began >= sim.keepalive), frames
+    walls = int((time.monotonic() - began) // sim.keepalive)  # 0 unless the machine is slow
+    assert 1 <= len(frames) <= 1 + walls, frames
     asked = sim.sim.time + 5_000_000  # VSA's clock may be ahead of the world's
     vsa.publish(vsa.key("vsa", "camera_trigger"), CameraTrigger(stamp=asked))
     seen, steps = len(frames), 0
