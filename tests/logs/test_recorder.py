@@ -298,16 +298,41 @@ def test_recording_from_a_thread_stops_cleanly(tmp_path):
     assert threading.active_count() < 50
 
 
+# What a loop reports when its inputs were not the samples in turn: samples passed over to catch
+# up with the clock (a loaded machine), an odometry wait that ran out. Either makes the steps
+# after it depend on timing, so a run that reports one is repeated slower, never compared.
+DROPPED_INPUTS = ("hri_samples_skipped", "hri_heading_waits_out")
+SLOWER = (1.0, 0.5, 0.25)  # the speeds (and replay rates) tried, each half the one before
+
+
+def _dropped(counters: dict[str, int]) -> dict[str, int]:
+    return {k: counters[k] for k in DROPPED_INPUTS if counters.get(k)}
+
+
+def _record_every_sample_stepped(mission, tmp_path: Path) -> Path:
+    """Record the HRI mission, slower each time its LARA reports it dropped inputs."""
+    dropped: dict[str, int] = {}
+    for speed in SLOWER:
+        log = tmp_path / f"hri-{speed}.mcap"
+        report = MissionRun(mission, tmp_path / f"run-{speed}", speed=speed, log=log).run()
+        assert report.outcome == "accomplished" and report.hri["hri_errors"] == 0
+        if not (dropped := _dropped(report.hri)):
+            return log
+    pytest.fail(f"the recorded LARA dropped inputs even at speed {SLOWER[-1]}: {dropped}")
+
+
 def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
-    """--replace lara on a recorded HRI run: the same SEA samples give the same twists."""
+    """--replace lara on a recorded HRI run: the same SEA samples give the same twists.
+
+    Both LARAs must have stepped on every sample in turn; a loop that reports otherwise (a
+    loaded machine) is run again at half the speed, so a slow machine takes longer, not fails.
+    """
     from agents.mission import swarm_for
     from agents.robot.streams import HRIState, VelocityCommand
     from agents.runtime.swarm import Swarm, SwarmSpec
 
     mission = load_mission(ROOT / "missions" / "hri_switched_pi.yaml")
-    log = tmp_path / "hri.mcap"
-    report = MissionRun(mission, tmp_path / "run", log=log).run()
-    assert report.outcome == "accomplished" and report.hri["hri_errors"] == 0
+    log = _record_every_sample_stepped(mission, tmp_path)
     recorded = {  # the steps on a sample (a stale step is stamped with the clock instead)
         cmd.stamp: (cmd.vx, cmd.vy, cmd.wz)
         for cmd in (
@@ -317,40 +342,41 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
         )
         if cmd.stamp == cmd.source_stamp
     }
+    last_sample = max(
+        json.loads(m.data)["stamp"] for m in iter_log(log) if m.key.endswith("/sim/sea")
+    )
     spec = swarm_for(mission)
-    lara = spec.agent("lara")
     live_spec = SwarmSpec.model_validate(
-        {"robot": spec.robot, "clock": "sim", "agents": [lara.model_dump()]}
+        {"robot": spec.robot, "clock": "sim", "agents": [spec.agent("lara").model_dump()]}
     )
     path = tmp_path / "lara.json"
     path.write_text(live_spec.model_dump_json())
-    live: dict[int, tuple[float, float, float]] = {}
-    live_states: dict[int, HRIState] = {}
-    with Swarm(live_spec, path) as swarm:
-        assert swarm.bus is not None
-        swarm.bus.subscribe(
-            swarm.bus.key("lara", "cmd_vel"),
-            VelocityCommand,
-            lambda _k, c: live.__setitem__(c.stamp, (c.vx, c.vy, c.wz)),
-        )
-        swarm.bus.subscribe(
-            swarm.bus.key("lara", "hri"),
-            HRIState,
-            lambda _k, h: live_states.__setitem__(h.stamp, h),
-        )
-        time.sleep(0.5)
-        # as recorded, or slower on a slower machine: the live loop steps on every sample
-        stats = Replayer(swarm.bus, log, rate=1.0 / SLOWDOWN, replace=("lara",)).run()
-        last_sample = max(
-            json.loads(m.data)["stamp"] for m in iter_log(log) if m.key.endswith("/sim/sea")
-        )
-        deadline = time.monotonic() + patience(
-            30
-        )  # a loaded machine: the live loop may lag the replay
-        while last_sample not in live and time.monotonic() < deadline:
-            time.sleep(0.05)
-        status = swarm.bus.ask("lara", StatusRequest(), 5.0).content
-        assert isinstance(status, Status) and status.counters["hri_errors"] == 0
+    for rate in SLOWER:
+        live: dict[int, tuple[float, float, float]] = {}
+        live_states: dict[int, HRIState] = {}
+        with Swarm(live_spec, path) as swarm:
+            assert swarm.bus is not None
+            swarm.bus.subscribe(
+                swarm.bus.key("lara", "cmd_vel"),
+                VelocityCommand,
+                lambda _k, c, live=live: live.__setitem__(c.stamp, (c.vx, c.vy, c.wz)),
+            )
+            swarm.bus.subscribe(
+                swarm.bus.key("lara", "hri"),
+                HRIState,
+                lambda _k, h, states=live_states: states.__setitem__(h.stamp, h),
+            )
+            time.sleep(0.5)
+            stats = Replayer(swarm.bus, log, rate=rate / SLOWDOWN, replace=("lara",)).run()
+            deadline = time.monotonic() + patience(30)  # the live loop may lag the replay
+            while last_sample not in live and time.monotonic() < deadline:
+                time.sleep(0.05)
+            status = swarm.bus.ask("lara", StatusRequest(), 5.0).content
+            assert isinstance(status, Status) and status.counters["hri_errors"] == 0
+        if not (dropped := _dropped(status.counters)):
+            break
+    else:
+        pytest.fail(f"the live LARA dropped inputs even at rate {SLOWER[-1]}: {dropped}")
     assert stats.published + stats.skipped == stats.read
     assert last_sample in live, "the live LARA stepped on every replayed sample"
     # From the push's first step to the recording's last (the recorded LARA may have been
