@@ -2,8 +2,9 @@
 
     python bench/_viewer.py ws://127.0.0.1:PORT
 
-Subscribes to every channel the server advertises and counts the messages and bytes it
-receives; on SIGTERM (or when the server closes) prints them as one JSON line.
+Subscribes to every channel the server advertises (saying ``subscribed`` on a line once it
+has the first ones) and counts the messages and bytes it receives; on SIGTERM (or when the
+server closes) prints them as one JSON line.
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ async def view(url: str, counts: dict[str, int], stop: asyncio.Event) -> None:
                     subscribed |= set(fresh)
                     subscriptions = [{"id": c, "channelId": c} for c in fresh]
                     await ws.send(json.dumps({"op": "subscribe", "subscriptions": subscriptions}))
+                    if subscriptions and len(subscribed) == len(fresh):
+                        print("subscribed", flush=True)  # the first channels: watching
             else:
                 counts["messages"] += 1
                 counts["bytes"] += len(frame)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import select
 import statistics
 import subprocess
 import sys
@@ -42,7 +43,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(1, str(ROOT / "bench"))
 
 from _procs import run_marked  # noqa: E402
-from _report import report  # noqa: E402
+from _report import patience, report  # noqa: E402
 
 from agents.mission import load_mission  # noqa: E402
 from agents.mission.run import MissionRun  # noqa: E402
@@ -54,9 +55,16 @@ class Viewer:
     """A Foxglove-like client in a process of its own (bench/_viewer.py), subscribed to all."""
 
     def __init__(self, url: str) -> None:
+        """Start it and wait until it watches (as a user opens Foxglove before a mission)."""
         script = str(ROOT / "bench" / "_viewer.py")
         self.process = subprocess.Popen([sys.executable, script, url], stdout=subprocess.PIPE)
         self.received = self.bytes = 0
+        out = self.process.stdout
+        assert out is not None
+        ready, _, _ = select.select([out], [], [], patience(30.0))  # bounds a hang
+        line = out.readline() if ready else b""
+        if line.strip() != b"subscribed":
+            raise RuntimeError(f"the viewer did not subscribe: {line!r}")
 
     def stop(self) -> None:
         """SIGTERM; read what it counted."""
