@@ -53,13 +53,17 @@ KEYS = {
     "chaos.py": ("trials", "ended_as_expected", "log_readable"),
 }
 TIMEOUTS = {"layouts.py": 900, "chaos.py": 900}  # [s] eight missions on real processes
+LONG = {"layouts.py": 130, "chaos.py": 110, "hri.py": 35, "mission.py": 16}  # [s] about, quick
 
 
 def test_every_bench_script_is_covered():
     assert {p.name for p in (ROOT / "bench").glob("[!_]*.py")} == set(KEYS)
 
 
-@pytest.mark.parametrize("script", sorted(KEYS))
+@pytest.mark.parametrize(
+    "script",
+    [pytest.param(s, marks=pytest.mark.long(LONG[s])) if s in LONG else s for s in sorted(KEYS)],
+)
 def test_bench_runs_quick(script):
     done = subprocess.run(
         [sys.executable, str(ROOT / "bench" / script), "--quick"],

@@ -26,6 +26,9 @@ from tests.foxglove_client import decode
 from tests.procs import hub
 from tests.slowdown import SLOWDOWN, patience
 
+# the tests share what a module fixture starts: one worker runs them together (long: s in all)
+pytestmark = [pytest.mark.xdist_group("recorded_mission"), pytest.mark.long(110)]
+
 
 @pytest.fixture(scope="module")
 def mission_log(tmp_path_factory) -> tuple[Path, object]:

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from agents.mission import MissionRun, load_mission, read_trace
 from tests.conftest import ROOT
@@ -70,6 +71,7 @@ def test_p_mission_stops_with_the_spring_after_the_release(tmp_path):
     assert report["base_travel_m"] > 0.25
 
 
+@pytest.mark.long(17)
 def test_pi_mission_keeps_moving_after_the_release(tmp_path):
     report, trace = launch_hri("hri_pi", tmp_path)
     release = report["hri"]["releases"][0]
@@ -77,6 +79,7 @@ def test_pi_mission_keeps_moving_after_the_release(tmp_path):
     assert (vx > 0.02).all()  # Fig. 8: the integral carries the base on
 
 
+@pytest.mark.long(19)
 def test_switched_pi_mission_decays_to_rest_without_reversing(tmp_path):
     report, trace = launch_hri("hri_switched_pi", tmp_path)
     release = report["hri"]["releases"][0]
@@ -88,6 +91,7 @@ def test_switched_pi_mission_decays_to_rest_without_reversing(tmp_path):
     assert speed[later].min() >= -0.05 * peak  # never reverses by more than 5 %
 
 
+@pytest.mark.long(15)
 def test_rotate_z_mission_turns_clockwise_pressed_counter_clockwise_lifted(tmp_path):
     report, trace = launch_hri("hri_rotate_z", tmp_path)
     t, theta = trace["t"], trace["base_theta"]
@@ -97,6 +101,7 @@ def test_rotate_z_mission_turns_clockwise_pressed_counter_clockwise_lifted(tmp_p
     assert turned_back[-1] - turned_back[0] > np.radians(5)  # lifted: counter-clockwise
 
 
+@pytest.mark.long(23)
 def test_orientation_hold_mission_turns_to_minus_90_while_sliding(tmp_path):
     report, trace = launch_hri("hri_orientation_hold", tmp_path)
     assert abs(np.degrees(report["final_base_pose"]["theta"]) + 90) <= 2
@@ -181,6 +186,7 @@ WALL_LEFT = {"type": "polygon", "vertices": [[-2, 0.6], [6, 0.6], [6, 0.8], [-2,
 POST = {"type": "circle", "center": [1.2, 0.1], "radius": 0.15}
 
 
+@pytest.mark.long(50)
 def test_a_push_toward_a_wall_stops_the_base_before_it_and_one_along_a_wall_slides(tmp_path):
     """The monitor below the HRI loop: no contact, the base rests at its stop margin; a push
     toward a post while turning ends short of it."""

@@ -20,6 +20,9 @@ from tests.conftest import ROOT
 from tests.procs import launch
 from tests.slowdown import patience
 
+# the tests share what a module fixture starts: one worker runs them together (long: s in all)
+pytestmark = [pytest.mark.xdist_group("u_trap_runs"), pytest.mark.long(110)]
+
 MISSIONS = ROOT / "missions"
 FOOTPRINT = ((-0.50, 0.50), (-0.34, 0.34))
 

@@ -16,6 +16,9 @@ from kinematics import DeltaKinematics, MobileManipulator, Pose2D, matrix_to_eul
 from tests.conftest import ROBOT, ROOT
 from tests.slowdown import patience
 
+# the tests share what a module fixture starts: one worker runs them together (long: s in all)
+pytestmark = [pytest.mark.xdist_group("lara_swarm"), pytest.mark.long(30)]
+
 AMR = ROOT / "configs" / "sea_delta_amr.yaml"
 GRASP_Q = [-0.9, 0.4, 0.8, 0.3, -0.4, 0.2]  # [rad] within the limits
 

@@ -18,6 +18,9 @@ from kinematics.geometry import footprint_clearance, rectangle
 from tests.conftest import ROBOT
 from tests.slowdown import patience
 
+# the tests share what a module fixture starts: one worker runs them together (long: s in all)
+pytestmark = [pytest.mark.xdist_group("lmra_swarm"), pytest.mark.long(50)]
+
 FIG8 = [  # obstacles between the start (0, 0) and the goal (6, 0), after Fig. 8
     {"type": "circle", "center": [2.0, 0.1], "radius": 0.35},
     {"type": "polygon", "vertices": [[3.2, -1.6], [3.8, -1.6], [3.8, -0.4], [3.2, -0.4]]},

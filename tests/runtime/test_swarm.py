@@ -136,6 +136,7 @@ def test_agent_survives_fuzzed_inboxes_and_still_answers(tmp_path):
                 stop(p)
 
 
+@pytest.mark.long(29)
 def test_kill_9_is_seen_within_100_ms_and_a_restart_rejoins(tmp_path):
     spec = write_swarm(tmp_path / "s.yaml", "kill", {"victim": "idle"})
     delays = []
@@ -208,6 +209,7 @@ def leftovers(marker: str, names=()) -> list[str]:
     return found
 
 
+@pytest.mark.long(22)
 def test_launcher_starts_six_and_stops_them_twenty_times(tmp_path):
     spec_path = write_swarm(tmp_path / "six.yaml", "six", {f"a{i}": "idle" for i in range(6)})
     spec = load_swarm(spec_path)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import pytest
 import yaml
 
 import agents.robot.protocol  # noqa: F401 - the kinds the log's envelopes carry
@@ -144,6 +145,7 @@ def test_launch_view_shows_the_scene_and_a_grasp_from_the_view_grasps_the_cube(t
     assert held and '"held":"cube"' in held[-1].data.decode()
 
 
+@pytest.mark.long(20)
 def test_record_then_replay_with_nothing_running_loses_nothing_and_replay_shows_it(tmp_path):
     log = tmp_path / "near.mcap"
     subprocess.run(
