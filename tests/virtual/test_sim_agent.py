@@ -11,6 +11,7 @@ from agents.runtime import modules
 from agents.runtime.bus import LocalBus, LocalHub
 from agents.virtual.sim import COMMANDER_WAIT, STREAM_RATES, SimAgent
 from tests.conftest import ROBOT
+from tests.slowdown import patience
 
 PERIOD = 50_000_000  # [ns] the commander's (LMRA's 20 Hz)
 
@@ -47,25 +48,35 @@ def drive():
 
 def test_the_world_waits_for_a_late_command_then_the_watchdog_stops_the_base(drive):
     sim = drive()
-    assert sim.sim is not None
+    world = sim.sim
+    assert world is not None
+    deadline = time.monotonic() + patience(5.0)  # a loaded machine steps there later
+    held = -1
+    while world.time != held and time.monotonic() < deadline:  # until the world holds
+        held = world.time
+        time.sleep(0.02)
+    assert 2 * PERIOD <= held <= 2 * PERIOD + 2 * sim.step_ns  # two periods on the last command
+    seen_holding = time.monotonic()
     time.sleep(0.05)
-    held = sim.sim.time
-    assert held <= 2 * PERIOD + 2 * sim.step_ns  # two periods on the last command, no more
-    time.sleep(0.1)
-    assert sim.sim.time == held and sim.sim.base.driven  # still waiting, the base still driven
-    time.sleep(COMMANDER_WAIT)
-    assert sim.sim.time > held + sim.command_timeout  # it waited once, then went on...
-    assert not sim.sim.base.driven  # ...and the motor driver's watchdog stopped the wheels
-    counters = sim.status().counters
-    assert counters.get("commander_waits_timed_out") == 1
+    assert world.time == held and world.base.driven  # still waiting, the base still driven
+    while world.base.driven and time.monotonic() < deadline:  # the wait: COMMANDER_WAIT, once
+        time.sleep(0.02)
+    assert time.monotonic() - seen_holding > COMMANDER_WAIT / 2  # seen a poll or two late
+    assert world.time > held + sim.command_timeout  # it waited once, then went on...
+    assert not world.base.driven  # ...and the motor driver's watchdog stopped the wheels
+    assert sim.status().counters.get("commander_waits_timed_out") == 1
 
 
 def test_without_the_wait_the_world_goes_on(drive):
     sim = drive(wait_for_commander=False)
-    assert sim.sim is not None
-    time.sleep(0.1)
-    assert sim.sim.time > 10 * PERIOD
-    assert "commander_waits_timed_out" not in sim.status().counters
+    world = sim.sim
+    assert world is not None
+    deadline = time.monotonic() + patience(5.0)  # a loaded machine steps there later
+    while world.time <= 10 * PERIOD and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert world.time > 10 * PERIOD  # past the two periods a waiting world would hold at
+    counters = sim.status().counters
+    assert "commander_waits" not in counters and "commander_waits_timed_out" not in counters
 
 
 def still_sim(monkeypatch: pytest.MonkeyPatch) -> tuple[SimAgent, LocalBus]:
