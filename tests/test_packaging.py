@@ -27,7 +27,7 @@ from agents.mission import find_mission, load_mission
 from tests.conftest import ROOT
 from tests.slowdown import patience
 
-# the tests share what a module fixture builds: one worker runs them together (long: s in all)
+# they share what a module fixture builds: one worker runs them; long: their seconds in all
 pytestmark = [pytest.mark.xdist_group("installed_wheel"), pytest.mark.long(30)]
 
 SOURCES = ("pyproject.toml", "README.md", "agents", "kinematics", "configs", "missions")

@@ -26,7 +26,7 @@ from tests.foxglove_client import decode
 from tests.procs import hub
 from tests.slowdown import SLOWDOWN, patience
 
-# the tests share what a module fixture starts: one worker runs them together (long: s in all)
+# they share what a module fixture starts: one worker runs them; long: their seconds in all
 pytestmark = [pytest.mark.xdist_group("recorded_mission"), pytest.mark.long(110)]
 
 

@@ -20,7 +20,7 @@ from tests.conftest import ROOT
 from tests.procs import launch
 from tests.slowdown import patience
 
-# the tests share what a module fixture starts: one worker runs them together (long: s in all)
+# they share what a module fixture starts: one worker runs them; long: their seconds in all
 pytestmark = [pytest.mark.xdist_group("u_trap_runs"), pytest.mark.long(110)]
 
 MISSIONS = ROOT / "missions"

@@ -16,7 +16,7 @@ from kinematics import DeltaKinematics, MobileManipulator, Pose2D, matrix_to_eul
 from tests.conftest import ROBOT, ROOT
 from tests.slowdown import patience
 
-# the tests share what a module fixture starts: one worker runs them together (long: s in all)
+# they share what a module fixture starts: one worker runs them; long: their seconds in all
 pytestmark = [pytest.mark.xdist_group("lara_swarm"), pytest.mark.long(30)]
 
 AMR = ROOT / "configs" / "sea_delta_amr.yaml"

@@ -18,7 +18,7 @@ from kinematics.geometry import footprint_clearance, rectangle
 from tests.conftest import ROBOT
 from tests.slowdown import patience
 
-# the tests share what a module fixture starts: one worker runs them together (long: s in all)
+# they share what a module fixture starts: one worker runs them; long: their seconds in all
 pytestmark = [pytest.mark.xdist_group("lmra_swarm"), pytest.mark.long(50)]
 
 FIG8 = [  # obstacles between the start (0, 0) and the goal (6, 0), after Fig. 8

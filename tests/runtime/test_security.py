@@ -29,7 +29,7 @@ from agents.runtime.swarm import free_port
 from tests.procs import ROOT, launch
 from tests.slowdown import patience
 
-# the tests share what a module fixture starts: one worker runs them together (long: s in all)
+# they share what a module fixture starts: one worker runs them; long: their seconds in all
 pytestmark = [pytest.mark.xdist_group("secured_swarm"), pytest.mark.long(40)]
 
 ROBOT = "robuter_ulm"
