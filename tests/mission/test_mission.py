@@ -15,6 +15,7 @@ from tests.procs import at_rest_after, fault_while_driving, kill_while_driving, 
 from tests.slowdown import patience
 
 MISSIONS = ROOT / "missions"
+SILENT_RUNS = 3  # runs of a kill test while its death is seen by silence alone
 FIG6 = ["M1", "M2", "M3", "M4", "M4", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
 
 
@@ -160,24 +161,36 @@ def test_killing_an_agent_mid_mission_stops_the_robot(tmp_path, victim):
     HMRA commanded the move: LMRA stops on its own when it is lost, and SA stops the base
     directly whoever's failure reaches it first. The simulator owns the clock: its loss ends
     the mission on the wall clock (the robot's has stopped).
+
+    The bounds are those of a death seen by its token (the killed process's socket closes).
+    A machine too busy to finish a killed process's exit within the directory's patience makes
+    it a death seen by silence instead (once beside another test and a busy loop: 0.85 s of
+    silence, the base at rest after 0.86 s): such a run is repeated, with looser bounds of its
+    own, and every run ending so fails the test.
     """
     mission = load_mission(MISSIONS / "grasp_object.yaml")
-    run = MissionRun(mission, tmp_path / "run", speed=1.0)
-    report, killed_sim, killed_wall = kill_while_driving(run, victim, 0.2)
-    assert report.outcome in ("failed", "aborted"), report.reason
-    assert victim in report.reason
-    ended = run.ended_at - killed_wall
-    stop_after = 0.0 if victim == "sim" else at_rest_after(run, killed_sim)
-    print(
-        f"{victim}: mission ended {ended:.3f} s after the kill, "
-        f"base at rest after {stop_after:.3f} s ({report.reason})"
-    )
+    for attempt in range(SILENT_RUNS):
+        run = MissionRun(mission, tmp_path / f"run{attempt}", speed=1.0)
+        report, killed_sim, killed_wall = kill_while_driving(run, victim, 0.2)
+        assert report.outcome in ("failed", "aborted"), report.reason
+        assert victim in report.reason
+        assert not report.object_grasped
+        ended = run.ended_at - killed_wall
+        stop_after = 0.0 if victim == "sim" else at_rest_after(run, killed_sim)
+        print(
+            f"{victim}: mission ended {ended:.3f} s after the kill, "
+            f"base at rest after {stop_after:.3f} s ({report.reason})"
+        )
+        if "silent for" not in report.reason:
+            break
+        assert ended <= patience(2.0) and stop_after <= patience(2.0)  # a hang's bounds
+    else:
+        pytest.fail(f"{victim}'s death was seen by silence in {SILENT_RUNS} runs, never its token")
     assert ended <= 1.0
     if victim == "sim":
         assert "the robot's clock stopped" in report.reason
     else:
         assert stop_after <= 0.5
-    assert not report.object_grasped
 
 
 def test_ctrl_c_while_driving_stops_the_base_before_the_launcher_exits(tmp_path):
