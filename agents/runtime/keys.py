@@ -37,6 +37,19 @@ def check_name(name: str, what: str = "agent name") -> str:
     return name
 
 
+def key_matches(expr: str, key: str) -> bool:
+    """Zenoh key-expression matching for ``*`` (one chunk) and ``**`` (any chunks)."""
+
+    def match(e: list[str], k: list[str]) -> bool:
+        if not e:
+            return not k
+        if e[0] == "**":
+            return any(match(e[1:], k[i:]) for i in range(len(k) + 1))
+        return bool(k) and (e[0] == "*" or e[0] == k[0]) and match(e[1:], k[1:])
+
+    return match(expr.split("/"), key.split("/"))
+
+
 class KeyKind(enum.StrEnum):
     """What a key addresses."""
 

@@ -132,3 +132,32 @@ def test_tokens(hub):
     b.declare_token()
     b.close()
     assert seen == [("a", True), ("b", True), ("b", False)]
+
+
+def test_a_subscription_on_every_key_serves_the_later_narrower_ones(hub):
+    """One transport subscription while one on every key is open; each still validates."""
+    a, b = LocalBus(hub, "r", "a"), LocalBus(hub, "r", "b")
+    before = len(hub._subscribers)
+    everything, beats = [], []
+    wide = b.subscribe_raw(b.all_keys, lambda key, payload: everything.append(key))
+    narrow = b.subscribe("mm/r/*/status", Heartbeat, lambda key, beat: beats.append(beat.beat))
+    elsewhere = b.subscribe_raw("mm/other/**", lambda key, payload: everything.append(key))
+    assert len(hub._subscribers) == before + 2  # every key's, and the other robot's
+    a.publish("mm/r/a/status", Heartbeat(agent="a", state="running", beat=1))
+    a.publish("mm/r/a/odom", Ping())
+    hub.put("mm/r/a/status", b'{"kind": "Heartbeat"}')  # invalid: the raw route gets it anyway
+    assert everything == ["mm/r/a/status", "mm/r/a/odom", "mm/r/a/status"] and beats == [1]
+    assert b.counters.stream_rejected == 1
+    b.release(wide)  # its own route ends; the narrower one is still served
+    a.publish("mm/r/a/status", Heartbeat(agent="a", state="running", beat=2))
+    assert beats == [1, 2] and len(everything) == 3
+    b.release(narrow)  # the last route: the transport subscription goes
+    assert len(hub._subscribers) == before + 1
+    again = []
+    b.subscribe("mm/r/*/status", Heartbeat, lambda key, beat: again.append(beat.beat))
+    assert len(hub._subscribers) == before + 2  # a subscription of its own again
+    a.publish("mm/r/a/status", Heartbeat(agent="a", state="running", beat=3))
+    assert again == [3] and beats == [1, 2]
+    b.release(elsewhere)
+    b.close()
+    assert len(hub._subscribers) == before

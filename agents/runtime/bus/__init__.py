@@ -5,7 +5,9 @@ Agents and tools see :class:`Bus`; :class:`ZenohBus` is the transport of real pr
 in-memory one for unit tests of agent logic.
 """
 
-from ._base import Bus, Counters, Handle, Latest, Release, check_key, in_handler, key_matches
+from agents.runtime.keys import key_matches
+
+from ._base import Bus, Counters, Handle, Latest, Release, check_key, in_handler
 from ._local import LocalBus, LocalHub
 from ._zenoh import ZenohBus, open_router, zenoh_config
 

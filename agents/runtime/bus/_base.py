@@ -34,6 +34,8 @@ from agents.runtime.contents import Failure
 from agents.runtime.envelope import Content, Envelope, EnvelopeHeader, Performative, describe_error
 from agents.runtime.keys import ANY, Key, check_name
 
+from ._fanout import FanOut
+
 M = TypeVar("M", bound=BaseModel)
 _FORBIDDEN = set("*$?#")
 _context = threading.local()
@@ -62,19 +64,6 @@ def check_key(key: str) -> str:
     if not key or _FORBIDDEN & set(key) or "//" in key or key.startswith("/") or key.endswith("/"):
         raise KeyGuardError(f"refusing to publish on {key!r}: not a concrete key (no wildcards)")
     return key
-
-
-def key_matches(expr: str, key: str) -> bool:
-    """Zenoh key-expression matching for ``*`` (one chunk) and ``**`` (any chunks)."""
-
-    def match(e: list[str], k: list[str]) -> bool:
-        if not e:
-            return not k
-        if e[0] == "**":
-            return any(match(e[1:], k[i:]) for i in range(len(k) + 1))
-        return bool(k) and (e[0] == "*" or e[0] == k[0]) and match(e[1:], k[1:])
-
-    return match(expr.split("/"), key.split("/"))
 
 
 COUNTER_NAMES = ("received", "sent", "published", "rejected", "stream_rejected", "callback_errors")
@@ -192,6 +181,8 @@ class Bus(ABC):
         self._handles: list[Handle] = []
         self._inbox: Handle | None = None
         self._on_message: Callable[[Envelope], None] | None = None
+        self._fan_out: FanOut | None = None  # while a subscription on every key is open
+        self._fan_out_lock = threading.Lock()
         self._closed = False
 
     # -- transport primitives -------------------------------------------------------------
@@ -304,7 +295,7 @@ class Bus(ABC):
                 return
             callback(key, message)
 
-        return self._keep(self._subscribe(key_expr, self._guarded(decode)))
+        return self._keep(self._route(key_expr, self._guarded(decode)))
 
     def subscribe_raw(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
         """``callback(key, payload)`` for every payload on ``key_expr``, undecoded (monitors).
@@ -312,7 +303,32 @@ class Bus(ABC):
         Exceptions in ``callback`` are caught and counted (``callback_errors``).
         """
         self._check_open()
-        return self._keep(self._subscribe(key_expr, self._guarded(callback)))
+        return self._keep(self._route(key_expr, self._guarded(callback)))
+
+    def _route(self, key_expr: str, callback: Callable[[str, bytes], None]) -> Handle:
+        """A subscription of its own, or a route of the open one on every key (:class:`FanOut`).
+
+        The first subscription on :attr:`all_keys` opens a fan-out; until its last route is
+        closed, every later subscription on a key expression of this robot is one of its routes.
+        """
+        with self._fan_out_lock:
+            fan_out = self._fan_out
+            if fan_out is None and key_expr == self.all_keys:
+                fan_out = self._fan_out = FanOut(self._fan_out_empty)
+                fan_out.transport = self._subscribe(key_expr, fan_out.deliver)
+            if fan_out is not None and key_expr.startswith(self.prefix + "/"):
+                return fan_out.add(key_expr, callback)
+        return self._subscribe(key_expr, callback)
+
+    def _fan_out_empty(self, fan_out: FanOut) -> None:
+        """Its last route is closed: undeclare its subscription (unless a route came since)."""
+        with self._fan_out_lock:
+            if not fan_out.empty:
+                return
+            if self._fan_out is fan_out:
+                self._fan_out = None
+        if fan_out.transport is not None:
+            fan_out.transport.close()
 
     def latest(self, key_expr: str, model: type[M]) -> Latest[M]:
         """A latest-value subscription (one-slot ring) for command streams."""

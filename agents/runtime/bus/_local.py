@@ -11,7 +11,9 @@ import threading
 import time
 from collections.abc import Callable
 
-from ._base import Bus, Handle, Release, key_matches
+from agents.runtime.keys import key_matches
+
+from ._base import Bus, Handle, Release
 
 
 class LocalHub:
