@@ -277,6 +277,10 @@ def serve(kinds: list[str]) -> int:
             agent_class(kind)  # imports its module, and what that imports
         except Exception as exc:  # noqa: BLE001 - the agent's fork will say it in its log
             errors.append(f"{kind}: {exc!r}")
+    # SciPy's k-d tree, imported lazily by the arm's workspace (kinematics.workspace): 0.3 CPU-s
+    # in each of SA, HMRA and HARA when each fork imported it for itself
+    import scipy.spatial  # noqa: F401
+
     from . import bus  # noqa: F401 - Zenoh, pydantic-core: every agent needs them
 
     out = sys.stdout
