@@ -208,7 +208,7 @@ class MissionRun:
             bus.subscribe(bus.key("lara", "hri"), HRIState, self.trace.on_step)
             bus.subscribe(bus.key(SIM, "person"), HumanForce, self.trace.on_person)
         odom = threading.Event()
-        bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda *_: odom.set())
+        first_odom = bus.subscribe(bus.key("lmra", "odom"), OdometryReading, lambda *_: odom.set())
         bus.subscribe_raw(bus.inbox_of("*"), self._inbox)
         if self.recorder is None:  # the recorder counts what it gets: one subscription, not two
             bus.subscribe_raw(bus.all_keys, self._count)
@@ -220,6 +220,7 @@ class MissionRun:
             odom.is_set() and (self.truth.q is not None or not arm) and self.truth.pose is not None
         ):
             time.sleep(0.02)
+        bus.release(first_odom)  # the streams flow: its 50 readings a second are not wanted
 
     def run(self) -> MissionReport:
         """Start, run the mission to its outcome, stop; the report."""
