@@ -188,3 +188,27 @@ def at_rest_after(run, killed: int) -> float:  # noqa: ANN001
             break
         rest = pose
     return (rest[0] - killed) * 1e-9
+
+
+def descendants(root: int) -> dict[int, str]:
+    """{pid: /proc comm} of every process below ``root`` now."""
+    children: dict[int, list[int]] = {}
+    names: dict[int, str] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat", encoding="utf-8", errors="replace") as stat:
+                text = stat.read()
+        except OSError:
+            continue
+        pid, parent = int(entry), int(text.rsplit(")", 1)[1].split()[1])
+        children.setdefault(parent, []).append(pid)
+        names[pid] = text[text.index("(") + 1 : text.rindex(")")]
+    found: dict[int, str] = {}
+    todo = list(children.get(root, []))
+    while todo:
+        pid = todo.pop()
+        found[pid] = names.get(pid, "?")
+        todo += children.get(pid, [])
+    return found

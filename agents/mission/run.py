@@ -188,6 +188,8 @@ class MissionRun:
         bus = swarm.bus
         assert bus is not None and swarm.directory is not None
         swarm.directory.on_leave(lambda name, why: self._event(name, f"lost ({why})"))
+        if summary.died is not None:
+            raise SwarmStartError(str(summary.died))
         if summary.alive_after is None:
             missing = sorted(set(summary.agents) - swarm.alive())
             raise SwarmStartError(
@@ -227,7 +229,11 @@ class MissionRun:
         wall0 = time.monotonic()
         report = MissionReport(self.mission.file.name, Outcome.FAILED, "")
         try:
-            self.start()
+            try:
+                self.start()
+            except SwarmStartError as exc:  # a line for the user; the others stop (finally)
+                report.reason = str(exc)
+                return report
             assert self.swarm is not None
             report.alive_after_s = self.swarm.summary.alive_after
             report.ready_after_s = self.swarm.summary.ready_after

@@ -114,12 +114,18 @@ class Directory:
             return self._members.get(name)
 
     def wait_for(
-        self, names: Iterable[str], timeout: float, alive: bool = True, patient: bool = False
+        self,
+        names: Iterable[str],
+        timeout: float,
+        alive: bool = True,
+        patient: bool = False,
+        give_up: Callable[[], bool] | None = None,
     ) -> bool:
         """Block until all ``names`` are alive (or all gone, ``alive=False``); False on timeout.
 
         ``patient``: ``timeout`` [s] counts from the last progress (one more there), so that a
-        slow machine is slow, not failed.
+        slow machine is slow, not failed. ``give_up()``, asked at each change and every quarter
+        of the patience, ends the wait at once (False) when true: a process known dead.
         """
         wanted = set(names)
 
@@ -127,29 +133,41 @@ class Directory:
             current = {m.name for m in self._members.values() if m.alive}
             return wanted - current if alive else wanted & current
 
-        return not self._wait(pending, timeout, patient)
+        return not self._wait(pending, timeout, patient, give_up)
 
     def wait_until_ready(
-        self, names: Iterable[str], timeout: float, patient: bool = False
+        self,
+        names: Iterable[str],
+        timeout: float,
+        patient: bool = False,
+        give_up: Callable[[], bool] | None = None,
     ) -> dict[str, list[str]]:
         """Block until all ``names`` are alive and have heard every input they follow.
 
         Returns what is still missing after ``timeout`` [s], ``{agent: [key, ...]}``: an agent
         not alive waits for ``["alive"]``, one alive by its token but not heard beating yet for
-        ``["heartbeat"]``; empty when all are ready. ``patient``: as :meth:`wait_for`.
+        ``["heartbeat"]``; empty when all are ready. ``patient``, ``give_up``: as
+        :meth:`wait_for`.
         """
         wanted = sorted(set(names))
         return self._wait(
             lambda: {name: keys for name in wanted if (keys := self._missing(name))},
             timeout,
             patient,
+            give_up,
         )
 
-    def _wait(self, pending: Callable[[], _P], timeout: float, patient: bool = False) -> _P:
+    def _wait(
+        self,
+        pending: Callable[[], _P],
+        timeout: float,
+        patient: bool = False,
+        give_up: Callable[[], bool] | None = None,
+    ) -> _P:
         """Wait until ``pending()`` (run under the lock at each change) is empty; its last value.
 
         Gives up after ``timeout`` [s]; ``patient``: after ``timeout`` without a change of what
-        is pending.
+        is pending; at once when ``give_up()`` is true.
         """
         deadline = time.monotonic() + timeout
         last: _P | None = None
@@ -160,7 +178,7 @@ class Directory:
                     deadline = time.monotonic() + timeout  # progress: the wait starts again
                 last = left_over
                 left = deadline - time.monotonic()
-                if not left_over or left <= 0:
+                if not left_over or left <= 0 or (give_up is not None and give_up()):
                     return left_over
                 self._changed.wait(min(left, self.patience / 4))
 

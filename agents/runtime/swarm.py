@@ -138,6 +138,27 @@ def free_port() -> int:
 
 
 @dataclass
+class StartDeath:
+    """An agent whose process exited while the swarm started: its exit and its last error."""
+
+    agent: str
+    code: int  # its exit code, or minus the signal that ended it
+    error: str = ""  # the last line of its log, if it exited on an error of its own
+
+    def __str__(self) -> str:
+        if self.code < 0:
+            try:
+                how = f"killed by {signal.Signals(-self.code).name}"
+            except ValueError:
+                how = f"killed by signal {-self.code}"
+        else:
+            how = f"exit code {self.code}"
+        return f"{self.agent} exited during start-up ({how})" + (
+            f": {self.error}" if self.error else ""
+        )
+
+
+@dataclass
 class LaunchSummary:
     """What happened to a swarm."""
 
@@ -149,6 +170,7 @@ class LaunchSummary:
     exit_codes: dict[str, int | None] = field(default_factory=dict)
     killed: list[str] = field(default_factory=list)  # needed SIGKILL
     lost: list[tuple[str, str]] = field(default_factory=list)  # (agent, reason) while running
+    died: StartDeath | None = None  # the first agent whose process exited before all were ready
 
     def waiting_text(self) -> str:
         """The missing inputs in a line: ``sa (mm/robot/lmra/odom); vsa (...)``."""
@@ -263,13 +285,35 @@ class Swarm:
                     stdout=out,
                     stderr=subprocess.STDOUT,
                 )
-        if self.directory.wait_for(self.summary.agents, timeout, patient=True):
+        dead = self._exited_early
+        if self.directory.wait_for(self.summary.agents, timeout, patient=True, give_up=dead):
             self.summary.alive_after = time.monotonic() - started
             agents = self.summary.agents
-            self.summary.waiting = self.directory.wait_until_ready(agents, timeout, patient=True)
+            self.summary.waiting = self.directory.wait_until_ready(
+                agents, timeout, patient=True, give_up=dead
+            )
             if not self.summary.waiting:
                 self.summary.ready_after = time.monotonic() - started
+        self.summary.died = self._start_death()
         return self.summary
+
+    def _exited_early(self) -> bool:
+        """Whether an agent's process has exited (while the swarm starts: a death)."""
+        return any(process.poll() is not None for process in self.processes.values())
+
+    def _start_death(self) -> StartDeath | None:
+        """The first agent found exited, with the last line of its log if it raised."""
+        for name, process in self.processes.items():
+            code = process.poll()
+            if code is None:
+                continue
+            error = ""
+            if code > 0 and self.log_dir is not None:
+                with contextlib.suppress(OSError):
+                    text = (self.log_dir / f"{name}.log").read_text(errors="replace")
+                    error = next((line for line in reversed(text.splitlines()) if line), "")
+            return StartDeath(name, code, error[:300])
+        return None
 
     def _issue_keyring(self) -> Keyring:
         """New credentials for this swarm's identities, ``0600``, where the tools find them."""
@@ -361,4 +405,12 @@ class Swarm:
         self.stop()
 
 
-__all__ = ["AgentSpec", "LaunchSummary", "Swarm", "SwarmSpec", "free_port", "load_swarm"]
+__all__ = [
+    "AgentSpec",
+    "LaunchSummary",
+    "StartDeath",
+    "Swarm",
+    "SwarmSpec",
+    "free_port",
+    "load_swarm",
+]

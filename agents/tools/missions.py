@@ -127,10 +127,11 @@ def launch_command(
         else f"; object grasped: {report.object_grasped}"
     )
     out.print(
-        f"[{colour}]{report.outcome}[/{colour}]: {report.reason} "
+        f"[{colour}]{report.outcome}[/{colour}]: {escape(report.reason)} "
         f"({report.duration_s.get('sim', 0):.1f} s robot time, "
         f"{report.duration_s.get('wall', 0):.1f} s wall{what})",
         highlight=False,
+        soft_wrap=True,  # one line, whatever the terminal's width
     )
     if json_out:
         print_json(asdict(report))

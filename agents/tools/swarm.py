@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 
 from agents.errors import CredentialError, UsageError
 
@@ -66,19 +67,29 @@ def agent_command(
 def swarm_command(
     config: Annotated[Path, typer.Argument(help="Swarm file: robot, profile, agents.")],
     timeout: Annotated[float, typer.Option(help="Seconds to wait for all agents.")] = 10.0,
+    log_dir: Annotated[
+        Path | None, typer.Option(help="Where each agent's output goes (NAME.log).")
+    ] = None,
     json_out: JsonOption = False,
 ) -> None:
-    """Start every agent of a swarm file, one process each, until Ctrl-C."""
+    """Start every agent of a swarm file, one process each, until Ctrl-C.
+
+    Exit codes: 0 once stopped, 4 if an agent died during start-up or not all came up.
+    """
     from agents.runtime import Swarm, load_swarm
 
     try:
         spec = load_swarm(config)
     except ERRORS as exc:
         raise fail(exc) from None
-    swarm = Swarm(spec, config)
+    if log_dir is not None:
+        log_dir.mkdir(parents=True, exist_ok=True)
+    swarm = Swarm(spec, config, log_dir=log_dir)
     swarm.forward_signals()
     summary = swarm.start(timeout)
-    if summary.alive_after is None:
+    if summary.died is not None:
+        console.print(f"[red]{escape(str(summary.died))}[/red]", highlight=False, soft_wrap=True)
+    elif summary.alive_after is None:
         console.print(
             f"[red]not all agents came up within {timeout} s:[/red] alive {sorted(swarm.alive())}"
         )
@@ -105,7 +116,7 @@ def swarm_command(
         )
     else:
         console.print(f"stopped in {summary.stopped_after:.2f} s; exit codes {summary.exit_codes}")
-    raise typer.Exit(0 if summary.alive_after is not None else 4)
+    raise typer.Exit(0 if summary.alive_after is not None and summary.died is None else 4)
 
 
 @app.command("router")
