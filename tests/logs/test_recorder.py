@@ -18,6 +18,7 @@ from agents.logs.replay import Replayer
 from agents.mission import load_mission
 from agents.mission.run import MissionRun
 from agents.mission.view import SceneDescription
+from agents.robot.hri_loop import HEADING_DELAY
 from agents.robot.streams import OdometryReading
 from agents.runtime import Envelope, Heartbeat, Status, StatusRequest, content_class, is_inbox
 from agents.runtime.bus import ZenohBus
@@ -308,8 +309,12 @@ DROPPED_INPUTS = ("hri_samples_skipped", "hri_heading_waits_out")
 SLOWER = (1.0, 0.5, 0.25)  # the speeds (and replay rates) tried, each half the one before
 
 
-def _dropped(counters: dict[str, int]) -> dict[str, int]:
-    return {k: counters[k] for k in DROPPED_INPUTS if counters.get(k)}
+def _dropped(counters: dict[str, int], end_waits: int = 0) -> dict[str, int]:
+    """The inputs a loop dropped, but for ``end_waits`` odometry waits at the log's end."""
+    left = dict(
+        counters, hri_heading_waits_out=counters.get("hri_heading_waits_out", 0) - end_waits
+    )
+    return {k: left[k] for k in DROPPED_INPUTS if left.get(k, 0) > 0}
 
 
 def _record_every_sample_stepped(mission, tmp_path: Path) -> Path:
@@ -348,6 +353,14 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
     last_sample = max(
         json.loads(m.data)["stamp"] for m in iter_log(log) if m.key.endswith("/sim/sea")
     )
+    last_odometry = max(
+        json.loads(m.data)["stamp"] for m in iter_log(log) if m.key.endswith("/lmra/odom")
+    )
+    # the recorder stops between two readings: samples more than HEADING_DELAY after the log's
+    # last odometry make the live loop wait, once, for an odometry the recording never had (seen:
+    # 23 ms of samples past it, at every rate); those steps are not compared
+    compared_until = last_odometry + HEADING_DELAY
+    end_waits = 1 if last_sample > compared_until else 0
     spec = swarm_for(mission)
     live_spec = SwarmSpec.model_validate(
         {"robot": spec.robot, "clock": "sim", "agents": [spec.agent("lara").model_dump()]}
@@ -376,7 +389,7 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
                 time.sleep(0.05)
             status = swarm.bus.ask("lara", StatusRequest(), 5.0).content
             assert isinstance(status, Status) and status.counters["hri_errors"] == 0
-        if not (dropped := _dropped(status.counters)):
+        if not (dropped := _dropped(status.counters, end_waits)):
             break
     else:
         pytest.fail(f"the live LARA dropped inputs even at rate {SLOWER[-1]}: {dropped}")
@@ -385,7 +398,7 @@ def test_a_live_lara_against_its_recorded_peers_commands_the_same(tmp_path):
     # From the push's first step to the recording's last (the recorded LARA may have been
     # stopped with samples still queued), every recorded step has its live twin, bit for bit.
     start = min(s for s, v in recorded.items() if any(abs(x) > 1e-3 for x in v))
-    steps = sorted(s for s in recorded if s >= start)
+    steps = sorted(s for s in recorded if start <= s <= compared_until)
     assert not [s for s in steps if s not in live], "steps the live LARA did not take"
     differ = [
         s
