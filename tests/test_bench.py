@@ -103,5 +103,9 @@ def test_bench_runs_quick(script):
         }
         assert figures["collisions"] == 0 and figures["impossible_refused_rate"] == 1.0
     if script == "chaos.py":  # every mission ended as it should; nothing forged got through
-        assert figures["ended_as_expected"] == 1.0 and figures["outcome_missing"] == 0
+        assert figures["ended_as_expected"] == 1.0 and figures["outcome_missing"] == 0, (
+            figures["per_fault"],
+            figures["notes"],
+            done.stdout.split("\nquick")[0][-3000:],  # each trial: its fault, exit, outcome
+        )
         assert figures["forged_executed"] == 0 and figures["orphans"] == 0
