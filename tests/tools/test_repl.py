@@ -213,6 +213,17 @@ def test_far_goals_are_refused_and_abort_from_another_repl_stops_a_goto(tmp_path
     assert "beyond max_goal_distance" in out
     assert "protective stop: abort from the REPL" in out  # the goto's answer
     assert stops and taken, "the stop was sent and LMRA failed the goto for it"
-    # the first rest after the stop was sent (LMRA's stamps may run a tick ahead of the world's)
-    rest = next(t.stamp for t in truth if t.stamp > stops[0] and t.speed < 1e-6)
-    assert (rest - taken[0]) * 1e-9 <= 0.5, f"sent at {stops[0]}, taken at {taken[0]}, rest {rest}"
+    # the first rest after the base's last motion stamped before the stop: the REPL's, LMRA's
+    # and the world's clocks differ by up to a tick, and a base that brakes in 20 ms may be at
+    # rest at a stamp before the stop's (seen: 0.14 m/s at 18.80 s, at rest at 18.82 s, the stop
+    # stamped 18.8257 s; the next reading, a repeat, a keepalive later at 23.96 s)
+    moved = [t.stamp for t in truth if t.stamp <= max(stops[0], taken[0]) and t.speed > 1e-6]
+    assert moved, "the base was not moving when the stop came"
+    rest = next(t.stamp for t in truth if t.stamp > moved[-1] and t.speed < 1e-6)
+    after = [
+        (t.stamp, round(t.speed, 4)) for t in truth if stops[0] - 100_000_000 < t.stamp <= rest
+    ]
+    assert (rest - taken[0]) * 1e-9 <= 0.5, (
+        f"sent at {stops[0]}, taken at {taken[0]}, rest {rest}; the truth from 0.1 s before the "
+        f"stop until the rest (stamp, speed): {after[:40]}{' ...' if len(after) > 40 else ''}"
+    )
