@@ -285,7 +285,7 @@ class Swarm:
                     stdout=out,
                     stderr=subprocess.STDOUT,
                 )
-        dead = self._exited_early
+        dead = self._any_exited
         if self.directory.wait_for(self.summary.agents, timeout, patient=True, give_up=dead):
             self.summary.alive_after = time.monotonic() - started
             agents = self.summary.agents
@@ -297,23 +297,28 @@ class Swarm:
         self.summary.died = self._start_death()
         return self.summary
 
-    def _exited_early(self) -> bool:
+    def _first_exit(self) -> tuple[str, int] | None:
+        """(agent, exit code) of the first agent found whose process has exited."""
+        for name, process in self.processes.items():
+            if (code := process.poll()) is not None:
+                return name, code
+        return None
+
+    def _any_exited(self) -> bool:
         """Whether an agent's process has exited (while the swarm starts: a death)."""
-        return any(process.poll() is not None for process in self.processes.values())
+        return self._first_exit() is not None
 
     def _start_death(self) -> StartDeath | None:
         """The first agent found exited, with the last line of its log if it raised."""
-        for name, process in self.processes.items():
-            code = process.poll()
-            if code is None:
-                continue
-            error = ""
-            if code > 0 and self.log_dir is not None:
-                with contextlib.suppress(OSError):
-                    text = (self.log_dir / f"{name}.log").read_text(errors="replace")
-                    error = next((line for line in reversed(text.splitlines()) if line), "")
-            return StartDeath(name, code, error[:300])
-        return None
+        if (exited := self._first_exit()) is None:
+            return None
+        name, code = exited
+        error = ""
+        if code > 0 and self.log_dir is not None:
+            with contextlib.suppress(OSError):
+                text = (self.log_dir / f"{name}.log").read_text(errors="replace")
+                error = next((line for line in reversed(text.splitlines()) if line), "")
+        return StartDeath(name, code, error[:300])
 
     def _issue_keyring(self) -> Keyring:
         """New credentials for this swarm's identities, ``0600``, where the tools find them."""
