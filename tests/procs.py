@@ -57,9 +57,9 @@ def write_swarm(path: Path, robot: str, agents: dict[str, str], **extra: object)
 
 @contextmanager
 def hub(
-    robot: str, name: str = "tester", spec: Path | None = None
+    robot: str, name: str = "launcher", spec: Path | None = None
 ) -> Iterator[tuple[ZenohBus, str]]:
-    """A rendezvous router in this process, and a bus on it.
+    """A rendezvous router in this process, and a bus on it (as the launcher's, by default).
 
     With ``spec`` (a swarm file), the router is secured with a keyring for its agents, which it
     advertises so that ``mobman agent`` on its endpoint finds its credential; without, it is an
@@ -69,8 +69,14 @@ def hub(
     keyring, pointers = None, []
     scratch = tempfile.mkdtemp(prefix="mobman-test-keyring-")
     if spec is not None:
+        swarm = load_swarm(spec)
         keyring = Keyring.issue(
-            Path(scratch), robot, load_swarm(spec).clock_owners(), [endpoint], launcher_pid=None
+            Path(scratch),
+            robot,
+            swarm.clock_owners(),
+            [endpoint],
+            launcher_pid=None,
+            inboxes=swarm.permissions().inboxes(),
         )
         pointers = advertise(keyring, [endpoint])
     session = open_router([endpoint], keyring=keyring)

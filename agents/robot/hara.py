@@ -72,6 +72,7 @@ class HARA(Agent):
     """
 
     kind = "hara"
+    accepts = {GraspObject: ("sa",), AbortMission: ("sa",)}
 
     class Settings(RobotSettings):
         """HARA's settings."""

@@ -39,6 +39,7 @@ class HMRA(Agent):
     """
 
     kind = "hmra"
+    accepts = {MoveBase: ("hara",), CancelMove: ("hara",), AbortMission: ("sa",)}
 
     class Settings(MapSettings):
         """HMRA's settings."""

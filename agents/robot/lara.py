@@ -15,7 +15,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from pydantic import Field
 
-from agents.runtime import Agent, Envelope, Status
+from agents.runtime import OPERATORS, Agent, Envelope, Status
 from kinematics import DeltaKinematics, JointLimitError, MDHArm, UnreachableError
 from kinematics.config import ANGLE_SCALE, HRIConfig, SEADeltaAMRConfig, load_robot
 
@@ -62,6 +62,12 @@ class LARA(Agent):
     """
 
     kind = "lara"
+    accepts = {
+        MoveArm: ("hara", OPERATORS),
+        OpenGripper: ("hara", OPERATORS),
+        CloseGripper: ("hara", OPERATORS),
+        ProtectiveStop: ("sa", OPERATORS),
+    }
 
     class Settings(RobotSettings):
         """LARA's settings."""

@@ -24,7 +24,7 @@ from agents.control.limits import MotionLimits, TwistLimiter
 from agents.control.navigation import NavigationStatus, PathFollower, points_from_ranges
 from agents.control.planner import LatticePlanner, PlannedPath
 from agents.control.world_model import ObstacleMap
-from agents.runtime import Agent, Envelope, Handle
+from agents.runtime import OPERATORS, Agent, Envelope, Handle
 from kinematics import Odometry, Pose2D, drive_from_config
 from kinematics.config import LENGTH_SCALE, load_robot
 
@@ -49,6 +49,12 @@ class LMRA(Agent):
     """
 
     kind = "lmra"
+    accepts = {
+        MoveTo: ("hmra", OPERATORS),
+        CancelMove: ("hmra", OPERATORS),
+        ProtectiveStop: ("sa", OPERATORS),
+        ResumeMotion: (OPERATORS,),
+    }
 
     class Settings(RobotSettings):
         """LMRA's settings."""

@@ -18,7 +18,7 @@ from typing import Any
 from pydantic import Field
 
 from agents.control.placement import plan_placement
-from agents.runtime import Agent, Envelope, Failure, Performative
+from agents.runtime import OPERATORS, Agent, Envelope, Failure, Performative
 from kinematics import Pose2D
 
 from .protocol import (
@@ -45,6 +45,7 @@ class SA(Agent):
     """
 
     kind = "sa"
+    accepts = {GraspMission: (OPERATORS,), AbortMission: (OPERATORS,)}
 
     class Settings(MapSettings):
         """SA's settings."""

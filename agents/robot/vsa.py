@@ -53,6 +53,7 @@ class VSA(Agent):
     """
 
     kind = "vsa"
+    accepts = {LocateObject: ("hara",)}
 
     class Settings(RobotSettings):
         """VSA's settings."""

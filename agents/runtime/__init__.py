@@ -33,6 +33,7 @@ from .envelope import (
 )
 from .keys import Key, KeyKind, is_inbox
 from .modules import expect_reply
+from .permissions import AGENTS, OPERATORS, Grant, Permissions, PermissionTable
 from .process import on_signals, run_agent
 from .registry import agent_class
 from .security import Credential, Keyring, advertised_keyring, find_credential
@@ -40,6 +41,11 @@ from .swarm import AgentSpec, LaunchSummary, Swarm, SwarmSpec, free_port, load_s
 from .timing import RateLoop, cpu_seconds, percentile_us
 
 __all__ = [
+    "AGENTS",
+    "OPERATORS",
+    "Grant",
+    "PermissionTable",
+    "Permissions",
     "Credential",
     "Keyring",
     "advertised_keyring",

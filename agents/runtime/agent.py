@@ -4,13 +4,16 @@ Hentout et al. (Fig. 5) give every agent five modules (:mod:`agents.runtime.modu
 :class:`Agent` wires them, runs the timers and owns the lifecycle (py_trees style):
 ``__init__`` configures (no I/O), :meth:`Agent.setup` opens the bus and declares liveliness,
 :meth:`Agent.run` loops (steps never block on the bus), :meth:`Agent.shutdown` releases
-everything. A subclass registers its handlers and behaviours in :meth:`Agent.on_setup`::
+everything. A subclass says who may send it what (:attr:`Agent.accepts`, see
+:mod:`~agents.runtime.permissions`) and registers its handlers and behaviours in
+:meth:`Agent.on_setup`::
 
     class Greeter(Agent):
         kind = "greeter"
+        accepts = {Hello: (AGENTS, OPERATORS)}
 
         def on_setup(self) -> None:
-            self.decision.on(Ping, lambda envelope, ping: Pong(payload=ping.payload))
+            self.decision.on(Hello, lambda envelope, hello: Hello(text=f"hi {envelope.sender}"))
 """
 
 from __future__ import annotations
@@ -45,6 +48,7 @@ from .modules import (
     StreamItem,
     Supervision,
 )
+from .permissions import OPERATORS, Permissions, Senders, merged
 
 T = TypeVar("T")
 log = logging.getLogger("mobman.agent")
@@ -82,6 +86,12 @@ class Agent:
     heartbeat_hz: ClassVar[float] = 5.0  # and at once whenever state, activity or inputs change
     MAX_WAIT: ClassVar[float] = 0.25  # [s] of wall time the loop waits at most before it looks
     lockstep_followers: list[str]  # a clock owner in lock-step waits for these agents
+    # who may send which content (a subclass's rows add to its bases'; permissions.py)
+    accepts: ClassVar[dict[type[Content], Senders]] = {
+        Ping: (OPERATORS,),
+        StatusRequest: (OPERATORS,),
+        Shutdown: ("launcher",),
+    }
 
     def __init__(
         self,
@@ -111,9 +121,19 @@ class Agent:
         self._listen_while_serving = False  # its directory hears beats only while serving
         self._worker: ThreadPoolExecutor | None = None
         self.lockstep_followers = []
+        self.permissions = Permissions(self.grants())  # run_agent resolves it for the swarm
         self.decision.on(Ping, lambda _envelope, ping: Pong(payload=ping.payload))
         self.decision.on(Shutdown, self._on_shutdown)
         self.decision.on(StatusRequest, lambda _envelope, _request: self.status())
+
+    @classmethod
+    def grants(cls) -> dict[str, Senders]:
+        """Content kind name → who may send it: :attr:`accepts` of this kind and its bases."""
+        return merged(
+            {content.kind_name(): who for content, who in klass.__dict__["accepts"].items()}
+            for klass in reversed(cls.__mro__)
+            if "accepts" in klass.__dict__
+        )
 
     @property
     def bus(self) -> Bus:

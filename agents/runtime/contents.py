@@ -27,7 +27,9 @@ class Failure(Content):
 
     kind: Literal["Failure"] = "Failure"
     reason: str
-    error: str = "error"  # a short class: invalid, unknown_kind, deadline, refused, error
+    error: str = (
+        "error"  # a short class: invalid, unknown_kind, deadline, refused, not_permitted, error
+    )
 
     def explanation(self) -> str:
         """The reason."""

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple, TypeVar
 
 from pydantic import BaseModel
 
-from agents.errors import AgentError, NoReply, ReplyError
+from agents.errors import AgentError, InvalidValueError, NoReply, ReplyError
 
 from .bus import Bus, Handle, Latest, in_handler
 from .contents import AgentState, Failure, Heartbeat
@@ -205,14 +205,22 @@ class Decision:
     def __init__(self, agent: Agent) -> None:
         self.agent = agent
         self.handlers: dict[str, Handler] = {}
+        self._refused: set[tuple[str, str]] = set()  # (sender, kind) pairs refused and logged
 
     def on(self, content: type[C], handler: Callable[[Envelope, C], Content | None]) -> None:
         """Handle envelopes carrying ``content``: ``handler(envelope, content)``.
 
         A content the handler returns answers a request (``inform``); one that answers later,
-        or otherwise, returns None and replies through :class:`Action`.
+        or otherwise, returns None and replies through :class:`Action`. The agent's kind must
+        say who may send it (:attr:`Agent.accepts`): a handler nobody may reach is an error.
         """
-        self.handlers[content.kind_name()] = handler
+        kind = content.kind_name()
+        if kind not in self.agent.permissions.grants:
+            raise InvalidValueError(
+                f"{type(self.agent).__name__} handles {kind} but grants it to no sender: "
+                f"add {kind}: (senders, ...) to its accepts (agents.runtime.permissions)"
+            )
+        self.handlers[kind] = handler
 
     def decide(self, envelope: Envelope) -> None:
         """Run the handler of ``envelope``'s kind; reply for requests; never raise."""
@@ -231,6 +239,9 @@ class Decision:
                     Performative.REFUSE,
                 )
             return
+        if not agent.permissions.permits(envelope.sender, envelope.content.kind):
+            self._not_permitted(envelope)
+            return
         try:
             answer = handler(envelope, envelope.content)
         except Exception as exc:  # noqa: BLE001 - a handler error must not kill the agent
@@ -245,6 +256,25 @@ class Decision:
             return
         if answer is not None and request:
             agent.action.reply(envelope, answer)
+
+    def _not_permitted(self, envelope: Envelope) -> None:
+        """Refuse what the sender's role does not allow: counted, answered, never acted on."""
+        agent, kind = self.agent, envelope.content.kind
+        agent.supervision.count("not_permitted")
+        pair = (envelope.sender, kind)
+        if pair not in self._refused and len(self._refused) < 256:  # a flood is no log flood
+            self._refused.add(pair)
+            log.warning("%s: %s may not send %s here; refused", agent.name, envelope.sender, kind)
+        if envelope.performative in (Performative.FAILURE, Performative.REFUSE):
+            return
+        agent.action.reply(
+            envelope,
+            Failure(
+                reason=f"{envelope.sender} may not send {kind} to {agent.name}",
+                error="not_permitted",
+            ),
+            Performative.FAILURE,
+        )
 
 
 class Action:

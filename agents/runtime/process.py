@@ -96,6 +96,7 @@ def run_agent(
     entry = spec.agent(name)
     clock = WallClock() if spec.clock == "wall" else SimClock(lockstep=spec.clock == "lockstep")
     agent = agent_class(entry.kind)(name, spec.robot, entry.settings, clock)
+    agent.permissions = agent.permissions.within(spec.roster())
     if agent.clock_owner and spec.clock == "lockstep":
         agent.lockstep_followers = [a.name for a in spec.agents if a.name != name]
     endpoints = connect if connect is not None else (spec.connect or None)

@@ -7,10 +7,13 @@ password dictionary. The rendezvous is a Zenoh router that authenticates every s
 user and password (a session without them is refused at the handshake) and enforces
 :func:`access_control`, generated from the swarm's agents:
 
-- an agent puts on its own streams (``mm/<robot>/<agent>/**``), on any inbox *as itself*
-  (``mm/<robot>/*/inbox/<agent>``), declares its own liveliness token and nothing else; only
-  the clock owner (the simulator, or a physical driver) puts on ``mm/<robot>/clock``;
-- ``repl`` and ``view`` (operators) put on every inbox as themselves, never on a stream;
+- an agent puts on its own streams (``mm/<robot>/<agent>/**``), *as itself* on the inboxes of
+  the agents it may address or that may address it (``mm/<robot>/<peer>/inbox/<agent>``: the
+  swarm's :class:`~agents.runtime.permissions.PermissionTable`), declares its own liveliness
+  token and nothing else; only the clock owner (the simulator, or a physical driver) puts on
+  ``mm/<robot>/clock``;
+- ``launcher``, ``repl`` and ``view`` (operators) put on the inboxes their grants reach, as
+  themselves, never on a stream;
 - ``recorder`` only listens; ``replay`` puts on nothing of a live swarm (a log is not played
   into a robot);
 - everyone with an identity may listen to every key of the robot (every message recordable).
@@ -29,6 +32,7 @@ import re
 import secrets
 import stat
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -125,8 +129,14 @@ def roles_of(agents: dict[str, bool]) -> dict[str, Role]:
     return {**roles, **TOOLS}
 
 
-def access_control(robot: str, roles: dict[str, Role]) -> dict[str, Any]:
-    """Zenoh's ``access_control`` block for a robot's identities (deny what is not granted)."""
+def access_control(
+    robot: str, roles: dict[str, Role], inboxes: Mapping[str, frozenset[str]] | None = None
+) -> dict[str, Any]:
+    """Zenoh's ``access_control`` block for a robot's identities (deny what is not granted).
+
+    ``inboxes``: identity -> the agents whose inboxes it may put on (as itself); None: every
+    agent's.
+    """
     base = f"{PREFIX}/{robot}"
     rules: list[dict[str, Any]] = [
         _rule(
@@ -147,7 +157,8 @@ def access_control(robot: str, roles: dict[str, Role]) -> dict[str, Any]:
     subjects, policies = [], []
     for name, role in sorted(roles.items()):
         check_name(name, "identity")
-        puts = _puts(base, name, role)
+        to = None if inboxes is None else sorted(inboxes.get(name, ()))
+        puts = _puts(base, name, role, to)
         own = []  # this identity's own rules: what it may put, its token
         if puts:
             own.append(f"put {name}")
@@ -168,9 +179,11 @@ def access_control(robot: str, roles: dict[str, Role]) -> dict[str, Any]:
     }
 
 
-def _puts(base: str, name: str, role: Role) -> list[str]:
-    """The keys ``name`` may put on."""
-    inboxes = [f"{base}/*/inbox/{name}"]
+def _puts(base: str, name: str, role: Role, to: list[str] | None) -> list[str]:
+    """The keys ``name`` may put on: ``to``'s inboxes (None: every agent's), its streams."""
+    inboxes = (
+        [f"{base}/{r}/inbox/{name}" for r in to] if to is not None else [f"{base}/*/inbox/{name}"]
+    )
     if role is Role.AGENT:
         return [f"{base}/{name}/**", *inboxes]
     if role is Role.CLOCK:
@@ -205,6 +218,7 @@ class Keyring:
     directory: Path
     robot: str
     roles: dict[str, Role]
+    inboxes: Mapping[str, frozenset[str]] | None = None  # identity -> whose inboxes (None: all)
 
     @property
     def dictionary(self) -> Path:
@@ -221,7 +235,7 @@ class Keyring:
 
     def access_control(self) -> dict[str, Any]:
         """The router's rules for these identities."""
-        return access_control(self.robot, self.roles)
+        return access_control(self.robot, self.roles, self.inboxes)
 
     @classmethod
     def issue(
@@ -233,6 +247,7 @@ class Keyring:
         *,
         tls_root_ca: str | None = None,
         launcher_pid: int | None = None,
+        inboxes: Mapping[str, frozenset[str]] | None = None,
     ) -> Keyring:
         """New passwords for every identity of a swarm, written ``0600`` under ``directory``.
 
@@ -243,8 +258,10 @@ class Keyring:
             endpoints: where the rendezvous listens (written into each credential).
             tls_root_ca: the CA certificate (PEM path) clients verify a ``tls/`` router with.
             launcher_pid: the process holding the rendezvous (a stale keyring is skipped).
+            inboxes: identity -> the agents whose inboxes it may put on (the swarm's
+                ``PermissionTable.inboxes()``); None lets each put on every inbox as itself.
         """
-        keyring = cls(directory, robot, roles_of(agents))
+        keyring = cls(directory, robot, roles_of(agents), inboxes)
         lines = []
         for identity in keyring.roles:
             password = secrets.token_urlsafe(24)

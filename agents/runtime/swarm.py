@@ -38,6 +38,7 @@ from .bus import ZenohBus, open_router
 from .clock import Clock, WallClock
 from .directory import Directory
 from .keys import check_name
+from .permissions import PermissionTable
 from .process import LAUNCHED, on_signals
 from .registry import agent_class
 from .security import Credential, Keyring, advertise, withdraw
@@ -109,6 +110,15 @@ class SwarmSpec(BaseModel):
     def clock_owners(self) -> dict[str, bool]:
         """{agent name: its kind owns the clock}: the identities of the swarm's agents."""
         return {a.name: bool(agent_class(a.kind).clock_owner) for a in self.agents}
+
+    def roster(self) -> dict[str, str]:
+        """{agent name: its kind} (the class's ``kind``: a ``module:Class`` path resolved)."""
+        return {a.name: agent_class(a.kind).kind for a in self.agents}
+
+    def permissions(self) -> PermissionTable:
+        """Who may send which content kind to which agent of this swarm (permissions.py)."""
+        grants = {a.name: agent_class(a.kind).grants() for a in self.agents}
+        return PermissionTable.of(grants, self.roster())
 
     def agent(self, name: str) -> AgentSpec:
         """The spec of ``name``; UnknownNameError lists the known ones."""
@@ -334,6 +344,7 @@ class Swarm:
             self.spec.clock_owners(),
             self.endpoint,
             launcher_pid=os.getpid(),
+            inboxes=self.spec.permissions().inboxes(),
         )
         return self.keyring
 

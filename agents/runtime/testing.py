@@ -14,6 +14,7 @@ from agents.errors import AgentError
 
 from .agent import Agent
 from .envelope import Content, Envelope
+from .permissions import AGENTS, OPERATORS
 
 
 class Echo(Content):
@@ -51,6 +52,12 @@ class EchoAgent(Agent):
     """Answers :class:`Echo` with the same content, :class:`Slow` late or never, relays."""
 
     kind = "echo"
+    accepts = {
+        Echo: (AGENTS, OPERATORS),
+        Slow: (AGENTS, OPERATORS),
+        Note: (AGENTS, OPERATORS),
+        Relay: (AGENTS, OPERATORS),
+    }
 
     def on_setup(self) -> None:
         """Register the handlers."""

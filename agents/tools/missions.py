@@ -179,6 +179,49 @@ def validate_command(
     raise typer.Exit(2 if failed else 0)
 
 
+@app.command("permissions")
+def permissions_command(
+    file: Annotated[
+        str, typer.Argument(help="A mission (a shipped name or a file) or a swarm file.")
+    ],
+    markdown: Annotated[bool, typer.Option(help="Print the table as Markdown.")] = False,
+    json_out: JsonOption = False,
+) -> None:
+    """Who may send which content kind to which agent; the receivers refuse the rest.
+
+    The rows come from each agent kind's grants (its ``accepts``), resolved for the file's
+    swarm; the router opens only the inboxes they need (docs/security.md).
+    """
+    from agents.mission import find_mission, load_mission, swarm_for
+    from agents.runtime import load_swarm
+    from kinematics.config import read_yaml
+
+    try:
+        path = Path(file) if Path(file).is_file() else find_mission(file)
+        _, data = read_yaml(path)
+        is_swarm = isinstance(data, dict) and "agents" in data and "mission" not in data
+        spec = load_swarm(path) if is_swarm else swarm_for(load_mission(path))
+        grants = spec.permissions()
+    except ERRORS as exc:
+        raise fail(exc) from None
+    if json_out:
+        rows = [
+            {"receiver": r.receiver, "content": r.content, "senders": r.senders}
+            for r in grants.rows
+        ]
+        print_json({"robot": spec.robot, "permissions": rows})
+        return
+    if markdown:
+        print(grants.markdown(), end="")
+        return
+    listing = table(
+        f"who may send what to robot {spec.robot}'s agents", "receiver", "content", "senders"
+    )
+    for row in grants.rows:
+        listing.add_row(row.receiver, row.content, ", ".join(row.senders))
+    console.print(listing)
+
+
 @app.command("missions")
 def missions_command(json_out: JsonOption = False) -> None:
     """List the shipped missions: ``mobman launch NAME`` runs one, ``mobman init`` copies them."""
@@ -223,4 +266,10 @@ def init_command(
     )
 
 
-__all__ = ["init_command", "launch_command", "missions_command", "validate_command"]
+__all__ = [
+    "init_command",
+    "launch_command",
+    "missions_command",
+    "permissions_command",
+    "validate_command",
+]

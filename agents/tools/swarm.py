@@ -171,6 +171,7 @@ def router_command(
                 spec.clock_owners(),
                 endpoints,
                 tls_root_ca=None if tls_root_ca is None else str(tls_root_ca.resolve()),
+                inboxes=spec.permissions().inboxes(),
             )
         session = open_router(
             endpoints,

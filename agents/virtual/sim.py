@@ -98,6 +98,7 @@ class SimAgent(Agent):
     """
 
     kind = "sim"
+    accepts = {StartPerson: ("launcher",)}
 
     clock_owner = True
     deliver_inline = False  # every message wakes the loop, which may be waiting (run)

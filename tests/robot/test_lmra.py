@@ -197,7 +197,7 @@ def test_a_move_past_its_deadline_stops_the_base(swarm):
     from agents.runtime import ZenohBus
 
     swarm, truth, odom, clock = swarm
-    timed = ZenohBus("fig8", "timed", session=swarm.bus.session, now=clock.now)  # robot time
+    timed = ZenohBus("fig8", "repl", session=swarm.bus.session, now=clock.now)  # an operator
     try:
         here = truth[-1]
         ahead = next(  # 3 m straight ahead, or the nearest free direction to it

@@ -51,6 +51,7 @@ class FakeLara(Agent):
     """Answers the arm and the gripper at once; closes on ``held``."""
 
     held: str | None = "cube"
+    accepts = {MoveArm: ("hara",), OpenGripper: ("hara",), CloseGripper: ("hara",)}
 
     def on_setup(self) -> None:
         self.log: list[str] = []
@@ -75,6 +76,7 @@ class FakeVsa(Agent):
     """Sees the object ``offset`` [m] from where it is asked to look, or nothing (None)."""
 
     offset: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
+    accepts = {LocateObject: ("hara",)}
 
     def on_setup(self) -> None:
         self.asked: list[LocateObject] = []
@@ -97,19 +99,22 @@ class FakeVsa(Agent):
 
 
 @contextmanager
-def running(*agents: Agent, hub: LocalHub) -> Iterator[LocalBus]:
-    """Set the agents up on ``hub``, run each on a thread; a tester's bus with odom and joints."""
+def running(*agents: Agent, hub: LocalHub, tester: str = "sa") -> Iterator[LocalBus]:
+    """Set the agents up on ``hub``, run each on a thread; a tester's bus with odom and joints.
+
+    ``tester``: whom the tester's bus plays (each agent accepts its requests from their senders).
+    """
     stop = threading.Event()
     for agent in agents:
         agent.setup(LocalBus(hub, "r", agent.name, now=agent.clock.now))
     threads = [threading.Thread(target=a.run, args=(stop,), daemon=True) for a in agents]
     for thread in threads:
         thread.start()
-    tester = LocalBus(hub, "r", "tester")
-    tester.publish(tester.key("lmra", "odom"), OdometryReading(stamp=0, x=0.0, y=0.0, theta=0.0))
-    tester.publish(tester.key("lara", "joints"), JointState(stamp=0, q=START_Q, v=[0.0] * 6))
+    bus = LocalBus(hub, "r", tester)
+    bus.publish(bus.key("lmra", "odom"), OdometryReading(stamp=0, x=0.0, y=0.0, theta=0.0))
+    bus.publish(bus.key("lara", "joints"), JointState(stamp=0, q=START_Q, v=[0.0] * 6))
     try:
-        yield tester
+        yield bus
     finally:
         stop.set()
         for thread in threads:
@@ -187,7 +192,7 @@ def test_hara_refuses_a_correction_beyond_its_limit():
 def test_hmra_has_no_new_position_for_a_target_out_of_reach():
     hub = LocalHub()
     hmra = HMRA("hmra", "r", {"robot_config": str(ROBOT)})
-    with running(hmra, hub=hub) as tester:
+    with running(hmra, hub=hub, tester="hara") as tester:
         reply = tester.ask("hmra", MoveBase(target=target((2.0, 1.0, 2.5))), timeout=patience(30.0))
     assert reply.performative == Performative.FAILURE
     assert "no New Position" in reply.content.reason  # type: ignore[attr-defined]
@@ -199,7 +204,7 @@ def test_sa_refuses_without_its_agents_and_for_an_unreachable_target():
     sa = SA("sa", "r", {"robot_config": str(ROBOT), "watch": []})
     lonely = SA("lonely", "r", {"robot_config": str(ROBOT)})
     mission = GraspMission(object="cube", target=target((2.0, 1.0, 2.5)), size=(0.04,) * 3)
-    with running(sa, lonely, hub=hub) as tester:
+    with running(sa, lonely, hub=hub, tester="repl") as tester:
         alone = tester.ask("lonely", mission, timeout=patience(30.0))
         high = tester.ask("sa", mission, timeout=patience(30.0))
     assert alone.performative == Performative.REFUSE

@@ -4,6 +4,8 @@ import pytest
 
 from agents.errors import NoReply, ReplyError
 from agents.runtime import (
+    AGENTS,
+    OPERATORS,
     AgentState,
     ClockTick,
     Content,
@@ -33,6 +35,8 @@ class Unhandled(Content):
 
 
 class Fragile(Agent):
+    accepts = {Boom: (OPERATORS,)}
+
     def on_setup(self):
         self.decision.on(Boom, self._boom)
 
@@ -44,7 +48,7 @@ class Fragile(Agent):
 def world():
     hub = LocalHub()
     clock = SimClock()
-    client = LocalBus(hub, "r", "client", now=clock.now)
+    client = LocalBus(hub, "r", "repl", now=clock.now)  # an operator: it may ping, ask status
     replies: list[Envelope] = []
     client.open_inbox(replies.append)
     return hub, clock, client, replies
@@ -199,6 +203,8 @@ def test_an_agent_waits_for_each_input_it_follows_until_a_valid_message_arrives(
 
 
 class Impatient(Agent):
+    accepts = {Boom: (OPERATORS,)}
+
     def on_setup(self):
         self.decision.on(Boom, lambda envelope, boom: self.bus.ask("anyone", Ping(), 1.0))
 
@@ -253,6 +259,12 @@ def test_watch_peers_forgives_a_moment_of_silence_but_not_a_death():
     watcher.shutdown()
 
 
+class Pingable(EchoAgent):
+    """An echo agent any agent may ping (a subclass's row replaces its base's)."""
+
+    accepts = {Ping: (AGENTS, OPERATORS)}
+
+
 class Asker(Agent):
     """Asks ``echo`` for what a test says, expecting an Echo; records what came back."""
 
@@ -265,7 +277,7 @@ class Asker(Agent):
 
 def test_a_reply_reaches_on_reply_typed_and_anything_else_on_failure_with_its_reason(world):
     hub, clock, client, replies = world
-    asker, echo = start(hub, clock, Asker, "asker"), start(hub, clock, EchoAgent, "echo")
+    asker, echo = start(hub, clock, Asker, "asker"), start(hub, clock, Pingable, "echo")
 
     def settle():
         for _ in range(3):
@@ -299,6 +311,8 @@ def test_handlers_get_the_content_typed_by_its_class():
     seen = []
 
     class Typed(Agent):
+        accepts = {Echo: (AGENTS,)}
+
         def on_setup(self):
             self.decision.on(Echo, lambda envelope, echo: seen.append((envelope.sender, echo)))
 

@@ -21,9 +21,9 @@ import pytest
 import zenoh
 
 from agents.errors import CredentialError
-from agents.robot.protocol import MissionAccomplished, MoveTo
+from agents.robot.protocol import AbortMission, MissionAccomplished, MoveArm, MoveTo
 from agents.robot.streams import WheelCommand
-from agents.runtime import Credential, Envelope, Performative, StatusRequest
+from agents.runtime import Credential, Envelope, Performative, Shutdown, StatusRequest
 from agents.runtime.security import Keyring, Role, access_control
 from agents.runtime.swarm import free_port
 from tests.procs import ROOT, launch
@@ -80,13 +80,32 @@ class Watch:
         self.poses: list[tuple[float, float]] = []
         self.keys: list[str] = []
         self.lock = threading.Lock()
+        self.arm: list[list[float]] = []
         self.session.declare_subscriber(f"mm/{ROBOT}/sim/truth", self._truth)
+        self.session.declare_subscriber(f"mm/{ROBOT}/sim/joints", self._joints)
         self.session.declare_subscriber(f"mm/{ROBOT}/**", self._any)
 
     def _truth(self, sample: zenoh.Sample) -> None:
         data = json.loads(sample.payload.to_bytes())
         with self.lock:
             self.poses.append((data["x"], data["y"]))
+
+    def _joints(self, sample: zenoh.Sample) -> None:
+        q = json.loads(sample.payload.to_bytes())["q"]
+        with self.lock:
+            self.arm.append(q)
+
+    def arm_mark(self) -> int:
+        with self.lock:
+            return len(self.arm)
+
+    def arm_moved_since(self, index: int) -> float:
+        """[rad] the most any joint got from where it was at sample ``index``."""
+        with self.lock:
+            arm = self.arm[index:]
+        return max(
+            (max(abs(a - b) for a, b in zip(arm[0], q, strict=True)) for q in arm), default=0.0
+        )
 
     def _any(self, sample: zenoh.Sample) -> None:
         with self.lock:
@@ -179,39 +198,124 @@ def test_a_tools_credential_drives_nothing(idle_swarm):
         watch.close()
 
 
-def test_a_compromised_agent_cannot_speak_as_another(idle_swarm):
-    """HARA's credential: its own streams and inboxes as itself, and nothing of HMRA's."""
-    endpoint, keyring = idle_swarm
-    watch = Watch(endpoint, keyring)
-    hara = raw_session(endpoint, Credential.read(keyring / "hara.json"))
+def ask_status(endpoint: str, keyring: Path, agent: str) -> Envelope:
+    """``agent``'s Status, asked with the REPL's credential (an operator may ask it)."""
+    repl = raw_session(endpoint, Credential.read(keyring / "repl.json"))
     replies: list[Envelope] = []
-    hara.declare_subscriber(
-        f"mm/{ROBOT}/hara/inbox/*",
+    repl.declare_subscriber(
+        f"mm/{ROBOT}/repl/inbox/*",
         lambda s: replies.append(Envelope.from_json(s.payload.to_bytes())),
     )
+    try:
+        time.sleep(0.3)  # the router hears the subscription before the reply comes
+        request = Envelope.from_json(envelope("repl", agent, StatusRequest()))
+        repl.put(f"mm/{ROBOT}/{agent}/inbox/repl", request.to_json())
+        deadline = time.monotonic() + patience(5)
+        while time.monotonic() < deadline:
+            answer = next((r for r in replies if r.in_reply_to == request.id), None)
+            if answer is not None:
+                return answer
+            time.sleep(0.05)
+        raise AssertionError(f"{agent} did not answer the REPL's StatusRequest")
+    finally:
+        repl.close()
+
+
+class Agentless:
+    """A compromised identity's bare session, with what comes back to its inbox."""
+
+    def __init__(self, endpoint: str, keyring: Path, identity: str) -> None:
+        self.identity = identity
+        self.session = raw_session(endpoint, Credential.read(keyring / f"{identity}.json"))
+        self.replies: list[Envelope] = []
+        self.session.declare_subscriber(
+            f"mm/{ROBOT}/{identity}/inbox/*",
+            lambda s: self.replies.append(Envelope.from_json(s.payload.to_bytes())),
+        )
+
+    def put(self, receiver: str, content, as_sender: str | None = None, key: str | None = None):  # noqa: ANN001
+        """Put ``content`` on ``receiver``'s inbox: as itself, unless told otherwise."""
+        sender = as_sender or self.identity
+        self.session.put(
+            f"mm/{ROBOT}/{receiver}/inbox/{key or self.identity}",
+            envelope(sender, receiver, content),
+        )
+
+    def failures(self, error: str) -> list[Envelope]:
+        return [
+            r
+            for r in self.replies
+            if r.performative == Performative.FAILURE and r.content.error == error
+        ]
+
+    def close(self) -> None:
+        self.session.close()
+
+
+def test_a_compromised_agent_cannot_speak_as_another(idle_swarm):
+    """HARA's credential: its own streams, the inboxes of its peers as itself, nothing more."""
+    endpoint, keyring = idle_swarm
+    watch = Watch(endpoint, keyring)
+    hara = Agentless(endpoint, keyring, "hara")
     try:
         time.sleep(0.5)
         start = watch.mark()
         move = MoveTo(x=1e9, y=0, theta=0)
         wheels = WheelCommand(stamp=0, rates=[1e6, 1e6]).model_dump_json()
         for _ in range(20):
-            hara.put(f"mm/{ROBOT}/lmra/inbox/hmra", envelope("hmra", "lmra", move))  # the router
-            hara.put(f"mm/{ROBOT}/lmra/inbox/hara", envelope("hmra", "lmra", move))  # LMRA's bus
-            hara.put(f"mm/{ROBOT}/hara/wheel_cmd", wheels)  # the simulator follows LMRA's only
+            hara.put("lmra", move, as_sender="hmra", key="hmra")  # the router: not its key
+            hara.put("lmra", move)  # the router: HARA does not address LMRA
+            hara.put("hmra", AbortMission(reason="forged"), as_sender="sa")  # HMRA's bus
+            hara.session.put(f"mm/{ROBOT}/hara/wheel_cmd", wheels)  # the sim follows LMRA's
             time.sleep(0.05)
-        status = Envelope.from_json(envelope("hara", "lmra", StatusRequest()))
-        hara.put(f"mm/{ROBOT}/lmra/inbox/hara", status.to_json())
-        deadline = time.monotonic() + patience(5)
-        while time.monotonic() < deadline and not any(r.in_reply_to == status.id for r in replies):
-            time.sleep(0.05)
+        status = ask_status(endpoint, keyring, "hmra")
         assert watch.moved_since(start) < 1e-3
-        forged = [r for r in replies if r.performative == Performative.FAILURE]
-        assert len(forged) == 20 and all(r.content.error == "forged" for r in forged)
-        answer = next(r for r in replies if r.in_reply_to == status.id)
-        assert answer.content.counters["rejected"] >= 20
-        assert not any(k == f"mm/{ROBOT}/lmra/inbox/hmra" for k in watch.keys)
+        forged = hara.failures("forged")
+        assert len(forged) == 20 and all(r.sender == "hmra" for r in forged)
+        assert status.content.counters["rejected"] >= 20
+        assert not any(k.startswith(f"mm/{ROBOT}/lmra/inbox/h") for k in watch.keys)
     finally:
         hara.close()
+        watch.close()
+
+
+def test_each_identity_may_ask_only_what_its_role_asks(idle_swarm):
+    """VSA's and SA's credentials ask LMRA to drive and LARA to move the arm: nothing moves.
+
+    VSA may address neither (the router drops its puts); SA may tell both a protective stop,
+    so its puts arrive, and the receivers refuse them: ``failure``, ``not_permitted``, counted.
+    """
+    endpoint, keyring = idle_swarm
+    watch = Watch(endpoint, keyring)
+    vsa, sa = Agentless(endpoint, keyring, "vsa"), Agentless(endpoint, keyring, "sa")
+    try:
+        time.sleep(0.5)
+        start, arm_start = watch.mark(), watch.arm_mark()
+        before = {a: ask_status(endpoint, keyring, a).content.counters for a in ("lmra", "lara")}
+        moves = {"lmra": MoveTo(x=1.0, y=0.5, theta=0), "lara": MoveArm(q=[0.3] * 6)}
+        for _ in range(10):
+            for receiver, content in moves.items():
+                vsa.put(receiver, content)
+                sa.put(receiver, content)
+            vsa.put("hara", Shutdown(reason="forged"))  # the pair is open (LocateObject)
+            time.sleep(0.05)
+        after = {a: ask_status(endpoint, keyring, a).content.counters for a in ("lmra", "lara")}
+        time.sleep(0.5)
+        assert watch.moved_since(start) < 1e-3
+        assert watch.arm_moved_since(arm_start) < 1e-6
+        refused = sa.failures("not_permitted")
+        assert sorted({r.sender for r in refused}) == ["lara", "lmra"] and len(refused) == 20
+        assert "sa may not send MoveTo to lmra" in {r.content.reason for r in refused}
+        assert len(vsa.failures("not_permitted")) == 10  # HARA refused its Shutdown
+        assert {r.sender for r in vsa.replies} == {"hara"}  # nothing came from LMRA or LARA
+        for agent in ("lmra", "lara"):
+            counted = after[agent].get("not_permitted", 0) - before[agent].get("not_permitted", 0)
+            assert counted == 10, (agent, after[agent])
+        assert not any(k.endswith("/inbox/vsa") and "/hara/" not in k for k in watch.keys)
+        assert ask_status(endpoint, keyring, "hara").content.state == "running"  # not shut down
+    finally:
+        vsa.close()
+        sa.close()
         watch.close()
 
 

@@ -91,10 +91,10 @@ def fuzz_payloads(rng: random.Random, good: bytes, count: int) -> list[bytes]:
             '"receiver":"target"', '"receiver":"someone"'
         ).encode(),  # wrong receiver
         lambda: text.replace('"seq":0', '"seq":"zero"').encode(),
-        lambda: text.replace('"sender":"fuzzer"', '"sender":"mm/*"').encode(),  # wildcard sender
+        lambda: text.replace('"sender":"repl"', '"sender":"mm/*"').encode(),  # wildcard sender
         lambda: json.dumps([rng.random() for _ in range(5)]).encode(),
         lambda: (
-            b'{"sender": "fuzzer", "id": "x", "content": {"kind": "Echo", "text": '
+            b'{"sender": "repl", "id": "x", "content": {"kind": "Echo", "text": '
             + b"[" * 200
             + b"}}"
         ),
@@ -105,7 +105,7 @@ def fuzz_payloads(rng: random.Random, good: bytes, count: int) -> list[bytes]:
 def test_agent_survives_fuzzed_inboxes_and_still_answers(tmp_path):
     count = 10_000
     spec = write_swarm(tmp_path / "s.yaml", "fuzz", {"target": "echo", "second": "echo"})
-    with hub("fuzz", "fuzzer", spec=spec) as (bus, endpoint):
+    with hub("fuzz", "repl", spec=spec) as (bus, endpoint):  # an operator fuzzes
         failures = []
         bus.open_inbox(lambda envelope: failures.append(envelope))
         directory = Directory(bus).start()
@@ -118,7 +118,7 @@ def test_agent_survives_fuzzed_inboxes_and_still_answers(tmp_path):
                 for payload in fuzz_payloads(
                     rng, good.replace(b'"target"', f'"{name}"'.encode()), count
                 ):
-                    bus._put(f"mm/fuzz/{name}/inbox/fuzzer", payload)
+                    bus._put(f"mm/fuzz/{name}/inbox/repl", payload)
             for name in ("target", "second"):
                 reply = bus.ask(name, Echo(text="still here", value=3.0), timeout=patience(10.0))
                 assert reply.content == Echo(text="still here", value=3.0)

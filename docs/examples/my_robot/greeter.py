@@ -2,7 +2,7 @@
 
 from typing import Literal
 
-from agents.runtime import Agent, Content
+from agents.runtime import AGENTS, OPERATORS, Agent, Content
 
 
 class Greet(Content):
@@ -23,6 +23,7 @@ class Greeter(Agent):
     """Greets whoever asks."""
 
     kind = "greeter"
+    accepts = {Greet: (AGENTS, OPERATORS)}  # who may ask: any agent of the swarm, a person's tools
 
     def on_setup(self) -> None:
         """One handler: the content it returns answers the request."""
