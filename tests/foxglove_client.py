@@ -11,6 +11,7 @@ from __future__ import annotations
 import asyncio
 import base64
 import json
+import ssl
 import struct
 import time
 from collections import defaultdict
@@ -42,8 +43,9 @@ def decode(schema_name: str, schema: bytes, data: bytes) -> Any:
 class ViewClient:
     """A Foxglove WebSocket client of a live view on ``port`` (loopback)."""
 
-    def __init__(self, port: int) -> None:
-        self.port = port
+    def __init__(self, port: int, tls: ssl.SSLContext | None = None) -> None:
+        """``tls``: connect with ``wss://``, trusting what this context trusts."""
+        self.port, self.tls = port, tls
         self.channels: dict[str, dict[str, Any]] = {}  # topic -> advertised channel
         self.services: dict[str, dict[str, Any]] = {}  # name -> advertised service
         self.messages: dict[str, list[Any]] = defaultdict(list)  # topic -> decoded messages
@@ -55,8 +57,10 @@ class ViewClient:
         deadline = time.monotonic() + timeout
         while True:
             try:
+                scheme = "ws" if self.tls is None else "wss"
                 self._ws = await websockets.connect(
-                    f"ws://127.0.0.1:{self.port}",
+                    f"{scheme}://127.0.0.1:{self.port}",
+                    ssl=self.tls,
                     subprotocols=[websockets.Subprotocol("foxglove.sdk.v1")],
                     max_size=None,
                 )
@@ -87,6 +91,8 @@ class ViewClient:
                     self.services[service["name"]] = service
             elif message["op"] == "serviceCallFailure":
                 self.messages["(service failure)"].append(message)
+            elif message["op"] == "parameterValues":
+                self.messages["(parameters)"].append(message)
             return
         if frame[0] == 1:  # message data: subscription id, log time, payload
             subscription, _log_time = struct.unpack_from("<IQ", frame, 1)
@@ -114,6 +120,14 @@ class ViewClient:
         encoding = b"json"
         header = bytes([2]) + struct.pack("<III", sid, call_id, len(encoding)) + encoding
         await self._ws.send(header + json.dumps(request).encode())
+
+    async def set_parameters(self, values: dict[str, Any], request_id: str = "") -> None:
+        """Set parameters {name: value}; the server's answer lands in ``messages``."""
+        parameters = [{"name": name, "value": value} for name, value in values.items()]
+        message: dict[str, Any] = {"op": "setParameters", "parameters": parameters}
+        if request_id:
+            message["id"] = request_id
+        await self._ws.send(json.dumps(message))
 
     async def close(self) -> None:
         """Disconnect."""

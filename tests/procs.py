@@ -218,3 +218,63 @@ def descendants(root: int) -> dict[int, str]:
         found[pid] = names.get(pid, "?")
         todo += children.get(pid, [])
     return found
+
+
+def sh(*command: str) -> None:
+    subprocess.run(command, check=True, capture_output=True)
+
+
+def make_certificates(directory: Path, *addresses: str) -> tuple[Path, Path, Path]:
+    """A CA, and a router certificate for these IP addresses signed by it (openssl)."""
+    ca, ca_key = directory / "ca.pem", directory / "ca.key"
+    cert, key, csr = directory / "router.pem", directory / "router.key", directory / "router.csr"
+    ext = directory / "ext.cnf"
+    ext.write_text("subjectAltName=" + ",".join(f"IP:{a}" for a in addresses) + "\n")
+    sh(
+        "openssl",
+        "req",
+        "-x509",
+        "-newkey",
+        "rsa:2048",
+        "-nodes",
+        "-keyout",
+        str(ca_key),
+        "-out",
+        str(ca),
+        "-days",
+        "1",
+        "-subj",
+        "/CN=mobman test CA",
+    )
+    sh(
+        "openssl",
+        "req",
+        "-newkey",
+        "rsa:2048",
+        "-nodes",
+        "-keyout",
+        str(key),
+        "-out",
+        str(csr),
+        "-subj",
+        "/CN=router",
+    )
+    sh(
+        "openssl",
+        "x509",
+        "-req",
+        "-in",
+        str(csr),
+        "-CA",
+        str(ca),
+        "-CAkey",
+        str(ca_key),
+        "-CAcreateserial",
+        "-out",
+        str(cert),
+        "-days",
+        "1",
+        "-extfile",
+        str(ext),
+    )
+    return ca, cert, key

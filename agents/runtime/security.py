@@ -76,7 +76,7 @@ class Credential(BaseModel):
 
     def write(self, path: Path) -> Path:
         """Write it ``0600`` (created so: never readable by others, even for an instant)."""
-        return _write_private(path, self.model_dump_json(indent=2))
+        return write_private(path, self.model_dump_json(indent=2))
 
     @classmethod
     def read(cls, path: str | Path) -> Credential:
@@ -111,7 +111,8 @@ class Credential(BaseModel):
         return True
 
 
-def _write_private(path: Path, text: str) -> Path:
+def write_private(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path``, mode ``0600`` from its creation on (a directory made: 0700)."""
     path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
     descriptor = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
     with os.fdopen(descriptor, "w", encoding="utf-8") as out:
@@ -274,7 +275,7 @@ class Keyring:
                 tls_root_ca=tls_root_ca,
                 launcher_pid=launcher_pid,
             ).write(keyring.credential_path(identity))
-        _write_private(keyring.dictionary, "\n".join(lines) + "\n")
+        write_private(keyring.dictionary, "\n".join(lines) + "\n")
         os.chmod(directory, 0o700)
         return keyring
 
@@ -296,7 +297,7 @@ def advertise(keyring: Keyring, endpoints: list[str]) -> list[Path]:
 
     Returns the pointer files (remove them with :func:`withdraw` when the swarm stops).
     """
-    return [_write_private(_pointer(e), str(keyring.directory.resolve())) for e in endpoints]
+    return [write_private(_pointer(e), str(keyring.directory.resolve())) for e in endpoints]
 
 
 def withdraw(pointers: list[Path]) -> None:
@@ -348,4 +349,5 @@ __all__ = [
     "roles_of",
     "runtime_dir",
     "withdraw",
+    "write_private",
 ]

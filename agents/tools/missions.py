@@ -66,6 +66,13 @@ def launch_command(
         bool, typer.Option("--view", help="Serve a live Foxglove view (ws://127.0.0.1:PORT).")
     ] = False,
     port: Annotated[int, typer.Option(help="The live view's WebSocket port.")] = 8765,
+    view_commands: Annotated[
+        bool,
+        typer.Option(
+            "--view-commands",
+            help="The view serves grasp, goto, abort, behind a key it prints (implies --view).",
+        ),
+    ] = False,
     json_out: JsonOption = False,
 ) -> None:
     """Run a mission: the virtual robot and the six agents, live progress, the outcome.
@@ -111,8 +118,8 @@ def launch_command(
         )
     except ERRORS as exc:
         raise fail(exc, out) from None
-    if view:
-        _serve_view(run, port, out)
+    if view or view_commands:
+        _serve_view(run, port, out, view_commands)
     on_signals(run.stop_requested.set)
     out.print(
         f"mission [bold]{loaded.file.name}[/bold]: {loaded.file.description} "
@@ -138,16 +145,25 @@ def launch_command(
     raise typer.Exit(report.exit_code)
 
 
-def _serve_view(run: MissionRun, port: int, out: Console) -> None:
+def _serve_view(run: MissionRun, port: int, out: Console, commands: bool) -> None:
     """Start the live view once the swarm is up, stop it before the swarm closes."""
     from agents.runtime import Swarm
 
     from .view import view_of_swarm
+    from .view_access import PARAMETER
 
     def start(swarm: Swarm) -> None:
-        process = view_of_swarm(swarm, run.run_dir / "scene.json", port)
+        scene = run.run_dir / "scene.json"
+        process = view_of_swarm(swarm, scene, port, commands)
         swarm.before_close.insert(0, process.stop)
         url = process.start()
+        if process.key:  # printed once, here; kept 0600 beside the run while the view serves
+            out.print(
+                f"           view key: {process.key} (in {scene.parent / 'view.key'}; in "
+                f"Foxglove, set the parameter {PARAMETER} to it)",
+                highlight=False,
+                soft_wrap=True,
+            )
         out.print(f"           [dim]view: {url} (open it in Foxglove)[/dim]", highlight=False)
 
     run.on_swarm.append(start)

@@ -13,21 +13,25 @@ the log like any other message):
 - ``abort`` ``{}``: SA drops the mission, the base brakes, the arm holds;
 - ``status`` ``{}``: the agents alive, their state and activity.
 
-A refused call answers with the error. The description of the robot and its world comes from
-``--scene`` (the launcher writes ``runs/<run>/scene.json``), ``--swarm`` (a swarm file) or
-``--log`` (a log's metadata); by default, from the run whose keyring the launcher advertised.
+The services exist only with ``--commands``; each call then needs the view's key
+(:mod:`agents.tools.view_access`), and off loopback the server needs TLS
+(``--tls-certificate``, ``--tls-key``). A refused call answers with the error. The
+description of the robot and its world comes from ``--scene`` (the launcher writes
+``runs/<run>/scene.json``), ``--swarm`` (a swarm file) or ``--log`` (a log's metadata); by
+default, from the run whose keyring the launcher advertised.
 """
 
 from __future__ import annotations
 
 import collections
 import json
+import os
 import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, cast
 
 import typer
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -44,8 +48,10 @@ from ._common import (
     app,
     console,
     fail,
+    is_loopback,
     tool_bus,
 )
+from .view_access import PARAMETER, ViewGate, ViewKey
 
 if TYPE_CHECKING:
     from agents.mission.view import RobotView, SceneDescription
@@ -89,10 +95,15 @@ class EmptyRequest(_Request):
 
 
 class ViewServices:
-    """The services of a live view: grasp, goto, abort, status (as the REPL sends them)."""
+    """The services of a live view: grasp, goto, abort, status (as the REPL sends them).
 
-    def __init__(self, bus: Bus, scene: SceneDescription, directory: Directory) -> None:
-        self.bus, self.scene, self.directory = bus, scene, directory
+    Each call passes ``gate`` first (the view's key); ``None`` admits every call (a test's).
+    """
+
+    def __init__(
+        self, bus: Bus, scene: SceneDescription, directory: Directory, gate: ViewGate | None
+    ) -> None:
+        self.bus, self.scene, self.directory, self.gate = bus, scene, directory, gate
         self.calls = 0
         self.refused = 0
 
@@ -105,13 +116,16 @@ class ViewServices:
             "status": (EmptyRequest, self.status),
         }
 
-    def call(self, name: str, payload: bytes) -> bytes:
-        """Validate ``payload`` (JSON) for service ``name``, run it; the JSON answer.
+    def call(self, name: str, payload: bytes, client_id: int = 0) -> bytes:
+        """Admit, validate ``payload`` (JSON) for service ``name``, run it; the JSON answer.
 
         Raises:
-            ReplError: the request is invalid or refused (the client sees the message).
+            ReplError: the call is not authorized, or the request is invalid or refused (the
+                client sees the message).
         """
         self.calls += 1
+        if self.gate is not None:
+            payload = self.gate.admit(name, client_id, payload)
         model, handler = self.handlers()[name]
         try:
             request = model.model_validate_json(payload or b"{}")
@@ -188,9 +202,11 @@ class LiveView:
         services: ViewServices | None,
         host: str = "127.0.0.1",
         port: int = DEFAULT_PORT,
+        tls: tuple[bytes, bytes] | None = None,
     ) -> None:
+        """``tls``: the server's PEM certificate and PKCS#8 key (then only ``wss://``)."""
         self.bus, self.translator, self.services = bus, translator, services
-        self.host, self.port = host, port
+        self.host, self.port, self.tls = host, port, tls
         self.received = self.dropped = self.translated = self.rejected = 0
         self._queue: collections.deque[tuple[str, bytes]] = collections.deque(maxlen=QUEUE)
         self._ready = threading.Condition()
@@ -204,7 +220,7 @@ class LiveView:
         """Start the server (``port`` 0: any free port), the translator, the subscription."""
         import foxglove
         from foxglove import Context, MessageSchema, Schema, Service, ServiceSchema
-        from foxglove.websocket import Capability
+        from foxglove.websocket import Capability, ServerListener
 
         self._context = Context()
         services = []
@@ -222,14 +238,19 @@ class LiveView:
                     handler=self._service_handler(name),
                 )
             )
+        gate = self.services.gate if self.services else None
+        capabilities = [Capability.Services] if services else []
         self._server = foxglove.start_server(
             name=f"mobman {self.translator.scene.robot}",
             host=self.host,
             port=self.port,
-            capabilities=[Capability.Services] if services else [],
+            capabilities=capabilities + ([Capability.Parameters] if gate else []),
+            server_listener=cast("ServerListener", gate),  # its two parameter callbacks
             supported_encodings=["json"],
             services=services,
             context=self._context,
+            tls_cert=None if self.tls is None else self.tls[0],
+            tls_key=None if self.tls is None else self.tls[1],
         )
         self.port = self._server.port
         self._thread = threading.Thread(target=self._work, name="view", daemon=True)
@@ -240,7 +261,7 @@ class LiveView:
     def _service_handler(self, name: str) -> Any:
         assert self.services is not None
         services = self.services
-        return lambda request: services.call(name, request.payload)
+        return lambda request: services.call(name, request.payload, request.client_id)
 
     def _receive(self, key: str, payload: bytes) -> None:
         with self._ready:
@@ -304,6 +325,7 @@ class ViewProcess:
         ]  # fmt: skip
         self.process: subprocess.Popen[str] | None = None
         self.url = ""
+        self.key = ""  # the view's key, when it serves commands (it prints it first)
         self.lines: list[str] = []
 
     def start(self, timeout: float = 30.0) -> str:
@@ -323,7 +345,9 @@ class ViewProcess:
             assert self.process is not None and self.process.stdout is not None
             for line in self.process.stdout:
                 self.lines.append(line.rstrip())
-                if line.startswith("view: ws://") and not ready.is_set():
+                if line.startswith("view key: "):
+                    self.key = line.split()[2]
+                elif line.startswith(("view: ws://", "view: wss://")) and not ready.is_set():
                     self.url = line.split()[1]
                     ready.set()
 
@@ -346,9 +370,14 @@ class ViewProcess:
             self.process.wait()
 
 
-def view_of_swarm(swarm: Swarm, scene: Path, port: int) -> ViewProcess:
-    """The view process of a launched swarm: its router, its keyring's ``view`` credential."""
+def view_of_swarm(swarm: Swarm, scene: Path, port: int, commands: bool = False) -> ViewProcess:
+    """The view process of a launched swarm: its router, its keyring's ``view`` credential.
+
+    ``commands``: serve the services, behind a key kept in ``view.key`` beside ``scene``.
+    """
     arguments = ["--scene", str(scene), "--robot", swarm.spec.robot]
+    if commands:
+        arguments += ["--commands", "--key-file", str(scene.parent / "view.key")]
     arguments += [a for endpoint in swarm.endpoint for a in ("--connect", endpoint)]
     if swarm.keyring is not None:
         arguments += ["--credentials", str(swarm.keyring.credential_path("view"))]
@@ -468,8 +497,23 @@ def view_command(
     write_layout: Annotated[
         Path | None, typer.Option(help="Write the Foxglove layout (docs/foxglove.md) and exit.")
     ] = None,
+    commands: Annotated[
+        bool, typer.Option("--commands", help="Serve grasp, goto, abort, status, behind a key.")
+    ] = False,
+    key_file: Annotated[
+        Path | None, typer.Option(help="Where the key goes, 0600 (default: the runtime dir).")
+    ] = None,
+    tls_certificate: Annotated[
+        Path | None, typer.Option(help="PEM certificate (then wss:// only; needed off loopback).")
+    ] = None,
+    tls_key: Annotated[Path | None, typer.Option(help="The certificate's PKCS#8 PEM key.")] = None,
 ) -> None:
-    """Serve a live Foxglove view of a running swarm (open ws://HOST:PORT in Foxglove)."""
+    """Serve a live Foxglove view of a running swarm (open ws://HOST:PORT in Foxglove).
+
+    Read-only unless --commands; then every service call needs the key the view prints once
+    (set the parameter mobman.key to it, or give "key" in the request). Off loopback it
+    needs --tls-certificate and --tls-key.
+    """
     if write_layout is not None:
         text = json.dumps(json.loads(layout()), indent=1) + "\n"
         write_layout.write_text(text, encoding="utf-8")
@@ -477,10 +521,14 @@ def view_command(
         return
     from agents.mission.view import RobotView
     from agents.runtime import Directory, SimClock, on_signals
+    from agents.runtime.security import runtime_dir
 
     endpoint = (connect or [DEFAULT_CONNECT])[0]
     clock = SimClock()  # the services' requests on the robot's clock, as the REPL's
     try:
+        tls = view_tls(host, tls_certificate, tls_key)
+        if commands and log is not None:
+            raise UsageError("a view of a log has no commands: leave out --commands")
         description = scene_of(scene, swarm, log, endpoint, credentials)
         description = description.model_copy(update={"robot": robot or description.robot})
         translator = RobotView(description, pace=time.monotonic_ns)  # rates on wall time
@@ -501,17 +549,30 @@ def view_command(
     except ERRORS as exc:
         raise fail(exc) from None
     directory = Directory(bus).start()
-    services = None if log is not None else ViewServices(bus, description, directory)
-    view = LiveView(bus, translator, services, host, port)
+    key = gate = services = None
+    if commands:
+        key = ViewKey(key_file or runtime_dir() / f"view-{os.getpid()}.key")
+        gate = ViewGate(key)
+        services = ViewServices(bus, description, directory, gate)
+    view = LiveView(bus, translator, services, host, port, tls)
     try:
         view.start()
-    except RuntimeError as exc:  # foxglove-sdk's own: the port is taken
+    except RuntimeError as exc:  # foxglove-sdk's own: the port is taken, a bad certificate
         bus.close()
+        if key is not None:
+            key.remove()
         raise fail(UsageError(f"cannot serve the view on {host}:{port}: {exc}")) from None
     stop = threading.Event()
     on_signals(stop.set)
+    if key is not None:  # once, to whoever started it; the launcher passes it on
+        print(
+            f"view key: {key.secret} (in {key.path}, 0600; Foxglove: set the parameter "
+            f"{PARAMETER} to it)",
+            flush=True,
+        )
     # the launcher and the tests wait for this line
-    print(f"view: ws://{host}:{view.port} ({description.robot})", flush=True)
+    scheme = "ws" if tls is None else "wss"
+    print(f"view: {scheme}://{host}:{view.port} ({description.robot})", flush=True)
     try:
         while not stop.wait(0.2):
             pass
@@ -519,13 +580,40 @@ def view_command(
         view.stop()
         directory.close()
         bus.close()
+        if key is not None:
+            key.remove()
     console.print(
         f"view: {view.received} received, {view.translated} Foxglove messages, "
         f"{view.dropped} dropped, {view.rejected} rejected, {time.process_time():.2f} s CPU"
-        + (f", {services.calls} service calls" if services else ""),
+        + (f", {services.calls} service calls" if services else "")
+        + (f" ({gate.refused} refused without the key)" if gate else ""),
         highlight=False,
     )
     sys.exit(0)
+
+
+def view_tls(
+    host: str, certificate: Path | None, private_key: Path | None
+) -> tuple[bytes, bytes] | None:
+    """The PEM certificate and key a view serves ``wss://`` with, read; None for ``ws://``.
+
+    Raises:
+        UsageError: off loopback without both (the robot's camera and poses are not sent
+            in the clear, nor commands taken so), or only one of them given.
+    """
+    if (certificate is None) != (private_key is None):
+        raise UsageError("TLS needs both --tls-certificate and --tls-key")
+    if certificate is None or private_key is None:
+        if not is_loopback(f"tcp/{host}:0"):
+            raise UsageError(
+                f"refusing to serve the view on {host} without TLS: give --tls-certificate "
+                "and --tls-key, or serve on 127.0.0.1 (docs/security.md)"
+            )
+        return None
+    try:
+        return certificate.read_bytes(), private_key.read_bytes()
+    except OSError as exc:
+        raise UsageError(f"cannot read the view's TLS files: {exc}") from None
 
 
 __all__ = [

@@ -8,7 +8,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +19,7 @@ from agents.runtime import Performative, Ping, StatusRequest
 from agents.runtime.directory import Directory
 from agents.runtime.swarm import Swarm, load_swarm
 from agents.runtime.testing import Echo, Relay, Slow
-from tests.procs import ROOT, hub, spawn, stop, write_swarm
+from tests.procs import ROOT, hub, make_certificates, sh, spawn, stop, write_swarm
 from tests.slowdown import patience
 
 
@@ -284,66 +283,6 @@ while True:
             raise
 bus.close()
 """
-
-
-def sh(*command: str) -> None:
-    subprocess.run(command, check=True, capture_output=True)
-
-
-def make_certificates(directory: Path, *addresses: str) -> tuple[Path, Path, Path]:
-    """A CA, and a router certificate for these IP addresses signed by it (openssl)."""
-    ca, ca_key = directory / "ca.pem", directory / "ca.key"
-    cert, key, csr = directory / "router.pem", directory / "router.key", directory / "router.csr"
-    ext = directory / "ext.cnf"
-    ext.write_text("subjectAltName=" + ",".join(f"IP:{a}" for a in addresses) + "\n")
-    sh(
-        "openssl",
-        "req",
-        "-x509",
-        "-newkey",
-        "rsa:2048",
-        "-nodes",
-        "-keyout",
-        str(ca_key),
-        "-out",
-        str(ca),
-        "-days",
-        "1",
-        "-subj",
-        "/CN=mobman test CA",
-    )
-    sh(
-        "openssl",
-        "req",
-        "-newkey",
-        "rsa:2048",
-        "-nodes",
-        "-keyout",
-        str(key),
-        "-out",
-        str(csr),
-        "-subj",
-        "/CN=router",
-    )
-    sh(
-        "openssl",
-        "x509",
-        "-req",
-        "-in",
-        str(csr),
-        "-CA",
-        str(ca),
-        "-CAkey",
-        str(ca_key),
-        "-CAcreateserial",
-        "-out",
-        str(cert),
-        "-days",
-        "1",
-        "-extfile",
-        str(ext),
-    )
-    return ca, cert, key
 
 
 def test_agents_in_two_network_namespaces_talk_through_the_router(tmp_path):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import math
 import re
 import signal
 import subprocess
@@ -27,6 +28,7 @@ import yaml
 import agents.robot.protocol  # noqa: F401 - the kinds the log's envelopes carry
 from agents.logs import iter_log, read_log
 from agents.runtime import Envelope, free_port
+from agents.tools.view_access import PARAMETER
 from tests.conftest import ROOT
 from tests.foxglove_client import ViewClient
 from tests.slowdown import patience
@@ -64,13 +66,40 @@ def _serving(process: subprocess.Popen[str], timeout: float = 90) -> tuple[int, 
     raise AssertionError(f"the view did not start: {seen}")
 
 
-async def _session(port: int) -> ViewClient:
+def _base(client: ViewClient) -> list[tuple[float, float]]:
+    """Where the view drew the base, each time (world -> base)."""
+    return [
+        (m.translation.x, m.translation.y)
+        for m in client.messages["/tf"]
+        if (m.parent_frame_id, m.child_frame_id) == ("world", "base")
+    ]
+
+
+async def _without_the_key(port: int, key: str) -> ViewClient:
+    """A bare client that does not have the key: goto, grasp, a guess, a wrong login."""
+    client = ViewClient(port)
+    await client.connect()
+    await client.pump(1.5)
+    await client.subscribe("/tf")
+    await client.call("goto", {"x": 2, "y": 0, "theta": 0}, 1)
+    await client.call("grasp", {"object": "cube"}, 2)
+    await client.call("goto", {"x": 2, "y": 0, "theta": 0, "key": key[:-1] + "x"}, 3)
+    await client.set_parameters({PARAMETER: "guess"}, "login")
+    await client.call("goto", {"x": 2, "y": 0, "theta": 0}, 4)
+    await client.pump(4.0)  # a goto at speed 1 would have moved the base by now
+    await client.close()
+    return client
+
+
+async def _session(port: int, key: str) -> ViewClient:
     client = ViewClient(port)
     await client.connect()
     await client.pump(1.5)
     await client.subscribe("/tf", "/scene", "/laser", "/camera", "/camera_info")
     await client.pump(2.5)
-    await client.call("status", {}, 1)
+    await client.call("status", {"key": key}, 1)  # the key in the request
+    await client.set_parameters({PARAMETER: key}, "login")  # or once for the connection
+    await client.pump(0.5)
     await client.call("grasp", {"object": "sphere"}, 2)  # no such object: refused
     await client.call("goto", {"x": "far"}, 3)  # invalid: refused
     await client.call("grasp", {"object": "cube"}, 4)
@@ -79,6 +108,17 @@ async def _session(port: int) -> ViewClient:
         if any(call == 4 for call, _ in client.messages["(service reply)"]):
             break
         await client.pump(0.5)
+    await client.close()
+    return client
+
+
+async def _after_a_login(port: int) -> ViewClient:
+    """A new connection, after one that logged in has gone: not logged in itself."""
+    client = ViewClient(port)
+    await client.connect()
+    await client.pump(1.0)
+    await client.call("status", {}, 1)
+    await client.pump(1.0)
     await client.close()
     return client
 
@@ -92,7 +132,7 @@ def test_launch_view_shows_the_scene_and_a_grasp_from_the_view_grasps_the_cube(t
             "launch",
             str(mission),
             "--idle",
-            "--view",
+            "--view-commands",
             "--port",
             "0",
             "--endpoint",
@@ -108,12 +148,29 @@ def test_launch_view_shows_the_scene_and_a_grasp_from_the_view_grasps_the_cube(t
         text=True,
     )
     try:
-        port, _ = _serving(launch)
-        client = asyncio.run(_session(port))
+        port, said = _serving(launch)
+        key = re.search(r"view key: (\S+) \(in (\S+);", said)
+        assert key is not None, said
+        key_file = Path(key.group(2))
+        assert key_file.read_text().strip() == key.group(1)
+        assert key_file.stat().st_mode & 0o777 == 0o600
+        stranger = asyncio.run(_without_the_key(port, key.group(1)))
+        client = asyncio.run(_session(port, key.group(1)))
+        later = asyncio.run(_after_a_login(port))
     finally:
         launch.send_signal(signal.SIGINT)
         rest, _ = launch.communicate(timeout=patience(60))
     assert launch.returncode == 0, rest
+    assert not key_file.exists()  # gone with the view
+
+    # without the key: every call refused, the base never moved, nothing reached an agent
+    refused = {f["callId"]: f["message"] for f in stranger.messages["(service failure)"]}
+    assert sorted(refused) == [1, 2, 3, 4] and not stranger.messages["(service reply)"]
+    assert all("not authorized" in message for message in refused.values())
+    assert stranger.messages["(parameters)"][-1]["parameters"][0]["value"] == ""  # no login
+    poses = _base(stranger)
+    assert len(poses) >= 3 and max(math.dist(poses[0], p) for p in poses) < 1e-3  # ~1 Hz at rest
+    assert "not authorized" in later.messages["(service failure)"][0]["message"]
 
     assert {"grasp", "goto", "abort", "status"} <= set(client.services)
     frames = {(m.parent_frame_id, m.child_frame_id) for m in client.messages["/tf"]}
