@@ -417,10 +417,19 @@ def layout(robot: str = "sea_delta_amr") -> str:
                 )
             ),
             fl.SplitItem(
-                content=fl.ServiceCallPanel(
-                    config=fl.ServiceCallConfig(
-                        service_name="grasp", request_payload='{"object": "cube"}'
-                    )
+                content=fl.SplitContainer(
+                    direction="column",
+                    items=[
+                        # set mobman.key here once per connection (a view with --commands)
+                        fl.SplitItem(content=fl.ParametersPanel(title="the view's key")),
+                        fl.SplitItem(
+                            content=fl.ServiceCallPanel(
+                                config=fl.ServiceCallConfig(
+                                    service_name="grasp", request_payload='{"object": "cube"}'
+                                )
+                            )
+                        ),
+                    ],
                 )
             ),
         ],
