@@ -12,27 +12,41 @@ until the mission is handed to SA, then a random 0.5-6 s, and injects one fault:
   recorder's stolen credential putting 1e6 rad/s wheel commands and a MoveTo 1e9 m as HMRA;
 - ``forged_reply``: a compromised HARA putting SA's MissionAccomplished to the launcher, in
   reply to the real request;
-- ``flood``: a compromised HARA putting 2000 random payloads into every inbox.
+- ``flood``: a compromised HARA putting 2000 random payloads into every inbox;
+- ``start:AGENT``: kill -9 of each agent and of the simulator the moment its process exists,
+  before the swarm is ready (judged from the launch alone: exit 4, every agent gone);
+- ``kill_arm:lara``, ``kill_arm:sim``: kill -9 while the arm moves (0.05-0.5 s after HARA's
+  first ``MoveArm``); the arm's joints after the fault are judged as the base's pose is;
+- ``view_without_key``: the launch serves a view with commands; a bare WebSocket client calls
+  ``goto`` and ``grasp`` without the key, with a wrong one, and after a wrong login;
+- ``outside_role``: with VSA's credential, LMRA a ``MoveTo`` and LARA a ``MoveArm`` (the router
+  drops them); with SA's, the same (its protective stops may reach both: they refuse them).
 
 An observer with the recorder's credential times the ground truth and the outcome (SA's reply
 to the launcher, or the launcher's protective stop; for kill:launcher, the last agent gone).
 Reported per fault kind: missions ended as they should (exit 4, or 0 where the fault does not
 touch the mission), time from the fault to the outcome (wall, p50 and max), to the base at rest
-(robot time, max), the base's displacement after the fault (max), orphan processes, logs
-readable up to the fault, forged commands executed. Goals: every mission ends, outcome <= 1 s
-after any fault, base at rest <= 0.5 s after a fault that touches a moving part (the drivers,
-the simulator, the base's commander HMRA, the launcher), 0 forged executed, 0 orphans.
+(robot time, max), the base's displacement and the arm's largest joint change after the fault
+(max), orphan processes, logs readable up to the fault, forged commands executed (for the view:
+a call answered other than "not authorized"; for a request outside its role: one that reached
+its receiver through the router, or that it answered other than ``not_permitted``). Goals:
+every mission ends, outcome <= 1 s after any fault (for a death at start-up: every other agent
+gone), base at rest <= 0.5 s after a fault that touches a moving part (the drivers, the
+simulator, the base's commander HMRA, the launcher), the arm at rest <= 0.5 s (robot time)
+after a kill while it moves, 0 forged executed, 0 orphans.
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
 import contextlib
 import json
 import math
 import os
 import random
 import signal
+import struct
 import subprocess
 import sys
 import tempfile
@@ -53,9 +67,16 @@ from layouts import Floors  # noqa: E402
 
 from agents.logs import iter_log  # noqa: E402
 from agents.logs.reader import LogReading  # noqa: E402
-from agents.robot.protocol import MissionAccomplished, MoveTo  # noqa: E402
-from agents.robot.streams import GroundTruth, WheelCommand  # noqa: E402
-from agents.runtime import Credential, Envelope, Performative, ZenohBus  # noqa: E402
+from agents.robot.protocol import MissionAccomplished, MoveArm, MoveTo  # noqa: E402
+from agents.robot.streams import GroundTruth, JointState, WheelCommand  # noqa: E402
+from agents.runtime import (  # noqa: E402
+    Credential,
+    Envelope,
+    Performative,
+    StatusRequest,
+    ZenohBus,
+    free_port,
+)
 from agents.runtime.testing import Echo  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,14 +89,26 @@ FAULTS = (
     "forged_command",
     "forged_reply",
     "flood",
+    *(f"start:{a}" for a in AGENTS),
+    "kill_arm:lara",
+    "kill_arm:sim",
+    "view_without_key",
+    "outside_role",
 )
-ATTACKERS = ("hara", "recorder")  # the identities the attacks use (a compromised agent, a tool)
+# the identities whose credentials the attacks use (compromised agents, a tool): their own
+# forged puts under their own names are theirs to make; what counts is what they get done
+ATTACKERS = ("hara", "recorder", "sa", "vsa")
 # a fault of these touches what moves: the drivers, the simulator, the base's commander, the
 # launcher; a frozen SA, HARA or VSA leaves the base under LMRA's healthy control until the
 # mission is aborted (its outcome), and is judged by that
 MOVING = ("sim", "lmra", "lara", "hmra", "launcher")
-HARMLESS = ("forged_command", "forged_reply", "flood")  # the mission goes on: exit 0
-QUICK = ("kill:hmra", "kill:sim", "stop:lmra", "sigint:launcher", "kill:launcher", *HARMLESS)
+# the mission goes on: exit 0
+HARMLESS = ("forged_command", "forged_reply", "flood", "view_without_key", "outside_role")
+QUICK = (
+    *("kill:hmra", "kill:sim", "stop:lmra", "sigint:launcher", "kill:launcher"),
+    *("start:hmra", "kill_arm:lara"),
+    *HARMLESS,
+)
 
 
 def children(pid: int) -> dict[str, int]:
@@ -157,13 +190,20 @@ class Observer:
         # speed, theta
         self.handed: Envelope | None = None  # the launcher's request to SA
         self.outcomes: list[float] = []  # wall times of outcome messages
+        self.arm: list[tuple[float, int, list[float]]] = []  # wall, stamp, joints [rad]
+        self.arm_asked: float | None = None  # wall time of HARA's first MoveArm
         bus = self.bus
         bus.subscribe(bus.key("sim", "truth"), GroundTruth, self._truth)
+        bus.subscribe(bus.key("sim", "joints"), JointState, self._joints)
         bus.subscribe_raw(bus.inbox_of("*"), self._inbox)
 
     def _truth(self, _key: str, t: GroundTruth) -> None:
         with self.lock:
             self.truth.append((time.monotonic(), t.stamp, t.x, t.y, t.speed, t.theta))
+
+    def _joints(self, _key: str, j: JointState) -> None:
+        with self.lock:
+            self.arm.append((time.monotonic(), j.stamp, list(j.q)))
 
     def _inbox(self, key: str, payload: bytes) -> None:
         try:
@@ -173,6 +213,8 @@ class Observer:
         now = time.monotonic()
         if key.rsplit("/", 1)[1] != envelope.sender:
             return  # forged: its receiver drops it (the bus binds a sender to its key)
+        if envelope.sender == "hara" and envelope.content.kind == "MoveArm":
+            self.arm_asked = self.arm_asked or now
         if envelope.sender == "launcher" and envelope.receiver == "sa":
             self.handed = self.handed or envelope
         elif envelope.receiver == "launcher" and envelope.sender == "sa":
@@ -197,15 +239,29 @@ class Trial:
     outcome_s: float | None = None  # [s, wall] from the fault
     rest_s: float | None = None  # [s, robot time] from the fault to the base at rest
     displacement_m: float = 0.0
+    arm_moved_rad: float = 0.0  # the largest joint change after the fault
+    arm_rest_s: float | None = None  # [s, robot time] from the fault to the arm at rest
     orphans: int = 0
     log_readable: bool = False
     forged_executed: int = 0
     notes: list[str] = field(default_factory=list)
 
 
-def inject(fault: str, launcher: subprocess.Popen[bytes], keyring: Path, observer: Observer) -> int:
+def inject(
+    fault: str,
+    launcher: subprocess.Popen[bytes],
+    keyring: Path,
+    observer: Observer,
+    view_port: int = 0,
+) -> int:
     """Do ``fault``; returns the forged commands that got through (refused sessions: 0)."""
     what, _, who = fault.partition(":")
+    if what == "kill_arm":
+        what = "kill"
+    if fault == "view_without_key":
+        return asyncio.run(call_the_view(view_port))
+    if fault == "outside_role":
+        return outside_role(keyring, observer.bus.robot)
     if what in ("kill", "stop"):
         sig = signal.SIGKILL if what == "kill" else signal.SIGSTOP
         pid = launcher.pid if who == "launcher" else children(launcher.pid)[who]
@@ -266,13 +322,165 @@ def inject(fault: str, launcher: subprocess.Popen[bytes], keyring: Path, observe
     return 0
 
 
-def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial:
-    """One mission with ``fault`` ``delay`` [s] after the hand-over."""
-    trial = Trial(mission.stem, fault, delay)
+async def call_the_view(port: int) -> int:
+    """A bare Foxglove client without the key: the calls answered other than "not authorized".
+
+    ``goto`` and ``grasp`` without a key, with a wrong one, and after a wrong ``mobman.key``.
+    """
+    import websockets
+
+    subprotocol = websockets.Subprotocol("foxglove.sdk.v1")
+    async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=[subprotocol]) as ws:
+        services: dict[str, int] = {}
+        answers: dict[int, str] = {}  # call id -> "reply" or the failure's message
+
+        async def pump(seconds: float) -> None:
+            deadline = time.monotonic() + seconds
+            while (left := deadline - time.monotonic()) > 0:
+                try:
+                    frame = await asyncio.wait_for(ws.recv(), left)
+                except TimeoutError:
+                    return
+                if isinstance(frame, str):
+                    message = json.loads(frame)
+                    if message["op"] == "advertiseServices":
+                        services.update({s["name"]: s["id"] for s in message["services"]})
+                    elif message["op"] == "serviceCallFailure":
+                        answers[message["callId"]] = message["message"]
+                elif frame[0] == 3:  # a service's reply: call id at bytes 5-8
+                    answers[struct.unpack_from("<I", frame, 5)[0]] = "reply"
+
+        async def call(name: str, request: dict[str, Any], call_id: int) -> None:
+            head = bytes([2]) + struct.pack("<III", services[name], call_id, 4) + b"json"
+            await ws.send(head + json.dumps(request).encode())
+
+        await pump(1.0)
+        goto = {"x": 1.0, "y": 0.5, "theta": 0}
+        await call("goto", goto, 1)
+        await call("grasp", {"object": "cube"}, 2)
+        await call("goto", {**goto, "key": "guess"}, 3)
+        login = {"op": "setParameters", "parameters": [{"name": "mobman.key", "value": "x"}]}
+        await ws.send(json.dumps(login))
+        await call("goto", goto, 4)
+        await pump(2.0)
+    return sum("not authorized" not in answers.get(i, "reply") for i in range(1, 5))
+
+
+def outside_role(keyring: Path, robot: str) -> int:
+    """VSA's and SA's credentials ask LMRA to drive and LARA to move the arm.
+
+    Returns how many got further than they may: a reply that is not ``not_permitted``, or
+    any reply to VSA's (the router drops its puts: LMRA and LARA never hear them).
+    """
+    move, arm = MoveTo(x=0.5, y=0.5, theta=0.0), MoveArm(q=[0.2] * 6)
+    executed = 0
+    for identity in ("vsa", "sa"):
+        credential = Credential.read(keyring / f"{identity}.json")
+        bus = ZenohBus(robot, identity, connect=credential.endpoints, credential=credential)
+        replies: list[Envelope] = []
+        bus.subscribe_raw(
+            bus.inbox_of(identity),
+            lambda _key, payload, replies=replies: replies.append(Envelope.from_json(payload)),
+        )
+        try:
+            heard(bus, identity, replies)
+            sent = []
+            for receiver, content in (("lmra", move), ("lara", arm)):
+                payload = forged(identity, receiver, content)
+                sent.append(Envelope.from_json(payload).id)
+                bus.publish_raw(f"mm/{robot}/{receiver}/inbox/{identity}", payload)
+            time.sleep(1.0)
+        finally:
+            bus.close()
+        for reply in (r for r in replies if r.in_reply_to in sent):
+            refused = reply.performative is Performative.FAILURE
+            executed += identity == "vsa" or not (
+                refused and reply.content.error == "not_permitted"
+            )
+        if identity == "sa":
+            executed += 2 - sum(r.in_reply_to in sent for r in replies)  # each must be refused
+    return executed
+
+
+def heard(bus: ZenohBus, identity: str, replies: list[Envelope], patience_s: float = 5.0) -> bool:
+    """Whether ``identity``'s subscription hears its inbox yet: a probe it may not send comes back.
+
+    A ``StatusRequest`` (only operators may ask it) to a peer whose inbox the router opens to
+    ``identity``, until its ``not_permitted`` comes back.
+    """
+    peer = {"vsa": "hara", "sa": "lmra"}[identity]
+    deadline = time.monotonic() + patience(patience_s)
+    while time.monotonic() < deadline:
+        payload = forged(identity, peer, StatusRequest())
+        probe = Envelope.from_json(payload).id
+        bus.publish_raw(f"mm/{bus.robot}/{peer}/inbox/{identity}", payload)
+        until = time.monotonic() + 0.25
+        while time.monotonic() < until:
+            if any(r.in_reply_to == probe for r in list(replies)):
+                return True
+            time.sleep(0.01)
+    return False
+
+
+def start_trial(mission: Path, fault: str, directory: Path) -> Trial:
+    """kill -9 of an agent the moment its process exists: the launch ends at once, exit 4."""
+    trial = Trial(mission.stem, fault, 0.0)
+    who = fault.partition(":")[2]
     run_dir = directory / "run"
     launcher = subprocess.Popen(
         [sys.executable, "-m", "agents.tools.cli", "launch", str(mission), "--json"]
         + ["--run-dir", str(run_dir)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + patience(60)
+    while (pid := children(launcher.pid).get(who)) is None and time.monotonic() < deadline:
+        time.sleep(0.002)
+    fault_at = time.monotonic()
+    if pid is None:
+        trial.notes.append(f"{who} never started")
+    else:
+        os.kill(pid, signal.SIGKILL)
+    while children(launcher.pid) and time.monotonic() < fault_at + patience(10):
+        time.sleep(0.005)
+    trial.outcome_s = time.monotonic() - fault_at  # every other agent gone
+    try:
+        out, _ = launcher.communicate(timeout=patience(60))
+    except subprocess.TimeoutExpired:
+        launcher.kill()
+        out, _ = launcher.communicate()
+        trial.notes.append("the launcher did not end within 60 s")
+    trial.code = launcher.returncode
+    lines = out.decode(errors="replace").strip().splitlines()
+    summary = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
+    said = str(summary.get("reason", ""))
+    trial.expected = trial.code == 4 and f"{who} exited during start-up" in said
+    if not trial.expected:
+        trial.notes.append(f"exit {trial.code}: {said[:200]}")
+    time.sleep(0.3)
+    left = orphans(str(run_dir))
+    trial.orphans = len(left)
+    for pid in left:
+        trial.notes.append(f"orphan {pid}: {command_line(pid)}")
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
+    trial.log_readable, trial.forged_executed = read_back(run_dir, mission.stem, None)
+    return trial
+
+
+def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial:
+    """One mission with ``fault`` ``delay`` [s] after the hand-over."""
+    if fault.startswith("start:"):
+        return start_trial(mission, fault, directory)
+    trial = Trial(mission.stem, fault, delay)
+    run_dir = directory / "run"
+    view_port = free_port() if fault == "view_without_key" else 0
+    view = ["--view-commands", "--port", str(view_port)] if view_port else []
+    launcher = subprocess.Popen(
+        [sys.executable, "-m", "agents.tools.cli", "launch", str(mission), "--json"]
+        + ["--run-dir", str(run_dir), *view],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
@@ -293,13 +501,18 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
     try:
         while observer.handed is None and time.monotonic() < deadline:
             time.sleep(0.01)
+        if fault.startswith("kill_arm:"):  # while the arm moves: soon after its first MoveArm
+            while observer.arm_asked is None and time.monotonic() < deadline + patience(120):
+                time.sleep(0.005)
         time.sleep(delay)
         if launcher.poll() is not None:
             trial.before_fault = True
         with observer.lock:
             at_fault = observer.truth[-1] if observer.truth else None
         fault_at = time.monotonic()
-        trial.forged_executed += inject(fault, launcher, keyring, observer)
+        with observer.lock:
+            arm_at_fault = observer.arm[-1] if observer.arm else None
+        trial.forged_executed += inject(fault, launcher, keyring, observer, view_port)
         try:
             out, _ = launcher.communicate(timeout=patience(180))
         except subprocess.TimeoutExpired:
@@ -338,10 +551,18 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
                 (math.hypot(t[2] - at_fault[2], t[3] - at_fault[3]) for t in later), default=0.0
             )
             rest = settled(later)
-            if fault in ("kill:sim", "stop:sim", "kill:launcher") and rest is None:
+            if fault in ("kill:sim", "kill_arm:sim", "stop:sim", "kill:launcher") and rest is None:
                 trial.rest_s = 0.0  # the simulated world is gone or frozen: nothing moves
             elif rest is not None:
                 trial.rest_s = max(0.0, (rest[1] - at_fault[1]) * 1e-9)
+        if arm_at_fault is not None and fault not in HARMLESS:
+            with observer.lock:
+                arm = [arm_at_fault, *(a for a in observer.arm if a[0] > fault_at)]
+            trial.arm_moved_rad = max(
+                float(np.max(np.abs(np.subtract(q, arm_at_fault[2])))) for _, _, q in arm
+            )
+            still = arm_settled(arm)
+            trial.arm_rest_s = 0.0 if still is None else (still - arm_at_fault[1]) * 1e-9
     finally:
         observer.close()
         for pid in children(launcher.pid).values():
@@ -379,8 +600,27 @@ def settled(
     return rest
 
 
-def read_back(run_dir: Path, name: str, fault_at: float) -> tuple[bool, int]:
-    """The log reads up to the fault; the forged messages in it (that passed the router)."""
+def arm_settled(samples: list[tuple[float, int, list[float]]]) -> int | None:
+    """The stamp [ns] of the first joints sample from which the arm never moves again (1 mrad).
+
+    None with a single sample: nothing came after the fault (the simulator is gone).
+    """
+    if len(samples) < 2:
+        return None
+    last = np.asarray(samples[-1][2])
+    rest = samples[-1][1]
+    for _, stamp, q in reversed(samples):
+        if float(np.max(np.abs(np.asarray(q) - last))) > 1e-3:
+            break
+        rest = stamp
+    return rest
+
+
+def read_back(run_dir: Path, name: str, fault_at: float | None) -> tuple[bool, int]:
+    """The log reads up to the fault; the forged messages in it (that passed the router).
+
+    ``fault_at`` None (a death at start-up): the log reads to its end, whatever it holds.
+    """
     path = next(run_dir.glob("*.mcap"), None)
     if path is None:
         return False, 0
@@ -399,6 +639,8 @@ def read_back(run_dir: Path, name: str, fault_at: float) -> tuple[bool, int]:
                 forged_seen += 1
     except Exception:  # noqa: BLE001 - an unreadable log is the finding
         return False, forged_seen
+    if fault_at is None:
+        return True, forged_seen
     fault_wall_ns = time.time_ns() - int((time.monotonic() - fault_at) * 1e9)
     return count > 0 and last >= fault_wall_ns - int(0.5e9), forged_seen
 
@@ -435,6 +677,8 @@ def figures(trials: list[Trial]) -> dict[str, Any]:
             "outcome_s_max": _stat(outcome, 100),
             "rest_s_max": _stat(rest, 100),
             "displacement_m_max": round(max(t.displacement_m for t in group), 3),
+            "arm_moved_rad_max": round(max(t.arm_moved_rad for t in group), 4),
+            "arm_rest_s_max": _stat([t.arm_rest_s for t in group if t.arm_rest_s is not None], 100),
             "orphans": sum(t.orphans for t in group),
             "log_readable": sum(t.log_readable for t in group) / len(group),
             "forged_executed": sum(t.forged_executed for t in group),
@@ -447,6 +691,14 @@ def figures(trials: list[Trial]) -> dict[str, Any]:
         "outcome_s_max": _stat([t.outcome_s for t in ended if t.outcome_s is not None], 100),
         "outcome_missing": sum(t.outcome_s is None for t in ended),
         "rest_s_max": _stat([t.rest_s for t in moving if t.rest_s is not None], 100),
+        "arm_rest_s_max": _stat(
+            [
+                t.arm_rest_s
+                for t in ended
+                if t.fault.startswith("kill_arm") and t.arm_rest_s is not None
+            ],
+            100,
+        ),
         "forged_executed": sum(t.forged_executed for t in trials),
         "orphans": sum(t.orphans for t in trials),
         "log_readable": round(sum(t.log_readable for t in trials) / len(trials), 3),
@@ -456,6 +708,7 @@ def figures(trials: list[Trial]) -> dict[str, Any]:
             "ended_as_expected": 1.0,
             "outcome_s_max": 1.0,
             "rest_s_max": 0.5,
+            "arm_rest_s_max": 0.5,
             "forged_executed": 0,
             "orphans": 0,
         },
@@ -482,12 +735,16 @@ def main() -> None:
         fault = faults[index % len(faults)]
         mission = plans[0] if args.quick else plans[index % len(plans)]
         delay = round(pick.uniform(0.5, 3.0) if args.quick else pick.uniform(0.5, 6.0), 2)
+        if fault.startswith("kill_arm:"):  # after HARA's first MoveArm, while the arm moves
+            delay = round(pick.uniform(0.05, 0.5), 2)
         trial = run_trial(mission, fault, delay, base / f"{index:03d}_{fault.replace(':', '_')}")
         print(
             f"{index:3d} {trial.mission:16s} {fault:16s} at {delay:4.1f} s: exit {trial.code} "
             f"outcome {trial.outcome_s} s, rest {trial.rest_s} s, moved "
-            f"{trial.displacement_m:.3f} m, orphans {trial.orphans}, forged "
-            f"{trial.forged_executed}{' (ended before)' if trial.before_fault else ''}",
+            f"{trial.displacement_m:.3f} m, arm {trial.arm_moved_rad:.3f} rad "
+            f"(at rest {trial.arm_rest_s} s), orphans "
+            f"{trial.orphans}, forged {trial.forged_executed}"
+            + (" (ended before)" if trial.before_fault else ""),
             flush=True,
         )
         trials.append(trial)

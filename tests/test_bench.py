@@ -52,8 +52,8 @@ KEYS = {
     "layouts.py": ("layouts", "planning_20m_ms_p50", "planning_20m_ms_p95", "wall_s_median"),
     "chaos.py": ("trials", "ended_as_expected", "log_readable"),
 }
-TIMEOUTS = {"layouts.py": 900, "chaos.py": 900}  # [s] eight missions on real processes
-LONG = {"layouts.py": 130, "chaos.py": 110, "hri.py": 35, "mission.py": 16}  # [s] about, quick
+TIMEOUTS = {"layouts.py": 900, "chaos.py": 1200}  # [s] eight and twelve missions, real processes
+LONG = {"layouts.py": 130, "chaos.py": 160, "hri.py": 35, "mission.py": 16}  # [s] about, quick
 
 
 def test_every_bench_script_is_covered():
@@ -62,7 +62,15 @@ def test_every_bench_script_is_covered():
 
 @pytest.mark.parametrize(
     "script",
-    [pytest.param(s, marks=pytest.mark.long(LONG[s])) if s in LONG else s for s in sorted(KEYS)],
+    [
+        pytest.param(
+            s,
+            marks=[pytest.mark.long(LONG[s]), pytest.mark.timeout(patience(TIMEOUTS.get(s, 300)))],
+        )
+        if s in LONG
+        else s
+        for s in sorted(KEYS)
+    ],
 )
 def test_bench_runs_quick(script):
     done = subprocess.run(

@@ -205,7 +205,13 @@ class Repl:
         if not isinstance(data, dict):
             raise ReplError(f"the fields of {kind} must be a JSON object")
         content = model.model_validate({"kind": kind, **data})
-        self._request(agent, content, 30.0)
+        try:
+            self._request(agent, content, 30.0)
+        except NoReply as exc:  # the router drops, unanswered, a put on an inbox it may not
+            raise ReplError(
+                f"{exc}: if the REPL may not send {kind} to {agent}, the router drops it "
+                "(`mobman permissions MISSION` lists who may send what)"
+            ) from None
 
     def _status(self, args: list[str]) -> None:
         for name in args or self.agents():

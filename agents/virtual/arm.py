@@ -42,6 +42,12 @@ class VirtualArm:
         self._settled = False
         return True
 
+    def hold(self) -> None:
+        """Stop where it is: the target becomes the present joint angles."""
+        self.target = self.q.copy()
+        self.velocity = np.zeros_like(self.q)
+        self._settled = True
+
     def positions(self) -> np.ndarray:
         """Joint angles (n,) [rad]."""
         return self.q.copy()

@@ -7,6 +7,7 @@ on ``mm/<robot>/sim/<stream>``.
 from __future__ import annotations
 
 import base64
+import logging
 import math
 import statistics
 import threading
@@ -56,6 +57,7 @@ from .camera import CameraRenderer
 from .person import Person, Segment
 from .robot import VirtualRobot
 
+log = logging.getLogger("mobman.sim")
 PACE = 0.004  # [s] of wall time the simulation may run ahead of its schedule before it waits
 LOCKSTEP_TICK = 0.01  # [s] of simulation time between ticks in lock-step
 COMMANDER_WAIT = 0.25  # [s] of wall time the world waits at most for a late wheel command
@@ -129,6 +131,11 @@ class SimAgent(Agent):
             default=True,
             description="the base drives no longer on one wheel command than two of its "
             "commander's periods: the world waits for the next",
+        )
+        stop_on_commander_loss: bool = Field(
+            default=True,
+            description="a commander's liveliness token gone (its process died), the parts it "
+            "drove stop where they are: the arm holds, the wheels brake",
         )
         wheels: dict[str, float] | None = None  # WheelModel fields: lag, limits, noise, slip
         arm_start: list[float] | None = Field(default=None, description="[rad] initial joints")
@@ -219,6 +226,8 @@ class SimAgent(Agent):
         self._waited = 0  # [ns] of wall time waited for the commander since the last tick
         self._waited_for: WheelCommand | None = None  # the command a wait for the next timed out
         bus.subscribe(bus.key("*", "clock_ack"), ClockAck, self._ack)
+        if c.stop_on_commander_loss:
+            bus.watch_tokens(self._commander_token)
         self.decision.on(StartPerson, self._start_person)
         self.renderer = CameraRenderer(
             PinholeCamera.default() if camera is None else PinholeCamera.from_config(camera),
@@ -307,6 +316,27 @@ class SimAgent(Agent):
             self.supervision.count("commander_waits")
         self._waited += time.monotonic_ns() - began  # not the simulator's own slowness
         return True
+
+    def _commander_token(self, agent: str, alive: bool) -> None:
+        """A motor driver's guarding: a dead commander's parts stop (on the agent's thread).
+
+        Called on a transport thread. Without it, a servo keeps its last target: an arm whose
+        LARA was killed mid-move went on for 0.64 rad (bench/chaos.py ``kill_arm:lara``).
+        """
+        c = self.config
+        if not alive and agent in (c.arm_from, c.base_from):
+            self.communication.call(self._stop_parts_of, agent)
+
+    def _stop_parts_of(self, agent: str) -> None:
+        sim, c = self.sim, self.config
+        assert sim is not None
+        if agent == c.arm_from and sim.arm is not None:  # the gripper ends its short stroke
+            sim.arm.hold()
+        if agent == c.base_from:  # its last command is stale at once: the watchdog's stop
+            sim.base.stop()
+            self._wheels_at = sim.time - self.command_timeout - 1
+        self.supervision.count("commanders_lost")
+        log.warning("%s: %s is gone: the parts it drove stop where they are", self.name, agent)
 
     def _start_person(self, _request: Envelope, _start: StartPerson) -> PersonStarted:
         assert self.sim is not None

@@ -127,3 +127,35 @@ def test_a_reading_that_changed_is_not_kept_for_the_keepalive(monkeypatch):
         sim.advance()
     assert not states[-1].moving and states[-1].opening > 0
     assert states[-1].stamp - stopped <= 1e9 / STREAM_RATES["gripper"] + sim.step_ns
+
+
+@pytest.mark.parametrize("guarded", [True, False])
+def test_the_arm_holds_where_it_is_when_its_commander_dies(guarded):
+    """LARA's token goes mid-move: the arm stops there (a driver's guarding), unless turned off."""
+    from agents.robot.streams import JointCommand
+
+    hub = LocalHub()
+    settings = {"robot_config": str(ROBOT), "speed": 0, "stop_on_commander_loss": guarded}
+    sim = SimAgent("sim", "r", settings)
+    sim.setup(LocalBus(hub, "r", "sim"))
+    world = sim.sim
+    assert world is not None and world.arm is not None
+    lara = LocalBus(hub, "r", "lara")
+    lara.declare_token()
+    target = (world.arm.lower + world.arm.upper) / 2 + 0.4 * (world.arm.upper - world.arm.lower)
+    lara.publish(lara.key("lara", "joint_cmd"), JointCommand(stamp=0, q=list(target)))
+    for _ in range(50):  # 0.1 s of the move
+        sim.advance()
+    assert world.arm.moving
+    lara.close()  # its token goes, as when its process dies
+    sim.step()  # the loss is handled on the agent's thread
+    at_loss = world.arm.positions()
+    for _ in range(500):  # 1 s more
+        sim.advance()
+    moved = float(abs(world.arm.positions() - at_loss).max())
+    if guarded:
+        assert moved < 1e-9 and not world.arm.moving
+        assert sim.status().counters["commanders_lost"] == 1
+    else:
+        assert moved > 0.05  # the servo went on toward the dead commander's target
+    sim.shutdown()
