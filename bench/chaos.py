@@ -536,6 +536,8 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
         trial.expected = (trial.code == 0) if harmless or trial.before_fault else trial.code == 4
         if fault == "kill:launcher":
             trial.expected = trial.code == -signal.SIGKILL and trial.outcome_s is not None
+        if not trial.expected:  # why, in the launcher's words (a report's reason)
+            trial.notes.append(f"exit {trial.code}: {str(summary.get('reason', ''))[:300]}")
         if fault == "forged_reply" and trial.code == 0 and not summary.get("object_grasped"):
             trial.forged_executed += 1  # an outcome nobody reached
             trial.notes.append(f"accomplished without the cube: {lines[-1][:300]}")

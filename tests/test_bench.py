@@ -112,8 +112,8 @@ def test_bench_runs_quick(script):
         assert figures["collisions"] == 0 and figures["impossible_refused_rate"] == 1.0
     if script == "chaos.py":  # every mission ended as it should; nothing forged got through
         assert figures["ended_as_expected"] == 1.0 and figures["outcome_missing"] == 0, (
-            figures["per_fault"],
-            figures["notes"],
+            figures["notes"],  # first: a long message is cut at its end
             done.stdout.split("\nquick")[0][-3000:],  # each trial: its fault, exit, outcome
+            figures["per_fault"],
         )
         assert figures["forged_executed"] == 0 and figures["orphans"] == 0
