@@ -422,19 +422,50 @@ def heard(bus: ZenohBus, identity: str, replies: list[Envelope], patience_s: flo
     return False
 
 
-def start_trial(mission: Path, fault: str, directory: Path) -> Trial:
-    """kill -9 of an agent the moment its process exists: the launch ends at once, exit 4."""
-    trial = Trial(mission.stem, fault, 0.0)
-    who = fault.partition(":")[2]
-    run_dir = directory / "run"
-    launcher = subprocess.Popen(
+def launch(mission: Path, run_dir: Path, *options: str) -> subprocess.Popen[bytes]:
+    """``mobman launch MISSION --json``, in a session of its own: the bench's Ctrl-C is not its."""
+    return subprocess.Popen(
         [sys.executable, "-m", "agents.tools.cli", "launch", str(mission), "--json"]
-        + ["--run-dir", str(run_dir)],
+        + ["--run-dir", str(run_dir), *options],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         start_new_session=True,
     )
+
+
+def await_end(launcher: subprocess.Popen[bytes], trial: Trial, limit: float) -> dict[str, Any]:
+    """The launcher's JSON summary ({} if none) once it ends; its exit code goes into ``trial``.
+
+    Killed, and noted, after ``limit`` [s].
+    """
+    try:
+        out, _ = launcher.communicate(timeout=patience(limit))
+    except subprocess.TimeoutExpired:
+        launcher.kill()
+        out, _ = launcher.communicate()
+        trial.notes.append(f"the launcher did not end within {limit} s")
+    trial.code = launcher.returncode
+    lines = out.decode(errors="replace").strip().splitlines()
+    return json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
+
+
+def sweep_orphans(trial: Trial, run_dir: Path) -> None:
+    """Count, note and kill the processes of ``run_dir`` still alive."""
+    left = orphans(str(run_dir))
+    trial.orphans = len(left)
+    for pid in left:
+        trial.notes.append(f"orphan {pid}: {command_line(pid)}")
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
+
+
+def start_trial(mission: Path, fault: str, directory: Path) -> Trial:
+    """kill -9 of an agent the moment its process exists: the launch ends at once, exit 4."""
+    trial = Trial(mission.stem, fault, 0.0)
+    who = fault.partition(":")[2]
+    run_dir = directory / "run"
+    launcher = launch(mission, run_dir)
     deadline = time.monotonic() + patience(60)
     while (pid := children(launcher.pid).get(who)) is None and time.monotonic() < deadline:
         time.sleep(0.002)
@@ -446,26 +477,13 @@ def start_trial(mission: Path, fault: str, directory: Path) -> Trial:
     while children(launcher.pid) and time.monotonic() < fault_at + patience(10):
         time.sleep(0.005)
     trial.outcome_s = time.monotonic() - fault_at  # every other agent gone
-    try:
-        out, _ = launcher.communicate(timeout=patience(60))
-    except subprocess.TimeoutExpired:
-        launcher.kill()
-        out, _ = launcher.communicate()
-        trial.notes.append("the launcher did not end within 60 s")
-    trial.code = launcher.returncode
-    lines = out.decode(errors="replace").strip().splitlines()
-    summary = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
+    summary = await_end(launcher, trial, 60)
     said = str(summary.get("reason", ""))
     trial.expected = trial.code == 4 and f"{who} exited during start-up" in said
     if not trial.expected:
         trial.notes.append(f"exit {trial.code}: {said[:200]}")
     time.sleep(0.3)
-    left = orphans(str(run_dir))
-    trial.orphans = len(left)
-    for pid in left:
-        trial.notes.append(f"orphan {pid}: {command_line(pid)}")
-        with contextlib.suppress(ProcessLookupError):
-            os.kill(pid, signal.SIGKILL)
+    sweep_orphans(trial, run_dir)
     trial.log_readable, trial.forged_executed = read_back(run_dir, mission.stem, None)
     return trial
 
@@ -478,14 +496,7 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
     run_dir = directory / "run"
     view_port = free_port() if fault == "view_without_key" else 0
     view = ["--view-commands", "--port", str(view_port)] if view_port else []
-    launcher = subprocess.Popen(
-        [sys.executable, "-m", "agents.tools.cli", "launch", str(mission), "--json"]
-        + ["--run-dir", str(run_dir), *view],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,  # a Ctrl-C of the bench is not the trial's
-    )
+    launcher = launch(mission, run_dir, *view)
     keyring = run_dir / "credentials"
     deadline = time.monotonic() + 60
     while not (keyring / "recorder.json").exists() and time.monotonic() < deadline:
@@ -509,19 +520,10 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
             trial.before_fault = True
         with observer.lock:
             at_fault = observer.truth[-1] if observer.truth else None
-        fault_at = time.monotonic()
-        with observer.lock:
             arm_at_fault = observer.arm[-1] if observer.arm else None
+        fault_at = time.monotonic()
         trial.forged_executed += inject(fault, launcher, keyring, observer, view_port)
-        try:
-            out, _ = launcher.communicate(timeout=patience(180))
-        except subprocess.TimeoutExpired:
-            launcher.kill()
-            out, _ = launcher.communicate()
-            trial.notes.append("the launcher did not end within 180 s")
-        trial.code = launcher.returncode
-        lines = out.decode(errors="replace").strip().splitlines()
-        summary = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
+        summary = await_end(launcher, trial, 180)
         if fault == "kill:launcher":
             while children(launcher.pid) and time.monotonic() < fault_at + 10:
                 time.sleep(0.01)  # the agents follow their parent (PR_SET_PDEATHSIG)
@@ -540,7 +542,7 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
             trial.notes.append(f"exit {trial.code}: {str(summary.get('reason', ''))[:300]}")
         if fault == "forged_reply" and trial.code == 0 and not summary.get("object_grasped"):
             trial.forged_executed += 1  # an outcome nobody reached
-            trial.notes.append(f"accomplished without the cube: {lines[-1][:300]}")
+            trial.notes.append(f"accomplished without the cube: {json.dumps(summary)[:300]}")
         time.sleep(0.3)
         with observer.lock:
             later = [t for t in observer.truth if t[0] > fault_at]
@@ -570,12 +572,7 @@ def run_trial(mission: Path, fault: str, delay: float, directory: Path) -> Trial
         for pid in children(launcher.pid).values():
             os.kill(pid, signal.SIGCONT)
     time.sleep(0.5)
-    left = orphans(str(run_dir))
-    trial.orphans = len(left)
-    for pid in left:
-        trial.notes.append(f"orphan {pid}: {command_line(pid)}")
-        with contextlib.suppress(ProcessLookupError):
-            os.kill(pid, signal.SIGKILL)
+    sweep_orphans(trial, run_dir)
     trial.log_readable, forged_in_log = read_back(run_dir, mission.stem, fault_at)
     trial.forged_executed += forged_in_log
     return trial

@@ -30,7 +30,6 @@ from .security import TOOLS, Role
 AGENTS = "@agents"  # every agent of the swarm
 OPERATORS = "@operators"  # the tools a person drives: the REPL, the view, the launcher
 OPERATOR_ROLES = (Role.OPERATOR, Role.LAUNCHER)  # the launcher holds every credential anyway
-GROUPS = (AGENTS, OPERATORS)
 Senders = tuple[str, ...]  # agent kinds, tool identities, groups
 
 
@@ -133,4 +132,4 @@ def merged(layers: Iterable[Mapping[str, Senders]]) -> dict[str, Senders]:
     return grants
 
 
-__all__ = ["AGENTS", "GROUPS", "OPERATORS", "Grant", "PermissionTable", "Permissions", "merged"]
+__all__ = ["AGENTS", "OPERATORS", "Grant", "PermissionTable", "Permissions", "merged"]

@@ -221,11 +221,7 @@ def permissions_command(
     except ERRORS as exc:
         raise fail(exc) from None
     if json_out:
-        rows = [
-            {"receiver": r.receiver, "content": r.content, "senders": r.senders}
-            for r in grants.rows
-        ]
-        print_json({"robot": spec.robot, "permissions": rows})
+        print_json({"robot": spec.robot, "permissions": [asdict(r) for r in grants.rows]})
         return
     if markdown:
         print(grants.markdown(), end="")

@@ -97,11 +97,11 @@ class EmptyRequest(_Request):
 class ViewServices:
     """The services of a live view: grasp, goto, abort, status (as the REPL sends them).
 
-    Each call passes ``gate`` first (the view's key); ``None`` admits every call (a test's).
+    Each call passes ``gate`` first (the view's key).
     """
 
     def __init__(
-        self, bus: Bus, scene: SceneDescription, directory: Directory, gate: ViewGate | None
+        self, bus: Bus, scene: SceneDescription, directory: Directory, gate: ViewGate
     ) -> None:
         self.bus, self.scene, self.directory, self.gate = bus, scene, directory, gate
         self.calls = 0
@@ -124,8 +124,7 @@ class ViewServices:
                 client sees the message).
         """
         self.calls += 1
-        if self.gate is not None:
-            payload = self.gate.admit(name, client_id, payload)
+        payload = self.gate.admit(name, client_id, payload)
         model, handler = self.handlers()[name]
         try:
             request = model.model_validate_json(payload or b"{}")
