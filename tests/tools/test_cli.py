@@ -5,7 +5,7 @@ import pinocchio as pin
 from typer.testing import CliRunner
 
 from agents.tools.cli import app
-from tests.conftest import ROBOT
+from tests.conftest import ROBOT, ROOT
 
 runner = CliRunner()
 
@@ -111,3 +111,22 @@ def test_every_verb_group_is_on_the_command_line():
     names = {c.name for c in app.registered_commands} | {g.name for g in app.registered_groups}
     assert names >= {"launch", "missions", "init", "validate", "arm", "agent", "swarm", "router"}
     assert names >= {"schema", "log", "replay", "record", "repl", "plot"}
+
+
+def test_permissions_of_a_mission_and_of_a_swarm_file():
+    result = runner.invoke(app, ["permissions", "grasp_object", "--json"])
+    assert result.exit_code == 0, result.output
+    rows = {
+        (r["receiver"], r["content"]): r["senders"] for r in last_json(result.output)["permissions"]
+    }
+    assert rows[("lmra", "MoveTo")] == ["hmra", "launcher", "repl", "view"]
+    assert rows[("hara", "Shutdown")] == ["launcher"]
+    swarm = runner.invoke(
+        app, ["permissions", str(ROOT / "configs/swarms/demo.yaml"), "--markdown"]
+    )
+    assert (
+        swarm.exit_code == 0
+        and "| alice | `Relay` | alice, bob, carol, launcher, repl, view |" in swarm.output
+    )
+    unknown = runner.invoke(app, ["permissions", "nosuch"])
+    assert unknown.exit_code == 2 and "unknown shipped mission 'nosuch'" in unknown.output
