@@ -2,7 +2,7 @@
 
     python bench/layouts.py [--n N] [--seed S] [--quick] [--keep DIR]
 
-Generates grasp missions in families, as a new user would write them: a 0.4 m table with the
+Generates grasp missions in families, as a new user would write them: a 0.4 m table (top 0.645 m) with the
 cube 2.5-7 m away in some direction, the paper's grasp orientation turned about the world z, a
 random start heading, the ULM arm on the differential RobuTER (or, one layout in four, on the
 mecanum base):
@@ -14,7 +14,7 @@ mecanum base):
 - ``corridor``: a long wall across the way with a corridor (1.2-1.6 m wide) through it;
 - ``clutter``: 10-16 small obstacles;
 - impossible ones: ``walled_in`` (walls all round the table), ``too_high`` (the cube 2-2.6 m
-  up), ``inside_obstacle`` (the cube in the middle of a 2.2-3 m block).
+  up, on a pillar), ``inside_obstacle`` (the cube on the middle of a 2.2-3 m block's top).
 
 Each runs through ``mobman launch FILE --json`` (seven processes, real Zenoh). Reported per
 family: accomplished (or, impossible ones, refused with exit 3 before the base moved),
@@ -64,6 +64,7 @@ ROBOTS = {"differential": "robuter_ulm.yaml", "mecanum": "robuter_ulm_mecanum.ya
 FOOTPRINT = ((-0.50, 0.50), (-0.34, 0.34))  # both robot files' [m]
 TABLE_HALF = 0.2  # [m] the table is 0.4 m square
 CUBE_Z = 0.6653  # [m] the cube's centre on the table (the paper's)
+CUBE_HALF = 0.02  # [m] half the cube's edge
 FREE_AROUND_TABLE = 1.8  # [m] no obstacle nearer the table's centre (room for any placement)
 GAP = 0.9  # [m] free between any two obstacles
 PAPER_GRASP = (-152.0, -128.0, -76.0)  # [deg] ZXZ, the paper's target orientation
@@ -165,8 +166,11 @@ class Floors:
                 break
         table, obstacles, cube_z = made
         table_box = _box(*table, TABLE_HALF, TABLE_HALF, rng.uniform(0, math.pi / 2))
+        top = _m(cube_z - CUBE_HALF)  # the cube rests on the table (or on the block, or a pillar)
         if family != "inside_obstacle":
-            obstacles = [*obstacles, table_box]
+            obstacles = [*obstacles, {**table_box, "height": top, "name": "table"}]
+        else:
+            obstacles = [{**block, "height": top, "name": "block"} for block in obstacles]
         return Layout(
             f"{family}_{index:03d}",
             family,

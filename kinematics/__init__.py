@@ -32,6 +32,7 @@ _EXPORTS = {
     "OmniDrive": ".drives",
     "Polygon": ".geometry",
     "Pose2D": ".frames",
+    "Prism": ".geometry",
     "SEADeltaAMRConfig": ".config",
     "Twist": ".drives",
     "UnknownFrameError": ".errors",
@@ -64,7 +65,7 @@ if TYPE_CHECKING:
         UnreachableError,
     )
     from .frames import Pose2D, euler_to_matrix, matrix_to_euler
-    from .geometry import Circle, Obstacle, Polygon
+    from .geometry import Circle, Obstacle, Polygon, Prism
     from .mdh import IKResult, MDHArm, MDHParameters
     from .mobile import BasePlacement, MobileManipulator
     from .odometry import Encoder, Odometry, integrate_twist
@@ -93,6 +94,7 @@ __all__ = [
     "OmniDrive",
     "Polygon",
     "Pose2D",
+    "Prism",
     "SEADeltaAMRConfig",
     "Twist",
     "UnknownFrameError",

@@ -210,6 +210,9 @@ class GripperConfig(Schema):
     length_unit: LengthUnit
     stroke: float = Field(gt=0, description="full opening between the fingers")
     stroke_time: float = Field(gt=0, description="[s] from open to closed")
+    axis: Literal["x", "y"] = Field(
+        default="y", description="the end-effector axis the fingers close along"
+    )
 
 
 class CameraConfig(Schema):
@@ -238,6 +241,7 @@ class UltrasonicRingConfig(Schema):
     min_range: float = Field(default=0.02, ge=0, description="readings below read as this")
     beam_width: float = Field(default=25.0, gt=0, description="full cone of one ranger")
     rays: int = Field(default=5, ge=1, description="rays cast per cone by a simulator")
+    height: float = Field(default=0.25, gt=0, description="above the floor: sees what stands there")
 
 
 class LaserConfig(Schema):
@@ -251,6 +255,7 @@ class LaserConfig(Schema):
     mount: tuple[float, float, float] | None = Field(
         default=None, description="x, y, heading in R_B (default: mid front edge, ahead)"
     )
+    height: float = Field(default=0.3, gt=0, description="above the floor: sees what stands there")
 
 
 class CollisionMonitorConfig(Schema):
@@ -273,6 +278,64 @@ class SensorsConfig(Schema):
     laser: LaserConfig = LaserConfig()
 
 
+class BoxShape(Schema):
+    """A box: full ``size`` along its axes, centred at ``center``, turned by ``rpy``."""
+
+    size: tuple[float, float, float] = Field(description="full lengths along x, y, z")
+    center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = Field(default=(0.0, 0.0, 0.0), description="[rad]")
+
+    @field_validator("size")
+    @classmethod
+    def _positive(cls, size: tuple[float, float, float]) -> tuple[float, float, float]:
+        if min(size) <= 0:
+            raise ValueError(f"every side of a box must be > 0, got {size}")
+        return size
+
+
+class CollisionConfig(Schema):
+    """The robot's collision shapes, in ``length_unit``; each default can be overridden.
+
+    Defaults: a capsule of ``link_radius`` along each MDH link (``links`` sets one link's
+    radius by its frame's name, ``link2``; 0 removes it); for the gripper, in the end-effector
+    frame R_E (the tool point at its origin, approaching along z, the fingers closing along
+    the gripper's ``axis``), a box round both fingers fully open (their tips at the tool point)
+    and a box for the palm behind them; a box for the camera, in R_E, round the camera's mount;
+    a box for the base over its footprint from the floor to ``deck`` (default: the height of
+    the arm's mount). The boxes' sizes are given for fingers closing along y.
+    """
+
+    length_unit: LengthUnit = "m"
+    margin: float = Field(
+        default=0.02, ge=0, description="every commanded configuration clears everything by this"
+    )
+    approach_margin: float = Field(
+        default=0.003,
+        ge=0,
+        description="the gripper's clearance of the surface under the object it grasps",
+    )
+    link_radius: float = Field(default=0.04, gt=0)
+    links: dict[str, float] = Field(default_factory=dict, description="frame name -> radius")
+    fingers: BoxShape = BoxShape(size=(0.015, 0.10, 0.05), center=(0.0, 0.0, -0.025))
+    palm: BoxShape = BoxShape(size=(0.06, 0.10, 0.07), center=(0.0, 0.0, -0.085))
+    camera: BoxShape | None = Field(
+        default=None, description="default: 5 x 4 x 6 cm round the camera's mount"
+    )
+    deck: float | None = Field(default=None, gt=0, description="the base box's top above the floor")
+
+    @field_validator("links")
+    @classmethod
+    def _radii(cls, links: dict[str, float]) -> dict[str, float]:
+        bad = {name: r for name, r in links.items() if not (math.isfinite(r) and r >= 0)}
+        if bad:
+            raise ValueError(f"a link's radius must be >= 0 (0: no capsule), got {bad}")
+        return links
+
+    def si(self, value: float) -> float:
+        """A length of this section in metres."""
+        return value * LENGTH_SCALE[self.length_unit]
+
+
 class MobileManipulatorConfig(Schema):
     """A mobile manipulator file such as ``configs/robuter_ulm.yaml``."""
 
@@ -284,6 +347,7 @@ class MobileManipulatorConfig(Schema):
     camera: CameraConfig = CameraConfig()
     sensors: SensorsConfig = SensorsConfig()
     collision_monitor: CollisionMonitorConfig = CollisionMonitorConfig()
+    collision: CollisionConfig = CollisionConfig()
 
     @model_validator(mode="after")
     def _footprint(self) -> Self:

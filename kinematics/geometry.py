@@ -1,4 +1,4 @@
-"""Planar obstacles (circles, polygons) and footprint collision tests, in the world frame [m]."""
+"""Planar obstacles (circles, polygons), their prisms, and footprint collision tests [m]."""
 
 from __future__ import annotations
 
@@ -185,6 +185,30 @@ class Polygon:
 
 
 Obstacle = Circle | Polygon
+
+
+@dataclass(frozen=True)
+class Prism:
+    """A solid: a planar ``shape`` standing from ``bottom`` to ``top`` [m] above the floor."""
+
+    shape: Obstacle
+    bottom: float
+    top: float
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.bottom) and math.isfinite(self.top)):
+            raise InvalidInputError("prism", f"needs finite heights, got {self}")
+        if not 0.0 <= self.bottom < self.top:
+            raise InvalidInputError("prism", f"needs 0 <= bottom < top, got {self}")
+
+    def spans(self, height: float) -> bool:
+        """True if the solid stands at ``height`` [m] above the floor."""
+        return self.bottom <= height <= self.top
+
+    def under(self, x: float, y: float) -> bool:
+        """True if the point (x, y) lies on the solid's footprint."""
+        return bool(self.shape.distance_to(np.array([[x, y]]))[0] <= 0.0)
 
 
 def near_obstacles(

@@ -14,7 +14,7 @@ world:
     - {type: polygon, vertices: [[3.0, -1.2], [5.6, -1.2], [5.6, -1.05], [3.0, -1.05]]}
     - {type: polygon, vertices: [[6.6, -1.2], [7.4, -1.2], [7.4, -1.05], [6.6, -1.05]]}
     # the table (0.4 m square, top 0.645 m high)
-    - {type: polygon, vertices: [[5.0, 0.8], [5.4, 0.8], [5.4, 1.2], [5.0, 1.2]]}
+    - {type: polygon, vertices: [[5.0, 0.8], [5.4, 0.8], [5.4, 1.2], [5.0, 1.2]], height: 0.645, name: table}
   objects:
     - {name: cube, position: [5.2, 1.0, 0.6653], size: [0.04, 0.04, 0.04], color: [220, 40, 40]}
 start:

@@ -6,6 +6,9 @@ name: grasp_near
 description: grasp a cube in front of the robot without moving the base
 robot: ../configs/robuter_ulm.yaml
 world:
+  obstacles:
+    # the table the cube stands on: 0.3 m square, top 0.645 m high, 0.23 m from the base's side
+    - {type: polygon, vertices: [[0.25, -0.5657], [0.55, -0.5657], [0.55, -0.8657], [0.25, -0.8657]], height: 0.645, name: table}
   objects:
     - {name: cube, position: [0.4001, -0.7157, 0.6653], size: [0.04, 0.04, 0.04], color: [40, 160, 220]}
 start:

@@ -13,7 +13,7 @@ world:
     - {type: circle, center: [-2.4, -2.0], radius: 0.35}
     - {type: polygon, vertices: [[-3.9, -1.2], [-3.3, -1.2], [-3.3, -0.5], [-3.9, -0.5]]}
     # the table the cube stands on (0.4 m square, top 0.645 m high)
-    - {type: polygon, vertices: [[-5.37, -4.125], [-4.97, -4.125], [-4.97, -3.725], [-5.37, -3.725]]}
+    - {type: polygon, vertices: [[-5.37, -4.125], [-4.97, -4.125], [-4.97, -3.725], [-5.37, -3.725]], height: 0.645, name: table}
   objects:
     # (-517, -392.5) cm of the paper's Target, at the Target's height: z = 25.30 mm in R_M,
     # 12 + 52 + 2.53 cm above the floor.

@@ -6,7 +6,7 @@ description: the camera must find a cube 6 cm from where the mission guesses it
 robot: ../configs/robuter_ulm.yaml
 world:
   obstacles:
-    - {type: polygon, vertices: [[1.55, 0.55], [1.95, 0.55], [1.95, 0.95], [1.55, 0.95]]}
+    - {type: polygon, vertices: [[1.55, 0.55], [1.95, 0.55], [1.95, 0.95], [1.55, 0.95]], height: 0.645, name: table}
   objects:
     - {name: cube, position: [1.79, 0.70, 0.6653], size: [0.04, 0.04, 0.04], color: [60, 200, 60]}
 start:

@@ -10,7 +10,7 @@ world:
     - {type: polygon, vertices: [[1.2, 1.15], [3.0, 1.15], [3.0, 1.3], [1.2, 1.3]]}
     - {type: polygon, vertices: [[1.2, -1.3], [3.0, -1.3], [3.0, -1.15], [1.2, -1.15]]}
     # the table (0.4 m square, top 0.645 m high)
-    - {type: polygon, vertices: [[5.0, -0.2], [5.4, -0.2], [5.4, 0.2], [5.0, 0.2]]}
+    - {type: polygon, vertices: [[5.0, -0.2], [5.4, -0.2], [5.4, 0.2], [5.0, 0.2]], height: 0.645, name: table}
   objects:
     - {name: cube, position: [5.2, 0.0, 0.6653], size: [0.04, 0.04, 0.04], color: [220, 40, 40]}
 start:

@@ -4,6 +4,9 @@ name: grasp_unreachable
 description: a cube on a high shelf, out of reach from anywhere
 robot: ../configs/robuter_ulm.yaml
 world:
+  obstacles:
+    # the shelf: a 0.3 m square pillar whose top is 2.48 m above the floor
+    - {type: polygon, vertices: [[1.85, 0.85], [2.15, 0.85], [2.15, 1.15], [1.85, 1.15]], height: 2.48, name: shelf}
   objects:
     - {name: cube, position: [2.0, 1.0, 2.5], size: [0.04, 0.04, 0.04]}
 start:

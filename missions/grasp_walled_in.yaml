@@ -12,7 +12,7 @@ world:
     - {type: polygon, vertices: [[2.8, -2.7], [2.95, -2.7], [2.95, 0.7], [2.8, 0.7]]}
     - {type: polygon, vertices: [[6.05, -2.7], [6.2, -2.7], [6.2, 0.7], [6.05, 0.7]]}
     # the table (0.4 m square, top 0.645 m high)
-    - {type: polygon, vertices: [[4.3, -1.2], [4.7, -1.2], [4.7, -0.8], [4.3, -0.8]]}
+    - {type: polygon, vertices: [[4.3, -1.2], [4.7, -1.2], [4.7, -0.8], [4.3, -0.8]], height: 0.645, name: table}
   objects:
     - {name: cube, position: [4.5, -1.0, 0.6653], size: [0.04, 0.04, 0.04], color: [220, 40, 40]}
 start:

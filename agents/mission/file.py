@@ -211,6 +211,8 @@ def load_mission(path: str | Path) -> Mission:
         spec = load_yaml(path, MissionFile)
     except ConfigError as exc:
         raise MissionFileError.from_config(exc) from None
+    for index, problem in spec.world.object_problems():
+        raise mission_file_error(path, ("world", "objects", index, "position"), problem)
     robot_path = (path.parent / spec.robot).resolve()
     if not robot_path.is_file():
         raise mission_file_error(path, ("robot",), f"no robot file at {robot_path}")

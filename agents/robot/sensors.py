@@ -32,6 +32,7 @@ class RangeSensorRing:
     beam_width: float = 0.0  # [rad] full cone
     rays: int = 1
     min_range: float = 0.0  # [m] readings below are reported as min_range
+    height: float = 0.3  # [m] above the floor: it sees only what stands at this height
 
     @classmethod
     def ultrasonic_ring(
@@ -42,6 +43,7 @@ class RangeSensorRing:
         beam_width: float = math.radians(25),
         rays: int = 5,
         min_range: float = 0.02,
+        height: float = 0.25,
     ) -> RangeSensorRing:
         """``count`` rangers evenly spaced in bearing around a rectangular footprint.
 
@@ -57,7 +59,7 @@ class RangeSensorRing:
                 y1 / s if s > 0 else y0 / s if s < 0 else math.inf,
             )
             mounts.append(Pose2D(scale * c, scale * s, bearing))
-        return cls(tuple(mounts), max_range, beam_width, rays, min_range)
+        return cls(tuple(mounts), max_range, beam_width, rays, min_range, height)
 
     @classmethod
     def laser(
@@ -66,11 +68,12 @@ class RangeSensorRing:
         fov: float = math.pi,
         step: float = math.radians(1),
         max_range: float = 8.0,
+        height: float = 0.3,
     ) -> RangeSensorRing:
         """A scanner at ``mount``: beams from -fov/2 to +fov/2 every ``step`` (LMS200: 181)."""
         count = int(round(fov / step)) + 1
         beams = tuple(mount @ Pose2D(0.0, 0.0, -fov / 2 + i * step) for i in range(count))
-        return cls(beams, max_range)
+        return cls(beams, max_range, height=height)
 
     @property
     def mount_array(self) -> np.ndarray:
@@ -106,8 +109,11 @@ class RangeSensors(NamedTuple):
                 us.beam_width * us_rad,
                 us.rays,
                 us.min_range * us_m,
+                us.height * us_m,
             ),
-            RangeSensorRing.laser(mount, lz.fov * lz_rad, lz.step * lz_rad, lz.max_range * lz_m),
+            RangeSensorRing.laser(
+                mount, lz.fov * lz_rad, lz.step * lz_rad, lz.max_range * lz_m, lz.height * lz_m
+            ),
         )
 
 

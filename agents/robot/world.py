@@ -1,25 +1,73 @@
-"""The world of the virtual robot: floor obstacles and objects (a mission's ``world``)."""
+"""The world of the virtual robot: obstacles with heights, and objects (a mission's ``world``).
+
+An obstacle is a footprint (a circle or a polygon) standing from ``z[0]`` to ``z[1]`` [m] above
+the floor: ``height: H`` is ``z: [0, H]``; with neither it stands from the floor to
+:data:`FLOOR_TO_CEILING`. An object is a box that rests on the floor or on an obstacle's top.
+"""
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat
+from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, model_validator
 
+from agents.control.solids import Solid, box_solid, prism_solids, signed_distance
+from agents.errors import InvalidValueError
 from kinematics import Circle, Polygon, euler_to_matrix
 from kinematics.frames import homogeneous
+from kinematics.geometry import Prism
 
 MAX_OBSTACLES = 1000  # of a world: a floor plan, not a point cloud (the planner's grid is 10 cm)
 MAX_OBJECTS = 100
 MAX_VERTICES = 256  # of a polygon
+FLOOR_TO_CEILING = 2.5  # [m] the top of an obstacle that gives no height
+MAX_HEIGHT = 100.0  # [m] of anything in a world
+REST_TOLERANCE = 0.005  # [m] an object rests on a top (or the floor) this close to it
 
 
 class _Spec(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-class CircleSpec(_Spec):
+class _SolidSpec(_Spec):
+    """What every obstacle has: a name, and the heights it stands between [m]."""
+
+    name: str | None = Field(default=None, min_length=1, max_length=64)
+    height: float | None = Field(default=None, gt=0, le=MAX_HEIGHT, description="[m] floor to top")
+    z: tuple[float, float] | None = Field(default=None, description="[m] bottom and top")
+
+    @model_validator(mode="after")
+    def _heights(self) -> _SolidSpec:
+        if self.height is not None and self.z is not None:
+            raise InvalidValueError("give height or z, not both")
+        if self.z is not None:
+            bottom, top = self.z
+            if not 0.0 <= bottom < top <= MAX_HEIGHT:
+                raise InvalidValueError(
+                    f"z must be [bottom, top] with 0 <= bottom < top, got {self.z}"
+                )
+        return self
+
+    @property
+    def z_range(self) -> tuple[float, float]:
+        """(bottom, top) [m] above the floor."""
+        if self.z is not None:
+            return self.z
+        return (0.0, FLOOR_TO_CEILING if self.height is None else self.height)
+
+    @abstractmethod
+    def obstacle(self) -> Circle | Polygon:
+        """Its footprint, as a kinematics obstacle."""
+
+    def prism(self, index: int) -> Prism:
+        """As a solid, named by its ``name`` or by its place in the list."""
+        bottom, top = self.z_range
+        return Prism(self.obstacle(), bottom, top, self.name or f"obstacle {index}")
+
+
+class CircleSpec(_SolidSpec):
     """A round obstacle [m]."""
 
     type: Literal["circle"] = "circle"
@@ -31,7 +79,7 @@ class CircleSpec(_Spec):
         return Circle(self.center[0], self.center[1], self.radius)
 
 
-class PolygonSpec(_Spec):
+class PolygonSpec(_SolidSpec):
     """A polygonal obstacle: vertices in order [m]."""
 
     type: Literal["polygon"] = "polygon"
@@ -82,14 +130,78 @@ class ObjectSpec(_Spec):
 
 
 class WorldSpec(_Spec):
-    """Floor obstacles and objects."""
+    """Obstacles with heights, and the objects that rest on them or on the floor."""
 
     obstacles: list[ObstacleSpec] = Field(default_factory=list, max_length=MAX_OBSTACLES)
     objects: list[ObjectSpec] = Field(default_factory=list, max_length=MAX_OBJECTS)
 
     def obstacle_list(self) -> list[Circle | Polygon]:
-        """The obstacles as kinematics shapes."""
+        """The obstacles' footprints as kinematics shapes (the base's map: all of them)."""
         return [o.obstacle() for o in self.obstacles]
+
+    def prisms(self) -> list[Prism]:
+        """The obstacles as solids, with their heights."""
+        return [o.prism(i) for i, o in enumerate(self.obstacles)]
+
+    def seen_at(self, height: float) -> list[Circle | Polygon]:
+        """The footprints of the obstacles that stand at ``height`` [m] (a range sensor's)."""
+        return [p.shape for p in self.prisms() if p.spans(height)]
+
+    def object_solid(self, index: int) -> Solid:
+        """Object ``index`` as a solid box at its pose."""
+        spec = self.objects[index]
+        return box_solid(spec.name, spec.size, spec.pose())
+
+    def support_of(self, index: int) -> Prism | None:
+        """The obstacle object ``index`` rests on (None: the floor, or nothing)."""
+        spec = self.objects[index]
+        x, y, _ = spec.position
+        bottom = self.object_bottom(index)
+        for prism in self.prisms():
+            if abs(prism.top - bottom) <= REST_TOLERANCE and prism.under(x, y):
+                return prism
+        return None
+
+    def object_bottom(self, index: int) -> float:
+        """The height [m] of object ``index``'s lowest point."""
+        spec = self.objects[index]
+        rotation = spec.pose()[:3, :3]
+        return spec.position[2] - 0.5 * float(np.abs(rotation[2]) @ np.asarray(spec.size))
+
+    def object_problems(self) -> list[tuple[int, str]]:
+        """(index, why) of each object that neither rests on a top or the floor, or overlaps.
+
+        An object rests if its lowest point lies within :data:`REST_TOLERANCE` of the floor or
+        of the top of an obstacle under its centre; it overlaps a solid (an obstacle or another
+        object) that it enters by more than that.
+        """
+        problems: list[tuple[int, str]] = []
+        solids = [(p.name, s) for p in self.prisms() for s in prism_solids(p)]
+        boxes = [self.object_solid(i) for i in range(len(self.objects))]
+        for i, spec in enumerate(self.objects):
+            bottom = self.object_bottom(i)
+            others = [("object " + b.name, b) for j, b in enumerate(boxes) if j != i]
+            for name, solid in solids + others:
+                depth = -signed_distance(boxes[i], solid)
+                if depth > REST_TOLERANCE:
+                    problems.append((i, f"{spec.name} overlaps {name} by {depth:.3f} m"))
+                    break
+            else:
+                if abs(bottom) > REST_TOLERANCE and self.support_of(i) is None:
+                    tops = [
+                        f"{p.name} (top {p.top:g} m)"
+                        for p in self.prisms()
+                        if p.under(spec.position[0], spec.position[1])
+                    ]
+                    under = f"; under it: {', '.join(tops)}" if tops else "; nothing is under it"
+                    problems.append(
+                        (
+                            i,
+                            f"{spec.name} does not rest on anything: its bottom is {bottom:.3f} m "
+                            f"above the floor{under} (within {REST_TOLERANCE} m)",
+                        )
+                    )
+        return problems
 
     def bounds(
         self, *points: tuple[float, float], margin: float = 5.0

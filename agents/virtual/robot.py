@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.control.collision_model import deck_height
 from agents.robot.sensors import RangeSensorRing, RangeSensors
 from agents.robot.world import WorldSpec
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, drive_from_config
@@ -35,12 +36,17 @@ class VirtualRobot:
     manipulator: MobileManipulator | None = None
     sea: VirtualSEADelta | None = None
     ee_M_camera: np.ndarray = field(default_factory=lambda: np.eye(4))  # the camera on the gripper
+    base_top: float = float("inf")  # [m] above the floor: the base meets what stands below it
     time: int = 0  # [ns] simulation time
-    _scene: Scene2D = field(init=False)
+    _scenes: dict[str, Scene2D] = field(init=False)
 
     def __post_init__(self) -> None:
-        self._scene = Scene2D.of(self.world.obstacle_list())
-        self._obstacles = tuple(self.world.obstacle_list())
+        # each ring sees what stands at its height (a board above it is not there for it)
+        self._scenes = {
+            name: Scene2D.of(self.world.seen_at(ring.height))
+            for name, ring in (("ultrasonic", self.ultrasonic), ("laser", self.laser))
+        }
+        self._obstacles = tuple(p.shape for p in self.world.prisms() if p.bottom < self.base_top)
         corners = rectangle(*self.footprint)
         self._reach = float(np.linalg.norm(corners, axis=1).max())  # [m] origin to a corner
         self._near = NearIndex(self._obstacles, self._reach)
@@ -78,6 +84,7 @@ class VirtualRobot:
             )
             arm = gripper = manipulator = None
             ee_M_camera = np.eye(4)
+            base_top = float("inf")
         else:
             base_config = config.base
             manipulator = MobileManipulator.from_schema(config)
@@ -87,6 +94,7 @@ class VirtualRobot:
             stroke = config.gripper.stroke * LENGTH_SCALE[config.gripper.length_unit]
             gripper = VirtualGripper(stroke, config.gripper.stroke_time)
             sea = None
+            base_top = deck_height(config)
         drive = drive_from_config(base_config)
         model = WheelModel(**{"counts_per_rev": base_config.encoder_counts, **(wheels or {})})
         footprint = base_config.footprint_m()
@@ -102,6 +110,7 @@ class VirtualRobot:
             manipulator=manipulator,
             sea=sea,
             ee_M_camera=ee_M_camera,
+            base_top=base_top,
         )
 
     def step(self, dt: float) -> None:
@@ -236,7 +245,7 @@ class VirtualRobot:
         pose = self.base.pose
         cached = self._scans.get(name)
         if cached is None or cached[0] is not pose:
-            cached = self._scans[name] = (pose, self._scene.read(ring, pose))
+            cached = self._scans[name] = (pose, self._scenes[name].read(ring, pose))
         return cached[1].copy()
 
     def clearance(self) -> float:

@@ -27,7 +27,7 @@ def obstacles(n: int) -> bytes:
         f"    - {{type: circle, center: [{10 + i * 0.01:.2f}, 5], radius: 0.01}}\n"
         for i in range(n)
     )
-    return BASE.replace("world:\n", "world:\n  obstacles:\n" + rows).encode()
+    return BASE.replace("  obstacles:\n", "  obstacles:\n" + rows).encode()  # and the table
 
 
 CASES = {  # name: (file content, what the one line says, its line number or None)
@@ -40,14 +40,14 @@ CASES = {  # name: (file content, what the one line says, its line number or Non
     "5000_digits": (
         BASE.replace("timeout: 300", "timeout: " + "9" * 5000).encode(),
         "an integer of 5000 digits",
-        25,
+        28,
     ),
     "20000_obstacles": (obstacles(20_000), "bytes; at most 1048576", None),
-    "1001_obstacles": (obstacles(1001), "world.obstacles: List should have at most 1000", 10),
+    "1001_obstacles": (obstacles(1000), "world.obstacles: List should have at most 1000", 10),
     "negative_size": (
         BASE.replace("size: [0.04, 0.04, 0.04]", "size: [-0.04, 0.04, 0.04]").encode(),
         "world.objects[0].size[0]: Input should be greater than 0",
-        10,
+        13,
     ),
     "name_escapes_runs": (
         BASE.replace("name: grasp_near", "name: ../../x").encode(),
@@ -59,10 +59,31 @@ CASES = {  # name: (file content, what the one line says, its line number or Non
         "bytes; at most 1048576",
         None,
     ),
+    "cube_above_a_lower_table": (
+        BASE.replace("height: 0.645", "height: 0.5").encode(),
+        "world.objects[0].position: cube does not rest on anything: its bottom is 0.645 m above "
+        "the floor; under it: table (top 0.5 m)",
+        13,
+    ),
+    "cube_inside_a_column": (
+        BASE.replace(", height: 0.645", "").encode(),
+        "world.objects[0].position: cube overlaps table by",
+        13,
+    ),
+    "height_and_z": (
+        BASE.replace("height: 0.645", "height: 0.645, z: [0, 0.645]").encode(),
+        "world.obstacles[0].polygon: give height or z, not both",
+        11,
+    ),
+    "z_upside_down": (
+        BASE.replace("height: 0.645", "z: [0.7, 0.6]").encode(),
+        "z must be [bottom, top] with 0 <= bottom < top, got (0.7, 0.6)",
+        11,
+    ),
     "duplicate_key": (
         BASE.replace("speed: 5\n", "speed: 5\nspeed: 0\n").encode(),
-        "duplicate key 'speed' (first at line 24)",
-        25,
+        "duplicate key 'speed' (first at line 27)",
+        28,
     ),
 }
 

@@ -65,3 +65,21 @@ def test_driving_into_a_wall_stops_at_it_with_one_contact():
     assert (
         not robot.in_contact and robot.base.pose.x < 1.5 - robot.footprint[0][1] - 0.1
     )  # backs off
+
+
+def test_range_sensors_see_what_stands_at_their_height_and_the_base_passes_under_a_board():
+    ahead = [[1.0, -0.5], [1.4, -0.5], [1.4, 0.5], [1.0, 0.5]]
+    board = WorldSpec.model_validate(
+        {"obstacles": [{"type": "polygon", "vertices": ahead, "z": [0.95, 0.97]}]}
+    )
+    table = WorldSpec.model_validate(
+        {"obstacles": [{"type": "polygon", "vertices": ahead, "height": 0.645}]}
+    )
+    under, seen = (VirtualRobot.from_config(DIFFERENTIAL, w, Pose2D()) for w in (board, table))
+    front = len(under.read_laser()) // 2  # the beam straight ahead
+    assert under.read_laser()[front] == under.laser.max_range
+    assert seen.read_laser()[front] == np.float64(seen.read_laser()[front])
+    assert abs(seen.read_laser()[front] - 0.5) < 0.02  # the laser sits on the front edge, x 0.5
+    assert under.read_ultrasonic().min() == under.ultrasonic.max_range
+    assert not under.touches(Pose2D(1.2, 0.0, 0.0))  # the deck is 0.64 m high: under the board
+    assert seen.touches(Pose2D(1.2, 0.0, 0.0))

@@ -1,0 +1,439 @@
+"""The robot's collision model from the robot file: one source for planning, sim, view, URDF.
+
+The mobile manipulator is one Pinocchio model: a planar joint for the base (x, y, theta), the
+arm's MDH joints on it at ``baseMarm``. Its shapes (``CollisionConfig``): a capsule along each
+MDH link (row k's two segments, ``a`` along x_{k-1} then ``d`` along z_k, both fixed in frame
+k-1, so they move with the joint before row k), a box for the gripper with its fingers and one
+for the camera in the end-effector frame, and a box for the base. The last link's capsule stops
+where the gripper's box begins, so that it does not reach the object between the fingers.
+
+:class:`ArmCollision` checks configurations against themselves (adjacent links excluded: two
+links with no shape-bearing link between them), against the base and against the world's
+solids, and a held object against the world and the base, all with a margin, on Pinocchio's
+``GeometryModel`` and coal (``computeCollisions``: a pair collides if its shapes come nearer
+than the pair's ``security_margin``). Only the solids within the arm's reach of the base's pose
+are paired, so a world of a thousand obstacles costs what its nearby ones cost.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from kinematics import MDHArm, Pose2D
+from kinematics.config import BoxShape, MobileManipulatorConfig
+from kinematics.frames import rpy_to_matrix
+
+from .solids import Solid
+
+BASE_JOINT = 1  # the planar joint of the base in the composed model
+BASE_FRAME = "base_link"
+
+
+@dataclass(frozen=True)
+class RobotShape:
+    """One collision shape of the robot, fixed to a frame of the composed model."""
+
+    name: str  # e.g. "link2:a" (a segment of the link in frame link2), "gripper", "base"
+    frame: str  # the model's frame it moves with
+    geometry: coal.ShapeBase
+    frameMshape: np.ndarray  # noqa: N815 (4, 4)
+
+    @property
+    def capsule(self) -> tuple[float, float] | None:
+        """(radius, length) [m] of a capsule, None for a box."""
+        g = self.geometry
+        return (g.radius, 2 * g.halfLength) if isinstance(g, coal.Capsule) else None
+
+
+def _along(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """The pose (4, 4) of a capsule from ``start`` to ``end``: its z along the segment."""
+    axis = end - start
+    z = axis / np.linalg.norm(axis)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    pose = np.eye(4)
+    pose[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    pose[:3, 3] = 0.5 * (start + end)
+    return pose
+
+
+def _box(spec: BoxShape, si: float, swap: bool = False) -> tuple[coal.Box, np.ndarray]:
+    """A box and its pose (4, 4) in its frame; ``swap``: x and y exchanged."""
+    pose = np.eye(4)
+    pose[:3, :3] = rpy_to_matrix(np.asarray(spec.rpy))
+    pose[:3, 3] = np.asarray(spec.center) * si
+    size = np.asarray(spec.size) * si
+    if swap:
+        size, pose[[0, 1], 3] = size[[1, 0, 2]], pose[[1, 0], 3]
+    return coal.Box(*size), pose
+
+
+def deck_height(config: MobileManipulatorConfig) -> float:
+    """[m] above the floor of the base box's top: the file's ``deck``, or the arm's mount."""
+    c = config.collision
+    if c.deck is not None:
+        return c.si(c.deck)
+    return config.base.si(config.base.height) + float(config.mount.homogeneous()[2, 3])
+
+
+def robot_shapes(config: MobileManipulatorConfig, arm: MDHArm) -> list[RobotShape]:
+    """The robot's collision shapes, as the robot file gives them or by default."""
+    c = config.collision
+    si = c.si(1.0)
+    shapes: list[RobotShape] = []
+    swap = config.gripper.axis == "x"  # the default boxes are for fingers closing along y
+    tool = [
+        (name, *_box(box, si, swap)) for name, box in (("fingers", c.fingers), ("palm", c.palm))
+    ]
+    back = min(float(pose[2, 3] - box.halfSide[2]) for _, box, pose in tool)  # [m] on z_E
+    frames = ["arm_base"]  # the frame each row's segments are fixed in: row k's is frames[k-1]
+    joints_seen = 0
+    for k, row in enumerate(arm.rows, start=1):
+        frame = frames[-1]
+        radius = c.links.get(frame, c.link_radius / si) * si
+        corner = np.array([row.a, 0.0, 0.0])
+        z_k = np.array([0.0, -math.sin(row.alpha), math.cos(row.alpha)])
+        end = corner + row.d * z_k
+        last = k == len(arm.rows)
+        if last:  # stop at the gripper's back: R_E is the last row's frame (tool = identity)
+            end = corner + max(0.0, row.d + back) * z_k
+        segments = [("a", np.zeros(3), corner), ("d", corner, end)]
+        for label, start, stop in segments:
+            length = float(np.linalg.norm(stop - start))
+            if radius > 0 and length > 1e-9:
+                shapes.append(
+                    RobotShape(
+                        f"{frame}:{label}", frame, coal.Capsule(radius, length), _along(start, stop)
+                    )
+                )
+        if row.joint is None:
+            frames.append(f"row{k}")
+        else:
+            joints_seen += 1
+            frames.append(f"link{joints_seen}")
+    shapes += [RobotShape(name, MDHArm.EE, box, pose) for name, box, pose in tool]
+    if c.camera is not None:
+        camera, eeMcamera = _box(c.camera, si)  # noqa: N806
+    else:
+        eeMcamera = config.camera.mount.homogeneous()  # noqa: N806
+        camera = coal.Box(0.05, 0.04, 0.06)
+    shapes.append(RobotShape("camera", MDHArm.EE, camera, eeMcamera))
+    (x0, x1), (y0, y1) = config.base.footprint_m()
+    floor = -config.base.si(config.base.height)  # R_B is on the axle, above the floor
+    deck = deck_height(config)
+    base_pose = np.eye(4)
+    base_pose[:3, 3] = (0.5 * (x0 + x1), 0.5 * (y0 + y1), floor + 0.5 * deck)
+    shapes.append(RobotShape("base", BASE_FRAME, coal.Box(x1 - x0, y1 - y0, deck), base_pose))
+    return shapes
+
+
+def mobile_model(config: MobileManipulatorConfig, arm: MDHArm) -> pin.Model:
+    """The base's planar joint and the arm on it at ``baseMarm``: q = (x, y, cos, sin, q_arm)."""
+    base = pin.Model()
+    base.name = "mobile_manipulator"
+    axle = pin.SE3(np.eye(3), np.array([0.0, 0.0, config.base.si(config.base.height)]))
+    joint = base.addJoint(0, pin.JointModelPlanar(), axle, "base")  # R_B on the axle
+    base.lowerVelocityLimit = -base.upperVelocityLimit
+    body = base.addBodyFrame(BASE_FRAME, joint, pin.SE3.Identity(), base.addJointFrame(joint, 0))
+    arm_model = arm.model.copy()
+    arm_model.lowerVelocityLimit = -arm_model.upperVelocityLimit  # pin 4.1 leaves it +inf
+    baseMarm = pin.SE3(config.mount.homogeneous())  # noqa: N806
+    return pin.appendModel(base, arm_model, body, baseMarm)
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """The outcome of a check: free, or the first pair nearer than its margin and by how much."""
+
+    free: bool
+    pair: tuple[str, str] | None = None
+    distance: float = math.inf  # [m] of that pair (or the nearest pair, from distance())
+
+    def reason(self) -> str:
+        """A sentence for a log or a refusal."""
+        if self.pair is None:
+            return "clear"
+        a, b = self.pair
+        return f"the {a} comes within {self.distance:.3f} m of the {b}"
+
+
+@dataclass(frozen=True)
+class HeldObject:
+    """An object between the fingers: a box of ``size`` [m] at ``eeMobject`` (4, 4)."""
+
+    name: str
+    size: tuple[float, float, float]
+    eeMobject: np.ndarray  # noqa: N815
+
+
+class ArmCollision:
+    """Configurations of the arm on the base, checked with a margin against everything.
+
+    Call :meth:`place` with the base's pose (pairs the solids within reach), optionally
+    :meth:`hold` and :meth:`approach`, then :meth:`check` (first pair within its margin) or
+    :meth:`distance` (the nearest pair, exactly) for joint angles q [rad].
+    """
+
+    def __init__(
+        self,
+        config: MobileManipulatorConfig,
+        arm: MDHArm,
+        solids: Sequence[Solid] = (),
+        margin: float | None = None,
+    ) -> None:
+        """Build the model, its shapes and the world's solids (fixed in the world)."""
+        self.arm = arm
+        self.config = config
+        self.margin = config.collision.si(config.collision.margin) if margin is None else margin
+        self.approach_margin = config.collision.si(config.collision.approach_margin)
+        self.model = mobile_model(config, arm)
+        self.data = self.model.createData()
+        self.shapes = robot_shapes(config, arm)
+        self.solids = tuple(solids)
+        self._q: np.ndarray = np.array(pin.neutral(self.model))
+        self._held: HeldObject | None = None
+        self._relaxed: tuple[str | None, str | None] = (None, None)
+        self._pose = Pose2D()
+        self.reach = self._reach()
+        self.always_near: frozenset[tuple[str, str]] = frozenset()
+        self._build()
+        self.always_near = self._always_near()
+        self._centres = np.array([s.centre for s in self.solids]).reshape(-1, 2)
+        self._radii = np.array([s.radius for s in self.solids])
+        self._build()
+        self.place(Pose2D())
+
+    def _reach(self) -> float:
+        """[m] from the base's origin, in the plane, beyond which no arm shape ever goes."""
+        mount = np.hypot(*self.config.mount.homogeneous()[:2, 3])
+        links = sum(abs(row.a) + abs(row.d) for row in self.arm.rows[1:])
+        extent = max(
+            float(np.linalg.norm(s.frameMshape[:3, 3])) + _size(s.geometry)
+            for s in self.shapes
+            if s.frame == MDHArm.EE
+        )
+        radius = max((s.capsule or (0.0, 0.0))[0] for s in self.shapes)
+        return float(mount + links + extent + radius + self.margin + 0.05)
+
+    # -- building ----------------------------------------------------------------------------
+
+    ALWAYS = 0.95  # a pair of the robot's own within the margin this often is the model's own
+    SAMPLES = 200
+
+    @staticmethod
+    def _names_of(geometry: pin.GeometryModel, a: int, b: int) -> tuple[str, str]:
+        return (geometry.geometryObjects[a].name, geometry.geometryObjects[b].name)
+
+    def _always_near(self) -> frozenset[tuple[str, str]]:
+        """The robot's own pairs within the margin in nearly every configuration.
+
+        Shapes that approximate one mechanism (the camera beside the wrist, on a spherical
+        wrist) cannot be told apart by a check; as MoveIt's setup assistant does with pairs
+        "always in collision", they are left out, found by sampling the joint ranges (fixed
+        seed: the same model always leaves out the same pairs).
+        """
+        rng = np.random.default_rng(7)
+        samples = rng.uniform(self.arm.lower, self.arm.upper, size=(self.SAMPLES, self.arm.nq))
+        pairs = self.geometry.collisionPairs
+        own = range(self._first_world_pair)
+        counts = np.zeros(len(pairs))
+        for q in samples:
+            pin.computeCollisions(
+                self.model,
+                self.data,
+                self.geometry,
+                self.geometry_data,
+                self.configuration(q),
+                False,
+            )
+            counts[list(own)] += [self.geometry_data.collisionResults[k].isCollision() for k in own]
+        return frozenset(
+            self._names_of(self.geometry, pairs[k].first, pairs[k].second)
+            for k in own
+            if counts[k] >= self.ALWAYS * self.SAMPLES
+        )
+
+    def _build(self) -> None:
+        """The GeometryModel: robot shapes, a held object (if any), the solids; the pairs."""
+        model, geometry = self.model, pin.GeometryModel()
+        self._robot: list[int] = []
+        kinds: dict[int, str] = {}
+        for shape in self.shapes:
+            frame = model.getFrameId(shape.frame)
+            f = model.frames[frame]
+            placement = f.placement * pin.SE3(shape.frameMshape)
+            index = geometry.addGeometryObject(
+                pin.GeometryObject(shape.name, f.parentJoint, frame, placement, shape.geometry)
+            )
+            self._robot.append(index)
+            tool = shape.frame == MDHArm.EE
+            kinds[index] = "base" if shape.name == "base" else "tool" if tool else "arm"
+        self._held_index: int | None = None
+        if self._held is not None:
+            ee = model.getFrameId(MDHArm.EE)
+            f = model.frames[ee]
+            self._held_index = geometry.addGeometryObject(
+                pin.GeometryObject(
+                    self._held.name,
+                    f.parentJoint,
+                    ee,
+                    f.placement * pin.SE3(self._held.eeMobject),
+                    coal.Box(*self._held.size),
+                )
+            )
+        self._solid_index = [
+            geometry.addGeometryObject(
+                pin.GeometryObject(s.name, 0, 0, pin.SE3(s.worldMsolid), s.shape)
+            )
+            for s in self.solids
+        ]
+        joint_of = {i: geometry.geometryObjects[i].parentJoint for i in self._robot}
+        bearing = sorted(set(joint_of.values()))
+        self._pairs_of_solid: list[list[int]] = [[] for _ in self.solids]
+        self._gripper_pairs: dict[str, list[int]] = {}  # solid name -> pairs with the tool's shapes
+        pairs: list[tuple[int, int]] = []
+        link = {i: bearing.index(joint_of[i]) for i in self._robot}  # counts shape-bearing links
+        for a_pos, a in enumerate(self._robot):  # the arm with itself and with the base
+            pairs += [
+                (a, b)
+                for b in self._robot[a_pos + 1 :]
+                if abs(link[a] - link[b]) > 1
+                and (self._names_of(geometry, a, b) not in self.always_near)
+            ]
+        if self._held_index is not None:  # not with the fingers nor the link that carries them
+            pairs += [(a, self._held_index) for a in self._robot if link[a] < len(bearing) - 2]
+        self._first_world_pair = len(pairs)
+        movers = [i for i in self._robot if kinds[i] != "base"]
+        if self._held_index is not None:
+            movers.append(self._held_index)
+        for s_pos, s in enumerate(self._solid_index):
+            for m in movers:
+                self._pairs_of_solid[s_pos].append(len(pairs))
+                if m in self._robot and kinds[m] == "tool":
+                    self._gripper_pairs.setdefault(self.solids[s_pos].name, []).append(len(pairs))
+                pairs.append((m, s))
+        for a, b in pairs:
+            geometry.addCollisionPair(pin.CollisionPair(a, b))
+        self.geometry = geometry
+        self.geometry_data = pin.GeometryData(geometry)
+        for request in self.geometry_data.collisionRequests:
+            request.security_margin = self.margin
+        self._active_solids: np.ndarray = np.zeros(len(self.solids), dtype=bool)
+        for k in range(self._first_world_pair, len(pairs)):
+            self.geometry_data.deactivateCollisionPair(k)
+        self._names = [o.name for o in geometry.geometryObjects]
+        self._apply_relaxed()
+
+    # -- the situation -----------------------------------------------------------------------
+
+    def place(self, pose: Pose2D) -> None:
+        """Put the base at ``pose``: pair the arm with the solids within its reach."""
+        self._pose = pose
+        self._q[:4] = (pose.x, pose.y, math.cos(pose.theta), math.sin(pose.theta))
+        if not len(self.solids):
+            return
+        gap = np.hypot(*(self._centres - (pose.x, pose.y)).T) - self._radii
+        active = gap < self.reach
+        for s in np.flatnonzero(active != self._active_solids):
+            for k in self._pairs_of_solid[s]:
+                if active[s]:
+                    self.geometry_data.activateCollisionPair(k)
+                else:
+                    self.geometry_data.deactivateCollisionPair(k)
+        self._active_solids = active
+
+    def hold(self, held: HeldObject | None) -> None:
+        """The object between the fingers (None: nothing); its pairs join the checks."""
+        if held != self._held:
+            self._held = held
+            self._build()
+            self._active_solids[:] = False
+            self.place(self._pose)
+
+    def approach(self, target: str | None = None, support: str | None = None) -> None:
+        """Grasping ``target`` from ``support``, or (None, None) back to every margin.
+
+        The tool's shapes may touch the target (it is between the fingers), and may come as
+        near as ``approach_margin`` to the support (the fingers reach down beside the object).
+        """
+        self._relaxed = (target, support)
+        self._apply_relaxed()
+
+    def _apply_relaxed(self) -> None:
+        requests = self.geometry_data.collisionRequests
+        for pairs in self._gripper_pairs.values():
+            for k in pairs:
+                requests[k].security_margin = self.margin
+        target, support = self._relaxed
+        for k in self._gripper_pairs.get(support or "", []):
+            requests[k].security_margin = self.approach_margin
+        for k in self._gripper_pairs.get(target or "", []):
+            requests[k].security_margin = -1.0  # an object between the fingers is no contact
+
+    # -- checks ------------------------------------------------------------------------------
+
+    def configuration(self, q: Iterable[float]) -> np.ndarray:
+        """The composed model's configuration for arm joints ``q`` at the placed base."""
+        self._q[4:] = np.asarray(q, dtype=float)
+        return self._q
+
+    def check(self, q: Iterable[float]) -> Clearance:
+        """Free if no active pair comes nearer than its margin; else the first that does."""
+        full = self.configuration(q)
+        if not pin.computeCollisions(
+            self.model, self.data, self.geometry, self.geometry_data, full, True
+        ):
+            return Clearance(True)
+        # pairs are tested in order and the test stops at the first collision: the first active
+        # pair with a collision is this call's (later ones may hold an older call's result)
+        data = self.geometry_data
+        active = data.activeCollisionPairs
+        for k, result in enumerate(data.collisionResults):
+            if active[k] and result.isCollision():
+                pair = self.geometry.collisionPairs[k]
+                names = (self._names[pair.first], self._names[pair.second])
+                # coal's lower bound is measured from the margin: add it back
+                margin = data.collisionRequests[k].security_margin
+                return Clearance(False, names, float(result.distance_lower_bound + margin))
+        raise AssertionError("computeCollisions found a collision no pair holds")  # noqa: TRY003
+
+    def distance(self, q: Iterable[float]) -> Clearance:
+        """The nearest active pair and its exact distance [m] (negative: overlapping)."""
+        full = self.configuration(q)
+        pin.computeDistances(self.model, self.data, self.geometry, self.geometry_data, full)
+        best, best_pair = math.inf, None
+        active = self.geometry_data.activeCollisionPairs
+        for k, result in enumerate(self.geometry_data.distanceResults):
+            if active[k] and result.min_distance < best:
+                best, best_pair = result.min_distance, self.geometry.collisionPairs[k]
+        if best_pair is None:
+            return Clearance(True)
+        pair = (self._names[best_pair.first], self._names[best_pair.second])
+        return Clearance(best >= self.margin, pair, float(best))
+
+
+def _size(shape: coal.ShapeBase) -> float:
+    """Half the diagonal of a box, or a capsule's half length plus radius [m]."""
+    if isinstance(shape, coal.Box):
+        return float(np.linalg.norm(shape.halfSide))
+    if isinstance(shape, coal.Capsule):
+        return float(shape.halfLength + shape.radius)
+    return 0.0
+
+
+__all__ = [
+    "ArmCollision",
+    "Clearance",
+    "HeldObject",
+    "RobotShape",
+    "deck_height",
+    "mobile_model",
+    "robot_shapes",
+]
