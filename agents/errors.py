@@ -121,6 +121,10 @@ class VisionError(AgentError, ValueError):
     """The object cannot be located in this image (say why)."""
 
 
+class ArmPlanningError(AgentError, RuntimeError):
+    """No arm motion was found; the message says why (the pair that collides, the joint)."""
+
+
 class DriverError(AgentError, ValueError):
     """A command a driver cannot pass to the robot's part."""
 
@@ -154,6 +158,7 @@ __all__ = [
     "BusClosedError",
     "ContentDefinitionError",
     "CredentialError",
+    "ArmPlanningError",
     "DriverError",
     "FileError",
     "InvalidNameError",

@@ -24,6 +24,9 @@ arm:
   max_velocity:
     angle_unit: deg
     values: [45, 45, 45, 60, 60, 90]   # [deg/s] per joint q1..q6
+  max_acceleration:
+    angle_unit: deg
+    values: [90, 90, 90, 120, 120, 180]   # [deg/s^2] per joint q1..q6
 
 # baseMarm: pose of the arm frame R_M in the base frame R_B (Section III.D: XM, YM, ZM).
 # The text gives ZM = 52 cm, Fig. 4 prints 25 cm. We take the text: it is the value the
@@ -56,6 +59,7 @@ gripper:
   length_unit: mm
   stroke: 80          # full opening between the fingers
   stroke_time: 1.0    # [s] open to closed
+  axis: y             # the fingers close along y of R_E (as robuter_ulm.yaml's)
 
 camera:
   # The CCD camera on the gripper (Section II); the paper gives no numbers. Its pose in the

@@ -94,7 +94,8 @@ class MDHTable(Schema):
 
 
 class JointVelocities(Schema):
-    """Joint speed limits, one per actuated joint."""
+    """Joint speed limits [angle_unit/s] (or, as ``max_acceleration``, [angle_unit/s^2]),
+    one per actuated joint."""
 
     angle_unit: AngleUnit
     values: list[float]
@@ -112,15 +113,21 @@ class ArmConfig(Schema):
 
     mdh: MDHTable
     max_velocity: JointVelocities | None = None
+    max_acceleration: JointVelocities | None = None
 
     @model_validator(mode="after")
     def _lengths(self) -> Self:
         n = sum(row.actuated for row in self.mdh.rows)
-        if self.max_velocity is not None and len(self.max_velocity.values) != n:
-            raise ValueError(
-                f"max_velocity has {len(self.max_velocity.values)} values for {n} joints"
-            )
+        for name in ("max_velocity", "max_acceleration"):
+            limits = getattr(self, name)
+            if limits is not None and len(limits.values) != n:
+                raise ValueError(f"{name} has {len(limits.values)} values for {n} joints")
         return self
+
+    def acceleration_limits(self) -> np.ndarray | None:
+        """(n,) [rad/s^2], None if the file gives none."""
+        a = self.max_acceleration
+        return None if a is None else np.array(a.values) * ANGLE_SCALE[a.angle_unit]
 
 
 class Mount(Schema):

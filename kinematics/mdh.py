@@ -194,6 +194,11 @@ class MDHArm:
         inner = rng.uniform(0.05, 0.95, size=(seed_count, self.nq))
         self._seeds = np.vstack([0.5 * (self.lower + self.upper), self.lower + inner * span])
 
+    @property
+    def seeds(self) -> np.ndarray:
+        """(S, n) [rad] the fixed restart seeds of :meth:`ik`, mid-range first."""
+        return self._seeds
+
     @classmethod
     def from_config(cls, path: str | Path) -> MDHArm:
         """The arm of a mobile-manipulator config file (e.g. ``configs/robuter_ulm.yaml``)."""

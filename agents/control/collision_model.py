@@ -33,6 +33,9 @@ from .solids import Solid
 
 BASE_JOINT = 1  # the planar joint of the base in the composed model
 BASE_FRAME = "base_link"
+HELD = "held "  # the name of a held object's shape: "held cube"
+TOOL = ("fingers", "palm", "camera")
+RESTING = -0.005  # [m] a held object may start this far into its support (world validation's)
 
 
 @dataclass(frozen=True)
@@ -161,6 +164,8 @@ class Clearance:
         if self.pair is None:
             return "clear"
         a, b = self.pair
+        if self.distance <= 0.0:
+            return f"the {a} touches or enters the {b}"
         return f"the {a} comes within {self.distance:.3f} m of the {b}"
 
 
@@ -187,8 +192,14 @@ class ArmCollision:
         arm: MDHArm,
         solids: Sequence[Solid] = (),
         margin: float | None = None,
+        between_fingers: Iterable[str] = (),
     ) -> None:
-        """Build the model, its shapes and the world's solids (fixed in the world)."""
+        """Build the model, its shapes and the world's solids (fixed in the world).
+
+        ``margin``: default the robot file's; ``between_fingers``: solids the fingers' box may
+        always hold (a simulator that judges contact: what lies in the open hand is not hit).
+        """
+        self.between_fingers = frozenset(between_fingers)
         self.arm = arm
         self.config = config
         self.margin = config.collision.si(config.collision.margin) if margin is None else margin
@@ -281,7 +292,7 @@ class ArmCollision:
             f = model.frames[ee]
             self._held_index = geometry.addGeometryObject(
                 pin.GeometryObject(
-                    self._held.name,
+                    HELD + self._held.name,
                     f.parentJoint,
                     ee,
                     f.placement * pin.SE3(self._held.eeMobject),
@@ -297,7 +308,6 @@ class ArmCollision:
         joint_of = {i: geometry.geometryObjects[i].parentJoint for i in self._robot}
         bearing = sorted(set(joint_of.values()))
         self._pairs_of_solid: list[list[int]] = [[] for _ in self.solids]
-        self._gripper_pairs: dict[str, list[int]] = {}  # solid name -> pairs with the tool's shapes
         pairs: list[tuple[int, int]] = []
         link = {i: bearing.index(joint_of[i]) for i in self._robot}  # counts shape-bearing links
         for a_pos, a in enumerate(self._robot):  # the arm with itself and with the base
@@ -316,8 +326,6 @@ class ArmCollision:
         for s_pos, s in enumerate(self._solid_index):
             for m in movers:
                 self._pairs_of_solid[s_pos].append(len(pairs))
-                if m in self._robot and kinds[m] == "tool":
-                    self._gripper_pairs.setdefault(self.solids[s_pos].name, []).append(len(pairs))
                 pairs.append((m, s))
         for a, b in pairs:
             geometry.addCollisionPair(pin.CollisionPair(a, b))
@@ -337,10 +345,15 @@ class ArmCollision:
         """Put the base at ``pose``: pair the arm with the solids within its reach."""
         self._pose = pose
         self._q[:4] = (pose.x, pose.y, math.cos(pose.theta), math.sin(pose.theta))
+        self._activate()
+
+    def _activate(self) -> None:
+        """Pair the solids within reach of the base, but not a held object's old place."""
         if not len(self.solids):
             return
-        gap = np.hypot(*(self._centres - (pose.x, pose.y)).T) - self._radii
-        active = gap < self.reach
+        gap = np.hypot(*(self._centres - (self._pose.x, self._pose.y)).T) - self._radii
+        held = self._held.name if self._held is not None else None
+        active = (gap < self.reach) & np.array([s.name != held for s in self.solids])
         for s in np.flatnonzero(active != self._active_solids):
             for k in self._pairs_of_solid[s]:
                 if active[s]:
@@ -349,33 +362,65 @@ class ArmCollision:
                     self.geometry_data.deactivateCollisionPair(k)
         self._active_solids = active
 
+    def move_solid(self, name: str, worldMsolid: np.ndarray) -> None:  # noqa: N803
+        """Put the solid ``name`` (an object) somewhere else in the world (4, 4)."""
+        for s_pos, solid in enumerate(self.solids):
+            if solid.name == name:
+                self.solids = (
+                    *self.solids[:s_pos],
+                    Solid(
+                        name,
+                        solid.shape,
+                        worldMsolid,
+                        (worldMsolid[0, 3], worldMsolid[1, 3]),
+                        solid.radius,
+                    ),
+                    *self.solids[s_pos + 1 :],
+                )
+                self.geometry.geometryObjects[self._solid_index[s_pos]].placement = pin.SE3(
+                    worldMsolid
+                )
+                self._centres[s_pos] = worldMsolid[:2, 3]
+        self._activate()
+
     def hold(self, held: HeldObject | None) -> None:
-        """The object between the fingers (None: nothing); its pairs join the checks."""
+        """The object between the fingers (None: nothing); its pairs join the checks.
+
+        Its own solid in the world (where it stood) leaves the checks while it is held.
+        """
         if held != self._held:
             self._held = held
             self._build()
             self._active_solids[:] = False
-            self.place(self._pose)
+            self._activate()
 
     def approach(self, target: str | None = None, support: str | None = None) -> None:
         """Grasping ``target`` from ``support``, or (None, None) back to every margin.
 
-        The tool's shapes may touch the target (it is between the fingers), and may come as
-        near as ``approach_margin`` to the support (the fingers reach down beside the object).
+        The fingers may touch the target (it is between them), and the tool's shapes may come
+        as near as ``approach_margin`` to the target and its support (the fingers reach down
+        beside the object); a held object may rest on its support (from ``RESTING``).
         """
         self._relaxed = (target, support)
         self._apply_relaxed()
 
     def _apply_relaxed(self) -> None:
+        """The margins of the pairs with the grasp's target and support (see approach)."""
         requests = self.geometry_data.collisionRequests
-        for pairs in self._gripper_pairs.values():
-            for k in pairs:
-                requests[k].security_margin = self.margin
         target, support = self._relaxed
-        for k in self._gripper_pairs.get(support or "", []):
-            requests[k].security_margin = self.approach_margin
-        for k in self._gripper_pairs.get(target or "", []):
-            requests[k].security_margin = -1.0  # an object between the fingers is no contact
+        for s_pos, solid in enumerate(self.solids):
+            for k in self._pairs_of_solid[s_pos]:
+                mover = self._names[self.geometry.collisionPairs[k].first]
+                margin = self.margin
+                if mover == "fingers" and (
+                    solid.name == target or solid.name in self.between_fingers
+                ):
+                    margin = -1.0  # an object between the fingers is no contact
+                elif solid.name in (target, support) and mover in TOOL:
+                    margin = self.approach_margin
+                elif solid.name == support and mover.startswith(HELD):
+                    margin = RESTING
+                requests[k].security_margin = margin
 
     # -- checks ------------------------------------------------------------------------------
 

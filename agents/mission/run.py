@@ -102,6 +102,7 @@ class MissionRun:
         self.records: list[MessageRecord] = []
         self.bus_messages = 0  # everything on mm/<robot>/** while the mission ran
         self.collisions = 0  # the simulator's contacts
+        self.arm_collisions = 0  # the simulator's arm contacts
         self._lock = threading.Lock()
         self.recorder: Recorder | None = None
         self.swarm: Swarm | None = None
@@ -157,8 +158,13 @@ class MissionRun:
         self.swarm.before_close.append(self.recorder.stop)
 
     def _contact(self, _key: str, contact: Contact) -> None:
+        if contact.contacts > self.collisions:
+            at = f"({contact.x:.2f}, {contact.y:.2f})"
+            self._event(SIM, f"contact at {at}: the base hit an obstacle")
+        if contact.arm_contacts > self.arm_collisions:
+            self._event(SIM, f"arm contact: {contact.what}")
         self.collisions = max(self.collisions, contact.contacts)
-        self._event(SIM, f"contact at ({contact.x:.2f}, {contact.y:.2f}): the base hit an obstacle")
+        self.arm_collisions = max(self.arm_collisions, contact.arm_contacts)
 
     def _recorded(self) -> int:
         """Messages the recorder has received so far (0 without one)."""
@@ -285,6 +291,7 @@ class MissionRun:
         report.messages = sorted(kept, key=lambda r: r.clock)
         report.bus_messages = self.bus_messages
         report.collisions = self.collisions
+        report.arm_collisions = self.arm_collisions
         if self.accomplished is not None:
             report.vision_correction_m = self.accomplished.correction
             report.final_q = self.accomplished.q

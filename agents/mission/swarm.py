@@ -37,7 +37,7 @@ def swarm_for(mission: Mission, speed: float | None = None, profile: str = "loca
         ),
         "lara": ("lara", {"robot_config": robot}),
         "hmra": ("hmra", {"robot_config": robot, "obstacles": obstacles}),
-        "hara": ("hara", {"robot_config": robot}),
+        "hara": ("hara", {"robot_config": robot, "world": spec.world.model_dump()}),
         "vsa": ("vsa", {"robot_config": robot}),
         "sa": ("sa", {"robot_config": robot, "obstacles": obstacles}),
     }

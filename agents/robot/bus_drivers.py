@@ -128,6 +128,18 @@ class BusArmDriver(_BusPart, ArmDriver):
             "joint_cmd", JointCommand(stamp=self.agent.clock.now(), q=list(map(float, q)))
         )
 
+    def follow(self, times: np.ndarray, path: np.ndarray) -> None:
+        """Publish the trajectory, from the agent's now."""
+        self.agent.action.publish(
+            "joint_cmd",
+            JointCommand(
+                stamp=self.agent.clock.now(),
+                q=[float(v) for v in path[-1]],
+                times=[float(t) for t in times],
+                path=[[float(v) for v in row] for row in path],
+            ),
+        )
+
     def positions(self) -> np.ndarray | None:
         """The newest joint angles."""
         state = self._joints.get()
@@ -138,6 +150,10 @@ class BusArmDriver(_BusPart, ArmDriver):
     def velocities(self) -> np.ndarray | None:
         """The joint velocities of the reading :meth:`positions` last returned."""
         return None if self._state is None else np.array(self._state.v)
+
+    def stamp(self) -> int | None:
+        """The stamp of the reading :meth:`positions` last returned."""
+        return None if self._state is None else self._state.stamp
 
 
 class BusGripperDriver(_BusPart, GripperDriver):

@@ -71,12 +71,23 @@ class ArmDriver(ABC):
         """Joint targets (n,) [rad] (checked by the caller against the limits)."""
 
     @abstractmethod
+    def follow(self, times: np.ndarray, path: np.ndarray) -> None:
+        """Follow joint angles ``path`` (N, n) [rad] at ``times`` (N,) [s] from now.
+
+        Checked by the caller: within the limits and the speeds, the times increasing.
+        """
+
+    @abstractmethod
     def positions(self) -> np.ndarray | None:
         """Latest joint angles (n,) [rad], None before the first reading."""
 
     @abstractmethod
     def velocities(self) -> np.ndarray | None:
         """Joint velocities (n,) [rad/s] of the latest reading, None before the first."""
+
+    @abstractmethod
+    def stamp(self) -> int | None:
+        """[ns] on the robot's clock of the latest reading, None before the first."""
 
 
 class GripperDriver(ABC):

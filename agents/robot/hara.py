@@ -1,14 +1,17 @@
 """HARA, the High Manipulator Robot Agent: workspace test, IK, vision correction, gripper.
 
 On :class:`GraspObject` (M1) it tests whether the target is in the arm's current workspace
-(IK from the base's odometry pose, target and pre-grasp); if not it asks HMRA to move the base
+from the base's odometry pose: a pre-grasp (the target backed off along its approach axis)
+clear of everything, and a clear straight line from it to the target
+(:class:`~agents.control.arm_planner.ArmPlanner`); if not it asks HMRA to move the base
 (:class:`MoveBase`, M2) and waits for :class:`PositionReached` (M4). It then brings the camera
-to the pre-grasp pose (the target backed off along its approach axis), asks the VSA to locate
-the object and corrects the target, solves IK and sends :class:`MoveArm` + :class:`OpenGripper`
-(M5), waits for :class:`ArmInPosition` + :class:`GripperOpened` (M6), sends
-:class:`CloseGripper` (M7), and on :class:`GripperClosed` (M8) holding the object answers
-:class:`ObjectGrasped` (M9). Anything that fails ends the request with ``failure`` and the
-reason; :class:`AbortMission` or a lost peer stops the arm and the base.
+to the pre-grasp on a collision-free path, asks the VSA to locate the object and corrects the
+target, plans again, and sends :class:`MoveArm` (to the pre-grasp) + :class:`OpenGripper`
+(M5); on :class:`ArmInPosition` + :class:`GripperOpened` (M6) a :class:`MoveArm` along the
+approach line, then :class:`CloseGripper` (M7); on :class:`GripperClosed` (M8) holding the
+object it lifts and retreats along straight lines and answers :class:`ObjectGrasped` (M9).
+Every MoveArm carries a timed trajectory. Anything that fails ends the request with
+``failure`` and the reason; :class:`AbortMission` or a lost peer stops the arm and the base.
 """
 
 from __future__ import annotations
@@ -20,10 +23,14 @@ from typing import Any, TypeVar
 import numpy as np
 from pydantic import Field
 
-from agents.errors import AgentError, NoReply
+from agents.control.arm_planner import ArmPlanner, ArmTrajectory, GraspMotion
+from agents.control.collision_model import ArmCollision, HeldObject
+from agents.control.solids import prism_solids
+from agents.errors import AgentError, ArmPlanningError, NoReply
 from agents.runtime import Agent, Content, Envelope
-from kinematics import IKResult, MobileManipulator, Pose2D
+from kinematics import MobileManipulator, Pose2D
 from kinematics.config import MobileManipulatorConfig, load_yaml
+from kinematics.frames import homogeneous, quaternion_to_matrix
 
 from .protocol import (
     AbortMission,
@@ -41,9 +48,11 @@ from .protocol import (
     OpenGripper,
     Pose3D,
     PositionReached,
+    TrajectoryPoint,
 )
 from .robot_state import RobotState
 from .settings import RobotSettings
+from .world import WorldSpec
 
 T = TypeVar("T")
 
@@ -84,6 +93,10 @@ class HARA(Agent):
         base_timeout: float = Field(default=300.0, gt=0, description="[s]")
         arm_timeout: float = Field(default=60.0, gt=0, description="[s]")
         vision_timeout: float = Field(default=10.0, gt=0, description="[s]")
+        lift: float = Field(default=0.08, ge=0, description="[m] straight up after closing")
+        retreat: float = Field(default=0.10, ge=0, description="[m] then back, horizontally")
+        line_speed: float = Field(default=0.05, gt=0, description="[m/s] of the tool on a line")
+        world: WorldSpec = WorldSpec()
 
     config: Settings
 
@@ -91,11 +104,24 @@ class HARA(Agent):
         """Configure only."""
         super().__init__(*args, **kwargs)
         self.grasp: _Grasp | None = None
+        self.tracking = 0.0  # [rad] the largest joint error LARA saw along a trajectory
 
     def on_setup(self) -> None:
-        """Load the robot; follow odometry and joints; handlers."""
+        """Load the robot and the world's collision model; follow odometry and joints."""
         config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
         self.manipulator = MobileManipulator.from_schema(config)
+        world = self.config.world
+        solids = [piece for prism in world.prisms() for piece in prism_solids(prism)]
+        solids += [world.object_solid(i) for i in range(len(world.objects))]
+        self.collision = ArmCollision(config, self.manipulator.arm, solids)
+        acceleration = config.arm.acceleration_limits()
+        if acceleration is None:  # none in the file: full speed in half a second
+            acceleration = 2.0 * self.manipulator.arm.max_velocity
+        self.planner = ArmPlanner(self.collision, acceleration, line_speed=self.config.line_speed)
+        self.supports = {
+            spec.name: (None if (support := world.support_of(i)) is None else support.name)
+            for i, spec in enumerate(world.objects)
+        }
         self.robot_state = RobotState(self)
         self.decision.on(GraspObject, self._grasp)
         self.decision.on(AbortMission, self._abort)
@@ -127,38 +153,50 @@ class HARA(Agent):
         return np.array(joints.q)
 
     def _plan(self, pose: Pose2D) -> None:
-        """Workspace test from ``pose`` (on the worker thread), then :meth:`_planned`."""
+        """The grasp's motion from ``pose`` (on the worker thread), then :meth:`_planned`.
+
+        A pre-grasp clear of everything and a clear straight line from it to the target;
+        without them, the base moves (MoveBase) or the grasp fails with the reason.
+        """
         g = self.grasp
         assert g is not None
         self.activity = "workspace test"
-        look = self.config.vision and not g.located
         target, q = g.target.copy(), self._q()
+        support = self.supports.get(g.goal.object)
 
-        def test() -> tuple[IKResult, IKResult | None]:
-            reach = self.manipulator.reachable(target, pose, q)
-            if not (reach.success and look):
-                return reach, None
-            return reach, self.manipulator.reachable(self.pregrasp(target), pose, reach.q)
+        def plan() -> GraspMotion:
+            self.collision.hold(None)
+            self.collision.place(pose)
+            grasp = self.manipulator.arm_target(target, pose)
+            pre = self.manipulator.arm_target(self.pregrasp(target), pose)
+            return self.planner.grasp(grasp, pre, q, g.goal.object, support)
 
         self.background(
-            test,
-            self._guarded(g, lambda results: self._planned(pose, *results)),
-            self._guarded(g, lambda exc: self._fail(f"workspace test failed: {exc!r}")),
+            plan,
+            self._guarded(g, lambda motion: self._planned(pose, motion)),
+            self._guarded(g, lambda exc: self._no_grasp(exc)),
         )
 
-    def _planned(self, pose: Pose2D, reach: IKResult, pre: IKResult | None) -> None:
-        """Look and grasp from here, or ask HMRA for a new base pose."""
+    def _planned(self, pose: Pose2D, motion: GraspMotion) -> None:
+        """Look from the pre-grasp, or grasp."""
         g = self.grasp
         assert g is not None
-        look = self.config.vision and not g.located
-        if reach.success and not look:
-            self._close_in(pose, reach.q)
-            return
-        if reach.success and pre is not None and pre.success:
-            self._look(pose, pre.q)
+        if self.config.vision and not g.located:
+            self._look(pose, motion)
+        else:
+            self._close_in(pose, motion)
+
+    def _no_grasp(self, error: BaseException) -> None:
+        """No grasp from here: ask HMRA for a new base pose, or fail saying why."""
+        g = self.grasp
+        assert g is not None
+        if not isinstance(error, ArmPlanningError):
+            self._fail(f"workspace test failed: {error!r}")
             return
         if g.base_moves >= self.config.base_moves:
-            self._fail(f"the target is out of the arm's workspace after {g.base_moves} base moves")
+            self._fail(
+                f"the target is out of the arm's workspace after {g.base_moves} base moves: {error}"
+            )
             return
         g.base_moves += 1
         self.activity = "moving the base"
@@ -175,7 +213,54 @@ class HARA(Agent):
             conversation_id=g.request.conversation_id,
         )
 
-    def _look(self, pose: Pose2D, q_pre: np.ndarray) -> None:
+    def _move(
+        self,
+        path: Callable[[], list[np.ndarray]],
+        on_arrived: Callable[[ArmInPosition], None],
+        conversation_id: str,
+        *,
+        line: bool = False,
+    ) -> None:
+        """Plan ``path`` and time it (worker thread), then MoveArm with the trajectory."""
+        g = self.grasp
+        assert g is not None
+
+        def arrived(at: ArmInPosition) -> None:
+            self.tracking = max(self.tracking, at.tracking_error)
+            on_arrived(at)
+
+        def send(trajectory: ArmTrajectory) -> None:
+            points = [
+                TrajectoryPoint(t=float(t), q=q.tolist())
+                for t, q in zip(trajectory.t, trajectory.q, strict=True)
+            ]
+            self.action.ask(
+                "lara",
+                MoveArm(q=trajectory.q[-1].tolist(), trajectory=points),
+                ArmInPosition,
+                self.config.arm_timeout + trajectory.duration,
+                on_reply=self._guarded(g, arrived),
+                on_failure=self._guarded(g, self._failed),
+                conversation_id=conversation_id,
+            )
+
+        self.background(
+            lambda: self.planner.timed(path(), line=line),
+            self._guarded(g, send),
+            self._guarded(g, lambda exc: self._fail(f"no arm motion: {exc}")),
+        )
+
+    def _free_to(self, goal: np.ndarray) -> Callable[[], list[np.ndarray]]:
+        """A collision-free path from where the arm is to ``goal`` (planned when called)."""
+        start = self._q()
+
+        def path() -> list[np.ndarray]:
+            self.collision.approach()
+            return self.planner.free(start, goal)
+
+        return path
+
+    def _look(self, pose: Pose2D, motion: GraspMotion) -> None:
         """Camera to the pre-grasp pose, then ask the VSA where the object is."""
         g = self.grasp
         assert g is not None
@@ -200,15 +285,7 @@ class HARA(Agent):
                 conversation_id=look,
             )
 
-        self.action.ask(
-            "lara",
-            MoveArm(q=q_pre.tolist()),
-            ArmInPosition,
-            self.config.arm_timeout,
-            on_reply=self._guarded(g, at_pregrasp),
-            on_failure=self._guarded(g, self._failed),
-            conversation_id=look,
-        )
+        self._move(self._free_to(motion.pre), at_pregrasp, look)
 
     def _not_located(self, pose: Pose2D, error: AgentError) -> None:
         """The camera did not find it: a search fails; otherwise grasp at the given target.
@@ -242,31 +319,35 @@ class HARA(Agent):
         g.located = True
         self._plan(pose)
 
-    def _close_in(self, pose: Pose2D, q: np.ndarray) -> None:
-        """M5: the arm to the grasp and the gripper open; then M7 when both are done (M6)."""
+    def _close_in(self, pose: Pose2D, motion: GraspMotion) -> None:
+        """M5 (the arm to the pre-grasp, the gripper open), M6, the line to the grasp, M7."""
         g = self.grasp
         assert g is not None
-        g.q, g.waiting = q, {"ArmInPosition", "GripperOpened"}
+        g.q, g.waiting = motion.grasp, {"ArmInPosition", "GripperOpened"}
         self.activity = "moving the arm"
+        conversation = g.request.conversation_id
+
+        def approach() -> None:
+            self.activity = "approaching"
+            self._move(
+                lambda: motion.approach, lambda _at: self._close(pose), conversation, line=True
+            )
 
         def done(reply: Content) -> None:
             g.waiting.discard(reply.kind)
             if not g.waiting:
-                self._close(pose)
+                approach()
 
-        for content, expect in (
-            (MoveArm(q=q.tolist()), ArmInPosition),
-            (OpenGripper(), GripperOpened),
-        ):
-            self.action.ask(
-                "lara",
-                content,
-                expect,
-                self.config.arm_timeout,
-                on_reply=self._guarded(g, done),
-                on_failure=self._guarded(g, self._failed),
-                conversation_id=g.request.conversation_id,
-            )
+        self._move(self._free_to(motion.pre), done, conversation)
+        self.action.ask(
+            "lara",
+            OpenGripper(),
+            GripperOpened,
+            self.config.arm_timeout,
+            on_reply=self._guarded(g, done),
+            on_failure=self._guarded(g, self._failed),
+            conversation_id=conversation,
+        )
 
     def _close(self, pose: Pose2D) -> None:
         g = self.grasp
@@ -277,18 +358,7 @@ class HARA(Agent):
             if content.held is None or (g.goal.object and content.held != g.goal.object):
                 self._fail(f"the gripper closed on {content.held or 'nothing'}")
                 return
-            assert g.q is not None
-            self.grasp = None
-            self.activity = "idle"
-            self.action.reply(
-                g.request,
-                ObjectGrasped(
-                    object=content.held,
-                    base=(pose.x, pose.y, pose.theta),
-                    q=g.q.tolist(),
-                    correction=g.correction,
-                ),
-            )
+            self._lift(pose, content.held)
 
         self.action.ask(
             "lara",
@@ -299,6 +369,40 @@ class HARA(Agent):
             on_failure=self._guarded(g, self._failed),
             conversation_id=g.request.conversation_id,
         )
+
+    def _lift(self, pose: Pose2D, held: str) -> None:
+        """Lift the object and retreat along straight lines, then M9."""
+        g = self.grasp
+        assert g is not None and g.q is not None
+        self.activity = "lifting"
+        q_grasp = g.q
+        worldMobject = homogeneous(  # noqa: N806
+            quaternion_to_matrix(g.goal.object_quaternion), g.target[:3, 3]
+        )
+        eeMobject = np.linalg.inv(self.manipulator.ee_pose(pose, q_grasp)) @ worldMobject  # noqa: N806
+        support = self.supports.get(held)
+
+        def path() -> list[np.ndarray]:
+            self.collision.hold(HeldObject(held, g.goal.size, eeMobject))
+            return self.planner.lift(q_grasp, self.config.lift, self.config.retreat, support)
+
+        def grasped(_at: ArmInPosition | None = None) -> None:
+            self.grasp = None
+            self.activity = "idle"
+            self.action.reply(
+                g.request,
+                ObjectGrasped(
+                    object=held,
+                    base=(pose.x, pose.y, pose.theta),
+                    q=q_grasp.tolist(),
+                    correction=g.correction,
+                ),
+            )
+
+        if self.config.lift <= 0 and self.config.retreat <= 0:
+            grasped()
+            return
+        self._move(path, grasped, g.request.conversation_id, line=True)
 
     # -- failures and aborts ---------------------------------------------------------------
 

@@ -10,11 +10,14 @@ AMR ``sea`` (:class:`SEAReading`: both encoders, the displacement and the spring
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
 from pydantic import Field
 
+from agents.control.arm_planner import ArmTrajectory
+from agents.errors import InvalidValueError
 from agents.runtime import OPERATORS, Agent, Envelope, Status
 from kinematics import DeltaKinematics, JointLimitError, MDHArm, UnreachableError
 from kinematics.config import ANGLE_SCALE, HRIConfig, SEADeltaAMRConfig, load_robot
@@ -37,12 +40,16 @@ from .streams import JointState, SEAReading, vector3
 IDLE_PERIOD = 0.2  # [s] of the joint watch while no move or grip is asked and the arm rests
 
 
-class _ArmMove(NamedTuple):
+@dataclass
+class _ArmMove:
     """A MoveArm being served."""
 
     request: Envelope
     target: np.ndarray  # (n,) [rad]
     tolerance: float  # [rad] per joint
+    trajectory: ArmTrajectory | None = None
+    start: int = 0  # [ns] on the agent's clock, of the trajectory
+    tracking: float = 0.0  # [rad] the largest joint error along it so far
 
 
 class _GripperMove(NamedTuple):
@@ -134,11 +141,55 @@ class LARA(Agent):
         except JointLimitError as exc:
             self._refuse(request, str(exc))
             return
+        trajectory = None
+        if move.trajectory:
+            try:
+                trajectory = self._trajectory(move, q)
+            except (JointLimitError, InvalidValueError) as exc:
+                self._refuse(request, str(exc))
+                return
         if self._arm_request is not None:
             self.action.fail(self._arm_request.request, "replaced by a new MoveArm", "cancelled")
-        self.joints.command_positions(q)
-        self._arm_request = _ArmMove(request, q, move.tolerance)
+        self._arm_request = _ArmMove(request, q, move.tolerance, trajectory, self.clock.now())
+        if trajectory is None:
+            self.joints.command_positions(q)
+        else:
+            self.joints.follow(trajectory.t, trajectory.q)
+            self.supervision.count("trajectories")
         self.set_period(self._watcher, self.period)
+
+    START_TOLERANCE = 0.05  # [rad] a trajectory starts this near the arm's joints, or is refused
+    SPEED_TOLERANCE = 1.05  # of the joint speed limits, between two waypoints
+
+    def _trajectory(self, move: MoveArm, q: np.ndarray) -> ArmTrajectory:
+        """The MoveArm's waypoints, checked: limits, speeds, times, its start and its end."""
+        assert self.arm is not None
+        points = move.trajectory
+        if any(len(p.q) != self.arm.nq for p in points):
+            raise InvalidValueError(f"every waypoint needs {self.arm.nq} joint angles")
+        times = np.array([p.t for p in points])
+        path = np.array([p.q for p in points])
+        for row in path:
+            self.arm.check_limits(row)
+        if times[0] != 0.0 or (np.diff(times) <= 0).any():
+            raise InvalidValueError("waypoint times must start at 0 and increase")
+        if np.abs(path[-1] - q).max() > 1e-9:
+            raise InvalidValueError("the trajectory must end at q")
+        speeds = np.abs(np.diff(path, axis=0)) / np.diff(times)[:, None]
+        over = speeds / self.arm.max_velocity
+        if len(over) and over.max() > self.SPEED_TOLERANCE:
+            k, joint = np.unravel_index(int(over.argmax()), over.shape)
+            raise InvalidValueError(
+                f"joint {self.arm.joint_names[joint]} would move at {speeds[k, joint]:.3f} rad/s "
+                f"after {times[k]:.2f} s (limit {self.arm.max_velocity[joint]:.3f})"
+            )
+        now = self.joints.positions()
+        if now is not None and np.abs(path[0] - now).max() > self.START_TOLERANCE:
+            raise InvalidValueError(
+                f"the trajectory starts {np.abs(path[0] - now).max():.3f} rad from the arm "
+                f"(at most {self.START_TOLERANCE})"
+            )
+        return ArmTrajectory(times, path)
 
     def _protective_stop(self, request: Envelope, stop: ProtectiveStop) -> ProtectiveStop:
         """Hold the arm where it is now; the arm's and the gripper's requests fail."""
@@ -178,9 +229,20 @@ class LARA(Agent):
             self.action.publish_changed("joints", joints)  # a still arm: once a second
             if (move := self._arm_request) is not None:
                 error = float(np.abs(q - move.target).max())
-                if error <= move.tolerance:
+                done = True
+                if move.trajectory is not None:
+                    stamp = self.joints.stamp()
+                    along = ((stamp if stamp is not None else now) - move.start) * 1e-9
+                    if along >= 0:
+                        lag = float(np.abs(q - move.trajectory.at(along)).max())
+                        move.tracking = max(move.tracking, lag)
+                    done = (now - move.start) * 1e-9 >= move.trajectory.duration
+                if done and error <= move.tolerance:
                     self._arm_request = None
-                    self.action.reply(move.request, ArmInPosition(q=q.tolist(), error=error))
+                    self.action.reply(
+                        move.request,
+                        ArmInPosition(q=q.tolist(), error=error, tracking_error=move.tracking),
+                    )
         if state is not None and (grip := self._gripper_request) is not None:
             opening = grip.action == "open"
             if not state.moving and state.opening_commanded == opening:  # it took our command

@@ -199,12 +199,30 @@ class ResumeMotion(Content):
     kind: Literal["ResumeMotion"] = "ResumeMotion"
 
 
+MAX_TRAJECTORY_POINTS = 5000  # of a MoveArm: 100 s at 50 points a second
+
+
+class TrajectoryPoint(BaseModel):
+    """Joint angles q [rad] at t [s] from a trajectory's start."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    t: float = Field(ge=0)
+    q: list[float] = Field(max_length=64)
+
+
 class MoveArm(Content):
-    """M5, HARA to LARA: move the arm to joint angles q [rad]."""
+    """M5, HARA to LARA: move the arm to joint angles q [rad].
+
+    With a ``trajectory`` (time-stamped waypoints, the first where the arm is, the last q) the
+    arm follows it, all joints together; without one, each servo goes to q at its own speed.
+    """
 
     kind: Literal["MoveArm"] = "MoveArm"
     q: list[float]
     tolerance: float = Field(default=0.005, gt=0, description="[rad] per joint")
+    trajectory: list[TrajectoryPoint] = Field(
+        default_factory=list, max_length=MAX_TRAJECTORY_POINTS
+    )
 
 
 class ArmInPosition(Content):
@@ -213,6 +231,7 @@ class ArmInPosition(Content):
     kind: Literal["ArmInPosition"] = "ArmInPosition"
     q: list[float]
     error: float  # [rad] largest joint error
+    tracking_error: float = 0.0  # [rad] largest joint error along a trajectory, as it was followed
 
 
 class OpenGripper(Content):

@@ -38,11 +38,18 @@ class WheelCommand(Content):
 
 
 class JointCommand(Content):
-    """Joint position targets [rad], from LARA to the arm."""
+    """Joint position targets [rad], from LARA to the arm.
+
+    ``q`` alone: go there. With ``times`` [s] and ``path`` (one row of joint angles per
+    time, ending at q): follow it, the servos' target at ``stamp`` + t the path's at t
+    (linear between rows), as a joint trajectory controller does.
+    """
 
     kind: Literal["JointCommand"] = "JointCommand"
     stamp: int
     q: list[float]
+    times: list[float] = Field(default_factory=list, max_length=5000)
+    path: list[list[float]] = Field(default_factory=list, max_length=5000)
 
 
 class GripperCommand(Content):
@@ -132,7 +139,11 @@ class GroundTruth(Content):
 
 
 class Contact(Content):
-    """The simulator's base ran into an obstacle (it stops there), on ``sim/contact``."""
+    """The simulator's base ran into an obstacle, or its arm touched something, on ``sim/contact``.
+
+    The base stops at an obstacle (``contacts`` goes up); the arm, or what it holds, is judged
+    against the world and the base (``arm_contacts`` goes up, ``what`` names the pair).
+    """
 
     kind: Literal["Contact"] = "Contact"
     stamp: int
@@ -140,6 +151,8 @@ class Contact(Content):
     y: float
     theta: float
     contacts: int  # in all since the start
+    arm_contacts: int = 0  # in all since the start: the arm (or what it holds) touched something
+    what: str = Field(default="", max_length=200)  # the newest arm contact's pair
 
 
 class OdometryReading(Content):

@@ -26,6 +26,7 @@ class VirtualArm:
         self.target = self.q.copy()
         self.velocity = np.zeros_like(self.q)
         self._settled = True  # on the target, still: a step changes nothing
+        self._path: tuple[int, np.ndarray, np.ndarray] | None = None  # start [ns], times, path
         self.version = 0  # counts the steps that moved a joint
 
     def command_positions(self, q: np.ndarray) -> bool:
@@ -40,6 +41,29 @@ class VirtualArm:
             return False
         self.target = q.copy()
         self._settled = False
+        self._path = None
+        return True
+
+    def follow(self, start: int, times: np.ndarray, path: np.ndarray) -> bool:
+        """Follow a trajectory: at ``start`` + t [ns] the target is the ``path`` (N, n) at t.
+
+        ``times`` (N,) [s] from 0, increasing. Refused (False) if anything is non-finite or
+        out of limits, or the times do not increase; the last row is the final target.
+        """
+        times, path = np.asarray(times, dtype=float), np.asarray(path, dtype=float)
+        if (
+            path.ndim != 2
+            or path.shape[1:] != self.q.shape
+            or times.shape != path.shape[:1]
+            or not (np.isfinite(times).all() and np.isfinite(path).all())
+            or (path < self.lower).any()
+            or (path > self.upper).any()
+            or (np.diff(times) <= 0).any()
+        ):
+            return False
+        self._path = (start, times, path)
+        self.target = path[0].copy()
+        self._settled = False
         return True
 
     def hold(self) -> None:
@@ -47,21 +71,29 @@ class VirtualArm:
         self.target = self.q.copy()
         self.velocity = np.zeros_like(self.q)
         self._settled = True
+        self._path = None
 
     def positions(self) -> np.ndarray:
         """Joint angles (n,) [rad]."""
         return self.q.copy()
 
-    def step(self, dt: float) -> None:
-        """Advance ``dt`` [s] toward the target at the speed limits."""
+    def step(self, dt: float, now: int = 0) -> None:
+        """Advance ``dt`` [s] toward the target at the speed limits (``now`` [ns]: the time)."""
         if self._settled:
             return
         self.version += 1
+        if self._path is not None:  # the trajectory's point at the end of this step
+            start, times, path = self._path
+            t = (now - start) * 1e-9 + dt
+            if t >= times[-1]:
+                self.target, self._path = path[-1].copy(), None
+            else:
+                self.target = np.array([np.interp(t, times, column) for column in path.T])
         error = self.target - self.q
         move = np.clip(error, -self.max_velocity * dt, self.max_velocity * dt)
         self.velocity = move / dt if dt > 0 else np.zeros_like(move)
         self.q = np.clip(self.q + move, self.lower, self.upper)
-        if not move.any():
+        if not move.any() and self._path is None:
             self._settled = True
 
     @property
@@ -71,8 +103,8 @@ class VirtualArm:
 
     @property
     def moving(self) -> bool:
-        """True until every joint is on its target."""
-        return bool(np.abs(self.target - self.q).max() > 1e-12)
+        """True until every joint is on its target (and a trajectory is done)."""
+        return self._path is not None or bool(np.abs(self.target - self.q).max() > 1e-12)
 
 
 @dataclass

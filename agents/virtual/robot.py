@@ -8,7 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.control.collision_model import deck_height
+from agents.control.collision_model import ArmCollision, Clearance, HeldObject, deck_height
+from agents.control.solids import prism_solids
 from agents.robot.sensors import RangeSensorRing, RangeSensors
 from agents.robot.world import WorldSpec
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, drive_from_config
@@ -20,6 +21,8 @@ from .arm import VirtualArm, VirtualGripper
 from .base import VirtualBase, WheelModel
 from .raycast import Scene2D
 from .sea import VirtualSEADelta
+
+ARM_CONTACT_DEPTH = 0.001  # [m] the arm entering something deeper than this is a contact
 
 
 @dataclass
@@ -37,6 +40,8 @@ class VirtualRobot:
     sea: VirtualSEADelta | None = None
     ee_M_camera: np.ndarray = field(default_factory=lambda: np.eye(4))  # the camera on the gripper
     base_top: float = float("inf")  # [m] above the floor: the base meets what stands below it
+    arm_collision: ArmCollision | None = None  # judges the arm against the world and the base
+    finger_axis: int = 1  # the end effector's axis the fingers close along (0: x, 1: y)
     time: int = 0  # [ns] simulation time
     _scenes: dict[str, Scene2D] = field(init=False)
 
@@ -53,6 +58,12 @@ class VirtualRobot:
         self._corners = corners
         self.contacts = 0  # times the base ran into an obstacle (and stopped there)
         self.in_contact = False
+        self.arm_contacts = 0  # times the arm (or what it holds) touched something
+        self.arm_contact: Clearance | None = None  # the newest arm contact
+        self.arm_in_contact = False
+        self.arm_checks = 0  # configurations judged
+        self._judged: tuple[int, Pose2D | None] = (-1, None)  # the arm's version, base pose
+        self._judged_pose: Pose2D | None = None  # where the arm's checks were placed
         self._free: tuple[Pose2D | None, bool] = (None, True)  # a pose, and it touches nothing
         self._grasps: dict[str, np.ndarray] = {}  # eeMobject of held objects
         self._held_poses: dict[str, np.ndarray] = {}  # objects put down somewhere new
@@ -85,6 +96,8 @@ class VirtualRobot:
             arm = gripper = manipulator = None
             ee_M_camera = np.eye(4)
             base_top = float("inf")
+            arm_collision = None
+            finger_axis = 1
         else:
             base_config = config.base
             manipulator = MobileManipulator.from_schema(config)
@@ -95,6 +108,16 @@ class VirtualRobot:
             gripper = VirtualGripper(stroke, config.gripper.stroke_time)
             sea = None
             base_top = deck_height(config)
+            finger_axis = 0 if config.gripper.axis == "x" else 1
+            world_solids = [piece for prism in world.prisms() for piece in prism_solids(prism)]
+            world_solids += [world.object_solid(i) for i in range(len(world.objects))]
+            arm_collision = ArmCollision(
+                config,
+                arm_model,
+                world_solids,
+                margin=-ARM_CONTACT_DEPTH,
+                between_fingers=[o.name for o in world.objects],
+            )
         drive = drive_from_config(base_config)
         model = WheelModel(**{"counts_per_rev": base_config.encoder_counts, **(wheels or {})})
         footprint = base_config.footprint_m()
@@ -111,6 +134,8 @@ class VirtualRobot:
             sea=sea,
             ee_M_camera=ee_M_camera,
             base_top=base_top,
+            arm_collision=arm_collision,
+            finger_axis=finger_axis,
         )
 
     def step(self, dt: float) -> None:
@@ -123,6 +148,7 @@ class VirtualRobot:
         if self.base.at_rest:  # nothing moves it: no contact test (most of an idle world)
             self.in_contact = self.base.blocked = False
             self._step_parts(dt)
+            self._judge_arm()
             return
         before = self.base.pose
         free = self._free if self._free[0] is before else (before, not self.touches(before))
@@ -136,6 +162,25 @@ class VirtualRobot:
         self._free = free if blocked else (self.base.pose, not inside)  # one test a step
         self.in_contact = self.base.blocked = blocked
         self._step_parts(dt)
+        self._judge_arm()
+
+    def _judge_arm(self) -> None:
+        """Check the arm where it is now, if it or the base moved: a new contact is counted."""
+        if self.arm_collision is None or self.arm is None:
+            return
+        judged = (self.arm.version, self.base.pose)
+        if judged[0] == self._judged[0] and judged[1] is self._judged[1]:
+            return
+        self._judged = judged
+        self.arm_checks += 1
+        if judged[1] is not self._judged_pose:
+            self.arm_collision.place(self.base.pose)
+            self._judged_pose = judged[1]
+        result = self.arm_collision.check(self.arm.q)
+        if not result.free and not self.arm_in_contact:
+            self.arm_contacts += 1
+            self.arm_contact = result
+        self.arm_in_contact = not result.free
 
     @property
     def still(self) -> bool:
@@ -159,7 +204,7 @@ class VirtualRobot:
     def _step_parts(self, dt: float) -> None:
         """The arm, the gripper, the SEA delta and the clock."""
         if self.arm is not None:
-            self.arm.step(dt)
+            self.arm.step(dt, self.time)
         if self.gripper is not None:
             self.gripper.step(dt)
         if self.sea is not None:
@@ -209,7 +254,8 @@ class VirtualRobot:
     def close_gripper(self) -> None:
         """Close; an object whose centre is at the tool point is caught between the fingers.
 
-        Its width across them, along the end effector's x axis, stops them.
+        Its width across them, along the end effector's axis the fingers close on (the robot
+        file's ``gripper.axis``), stops them.
         """
         assert self.gripper is not None
         ee = self.world_M_ee()
@@ -217,10 +263,13 @@ class VirtualRobot:
             for name, pose in self.object_poses().items():
                 if np.linalg.norm(pose[:3, 3] - ee[:3, 3]) <= self.GRASP_REACH:
                     spec = next(s for s in self.world.objects if s.name == name)
-                    across = float(np.abs(pose[:3, :3].T @ ee[:3, 0]) @ np.asarray(spec.size))
+                    axis = ee[:3, self.finger_axis]  # the fingers close along it
+                    across = float(np.abs(pose[:3, :3].T @ axis) @ np.asarray(spec.size))
                     if across < self.gripper.opening:
                         self._grasps[name] = np.linalg.inv(ee) @ pose
                         self.gripper.close(name, across)
+                        if self.arm_collision is not None:
+                            self.arm_collision.hold(HeldObject(name, spec.size, self._grasps[name]))
                         return
         self.gripper.close()
 
@@ -228,8 +277,12 @@ class VirtualRobot:
         """Open; a held object stays where it is."""
         assert self.gripper is not None
         if self.gripper.held is not None:
-            self._held_poses[self.gripper.held] = self.object_poses()[self.gripper.held]
-            self._grasps.pop(self.gripper.held, None)
+            name = self.gripper.held
+            self._held_poses[name] = self.object_poses()[name]
+            self._grasps.pop(name, None)
+            if self.arm_collision is not None:
+                self.arm_collision.hold(None)
+                self.arm_collision.move_solid(name, self._held_poses[name])
         self.gripper.open()
 
     def read_ultrasonic(self) -> np.ndarray:

@@ -178,7 +178,7 @@ class SimAgent(Agent):
         self._acked = threading.Condition()
         self.person = Person(c.person)
         self.person_start: int | None = None  # [ns] when StartPerson came
-        self._contacts = 0  # of the virtual robot's, published
+        self._contacts = (0, 0)  # the virtual robot's base and arm contacts, published
         self._last_frame: tuple[np.ndarray, CameraImage] | None = None  # (its scene, the frame)
         self._versions: dict[str, _Said] = {}  # stream -> what was said last, and when
         self._sea_sent: dict[int, int] = {}  # SEA sample stamp -> wall ns it was published
@@ -431,7 +431,8 @@ class SimAgent(Agent):
             else {name for name, every in self._every.items() if step % every == 0}
         )
         triggered = self._frame_after is not None and now > self._frame_after
-        if not due and not triggered and sim.contacts == self._contacts:
+        contacts = (sim.contacts, sim.arm_contacts)
+        if not due and not triggered and contacts == self._contacts:
             return ticked
         publish, reading, version = self.action.publish, self._reading, self._version
         base = sim.base
@@ -441,12 +442,21 @@ class SimAgent(Agent):
                 version("encoders"),
                 lambda: EncoderReading(stamp=now, counts=base.encoder_counts().tolist()),
             )
-        if sim.contacts != self._contacts:
-            self._contacts = sim.contacts
-            self.supervision.count("contacts")
+        if contacts != self._contacts:
+            self.supervision.count(
+                "contacts" if sim.contacts != self._contacts[0] else "arm_contacts"
+            )
+            self._contacts = contacts
             pose = base.pose
+            touched = sim.arm_contact
             contact = Contact(
-                stamp=now, x=pose.x, y=pose.y, theta=pose.theta, contacts=sim.contacts
+                stamp=now,
+                x=pose.x,
+                y=pose.y,
+                theta=pose.theta,
+                contacts=sim.contacts,
+                arm_contacts=sim.arm_contacts,
+                what="" if touched is None else touched.reason(),
             )
             publish("contact", contact)
         if "truth" in due:
@@ -662,7 +672,9 @@ class SimAgent(Agent):
         # nothing yet catch what comes between them, at each step until they stop
         if sim.arm is not None and (joints := self._joints.get()) is not self._applied["arm"]:
             self._applied["arm"] = joints
-            if joints is not None:
+            if joints is not None and joints.times:
+                sim.arm.follow(joints.stamp, np.array(joints.times), np.array(joints.path))
+            elif joints is not None:
                 sim.arm.command_positions(np.array(joints.q))
         if sim.gripper is not None and (grip := self._gripper.get()) is not None:
             closing = grip.action == "close" and sim.gripper.moving and sim.gripper.held is None

@@ -65,7 +65,7 @@ def test_an_arm_reaching_into_its_base_collides_and_says_which_pair():
     hits = [(q, r) for q in samples if not (r := check.check(q)).free and "base" in r.pair]
     assert 5 <= len(hits) <= 100  # some of the joint space reaches down into the base
     q, result = hits[0]
-    assert result.distance < check.margin and "comes within" in result.reason()
+    assert result.distance < check.margin and "base" in result.reason()
     assert check.distance(q).distance == pytest.approx(
         min(result.distance, check.distance(q).distance)
     )
@@ -92,7 +92,8 @@ def test_a_held_object_is_checked_against_the_world_but_not_the_fingers():
     bar[2, 3] = 0.25  # from 5 cm behind the tool point to 55 cm beyond it, down to the table
     check.hold(HeldObject("bar", (0.04, 0.04, 0.60), bar))
     result = check.check(q)
-    assert not result.free and result.pair == ("bar", "table")
+    assert not result.free and result.pair == ("held bar", "table")
+    assert result.reason() == "the held bar touches or enters the table"
 
 
 def _pose(position: tuple[float, float, float]) -> np.ndarray:

@@ -83,3 +83,28 @@ def test_range_sensors_see_what_stands_at_their_height_and_the_base_passes_under
     assert under.read_ultrasonic().min() == under.ultrasonic.max_range
     assert not under.touches(Pose2D(1.2, 0.0, 0.0))  # the deck is 0.64 m high: under the board
     assert seen.touches(Pose2D(1.2, 0.0, 0.0))
+
+
+def test_the_arm_driven_into_a_table_is_a_contact_naming_the_pair_and_a_clear_move_is_not():
+    from agents.mission.file import load_mission
+
+    mission = load_mission(ROOT / "missions" / "grasp_near.yaml")
+    robot = VirtualRobot.from_config(
+        DIFFERENTIAL, mission.file.world, Pose2D(), arm_start=np.array(mission.arm_start)
+    )
+    assert robot.manipulator is not None and robot.arm is not None
+    into = mission.target.copy()
+    into[:3, 3] = (0.30, -0.75, 0.60)  # 4.5 cm below the table's top, away from the cube
+    q = robot.manipulator.reachable(into, Pose2D(), robot.arm.q).q
+    above = mission.target.copy()
+    above[2, 3] = 0.90
+    clear = robot.manipulator.reachable(above, Pose2D(), robot.arm.q).q
+    robot.arm.command_positions(clear)
+    for _ in range(3000):
+        robot.step(0.002)
+    assert robot.arm_contacts == 0 and robot.arm_checks > 100
+    robot.arm.command_positions(q)
+    for _ in range(3000):
+        robot.step(0.002)
+    assert robot.arm_contacts == 1 and robot.arm_contact is not None
+    assert "table" in robot.arm_contact.reason(), robot.arm_contact
