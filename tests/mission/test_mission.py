@@ -16,7 +16,25 @@ from tests.slowdown import patience
 
 MISSIONS = ROOT / "missions"
 SILENT_RUNS = 3  # runs of a kill test while its death is seen by silence alone
-FIG6 = ["M1", "M2", "M3", "M4", "M4", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
+# Fig. 6's arrows, in order; the approach line and the lift are MoveArms too (M5 and M6)
+FIG6 = [
+    "M1",
+    "M2",
+    "M3",
+    "M4",
+    "M4",
+    "M5",
+    "M5",
+    "M6",
+    "M6",
+    "M5",
+    "M6",
+    "M7",
+    "M8",
+    "M5",
+    "M6",
+    "M9",
+]
 
 
 def labels(report: dict) -> list[str]:
@@ -46,11 +64,16 @@ def test_the_papers_grasp_mission_is_accomplished(tmp_path):
         "ArmInPosition",
         "GripperOpened",
     }
-    assert fig6[-3:] == [
+    assert fig6[-7:] == [  # along the approach line, grasp, lift and retreat, answer
+        ("M5", "MoveArm", "hara", "lara"),
+        ("M6", "ArmInPosition", "lara", "hara"),
         ("M7", "CloseGripper", "hara", "lara"),
         ("M8", "GripperClosed", "lara", "hara"),
+        ("M5", "MoveArm", "hara", "lara"),
+        ("M6", "ArmInPosition", "lara", "hara"),
         ("M9", "ObjectGrasped", "hara", "sa"),
     ]
+    assert report["collisions"] == 0 and report["arm_collisions"] == 0
     for sender in {m["sender"] for m in report["messages"]}:  # each on its own clock
         stamps = [m["stamp"] for m in report["messages"] if m["sender"] == sender]
         assert stamps == sorted(stamps), sender
@@ -73,7 +96,8 @@ def test_a_grasp_in_reach_moves_no_base(tmp_path):
     inbox = [json.loads(m.data) for m in iter_log(log) if m.inbox]
     logged = sorted((e["clock"], e["sender"], e["content"]["kind"]) for e in inbox)
     assert logged == sorted((m["clock"], m["sender"], m["kind"]) for m in report["messages"])
-    assert labels(report) == ["M1", "M5", "M5", "M6", "M6", "M7", "M8", "M9"]
+    assert labels(report) == ["M1", *FIG6[5:]]
+    assert report["arm_collisions"] == 0
     assert report["base_travel_m"] < 1e-6
     assert report["object_grasped"]
     # from the base at the origin, IK finds the paper's Q = (-53, 9, 30, 30, 14, -10) deg again
@@ -97,7 +121,7 @@ def test_an_unreachable_grasp_is_refused_before_any_motion(tmp_path):
 def test_the_camera_finds_a_cube_away_from_the_guess(tmp_path):
     code, report, progress = launch(MISSIONS / "grasp_search.yaml", tmp_path / "run")
     assert code == 0, progress[-3000:]
-    assert report["object_grasped"]
+    assert report["object_grasped"] and report["arm_collisions"] == 0
     # the guess is (1.75, 0.75), the cube at (1.79, 0.70): 6.4 cm
     assert abs(report["vision_correction_m"] - 0.064) < 0.01
 
@@ -107,12 +131,12 @@ name: bad
 robot: {robot}
 world:
   objects:
-    - {{name: cube, position: [1.0, 0.0, 0.7], size: [0.04, 0.04, 0.04]}}
+    - {{name: cube, position: [1.0, 0.0, 0.02], size: [0.04, 0.04, 0.04]}}
 mission:
   type: grasp
   object: {object}
   target:
-    position: [1.0, 0.0, 0.7]
+    position: [1.0, 0.0, 0.02]
     euler: {{seq: ZXZ, deg: [-152, -128, -76]}}
 speed: {speed}
 """

@@ -45,7 +45,7 @@ def u_trap_runs(tmp_path_factory):
 
 def test_the_u_trap_is_gone_round_without_touching_anything(u_trap_runs):
     report, record, _ = u_trap_runs[0]
-    assert report["outcome"] == "accomplished"
+    assert report["outcome"] == "accomplished" and report["arm_collisions"] == 0
     assert record.collisions(FOOTPRINT, obstacles("grasp_u_trap")) == 0
     (plan,) = [p for p in record.paths if p.purpose == "New Position"]
     assert plan.success and plan.length > 5.5  # round an arm of the U, not into it
@@ -78,6 +78,7 @@ def test_the_room_is_entered_by_its_side_door(tmp_path):
     assert code == 0, progress[-3000:]
     record = BaseRecord.read(tmp_path / "run" / "grasp_doorway.mcap")
     assert record.collisions(FOOTPRINT, obstacles("grasp_doorway")) == 0
+    assert report["arm_collisions"] == 0
     x, y = record.truth[:, 1], record.truth[:, 2]
     crossed = np.nonzero(np.diff(np.sign(y + 1.125)))[0]  # the south wall's line, y = -1.125
     inside = [i for i in crossed if 3.0 < x[i] < 7.4]
@@ -101,6 +102,7 @@ def test_the_papers_mission_on_a_mecanum_base(tmp_path):
     assert code == 0, progress[-3000:]
     record = BaseRecord.read(tmp_path / "run" / "grasp_object_mecanum.mcap")
     assert record.collisions(FOOTPRINT, obstacles("grasp_object_mecanum")) == 0
+    assert report["arm_collisions"] == 0
     (plan,) = [p for p in record.paths if p.purpose == "New Position"]
     moves = list(zip(plan.poses, plan.poses[1:], strict=False))
     # holonomic: some leg of the path is travelled sideways or backwards, off the heading
