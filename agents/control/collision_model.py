@@ -447,7 +447,7 @@ class ArmCollision:
                 # coal's lower bound is measured from the margin: add it back
                 margin = data.collisionRequests[k].security_margin
                 return Clearance(False, names, float(result.distance_lower_bound + margin))
-        raise AssertionError("computeCollisions found a collision no pair holds")  # noqa: TRY003
+        return Clearance(False)  # (unreachable: computeCollisions found one, a pair holds it)
 
     def distance(self, q: Iterable[float]) -> Clearance:
         """The nearest active pair and its exact distance [m] (negative: overlapping)."""

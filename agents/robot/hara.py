@@ -162,20 +162,29 @@ class HARA(Agent):
         assert g is not None
         self.activity = "workspace test"
         target, q = g.target.copy(), self._q()
-        support = self.supports.get(g.goal.object)
+        name = self._object(g)
+        support = self.supports.get(name or "")
 
         def plan() -> GraspMotion:
             self.collision.hold(None)
             self.collision.place(pose)
             grasp = self.manipulator.arm_target(target, pose)
             pre = self.manipulator.arm_target(self.pregrasp(target), pose)
-            return self.planner.grasp(grasp, pre, q, g.goal.object, support)
+            return self.planner.grasp(grasp, pre, q, name, support)
 
         self.background(
             plan,
             self._guarded(g, lambda motion: self._planned(pose, motion)),
             self._guarded(g, lambda exc: self._no_grasp(exc)),
         )
+
+    def _object(self, g: _Grasp) -> str | None:
+        """The object grasped: the goal's, or (none named) the one at the target."""
+        if g.goal.object:
+            return g.goal.object
+        world = self.config.world
+        index = world.object_at(tuple(float(v) for v in g.target[:3, 3]))  # type: ignore[arg-type]
+        return None if index is None else world.objects[index].name
 
     def _planned(self, pose: Pose2D, motion: GraspMotion) -> None:
         """Look from the pre-grasp, or grasp."""

@@ -7,6 +7,7 @@ the floor: ``height: H`` is ``z: [0, H]``; with neither it stands from the floor
 
 from __future__ import annotations
 
+import math
 from abc import abstractmethod
 from typing import Annotated, Literal
 
@@ -151,6 +152,13 @@ class WorldSpec(_Spec):
         """Object ``index`` as a solid box at its pose."""
         spec = self.objects[index]
         return box_solid(spec.name, spec.size, spec.pose())
+
+    def object_at(self, point: tuple[float, float, float], reach: float = 0.03) -> int | None:
+        """The index of the object whose centre is nearest ``point`` [m], within ``reach``."""
+        gaps = [math.dist(o.position, point) for o in self.objects]
+        if not gaps or min(gaps) > reach:
+            return None
+        return gaps.index(min(gaps))
 
     def support_of(self, index: int) -> Prism | None:
         """The obstacle object ``index`` rests on (None: the floor, or nothing)."""

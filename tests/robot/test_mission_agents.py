@@ -55,12 +55,14 @@ class FakeLara(Agent):
 
     def on_setup(self) -> None:
         self.log: list[str] = []
+        self.moves: list[MoveArm] = []
         self.decision.on(MoveArm, self._move)
         self.decision.on(OpenGripper, self._open)
         self.decision.on(CloseGripper, self._close)
 
     def _move(self, _e: Envelope, move: MoveArm) -> Content:
         self.log.append("MoveArm")
+        self.moves.append(move)
         return ArmInPosition(q=move.q, error=0.0)
 
     def _open(self, _e: Envelope, _open: OpenGripper) -> Content:
@@ -136,9 +138,10 @@ def test_hara_looks_then_grasps_in_the_order_of_fig6():
         reply = grasp(tester)
     assert isinstance(reply.content, ObjectGrasped), reply.content
     assert reply.content.object == "cube" and reply.content.correction == 0.0
-    # pre-grasp (the look), then M5 (arm + gripper, either order), M7
+    # pre-grasp (the look), then M5 (arm + gripper, either order), the approach line, M7, lift
     assert lara.log[0] == "MoveArm" and sorted(lara.log[1:3]) == ["MoveArm", "OpenGripper"]
-    assert lara.log[3:] == ["CloseGripper"]
+    assert lara.log[3:] == ["MoveArm", "CloseGripper", "MoveArm"]
+    assert all(move.trajectory for move in lara.moves)  # every MoveArm a timed trajectory
     assert len(vsa.asked) == 1 and vsa.asked[0].prior == pytest.approx(NEAR)
 
 

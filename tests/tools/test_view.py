@@ -37,17 +37,17 @@ CLI = [sys.executable, "-m", "agents.tools.cli"]
 
 
 def _mission_with_obstacles(tmp_path: Path) -> tuple[Path, int]:
-    """grasp_near with three obstacles out of the way (a post, a wall, a box)."""
+    """grasp_near (its table) with three obstacles out of the way (a post, a wall, a box)."""
     data = yaml.safe_load((ROOT / "missions" / "grasp_near.yaml").read_text())
     data["robot"] = str(ROOT / "configs" / "robuter_ulm.yaml")
-    data["world"]["obstacles"] = [
+    data["world"]["obstacles"] += [
         {"type": "circle", "center": [-2.0, 2.0], "radius": 0.2},
         {"type": "polygon", "vertices": [[3, -2], [3.2, -2], [3.2, 2], [3, 2]]},
         {"type": "polygon", "vertices": [[-3, -3], [-2, -3], [-2.5, -2.6], [-2, -2], [-3, -2]]},
     ]
     path = tmp_path / "near_obstacles.yaml"
     path.write_text(yaml.safe_dump(data))
-    return path, 3
+    return path, 4
 
 
 def _serving(process: subprocess.Popen[str], timeout: float = 90) -> tuple[int, str]:
