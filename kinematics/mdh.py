@@ -17,6 +17,7 @@ placement of the next joint and kept as a frame of its own.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -349,6 +350,10 @@ class MDHArm:
             q, iterations = self._solve(
                 target, seed, max_iterations, position_tolerance, orientation_tolerance
             )
+            # let the process's other threads run: numpy's solve drops and retakes the GIL
+            # too briefly for a waiting thread to get it, so a search on a worker thread
+            # would starve the agent's loop and heartbeat (measured: gaps up to 0.26 s)
+            time.sleep(0)
             total += iterations
             position, orientation = self.pose_errors(q, target)
             ok = position <= position_tolerance and orientation <= orientation_tolerance

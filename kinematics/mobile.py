@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -233,6 +233,7 @@ class MobileManipulator:
         prune_distance: float = 0.3,
         approach: float = 0.0,
         pose_tolerance: tuple[float, float] = (0.0, 0.0),
+        accept: Callable[[Pose2D, np.ndarray], bool] | None = None,
     ) -> BasePlacement:
         """Find a base pose from which the arm reaches ``worldMtarget`` (4, 4).
 
@@ -249,7 +250,9 @@ class MobileManipulator:
         along its z (approach) axis, is reachable from it too. With ``pose_tolerance``
         (dxy [m], dtheta [rad]) nonzero, it counts only if both stay reachable from the pose
         moved by +-dxy along the base's x or y and turned by +-dtheta at the same time: a
-        base that stops anywhere within its goal tolerance still reaches. Deterministic.
+        base that stops anywhere within its goal tolerance still reaches. ``accept(pose, q)``,
+        if given, must also pass (a caller's own test, e.g. a collision-free grasp from
+        there, seeded with the target's joints q). Deterministic.
         """
         target = check_homogeneous("worldMtarget", worldMtarget)
         pregrasp = target.copy()
@@ -286,7 +289,7 @@ class MobileManipulator:
             for i in np.argsort(cost + reach_weight * distances, kind="stable")
             if distances[i] <= prune_distance
         ]
-        tried = 0
+        tried = refused = 0
         found: list[tuple[float, Pose2D, IKResult]] = []
         dxy, dtheta = pose_tolerance
         # a base stops off its goal in position and heading at once: each shift along x or y
@@ -315,7 +318,10 @@ class MobileManipulator:
             pose = poses[i]
             tried += 1
             result = self.arm.ik(arm_targets[i], seeds[i], restarts=0, max_iterations=25)
-            if result.success and reaches(pose, result.q):
+            ok = result.success and reaches(pose, result.q)
+            if ok and accept is not None and not accept(pose, result.q):
+                refused, ok = refused + 1, False
+            if ok:
                 score = cost[i] - margin_weight * self.arm.limit_margin(result.q)
                 found.append((score, pose, result))
                 if len(found) >= solutions:
@@ -333,6 +339,11 @@ class MobileManipulator:
             reason = (
                 f"no base pose within reach is clear of obstacles ({len(candidates)} candidates "
                 f"around the target, clearance {clearance:.2f} m)"
+            )
+        elif refused:
+            reason = (
+                f"{refused} base poses reach the target, and the test of each refused it "
+                f"({tried} IK tried on {free} collision-free base poses)"
             )
         else:
             reason = (

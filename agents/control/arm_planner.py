@@ -252,20 +252,23 @@ class ArmPlanner:
         q_now: np.ndarray,
         target: str | None = None,
         support: str | None = None,
+        seeds: int | None = None,
+        hints: Sequence[np.ndarray] = (),
     ) -> GraspMotion:
         """A pre-grasp configuration clear of everything and a clear line from it to the grasp.
 
         The pre-grasp's IK starts from ``q_now``, then from the arm's fixed seeds, until one
         solution is clear and its line reaches the grasp (``target`` between the fingers, the
-        tool near ``support``: :meth:`ArmCollision.approach`).
+        tool near ``support``: :meth:`ArmCollision.approach`); ``hints``: seeds to try after
+        ``q_now``; ``seeds``: at most so many in all.
 
         Raises:
             ArmPlanningError: no seed gave both, with the reason seen most often.
         """
         reasons: dict[str, int] = {}
-        seeds = [np.asarray(q_now, dtype=float), *self.arm.seeds]
+        starts = [np.asarray(q_now, dtype=float), *hints, *self.arm.seeds][:seeds]
         tried: list[np.ndarray] = []
-        for seed in seeds:
+        for seed in starts:
             solution = self.arm.ik(armMpre, seed, restarts=0)
             if not solution.success or any(np.abs(solution.q - t).max() < 1e-3 for t in tried):
                 continue

@@ -17,7 +17,7 @@ first candidate that passes.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,6 +128,7 @@ class GraspTest:
         self.approach = approach
         self.target = target
         self.support = support
+        self.refusals: dict[str, int] = {}  # reason -> how often a placement's test gave it
 
     def pregrasp(self, worldMtarget: np.ndarray) -> np.ndarray:  # noqa: N803
         """The target backed off along its approach (z) axis (4, 4)."""
@@ -147,16 +148,42 @@ class GraspTest:
         Raises:
             ArmPlanningError: why not.
         """
-        self.planner.collision.place(pose)
         arm = self.manipulator.arm_target
+        armMgrasp, armMpre = arm(worldMtarget, pose), arm(self.pregrasp(worldMtarget), pose)  # noqa: N806
+        workspace = self.manipulator.workspace
+        for armMgoal in (armMgrasp, armMpre):  # noqa: N806 (a cheap test first)
+            x, y, z = armMgoal[:3, 3]
+            radial = workspace.radial_range(float(z))
+            if radial is None or not radial[0] <= math.hypot(x, y) <= radial[1]:
+                raise ArmPlanningError("the target is out of the arm's reach from here")
+        self.planner.collision.place(pose)
+        hints, _ = workspace.nearest_batch(armMpre[None])  # a sampled pose near the pre-grasp
         return self.planner.grasp(
-            arm(worldMtarget, pose),
-            arm(self.pregrasp(worldMtarget), pose),
-            q,
-            self.target,
-            self.support,
-            seeds=seeds,
+            armMgrasp, armMpre, q, self.target, self.support, seeds=seeds, hints=list(hints)
         )
+
+    def accepts(self, worldMtarget: np.ndarray) -> Callable[[Pose2D, np.ndarray], bool]:  # noqa: N803
+        """A base placement's test (``place_base(accept=...)``): the grasp passes from there.
+
+        A few IK seeds only (the placement's own solution first); refusals are counted in
+        :attr:`refusals` by reason.
+        """
+
+        def test(pose: Pose2D, q: np.ndarray) -> bool:
+            try:
+                self.motion(worldMtarget, pose, q, seeds=3)
+            except ArmPlanningError as exc:
+                self.refusals[str(exc)] = self.refusals.get(str(exc), 0) + 1
+                return False
+            return True
+
+        return test
+
+    def most_often(self) -> str | None:
+        """The reason refusals gave most often, None if none."""
+        if not self.refusals:
+            return None
+        return max(self.refusals, key=lambda r: self.refusals[r])
 
     def first(
         self,

@@ -11,7 +11,7 @@ names the placement that came closest and why its way is shut.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,13 +49,20 @@ def plan_placement(
     pose_tolerance: tuple[float, float] = (0.0, 0.0),
     solutions: int = 6,
     max_paths: int = 4,
+    accept: Callable[[Pose2D, np.ndarray], bool] | None = None,
 ) -> PlacementPlan:
     """The base placement for ``target`` (4, 4) with the cheapest path from ``start``.
 
     ``obstacles`` are the known map, ``cells`` sensed obstacle squares (x, y, side) [m]; the
     arm's side (IK, the pre-grasp ``approach``, reach from anywhere within ``pose_tolerance``
-    (dxy [m], dtheta [rad]) of the pose) is :meth:`MobileManipulator.place_base`'s.
-    At most ``max_paths`` placements are planned in full, in order of their lower bound.
+    (dxy [m], dtheta [rad]) of the pose, and ``accept``: a collision-free grasp from there)
+    is :meth:`MobileManipulator.place_base`'s. At most ``max_paths`` placements are planned
+    in full, in order of their lower bound.
+
+    The base's clearance of a placement is judged exactly (``place_base``); where the
+    planner's grid, a few centimetres more cautious, sees one in collision, the grid is
+    cleared under it (as under the start), so that a pose exact geometry clears is never
+    refused for the grid's caution.
     """
     cells = list(cells)
     sensed = [Circle(x, y, side * math.sqrt(0.5)) for x, y, side in cells]
@@ -67,6 +74,7 @@ def plan_placement(
         approach=approach,
         solutions=solutions,
         pose_tolerance=pose_tolerance,
+        accept=accept,
     )
     if not placement.success or not placement.options:
         return PlacementPlan(False, None, None, None, placement.reason)
@@ -74,18 +82,12 @@ def plan_placement(
     if planner.collides(world, pose_array([start]))[0]:
         world = planner.cleared(world, start)  # closer to something than the clearance: off
     # the planner's grid is a few centimetres more cautious than place_base's exact geometry:
-    # a placement it sees in collision could never be planned to, so it does not take a turn
-    hits = planner.collides(world, pose_array([pose for pose, _ in placement.options]))
-    options = [option for option, hit in zip(placement.options, hits, strict=True) if not hit]
-    if not options:
-        pose, clearance = placement.options[0][0], planner.costmap_settings.clearance
-        reason = (
-            f"no path to any base pose that reaches the target ({len(placement.options)} found, "
-            f"each closer to an obstacle than {clearance:.2f} m on the planner's "
-            f"{planner.resolution:.2f} m grid); the closest, "
-            f"({pose.x:.2f}, {pose.y:.2f}, {math.degrees(pose.theta):.0f} deg)"
-        )
-        return PlacementPlan(False, None, None, None, reason, len(placement.options), 0, world)
+    # under a placement it sees in collision, the grid is cleared (the exact test holds)
+    options = list(placement.options)
+    hits = planner.collides(world, pose_array([pose for pose, _ in options]))
+    for (pose, _), hit in zip(options, hits, strict=True):
+        if hit:
+            world = planner.cleared(world, pose)
     field = planner.cost_to_go(world, start)
     bounds = [_field_at(planner, world, field, pose) for pose, _ in options]
     order = sorted(range(len(options)), key=lambda i: (bounds[i], i))

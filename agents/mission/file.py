@@ -59,8 +59,13 @@ class PoseSpec(_Schema):
             raise InvalidValueError("give euler or quaternion, not both")
         return self
 
+    @property
+    def oriented(self) -> bool:
+        """An orientation is given (else a grasp's is the robot's to choose)."""
+        return self.euler is not None or self.quaternion is not None
+
     def matrix(self) -> np.ndarray:
-        """(4, 4) in SI units."""
+        """(4, 4) in SI units (no orientation given: the identity)."""
         position = np.asarray(self.position) * LENGTH_SCALE[self.length_unit]
         if self.quaternion is not None:
             return homogeneous(quaternion_to_matrix(self.quaternion), position)
@@ -107,12 +112,14 @@ class Start(_Schema):
 class GraspTask(_Schema):
     """Grasp ``object`` with the end effector at ``target`` (world frame).
 
-    ``search``: the target's position is a guess, the camera must find the object.
+    ``target`` without an orientation, or no target at all (the object's centre): the robot
+    chooses the grasp. ``search``: the target's position is a guess, the camera must find
+    the object.
     """
 
     type: Literal["grasp"]
     object: str
-    target: PoseSpec
+    target: PoseSpec | None = None
     search: bool = False
 
 
@@ -161,6 +168,7 @@ class Mission:
     object_size: tuple[float, float, float] = (0.0, 0.0, 0.0)
     object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     hri: HRIConfig | None = None  # a collaborative mission's, resolved
+    choose: bool = False  # the grasp's orientation is the robot's to choose
 
     @property
     def collaborative(self) -> bool:
@@ -176,6 +184,7 @@ class Mission:
             size=self.object_size,
             object_quaternion=self.object_quaternion,
             search=self.file.mission.search,
+            choose=self.choose,
         )
 
 
@@ -266,15 +275,20 @@ def load_mission(path: str | Path) -> Mission:
             raise mission_file_error(path, ("start", "arm"), str(exc)) from None
         arm_start = [float(v) for v in q]
     object_quaternion = tuple(matrix_to_quaternion(obj.pose()[:3, :3]).tolist())
+    if task.target is None:  # the object's centre, the grasp the robot's to choose
+        target, choose = obj.pose(), True
+    else:
+        target, choose = task.target.matrix(), not task.target.oriented
     return Mission(
         spec,
         path,
         robot_path,
         config.name,
         arm_start,
-        task.target.matrix(),
+        target,
         obj.size,
         object_quaternion,
+        choose=choose,
     )
 
 

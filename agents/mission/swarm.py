@@ -18,6 +18,7 @@ def swarm_for(mission: Mission, speed: float | None = None, profile: str = "loca
     spec = mission.file
     robot = str(mission.robot_path)
     obstacles = [o.model_dump() for o in spec.world.obstacles]
+    objects = [o.model_dump() for o in spec.world.objects]
     start = spec.start.base.pose()
     defaults: dict[str, tuple[str, dict[str, Any]]] = {
         "sim": (
@@ -36,10 +37,10 @@ def swarm_for(mission: Mission, speed: float | None = None, profile: str = "loca
             {"robot_config": robot, "start": start, "bounds": spec.world.bounds(start[:2])},
         ),
         "lara": ("lara", {"robot_config": robot}),
-        "hmra": ("hmra", {"robot_config": robot, "obstacles": obstacles}),
-        "hara": ("hara", {"robot_config": robot, "world": spec.world.model_dump()}),
+        "hmra": ("hmra", {"robot_config": robot, "obstacles": obstacles, "objects": objects}),
+        "hara": ("hara", {"robot_config": robot, "obstacles": obstacles, "objects": objects}),
         "vsa": ("vsa", {"robot_config": robot}),
-        "sa": ("sa", {"robot_config": robot, "obstacles": obstacles}),
+        "sa": ("sa", {"robot_config": robot, "obstacles": obstacles, "objects": objects}),
     }
     if mission.hri is not None:  # collaborative: the simulator, LMRA, LARA and the person
         assert isinstance(spec.mission, CollaborateTask)

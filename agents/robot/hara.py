@@ -23,9 +23,9 @@ from typing import Any, TypeVar
 import numpy as np
 from pydantic import Field
 
-from agents.control.arm_planner import ArmPlanner, ArmTrajectory, GraspMotion
-from agents.control.collision_model import ArmCollision, HeldObject
-from agents.control.solids import prism_solids
+from agents.control.arm_planner import ArmTrajectory, GraspMotion
+from agents.control.collision_model import HeldObject
+from agents.control.grasping import GraspTest
 from agents.errors import AgentError, ArmPlanningError, NoReply
 from agents.runtime import Agent, Content, Envelope
 from kinematics import MobileManipulator, Pose2D
@@ -51,8 +51,7 @@ from .protocol import (
     TrajectoryPoint,
 )
 from .robot_state import RobotState
-from .settings import RobotSettings
-from .world import WorldSpec
+from .settings import WorldSettings
 
 T = TypeVar("T")
 
@@ -83,7 +82,7 @@ class HARA(Agent):
     kind = "hara"
     accepts = {GraspObject: ("sa",), AbortMission: ("sa",)}
 
-    class Settings(RobotSettings):
+    class Settings(WorldSettings):
         """HARA's settings."""
 
         approach: float = Field(default=0.10, ge=0, description="[m] pre-grasp back-off")
@@ -96,7 +95,6 @@ class HARA(Agent):
         lift: float = Field(default=0.08, ge=0, description="[m] straight up after closing")
         retreat: float = Field(default=0.10, ge=0, description="[m] then back, horizontally")
         line_speed: float = Field(default=0.05, gt=0, description="[m/s] of the tool on a line")
-        world: WorldSpec = WorldSpec()
 
     config: Settings
 
@@ -110,18 +108,9 @@ class HARA(Agent):
         """Load the robot and the world's collision model; follow odometry and joints."""
         config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
         self.manipulator = MobileManipulator.from_schema(config)
-        world = self.config.world
-        solids = [piece for prism in world.prisms() for piece in prism_solids(prism)]
-        solids += [world.object_solid(i) for i in range(len(world.objects))]
-        self.collision = ArmCollision(config, self.manipulator.arm, solids)
-        acceleration = config.arm.acceleration_limits()
-        if acceleration is None:  # none in the file: full speed in half a second
-            acceleration = 2.0 * self.manipulator.arm.max_velocity
-        self.planner = ArmPlanner(self.collision, acceleration, line_speed=self.config.line_speed)
-        self.supports = {
-            spec.name: (None if (support := world.support_of(i)) is None else support.name)
-            for i, spec in enumerate(world.objects)
-        }
+        self.world = self.config.world()
+        self.planner = self.config.arm_planner(self.manipulator, self.config.line_speed)
+        self.collision = self.planner.collision
         self.robot_state = RobotState(self)
         self.decision.on(GraspObject, self._grasp)
         self.decision.on(AbortMission, self._abort)
@@ -141,12 +130,6 @@ class HARA(Agent):
         self.grasp = _Grasp(request, goal.target.matrix(), goal)
         self._plan(Pose2D(o.x, o.y, o.theta))
 
-    def pregrasp(self, target: np.ndarray) -> np.ndarray:
-        """The target backed off by ``approach`` along its approach (z) axis (4, 4)."""
-        out = target.copy()
-        out[:3, 3] -= self.config.approach * target[:3, 2]
-        return out
-
     def _q(self) -> np.ndarray:
         joints = self.robot_state.joints
         assert joints is not None
@@ -163,14 +146,13 @@ class HARA(Agent):
         self.activity = "workspace test"
         target, q = g.target.copy(), self._q()
         name = self._object(g)
-        support = self.supports.get(name or "")
+        support = self.world.support_name(name or "")
+
+        test = GraspTest(self.manipulator, self.planner, self.config.approach, name, support)
 
         def plan() -> GraspMotion:
             self.collision.hold(None)
-            self.collision.place(pose)
-            grasp = self.manipulator.arm_target(target, pose)
-            pre = self.manipulator.arm_target(self.pregrasp(target), pose)
-            return self.planner.grasp(grasp, pre, q, name, support)
+            return test.motion(target, pose, q)
 
         self.background(
             plan,
@@ -182,7 +164,7 @@ class HARA(Agent):
         """The object grasped: the goal's, or (none named) the one at the target."""
         if g.goal.object:
             return g.goal.object
-        world = self.config.world
+        world = self.world
         index = world.object_at(tuple(float(v) for v in g.target[:3, 3]))  # type: ignore[arg-type]
         return None if index is None else world.objects[index].name
 
@@ -214,6 +196,7 @@ class HARA(Agent):
             MoveBase(
                 target=Pose3D.from_matrix(g.target),
                 approach=self.config.approach if self.config.vision else 0.0,
+                object=self._object(g) or "",
             ),
             PositionReached,
             self.config.base_timeout,
@@ -389,7 +372,7 @@ class HARA(Agent):
             quaternion_to_matrix(g.goal.object_quaternion), g.target[:3, 3]
         )
         eeMobject = np.linalg.inv(self.manipulator.ee_pose(pose, q_grasp)) @ worldMobject  # noqa: N806
-        support = self.supports.get(held)
+        support = self.world.support_name(held)
 
         def path() -> list[np.ndarray]:
             self.collision.hold(HeldObject(held, g.goal.size, eeMobject))

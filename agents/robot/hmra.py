@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from agents.control.grasping import GraspTest
 from agents.control.placement import PlacementPlan, plan_placement
 from agents.control.planner import PlannedPath
 from agents.control.world_model import ObstacleMap
@@ -62,6 +63,7 @@ class HMRA(Agent):
     def on_setup(self) -> None:
         """Load the robot; follow LMRA; handlers."""
         self.manipulator, self.planner = self.config.load()
+        self.arm = self.config.arm_planner(self.manipulator)
         self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
         self.perception.follow(self.bus.key("lmra", "obstacles"), ObstaclePoints, self._points)
         self.decision.on(MoveBase, self._move_base)
@@ -99,7 +101,7 @@ class HMRA(Agent):
         if self.move is not None:
             self._fail(request, "busy: already moving the base", "busy")
             return
-        self.move = _Move(request, move.target.matrix(), move.approach)
+        self.move = _Move(request, move.target.matrix(), move.approach, move.object)
         # place once the sensors have looked twice (what they see at rest is then the same
         # whatever the timing), or at once if no obstacle readings come at all
         self.move.waiting = 0 < self.readings < self.world.min_hits
@@ -113,6 +115,13 @@ class HMRA(Agent):
         known = self.world.known
         cells = self.world.cells()
         self.activity = "New Position"
+        world = self.config.world()
+        target = move.target
+        at = world.object_at((float(target[0, 3]), float(target[1, 3]), float(target[2, 3])))
+        name = move.object or (None if at is None else world.objects[at].name)
+        test = GraspTest(
+            self.manipulator, self.arm, move.approach, name, world.support_name(name or "")
+        )  # the New Position counts the arm: a collision-free grasp from there
         self.background(
             lambda: plan_placement(
                 self.manipulator,
@@ -125,6 +134,7 @@ class HMRA(Agent):
                 approach=move.approach,
                 pose_tolerance=self.config.reach_tolerance,
                 solutions=self.config.placements,
+                accept=test.accepts(move.target),
             ),
             lambda plan: self._placed(move, current, plan),
             lambda exc: self._moved_failed(f"base placement failed: {exc!r}"),
@@ -266,6 +276,7 @@ class _Move:
     request: Envelope
     target: np.ndarray  # worldMee (4, 4) the arm must reach from the New Position
     approach: float  # [m] pre-grasp back-off
+    object: str = ""  # what the arm grasps there (it may lie between the fingers)
     goal: Pose2D | None = None  # the New Position, once placed
     waiting: bool = False  # for the sensors' second look before placing
     replans: int = 0

@@ -49,7 +49,8 @@ class GraspMission(Content):
     """A mission for SA: grasp ``object`` with the end effector at ``target`` (world frame).
 
     ``object`` empty: whatever is at the target. ``search``: the target's position is only
-    approximate, the camera must find the object.
+    approximate, the camera must find the object. ``choose``: the target's orientation is not
+    given; the robot chooses a grasp of the box (``agents.control.grasping``).
     """
 
     kind: Literal["GraspMission"] = "GraspMission"
@@ -60,6 +61,7 @@ class GraspMission(Content):
     )
     object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     search: bool = False
+    choose: bool = False
 
 
 class MissionAccomplished(Content):
@@ -100,6 +102,7 @@ class MoveBase(Content):
     kind: Literal["MoveBase"] = "MoveBase"
     target: Pose3D
     approach: float = Field(default=0.0, ge=0, description="[m] pre-grasp back-off")
+    object: str = Field(default="", max_length=64, description="what is grasped (empty: unknown)")
 
 
 class LocateObject(Content):

@@ -13,13 +13,20 @@ directly, so the base stops even when the agent between them is the one that die
 
 from __future__ import annotations
 
+import logging
+from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from pydantic import Field
 
+from agents.control.grasping import GraspCandidate, GraspTest, box_grasps
 from agents.control.placement import plan_placement
+from agents.errors import ArmPlanningError
 from agents.runtime import OPERATORS, Agent, Envelope, Failure, Performative
 from kinematics import Pose2D
+from kinematics.config import LENGTH_SCALE, MobileManipulatorConfig, load_yaml
+from kinematics.frames import homogeneous, quaternion_to_matrix
 
 from .protocol import (
     AbortMission,
@@ -28,12 +35,29 @@ from .protocol import (
     MissionAccomplished,
     MissionImpossible,
     ObjectGrasped,
+    Pose3D,
     ProtectiveStop,
 )
 from .settings import MapSettings
 from .streams import MapState, OdometryReading
+from .world import WorldSpec
 
 MISSION_AGENTS = ("hmra", "hara", "vsa", "lmra", "lara")
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Feasibility:
+    """SA's decision: None (it can be done) or why not; the grasp's pose if SA chose it."""
+
+    reason: str | None
+    target: np.ndarray | None = None  # worldMee (4, 4) at the grasp
+    candidate: str = "given"
+
+
+def _object_at(world: WorldSpec, target: np.ndarray) -> str | None:
+    index = world.object_at((float(target[0, 3]), float(target[1, 3]), float(target[2, 3])))
+    return None if index is None else world.objects[index].name
 
 
 class SA(Agent):
@@ -51,6 +75,9 @@ class SA(Agent):
         """SA's settings."""
 
         approach: float = Field(default=0.10, ge=0, description="[m]")
+        placement_candidates: int = Field(
+            default=6, ge=1, description="chosen grasps tried with a base placement, in order"
+        )
         mission_timeout: float = Field(default=600.0, gt=0, description="[s]")
         watch: list[str] = Field(default_factory=lambda: list(MISSION_AGENTS))
 
@@ -65,6 +92,10 @@ class SA(Agent):
     def on_setup(self) -> None:
         """Load the robot; follow the odometry; handlers; watch the mission agents."""
         self.manipulator, self.planner = self.config.load()
+        self.arm = self.config.arm_planner(self.manipulator)
+        config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
+        self.stroke = config.gripper.stroke * LENGTH_SCALE[config.gripper.length_unit]
+        self.finger_axis = config.gripper.axis
         self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
         self.decision.on(GraspMission, self._grasp_mission)
         self.decision.on(AbortMission, self._abort_request)
@@ -79,26 +110,61 @@ class SA(Agent):
 
     # -- decision --------------------------------------------------------------------------
 
-    def feasibility(self, mission: GraspMission, current: Pose2D) -> str | None:
-        """None if the arm reaches the target from ``current``, or from a base pose with a path.
+    def feasibility(self, mission: GraspMission, current: Pose2D) -> Feasibility:
+        """Whether the grasp can be done: from ``current``, or from a base pose with a path.
 
-        Else the reason: nothing the arm reaches from any base pose, or no path to any of them
-        on the known map ("no path to any base pose that reaches the target").
+        A grasp passes from a base pose if its pre-grasp is clear of everything and the line
+        from there to the target is clear too (:class:`~agents.control.grasping.GraspTest`,
+        the one HARA and HMRA use). The mission's orientation is used as given; without one
+        (``choose``), the grasps of :func:`~agents.control.grasping.box_grasps` are tried in
+        order and the first that passes is chosen. Else the reason: nothing reaches from any
+        base pose, no path to any that does, or what every grasp collides with.
         """
+        world = self.config.world()
         target = mission.target.matrix()
-        if self.manipulator.reachable(target, current).success:
-            return None
-        plan = plan_placement(
-            self.manipulator,
-            self.planner,
-            target,
-            self.obstacles,
-            current,
-            clearance=self.config.clearance,
-            approach=self.config.approach,
-            pose_tolerance=self.config.reach_tolerance,
+        name = mission.object or _object_at(world, target)
+        test = GraspTest(
+            self.manipulator, self.arm, self.config.approach, name, world.support_name(name or "")
         )
-        return None if plan.success else plan.reason
+        if mission.choose:
+            obj = homogeneous(quaternion_to_matrix(mission.object_quaternion), target[:3, 3])
+            targets = box_grasps(
+                obj, mission.size, self.stroke, self.finger_axis, toward=(current.x, current.y)
+            )
+            if not targets:
+                return Feasibility(
+                    f"{name or 'the object'} is wider than the gripper's stroke "
+                    f"({self.stroke:.3f} m) across every pair of its side faces"
+                )
+        else:
+            targets = [GraspCandidate("given", target)]
+        q = self.manipulator.arm.seeds[0]
+        try:
+            chosen = test.first(targets, current, q)
+            return Feasibility(None, chosen.worldMtarget, chosen.candidate)
+        except ArmPlanningError as exc:
+            here = str(exc)
+        reasons: list[str] = []
+        for candidate in targets[: self.config.placement_candidates]:
+            plan = plan_placement(
+                self.manipulator,
+                self.planner,
+                candidate.worldMee,
+                self.obstacles,
+                current,
+                clearance=self.config.clearance,
+                approach=self.config.approach,
+                pose_tolerance=self.config.reach_tolerance,
+                accept=test.accepts(candidate.worldMee),
+            )
+            if plan.success:
+                return Feasibility(None, candidate.worldMee, candidate.name)
+            reasons.append(plan.reason)
+        grasp = test.most_often()
+        if grasp is not None and "refused it" in reasons[0]:  # reached, but every grasp collides
+            return Feasibility(f"no collision-free grasp of {name or 'the object'}: {grasp}")
+        log.debug("sa: no grasp from where the base is (%s)", here)
+        return Feasibility(reasons[0])
 
     def _grasp_mission(self, request: Envelope, mission: GraspMission) -> None:
         if self.mission is not None:
@@ -120,7 +186,7 @@ class SA(Agent):
         self.activity = "feasibility"
         self.background(
             lambda: self.feasibility(mission, Pose2D(o.x, o.y, o.theta)),
-            lambda reason: self._decided(request, mission, reason),
+            lambda result: self._decided(request, mission, result),
             lambda exc: self._end(request, f"feasibility check failed: {exc!r}"),
         )
 
@@ -143,10 +209,11 @@ class SA(Agent):
             request, MissionImpossible(reason=f"Mission impossible: {reason}"), Performative.REFUSE
         )
 
-    def _decided(self, request: Envelope, mission: GraspMission, reason: str | None) -> None:
-        """Feasibility known: refuse, or M1 to HARA."""
+    def _decided(self, request: Envelope, mission: GraspMission, result: Feasibility) -> None:
+        """Feasibility known: refuse, or M1 to HARA (with the grasp chosen, if it was SA's)."""
         if self.mission is not request:
             return  # aborted meanwhile
+        reason = result.reason
         if reason is not None:
             self.mission = None
             self.activity = "idle"
@@ -154,11 +221,16 @@ class SA(Agent):
             self._refuse(request, reason)
             return
         self.activity = f"grasping {mission.object}"
+        if mission.choose:
+            self.supervision.count("grasps_chosen")
+            log.info("sa: the grasp of %s chosen: %s", mission.object, result.candidate)
         self.action.ask(
             "hara",
             GraspObject(
                 object=mission.object,
-                target=mission.target,
+                target=mission.target
+                if result.target is None
+                else Pose3D.from_matrix(result.target),
                 size=mission.size,
                 object_quaternion=mission.object_quaternion,
                 search=mission.search,

@@ -6,13 +6,15 @@ from pathlib import Path
 
 from pydantic import Field
 
+from agents.control.arm_planner import ArmPlanner
+from agents.control.collision_model import ArmCollision
 from agents.control.costmap import CostmapSettings
 from agents.control.planner import LatticePlanner
 from agents.runtime import Agent
 from kinematics import MobileManipulator, drive_from_config
 from kinematics.config import MobileManipulatorConfig, load_yaml
 
-from .world import ObstacleSpec
+from .world import ObjectSpec, ObstacleSpec, WorldSpec
 
 
 class RobotSettings(Agent.Settings):
@@ -21,10 +23,29 @@ class RobotSettings(Agent.Settings):
     robot_config: Path
 
 
-class MapSettings(RobotSettings):
-    """An agent that places the base: the known map and the clearance kept around the base."""
+class WorldSettings(RobotSettings):
+    """An agent that knows the world: its obstacles (with heights) and its objects."""
 
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    objects: list[ObjectSpec] = Field(default_factory=list)
+
+    def world(self) -> WorldSpec:
+        """The obstacles and objects as a world."""
+        return WorldSpec(obstacles=self.obstacles, objects=self.objects)
+
+    def arm_planner(self, manipulator: MobileManipulator, line_speed: float = 0.05) -> ArmPlanner:
+        """The arm's planner on this world's collision model (the robot file's shapes)."""
+        config = load_yaml(self.robot_config, MobileManipulatorConfig)
+        collision = ArmCollision(config, manipulator.arm, self.world().solids())
+        acceleration = config.arm.acceleration_limits()
+        if acceleration is None:  # none in the file: full speed in half a second
+            acceleration = 2.0 * manipulator.arm.max_velocity
+        return ArmPlanner(collision, acceleration, line_speed=line_speed)
+
+
+class MapSettings(WorldSettings):
+    """An agent that places the base: the known map and the clearance kept around the base."""
+
     clearance: float = Field(default=0.05, ge=0, description="[m] around the footprint")
     reach_tolerance: tuple[float, float] = Field(
         default=(0.03, 0.05),
@@ -44,4 +65,4 @@ class MapSettings(RobotSettings):
         return manipulator, planner
 
 
-__all__ = ["MapSettings", "RobotSettings"]
+__all__ = ["MapSettings", "RobotSettings", "WorldSettings"]

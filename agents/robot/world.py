@@ -144,6 +144,19 @@ class WorldSpec(_Spec):
         """The obstacles as solids, with their heights."""
         return [o.prism(i) for i, o in enumerate(self.obstacles)]
 
+    def solids(self) -> list[Solid]:
+        """Everything the arm must clear: the obstacles' convex pieces and the objects' boxes."""
+        pieces = [piece for prism in self.prisms() for piece in prism_solids(prism)]
+        return pieces + [self.object_solid(i) for i in range(len(self.objects))]
+
+    def support_name(self, name: str) -> str | None:
+        """The name of what the object ``name`` rests on (None: the floor, or no such object)."""
+        for i, spec in enumerate(self.objects):
+            if spec.name == name:
+                support = self.support_of(i)
+                return None if support is None else support.name
+        return None
+
     def seen_at(self, height: float) -> list[Circle | Polygon]:
         """The footprints of the obstacles that stand at ``height`` [m] (a range sensor's)."""
         return [p.shape for p in self.prisms() if p.spans(height)]

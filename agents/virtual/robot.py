@@ -9,7 +9,6 @@ from typing import Any
 import numpy as np
 
 from agents.control.collision_model import ArmCollision, Clearance, HeldObject, deck_height
-from agents.control.solids import prism_solids
 from agents.robot.sensors import RangeSensorRing, RangeSensors
 from agents.robot.world import WorldSpec
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, drive_from_config
@@ -109,12 +108,10 @@ class VirtualRobot:
             sea = None
             base_top = deck_height(config)
             finger_axis = 0 if config.gripper.axis == "x" else 1
-            world_solids = [piece for prism in world.prisms() for piece in prism_solids(prism)]
-            world_solids += [world.object_solid(i) for i in range(len(world.objects))]
             arm_collision = ArmCollision(
                 config,
                 arm_model,
-                world_solids,
+                world.solids(),
                 margin=-ARM_CONTACT_DEPTH,
                 between_fingers=[o.name for o in world.objects],
             )
