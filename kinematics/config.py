@@ -271,7 +271,10 @@ class CollisionMonitorConfig(Schema):
     enabled: bool = True
     length_unit: LengthUnit = "m"
     stop_margin: float = Field(
-        default=0.05, gt=0, description="no motion toward an obstacle nearer than this"
+        default=0.03,
+        gt=0,
+        description="no motion toward an obstacle nearer than this (under the placements' "
+        "clearance, 0.05 m: a New Position that clears by that is reached)",
     )
     time_to_collision: float = Field(
         default=1.0, gt=0, description="[s] slowed so that contact stays this far ahead"

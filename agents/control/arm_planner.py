@@ -238,7 +238,9 @@ class ArmPlanner:
                 )
             clear = self.collision.check(result.q)
             if not clear.free:
-                raise ArmPlanningError(f"{clear.reason()} on the line")
+                raise ArmPlanningError(
+                    f"{clear.reason()} {k / count * distance:.3f} m along the line"
+                )
             q = result.q
             path.append(q)
         return path
@@ -276,14 +278,14 @@ class ArmPlanner:
             self.collision.approach()
             clear = self.collision.check(solution.q)
             if not clear.free:
-                why = f"at the pre-grasp, {clear.reason()}"
+                why = f"at the pre-grasp: {clear.reason()}"
                 reasons[why] = reasons.get(why, 0) + 1
                 continue
             self.collision.approach(target, support)
             try:
                 line = self.line(solution.q, armMgrasp)
             except ArmPlanningError as exc:
-                why = f"on the approach, {exc}"
+                why = f"on the approach: {exc}"
                 reasons[why] = reasons.get(why, 0) + 1
                 continue
             finally:
@@ -292,7 +294,8 @@ class ArmPlanner:
         if not tried:
             raise ArmPlanningError("the pre-grasp is out of the arm's reach")
         reason = max(reasons, key=lambda r: reasons[r])
-        raise ArmPlanningError(f"no collision-free grasp ({len(tried)} arm solutions): {reason}")
+        solutions = f"{len(tried)} arm solution{'s' if len(tried) > 1 else ''}"
+        raise ArmPlanningError(f"{reason} ({solutions} tried)")
 
     def lift(
         self, q_grasp: np.ndarray, up: float, back: float, support: str | None = None

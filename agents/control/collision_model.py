@@ -165,8 +165,8 @@ class Clearance:
             return "clear"
         a, b = self.pair
         if self.distance <= 0.0:
-            return f"the {a} touches or enters the {b}"
-        return f"the {a} comes within {self.distance:.3f} m of the {b}"
+            return f"the {a} and the {b} touch or overlap"
+        return f"the {a} and the {b} are only {self.distance:.3f} m apart"
 
 
 @dataclass(frozen=True)

@@ -145,6 +145,9 @@ def twist_poses(
     return np.column_stack([x, y, theta])
 
 
+TURN_GAIN = math.radians(3.0)  # [rad] progress of a turn at the goal within the patience
+
+
 @dataclass
 class GoalProgress:
     """Watches a distance still to go: stuck after ``patience`` [s] without ``min_gain`` [m]."""
@@ -230,6 +233,7 @@ class PathFollower:
     _track: _Track | None = None
     _index: int = 0
     _progress: GoalProgress = field(default_factory=GoalProgress)
+    _turn_progress: GoalProgress = field(default_factory=GoalProgress)  # of the turn at the goal
     _blocked_since: float | None = None
     _aligning: bool = False
     _blocked_by: float = math.inf  # [m] the clearance a refused command would have left
@@ -267,6 +271,7 @@ class PathFollower:
         s = self.settings
         self._progress = GoalProgress(s.progress_patience, s.min_gain)
         self._progress.stuck(math.inf, now)
+        self._turn_progress = GoalProgress(s.progress_patience, TURN_GAIN)
         self._blocked_since, self._phase = None, ""
         self._last, self._still_since = None, None
 
@@ -310,6 +315,8 @@ class PathFollower:
                 if at_rest:
                     self.status = NavigationStatus.REACHED
                 return np.zeros(3)
+            if self._turn_progress.stuck(abs(error), now):  # the turn is held back (a corner)
+                return self._begin_recovery(pose, points, now, "no progress turning at the goal")
             return self._checked(self._turn(error), (0.0, abs(error)), points, now, pose)
         self.status = NavigationStatus.MOVING
         if self._progress.stuck(self.remaining(pose), now):
@@ -551,6 +558,7 @@ class PathFollower:
         self._blocked_since = None
         self._progress.reset()
         self._progress.stuck(self.remaining(pose), now)
+        self._turn_progress.reset()
         self._index = max(0, self._index - int(s.backup / 0.025))
         return np.zeros(3)
 

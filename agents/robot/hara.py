@@ -16,6 +16,7 @@ Every MoveArm carries a timed trajectory. Anything that fails ends the request w
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
@@ -54,6 +55,7 @@ from .robot_state import RobotState
 from .settings import WorldSettings
 
 T = TypeVar("T")
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -375,8 +377,17 @@ class HARA(Agent):
         support = self.world.support_name(held)
 
         def path() -> list[np.ndarray]:
+            """Lift as high as the world lets it (a board above: less), then retreat."""
             self.collision.hold(HeldObject(held, g.goal.size, eeMobject))
-            return self.planner.lift(q_grasp, self.config.lift, self.config.retreat, support)
+            lift, retreat = self.config.lift, self.config.retreat
+            for up in (lift, 0.5 * lift, 0.25 * lift):
+                try:
+                    return self.planner.lift(q_grasp, up, retreat, support)
+                except ArmPlanningError as exc:
+                    reason = exc
+            self.supervision.count("lifts_refused")
+            log.info("hara: no lift of %s: %s", held, reason)
+            return [q_grasp]
 
         def grasped(_at: ArmInPosition | None = None) -> None:
             self.grasp = None

@@ -76,7 +76,7 @@ class SA(Agent):
 
         approach: float = Field(default=0.10, ge=0, description="[m]")
         placement_candidates: int = Field(
-            default=6, ge=1, description="chosen grasps tried with a base placement, in order"
+            default=40, ge=1, description="chosen grasps tried with a base placement, in order"
         )
         mission_timeout: float = Field(default=600.0, gt=0, description="[s]")
         watch: list[str] = Field(default_factory=lambda: list(MISSION_AGENTS))
@@ -161,7 +161,7 @@ class SA(Agent):
                 return Feasibility(None, candidate.worldMee, candidate.name)
             reasons.append(plan.reason)
         grasp = test.most_often()
-        if grasp is not None and "refused it" in reasons[0]:  # reached, but every grasp collides
+        if grasp is not None and any("refused it" in r for r in reasons):  # reached, collides
             return Feasibility(f"no collision-free grasp of {name or 'the object'}: {grasp}")
         log.debug("sa: no grasp from where the base is (%s)", here)
         return Feasibility(reasons[0])

@@ -93,7 +93,7 @@ def test_a_held_object_is_checked_against_the_world_but_not_the_fingers():
     check.hold(HeldObject("bar", (0.04, 0.04, 0.60), bar))
     result = check.check(q)
     assert not result.free and result.pair == ("held bar", "table")
-    assert result.reason() == "the held bar touches or enters the table"
+    assert result.reason() == "the held bar and the table touch or overlap"
 
 
 def _pose(position: tuple[float, float, float]) -> np.ndarray:
