@@ -45,6 +45,7 @@ def launch(mission: Path, run_dir: Path, *args: str, timeout: float = 240) -> tu
     lines = done.stdout.strip().splitlines()
     report = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
     assert report.get("collisions", 0) == 0, f"the base hit an obstacle: {report['collisions']}"
+    assert report.get("arm_collisions", 0) == 0, f"the arm touched: {done.stderr[-2000:]}"
     return done.returncode, report, done.stderr
 
 

@@ -168,7 +168,7 @@ class ArmPlanner:
         from ompl import util as ou
 
         ou.setLogLevel(ou.LOG_WARN)
-        ou.RNG.setSeed(seed)  # the same request plans the same path
+        _seed_once(ou, seed)
         n = self.arm.nq
         space = ob.RealVectorStateSpace(n)
         bounds = ob.RealVectorBounds(n)
@@ -352,6 +352,20 @@ class ArmPlanner:
                 times = times * slower
                 times, q = _resample(times, q, self.sample)
         return ArmTrajectory(times, q)
+
+
+_SEEDED: list[int] = []  # OMPL's seed, once set (OMPL takes one per process, before any plan)
+
+
+def _seed_once(ou: object, seed: int) -> None:
+    """Seed OMPL's random numbers at the process's first plan, once.
+
+    OMPL refuses a seed once it has drawn a number: the same plans, in the same order, give
+    the same paths.
+    """
+    if not _SEEDED:
+        ou.RNG.setSeed(seed)  # type: ignore[attr-defined]
+        _SEEDED.append(seed)
 
 
 def _distinct(points: np.ndarray) -> np.ndarray:

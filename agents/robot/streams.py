@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import BaseModel, ConfigDict, Field
 
 from agents.control.planner import PlannedPath
 from agents.runtime import Content
@@ -136,6 +136,26 @@ class GroundTruth(Content):
     y: float
     theta: float
     speed: float
+
+
+class ObjectPose(BaseModel):
+    """One object's true pose: position [m] and unit quaternion (x, y, z, w)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    name: str = Field(max_length=64)
+    position: tuple[float, float, float]
+    quaternion: tuple[float, float, float, float]
+
+
+class ObjectPoses(Content):
+    """The simulator's objects where they are (a held one rides with the gripper).
+
+    On ``sim/objects``: for tests and logs, never for the agents' control.
+    """
+
+    kind: Literal["ObjectPoses"] = "ObjectPoses"
+    stamp: int
+    objects: list[ObjectPose] = Field(max_length=100)
 
 
 class Contact(Content):
@@ -292,6 +312,8 @@ __all__ = [
     "CameraImage",
     "CameraTrigger",
     "Contact",
+    "ObjectPose",
+    "ObjectPoses",
     "EncoderReading",
     "GripperCommand",
     "GripperState",

@@ -34,6 +34,8 @@ from agents.robot.streams import (
     HumanForce,
     JointCommand,
     JointState,
+    ObjectPose,
+    ObjectPoses,
     RangeScan,
     SEAReading,
     WheelCommand,
@@ -52,6 +54,7 @@ from agents.runtime import (
 )
 from kinematics import Pose2D
 from kinematics.config import CameraConfig, MobileManipulatorConfig, load_robot
+from kinematics.frames import matrix_to_quaternion
 
 from .camera import CameraRenderer
 from .person import Person, Segment
@@ -71,6 +74,7 @@ STREAM_RATES = {
     "truth": 50.0,
     "sea": 500.0,
     "gripper": 20.0,
+    "objects": 10.0,
 }  # [Hz] of simulation time
 
 
@@ -234,6 +238,8 @@ class SimAgent(Agent):
             seed=c.seed,
         )
         absent = {"sea"} if self.sim.sea is None else {"joints", "gripper"}
+        if not c.world.objects:
+            absent.add("objects")
         self._every = {
             name: max(1, int(round(1.0 / (rate * self.dt))))
             for name, rate in self.rates.items()
@@ -509,9 +515,26 @@ class SimAgent(Agent):
             if len(self._sea_sent) > 4096:
                 for stamp in list(self._sea_sent)[:2048]:
                     del self._sea_sent[stamp]
+        if "objects" in due:
+            reading("objects", version("objects"), lambda: self._objects(now))
         if "truth" in due and (person := self.person_force()) is not None:
             publish("person", HumanForce(stamp=now, force=(person[0], person[1], person[2])))
         return ticked
+
+    def _objects(self, now: int) -> ObjectPoses:
+        """Every object's true pose."""
+        assert self.sim is not None
+        return ObjectPoses(
+            stamp=now,
+            objects=[
+                ObjectPose(
+                    name=name,
+                    position=(float(pose[0, 3]), float(pose[1, 3]), float(pose[2, 3])),
+                    quaternion=tuple(float(v) for v in matrix_to_quaternion(pose[:3, :3])),  # type: ignore[arg-type]
+                )
+                for name, pose in self.sim.object_poses().items()
+            ],
+        )
 
     def _version(self, stream: str) -> Hashable:
         """What a reading of ``stream`` reads, as a value that changes when it does.
@@ -528,7 +551,7 @@ class SimAgent(Agent):
             return None if arm is None else arm.version
         if stream == "gripper":
             return None if gripper is None else gripper.version
-        if stream == "camera":
+        if stream in ("camera", "objects"):  # an object moves only with the arm and fingers
             arms = (arm.version if arm else 0, gripper.version if gripper else 0)
             return (base.version, *arms)
         return base.version  # truth, laser, ultrasonic

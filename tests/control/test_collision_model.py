@@ -149,3 +149,35 @@ def _translation(x: float, y: float, z: float) -> np.ndarray:
     pose = np.eye(4)
     pose[:3, 3] = (x, y, z)
     return pose
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(boards, min_size=1, max_size=3), st.integers(0, 2**31))
+def test_planned_arm_paths_among_boards_keep_the_margin_by_an_exact_check(boards, seed):
+    """OMPL's paths (or the direct joint line), checked between their states by coal distances."""
+    from agents.control.arm_planner import ArmPlanner
+    from agents.errors import ArmPlanningError
+
+    world = [
+        Prism(
+            Polygon([(x - h, y - h), (x + h, y - h), (x + h, y + h), (x - h, y + h)]),
+            z,
+            z + 0.02,
+            f"b{i}",
+        )
+        for i, (x, y, h, z) in enumerate(boards)
+    ]
+    check = ArmCollision(CONFIG, ARM, solids(*world))
+    planner = ArmPlanner(check, CONFIG.arm.acceleration_limits(), planning_time=0.5)
+    rng = np.random.default_rng(seed)
+    free = [q for q in rng.uniform(ARM.lower, ARM.upper, size=(40, ARM.nq)) if check.check(q).free]
+    if len(free) < 2:
+        return
+    try:
+        path = planner.free(free[0], free[1])
+    except ArmPlanningError:
+        return  # no path is an honest answer; a path must be clear
+    for a, b in zip(path, path[1:], strict=False):
+        for q in a + np.linspace(0.0, 1.0, 60)[:, None] * (b - a):
+            nearest = check.distance(q)
+            assert nearest.distance >= check.margin - 0.005, (nearest, q)
