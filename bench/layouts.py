@@ -2,10 +2,10 @@
 
     python bench/layouts.py [--n N] [--seed S] [--quick] [--keep DIR]
 
-Generates grasp missions in families, as a new user would write them: a 0.4 m table (top 0.645 m) with the
-cube 2.5-7 m away in some direction, the paper's grasp orientation turned about the world z, a
-random start heading, the ULM arm on the differential RobuTER (or, one layout in four, on the
-mecanum base):
+Generates grasp missions in families, as a new user would write them: a 0.4 m table (top
+0.645 m) with the cube 2.5-7 m away in some direction, the paper's grasp orientation turned
+about the world z, a random start heading, the ULM arm on the differential RobuTER (or, one
+layout in four, on the mecanum base):
 
 - ``open``: open floor with 1-6 round or square obstacles, at least 0.9 m free between any two;
 - ``room``: the table in a room whose only doorway (0.9-1.2 m) is in a side wall, off the

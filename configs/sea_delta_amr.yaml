@@ -67,3 +67,8 @@ hri:
   max_acceleration: 2.0     # [m/s^2] quick enough to follow the hand (and show the swing of eq. 7)
   force_limit: 140
   stale_after: 0.05
+
+# LMRA's collision monitor: a person steers this base, no planner places it, so it stops
+# 5 cm from what it sees (the default, 3 cm, sits under the 5 cm a placement clears).
+collision_monitor:
+  stop_margin: 0.05

@@ -94,8 +94,7 @@ class MDHTable(Schema):
 
 
 class JointVelocities(Schema):
-    """Joint speed limits [angle_unit/s] (or, as ``max_acceleration``, [angle_unit/s^2]),
-    one per actuated joint."""
+    """Joint limits, one per actuated joint: speeds [angle_unit/s] (or accelerations)."""
 
     angle_unit: AngleUnit
     values: list[float]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -400,12 +400,22 @@ class MDHArm:
 
     # -- export ------------------------------------------------------------------------------
 
-    def to_urdf(self, name: str = "mdh_arm") -> str:
+    def to_urdf(
+        self, name: str = "mdh_arm", collisions: Mapping[str, Sequence[str]] | None = None
+    ) -> str:
         """A URDF of this arm, each joint's origin its row's MDH placement.
 
         One revolute joint per actuated row, one fixed joint per fixed row and for the end
         effector. ``pinocchio.buildModelFromXML`` loads it back with the same FK and limits.
+        ``collisions``: ``<collision>`` elements (XML text) per link name (``arm_base``,
+        ``link1``, ..., ``ee``).
         """
+        extra = collisions or {}
+
+        def link(link_name: str) -> list[str]:
+            if not extra.get(link_name):
+                return [f'  <link name="{link_name}"/>']
+            return [f'  <link name="{link_name}">', *extra[link_name], "  </link>"]
 
         def joint(
             kind: str, joint_name: str, parent: str, child: str, placement: pin.SE3
@@ -413,7 +423,7 @@ class MDHArm:
             xyz = " ".join(f"{v:.17g}" for v in placement.translation)
             rpy = " ".join(f"{v:.17g}" for v in matrix_to_rpy(placement.rotation))
             return [
-                f'  <link name="{child}"/>',
+                *link(child),
                 f'  <joint name="{joint_name}" type="{kind}">',
                 f'    <parent link="{parent}"/>',
                 f'    <child link="{child}"/>',
@@ -423,7 +433,7 @@ class MDHArm:
         lines = [
             '<?xml version="1.0"?>',
             f"<robot name={quoteattr(name)}>",
-            '  <link name="arm_base"/>',
+            *link("arm_base"),
         ]
         parent, i = "arm_base", 0
         for k, row in enumerate(self.rows, start=1):

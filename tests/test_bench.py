@@ -50,10 +50,11 @@ KEYS = {
         "idle_cores_total",
     ),
     "layouts.py": ("layouts", "planning_20m_ms_p50", "planning_20m_ms_p95", "wall_s_median"),
+    "grasps.py": ("missions", "arm_planning_ms_p50", "check_us_p50", "wall_s_median"),
     "chaos.py": ("trials", "ended_as_expected", "log_readable"),
 }
-TIMEOUTS = {"layouts.py": 900, "chaos.py": 1200}  # [s] eight and twelve missions, real processes
-LONG = {"layouts.py": 130, "chaos.py": 160, "hri.py": 35, "mission.py": 16}  # [s] about, quick
+TIMEOUTS = {"layouts.py": 900, "chaos.py": 1200, "grasps.py": 900}  # [s] missions, real processes
+LONG = {"layouts.py": 130, "chaos.py": 160, "hri.py": 35, "mission.py": 16, "grasps.py": 60}
 
 
 def test_every_bench_script_is_covered():
@@ -110,6 +111,12 @@ def test_bench_runs_quick(script):
             "inside_obstacle",
         }
         assert figures["collisions"] == 0 and figures["impossible_refused_rate"] == 1.0
+    if script == "grasps.py":  # a table, a shelf (one chosen, one given), a board too low
+        assert figures["feasible_accomplished_rate"] == 1.0, figures["failures"]
+        assert figures["impossible_refused_rate"] == 1.0, figures["failures"]
+        assert figures["arm_contacts"] == figures["arm_contacts_own_check"] == 0
+        assert figures["base_contacts"] == figures["base_contacts_own_check"] == 0
+        assert figures["approach_deviation_mm_max"] <= 2.0
     if script == "chaos.py":  # every mission ended as it should; nothing forged got through
         assert figures["ended_as_expected"] == 1.0 and figures["outcome_missing"] == 0, (
             figures["notes"],  # first: a long message is cut at its end

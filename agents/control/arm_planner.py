@@ -118,6 +118,11 @@ class ArmPlanner:
         self.sample = sample
         self.last: PlanReport | None = None
 
+    def warm_up(self) -> None:
+        """Time a short path: loads what a first plan would (toppra, ~0.5 s) ahead of it."""
+        q = 0.5 * (self.arm.lower + self.arm.upper)
+        self.timed([q, q + 0.1])
+
     # -- checks ----------------------------------------------------------------------------
 
     def edge(self, a: np.ndarray, b: np.ndarray) -> Clearance:

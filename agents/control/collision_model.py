@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from kinematics import MDHArm, Pose2D
 from kinematics.config import BoxShape, MobileManipulatorConfig
-from kinematics.frames import rpy_to_matrix
+from kinematics.frames import matrix_to_rpy, rpy_to_matrix
 
 from .solids import Solid
 
@@ -135,6 +135,43 @@ def robot_shapes(config: MobileManipulatorConfig, arm: MDHArm) -> list[RobotShap
     base_pose[:3, 3] = (0.5 * (x0 + x1), 0.5 * (y0 + y1), floor + 0.5 * deck)
     shapes.append(RobotShape("base", BASE_FRAME, coal.Box(x1 - x0, y1 - y0, deck), base_pose))
     return shapes
+
+
+def urdf_collisions(shapes: Sequence[RobotShape]) -> dict[str, list[str]]:
+    """``<collision>`` elements per frame, for ``MDHArm.to_urdf``; the base's left out.
+
+    Boxes as boxes; a capsule as a cylinder and a sphere at each end (URDF has no capsule).
+    """
+    out: dict[str, list[str]] = {}
+
+    def element(name: str, pose: np.ndarray, geometry: str) -> str:
+        xyz = " ".join(f"{v:.9g}" for v in pose[:3, 3])
+        rpy = " ".join(f"{v:.9g}" for v in matrix_to_rpy(pose[:3, :3]))
+        return (
+            f'    <collision name="{name}"><origin xyz="{xyz}" rpy="{rpy}"/>'
+            f"<geometry>{geometry}</geometry></collision>"
+        )
+
+    for shape in shapes:
+        if shape.frame == BASE_FRAME:
+            continue
+        elements = out.setdefault(shape.frame, [])
+        pose = shape.frameMshape
+        if (capsule := shape.capsule) is not None:
+            radius, length = capsule
+            elements.append(
+                element(
+                    shape.name, pose, f'<cylinder radius="{radius:.9g}" length="{length:.9g}"/>'
+                )
+            )
+            for end in (-0.5, 0.5):
+                tip = pose.copy()
+                tip[:3, 3] = pose[:3, 3] + end * length * pose[:3, 2]
+                elements.append(element(shape.name, tip, f'<sphere radius="{radius:.9g}"/>'))
+        else:
+            size = " ".join(f"{2 * v:.9g}" for v in shape.geometry.halfSide)
+            elements.append(element(shape.name, pose, f'<box size="{size}"/>'))
+    return out
 
 
 def mobile_model(config: MobileManipulatorConfig, arm: MDHArm) -> pin.Model:
@@ -481,4 +518,5 @@ __all__ = [
     "deck_height",
     "mobile_model",
     "robot_shapes",
+    "urdf_collisions",
 ]

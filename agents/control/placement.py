@@ -59,10 +59,11 @@ def plan_placement(
     is :meth:`MobileManipulator.place_base`'s. At most ``max_paths`` placements are planned
     in full, in order of their lower bound.
 
-    The base's clearance of a placement is judged exactly (``place_base``); where the
-    planner's grid, a few centimetres more cautious, sees one in collision, the grid is
-    cleared under it (as under the start), so that a pose exact geometry clears is never
-    refused for the grid's caution.
+    The base's clearance of a placement is judged exactly (``place_base``). The planner's
+    grid is a few centimetres more cautious: the placements it sees clear are preferred (the
+    grid checks their final turns too); if it sees none clear, it is cleared under them (as
+    under the start), so that a pose exact geometry clears is never refused for the grid's
+    caution.
     """
     cells = list(cells)
     sensed = [Circle(x, y, side * math.sqrt(0.5)) for x, y, side in cells]
@@ -82,12 +83,15 @@ def plan_placement(
     if planner.collides(world, pose_array([start]))[0]:
         world = planner.cleared(world, start)  # closer to something than the clearance: off
     # the planner's grid is a few centimetres more cautious than place_base's exact geometry:
-    # under a placement it sees in collision, the grid is cleared (the exact test holds)
+    # placements it sees clear come first (their final turns are checked on the grid); only
+    # if it sees none clear is the grid cleared under them, so that exact geometry decides
     options = list(placement.options)
     hits = planner.collides(world, pose_array([pose for pose, _ in options]))
-    for (pose, _), hit in zip(options, hits, strict=True):
-        if hit:
+    if hits.all():
+        for pose, _ in options:
             world = planner.cleared(world, pose)
+    else:
+        options = [option for option, hit in zip(options, hits, strict=True) if not hit]
     field = planner.cost_to_go(world, start)
     bounds = [_field_at(planner, world, field, pose) for pose, _ in options]
     order = sorted(range(len(options)), key=lambda i: (bounds[i], i))

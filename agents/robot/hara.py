@@ -58,6 +58,10 @@ T = TypeVar("T")
 log = logging.getLogger(__name__)
 
 
+def _ignore(_result: object) -> None:
+    """A warm-up's result: nothing to do with it."""
+
+
 @dataclass
 class _Grasp:
     """One GraspObject being served."""
@@ -113,11 +117,17 @@ class HARA(Agent):
         self.world = self.config.world()
         self.planner = self.config.arm_planner(self.manipulator, self.config.line_speed)
         self.collision = self.planner.collision
+        self.background(self._warm_up, _ignore)
         self.robot_state = RobotState(self)
         self.decision.on(GraspObject, self._grasp)
         self.decision.on(AbortMission, self._abort)
         self.watch_peers(self._lost, while_serving=True)
         self.activity = "idle"
+
+    def _warm_up(self) -> None:
+        """Sample the workspace and load the timing library before the first grasp needs them."""
+        self.manipulator.workspace  # noqa: B018 (a lazy property: built on first use)
+        self.planner.warm_up()
 
     # -- the mission -----------------------------------------------------------------------
 

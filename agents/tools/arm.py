@@ -138,8 +138,18 @@ def urdf_command(
     config: RobotOption = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="Write to a file.")] = None,
 ) -> None:
-    """Print (or write) a URDF of the arm."""
-    text = _load_arm(config).to_urdf()
+    """Print (or write) a URDF of the arm, with its collision shapes (the robot file's)."""
+    from agents.control.collision_model import robot_shapes, urdf_collisions
+    from kinematics.config import MobileManipulatorConfig, load_yaml
+
+    arm = _load_arm(config)
+    try:
+        robot = load_yaml(
+            config if config is not None else shipped.robot(), MobileManipulatorConfig
+        )
+    except ERRORS as exc:
+        raise fail(exc) from None
+    text = arm.to_urdf(collisions=urdf_collisions(robot_shapes(robot, arm)))
     if output is None:
         print(text, end="")
     else:

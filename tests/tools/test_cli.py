@@ -82,7 +82,14 @@ def test_urdf_loads(tmp_path):
     out = tmp_path / "ulm.urdf"
     result = runner.invoke(app, ["arm", "urdf", "-o", str(out)])
     assert result.exit_code == 0, result.output
-    assert pin.buildModelFromXML(out.read_text()).nq == 6
+    model = pin.buildModelFromXML(out.read_text())
+    assert model.nq == 6
+    # its collision shapes load too, and sit where the collision model has them
+    geometry = pin.buildGeomFromUrdfString(model, out.read_text(), pin.GeometryType.COLLISION)
+    links = [o.name.rsplit("_", 1)[0] for o in geometry.geometryObjects]  # pinocchio's names
+    assert {link: links.count(link) for link in set(links)} == {
+        "arm_base": 3, "link1": 3, "link2": 6, "link3": 3, "link5": 3, "ee": 3,
+    }  # fmt: skip (a capsule: a cylinder and two spheres; fingers, palm, camera: boxes)
 
 
 def test_workspace_json():

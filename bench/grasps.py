@@ -1,0 +1,619 @@
+"""Benchmark of grasps in a world with heights; the last line is one JSON object.
+
+    python bench/grasps.py [--quick] [--n N] [--seed S] [--keep DIR]
+
+Generates grasp missions in families, 2-4 m from the start in any direction, as a user would
+write them:
+
+- ``table``: a cube on a table 0.4-1.0 m high;
+- ``shelf``: a cube on a shelf, under a board 0.15-0.35 m above its top, panels at both ends,
+  the open front toward the start;
+- ``fenced``: a cube inside a fence 10 cm high on three sides of a table, 7-11 cm from it;
+- ``wall``: a cube 6-10 cm from a wall, on a table pushed against it;
+- ``floor``: a post (5 x 5 cm, 0.9-1.2 m tall) standing on the floor;
+- impossible ones: ``low_board`` (a board 3-10 mm above the cube's top), ``closed_box``
+  (the cube inside a box with a lid).
+
+Half the missions give no orientation (the robot chooses the grasp), half give one as a user
+would: top-down with a random yaw on tables, from the open front 30 degrees down on the
+shelf and the post. Each runs through ``mobman launch FILE --json`` (seven processes, real Zenoh).
+
+Counted: accomplished, refused (exit 3, nothing moved), arm and base contacts from the
+simulator and again from the log by this bench's own check (the robot file's collision model
+at the logged joints and base poses; the footprint against the obstacles below the deck), the
+tool's largest deviation from the approach line (the logged joints along the MoveArm of the
+approach), and in this process, on each generated world: the arm's planning time for the
+grasp (pre-grasp and its line from the base pose the mission ended at, the free move there
+and the timing of both) and the time per configuration checked.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(1, str(ROOT / "bench"))
+
+from _report import patience, report  # noqa: E402
+
+from agents.control.collision_model import ArmCollision, deck_height  # noqa: E402
+from agents.control.grasping import GraspTest, box_grasps  # noqa: E402
+from agents.errors import ArmPlanningError  # noqa: E402
+from agents.logs import iter_log  # noqa: E402
+from agents.mission.file import PoseSpec, load_mission  # noqa: E402
+from agents.mission.record import BaseRecord  # noqa: E402
+from agents.robot.settings import MapSettings  # noqa: E402
+from agents.robot.world import WorldSpec  # noqa: E402
+from kinematics import MobileManipulator, Pose2D  # noqa: E402
+from kinematics.config import MobileManipulatorConfig, load_yaml  # noqa: E402
+from kinematics.frames import matrix_to_euler  # noqa: E402
+
+FAMILIES = ("table", "shelf", "fenced", "wall", "floor", "low_board", "closed_box")
+IMPOSSIBLE = {"low_board", "closed_box"}
+QUICK = ("table", "shelf", "low_board")  # the tests' run: one of each kind of world
+ROBOT = ROOT / "configs" / "robuter_ulm.yaml"
+CUBE = 0.04  # [m]
+START_ARM = {
+    "pose": {
+        "position": [51.63, -10.85, 66.5],
+        "length_unit": "cm",
+        "euler": {"seq": "ZXZ", "deg": [-90, -90, -90]},
+    }
+}
+
+
+def _m(value: float) -> float:
+    return round(float(value), 4)
+
+
+class Frame:
+    """The setup's frame: its centre at distance ``d`` along ``u`` from the start, ``v`` left."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        """A random direction and distance."""
+        self.angle = float(rng.uniform(-math.pi, math.pi))
+        self.d = float(rng.uniform(2.0, 4.0))
+        self.u = np.array([math.cos(self.angle), math.sin(self.angle)])
+        self.v = np.array([-self.u[1], self.u[0]])
+
+    def at(self, along: float, left: float) -> np.ndarray:
+        """A point ``along`` [m] beyond the centre (away from the start), ``left`` of it."""
+        return (self.d + along) * self.u + left * self.v
+
+    def box(
+        self, along: float, left: float, half_along: float, half_left: float
+    ) -> list[list[float]]:
+        """A rectangle's vertices, its sides along u and v."""
+        corners = [(-1, -1), (1, -1), (1, 1), (-1, 1)]
+        return [
+            [_m(c) for c in self.at(along + a * half_along, left + b * half_left)]
+            for a, b in corners
+        ]
+
+
+@dataclass
+class Layout:
+    """A generated mission."""
+
+    name: str
+    family: str
+    obstacles: list[dict[str, Any]]
+    objects: list[dict[str, Any]]
+    target: dict[str, Any] | None  # None: the robot chooses
+
+    def mission(self) -> dict[str, Any]:
+        """As a mission file."""
+        task: dict[str, Any] = {"type": "grasp", "object": self.objects[0]["name"]}
+        if self.target is not None:
+            task["target"] = self.target
+        return {
+            "name": self.name,
+            "description": f"bench/grasps.py: {self.family}",
+            "robot": str(ROBOT),
+            "world": {"obstacles": self.obstacles, "objects": self.objects},
+            "start": {"base": {"x": 0, "y": 0, "theta": 0}, "arm": START_ARM},
+            "mission": task,
+            "speed": 5,
+            "timeout": 600,
+        }
+
+    def world(self) -> WorldSpec:
+        """Its world, validated."""
+        return WorldSpec.model_validate({"obstacles": self.obstacles, "objects": self.objects})
+
+
+def _cube(
+    frame: Frame, along: float, left: float, top: float, name: str = "cube"
+) -> dict[str, Any]:
+    x, y = frame.at(along, left)
+    yaw = math.degrees(frame.angle)
+    return {
+        "name": name,
+        "position": [_m(x), _m(y), _m(top + CUBE / 2)],
+        "euler": {"seq": "ZYX", "deg": [round(yaw, 2), 0, 0]},
+        "size": [CUBE] * 3,
+    }
+
+
+def _euler(rotation: np.ndarray) -> dict[str, Any]:
+    return {
+        "seq": "ZYX",
+        "deg": [round(math.degrees(a), 3) for a in matrix_to_euler("ZYX", rotation)],
+    }
+
+
+def _top_down(frame: Frame, yaw: float) -> np.ndarray:
+    """The tool pointing down, its fingers' axis (y) at ``yaw`` [rad] from the frame's u."""
+    c, s = math.cos(frame.angle + yaw), math.sin(frame.angle + yaw)
+    fingers = np.array([c, s, 0.0])
+    z = np.array([0.0, 0.0, -1.0])
+    return np.column_stack([np.cross(fingers, z), fingers, z])
+
+
+def _front(frame: Frame, tilt: float = math.radians(30)) -> np.ndarray:
+    """The tool approaching along u (away from the start), ``tilt`` [rad] down from level,
+    its fingers across (along v)."""
+    z = np.array([*(math.cos(tilt) * frame.u), -math.sin(tilt)])
+    fingers = np.array([*frame.v, 0.0])
+    return np.column_stack([np.cross(fingers, z), fingers, z])
+
+
+class Worlds:
+    """Generates :class:`Layout` s of each family."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        """From one random generator."""
+        self.rng = rng
+
+    def layout(self, family: str, index: int, given_orientation: bool) -> Layout:
+        """The ``index``-th layout of ``family``, with the grasp's orientation or without."""
+        frame = Frame(self.rng)
+        obstacles, obj, given = getattr(self, f"_{family}")(frame)
+        target = None
+        if given_orientation:
+            target = {"position": obj["position"], "euler": _euler(given)}
+        return Layout(f"{family}_{index:03d}", family, obstacles, [obj], target)
+
+    def _table(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+        top = float(self.rng.uniform(0.4, 1.0))
+        half = float(self.rng.uniform(0.2, 0.3))
+        table = {
+            "type": "polygon",
+            "vertices": f.box(0, 0, half, half),
+            "height": _m(top),
+            "name": "table",
+        }
+        cube = _cube(f, *self.rng.uniform(-0.05, 0.05, 2), _m(top))
+        return [table], cube, _top_down(f, float(self.rng.uniform(-math.pi, math.pi)))
+
+    def _shelf(
+        self, f: Frame, gap: tuple[float, float] = (0.15, 0.35)
+    ) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+        top = 0.645
+        board = top + CUBE + float(self.rng.uniform(*gap))
+        obstacles = [
+            {"type": "polygon", "vertices": f.box(0, 0, 0.2, 0.4), "height": top, "name": "shelf"},
+            {
+                "type": "polygon",
+                "vertices": f.box(0, 0, 0.2, 0.4),
+                "z": [_m(board), _m(board + 0.02)],
+                "name": "board",
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(0, 0.41, 0.2, 0.01),
+                "height": _m(board + 0.02),
+                "name": "left panel",
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(0, -0.41, 0.2, 0.01),
+                "height": _m(board + 0.02),
+                "name": "right panel",
+            },
+        ]
+        cube = _cube(f, float(self.rng.uniform(-0.1, 0.0)), float(self.rng.uniform(-0.1, 0.1)), top)
+        return obstacles, cube, _front(f)
+
+    def _low_board(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+        return self._shelf(f, (0.003, 0.01))
+
+    def _fenced(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+        top, gap = 0.645, float(self.rng.uniform(0.07, 0.11))
+        z = [top, top + 0.10]
+        obstacles = [
+            {
+                "type": "polygon",
+                "vertices": f.box(0, 0, 0.25, 0.25),
+                "height": top,
+                "name": "table",
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(gap + 0.005, 0, 0.005, gap + 0.01),
+                "z": z,
+                "name": "back fence",
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(0, gap + 0.005, gap + 0.01, 0.005),
+                "z": z,
+                "name": "left fence",
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(0, -gap - 0.005, gap + 0.01, 0.005),
+                "z": z,
+                "name": "right fence",
+            },
+        ]
+        return (
+            obstacles,
+            _cube(f, 0, 0, top),
+            _top_down(f, float(self.rng.uniform(-math.pi, math.pi))),
+        )
+
+    def _wall(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+        top, gap = 0.645, float(self.rng.uniform(0.06, 0.10))
+        obstacles = [
+            {"type": "polygon", "vertices": f.box(0.2 + 0.075, 0, 0.075, 1.5), "name": "wall"},
+            {"type": "polygon", "vertices": f.box(0, 0, 0.2, 0.3), "height": top, "name": "table"},
+        ]
+        cube = _cube(f, 0.2 - gap, float(self.rng.uniform(-0.15, 0.15)), top)
+        return obstacles, cube, _top_down(f, math.pi / 2)  # fingers along the wall
+
+    def _floor(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+        height = float(self.rng.uniform(0.9, 1.2))
+        x, y = f.at(0, 0)
+        post = {
+            "name": "post",
+            "position": [_m(x), _m(y), _m(height / 2)],
+            "euler": {"seq": "ZYX", "deg": [round(math.degrees(f.angle), 2), 0, 0]},
+            "size": [0.05, 0.05, _m(height)],
+        }
+        return [], post, _front(f)
+
+    def _closed_box(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+        top = 0.645
+        z = [top, top + 0.10]
+        obstacles = [
+            {
+                "type": "polygon",
+                "vertices": f.box(0, 0, 0.25, 0.25),
+                "height": top,
+                "name": "table",
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(0.085, 0, 0.005, 0.09),
+                "z": z,
+                "name": "box wall",
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(-0.085, 0, 0.005, 0.09),
+                "z": z,
+                "name": "box wall",
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(0, 0.085, 0.09, 0.005),
+                "z": z,
+                "name": "box wall",
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(0, -0.085, 0.09, 0.005),
+                "z": z,
+                "name": "box wall",
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(0, 0, 0.09, 0.09),
+                "z": [top + 0.10, top + 0.11],
+                "name": "box lid",
+            },
+        ]
+        return obstacles, _cube(f, 0, 0, top), _top_down(f, 0.0)
+
+
+@dataclass
+class Run:
+    """One mission's outcome and what the bench measured of it."""
+
+    layout: Layout
+    code: int
+    outcome: str
+    reason: str
+    wall: float
+    base_contacts: int = 0  # the simulator's
+    arm_contacts: int = 0  # the simulator's
+    own_arm_contacts: int = 0  # this bench's check of the log
+    own_base_contacts: int = 0
+    moved: float = 0.0  # [m] of the base, [rad] of the arm, from the report
+    deviation: float = math.nan  # [m] the tool off the approach line, largest
+    approach_samples: int = 0  # logged joint readings along the approach
+    final_base: Pose2D | None = None
+    planning: float = math.nan  # [s] the arm's, in this process
+    check_us: float = math.nan  # [us] per configuration
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def impossible(self) -> bool:
+        """A family the robot must refuse."""
+        return self.layout.family in IMPOSSIBLE
+
+    @property
+    def good(self) -> bool:
+        """Accomplished touching nothing, or (impossible) refused with exit 3, nothing moved."""
+        if self.impossible:
+            return self.code == 3 and self.moved < 0.01
+        touched = (
+            self.base_contacts + self.arm_contacts + self.own_arm_contacts + self.own_base_contacts
+        )
+        return self.outcome == "accomplished" and touched == 0
+
+
+class LogCheck:
+    """This bench's own judge of a log: the arm and the footprint at every logged pose."""
+
+    def __init__(self, layout: Layout) -> None:
+        """The robot file's collision model in the layout's world."""
+        self.config = load_yaml(ROBOT, MobileManipulatorConfig)
+        self.manipulator = MobileManipulator.from_schema(self.config)
+        world = layout.world()
+        self.world = world
+        self.collision = ArmCollision(
+            self.config,
+            self.manipulator.arm,
+            world.solids(),
+            margin=-0.001,
+            between_fingers=[o.name for o in world.objects],
+        )
+        deck = deck_height(self.config)
+        self.low = [p.shape for p in world.prisms() if p.bottom < deck]
+
+    def run(self, log: Path, run: Run) -> None:
+        """Contacts of the arm and the base, and the approach line's deviation."""
+        truth = BaseRecord.read(log).truth  # (N, 4) t, x, y, theta
+        if len(truth):
+            clearances = BaseRecord.read(log).clearances(self.config.base.footprint_m(), self.low)
+            run.own_base_contacts = int((np.asarray(clearances) < 0.0).sum())
+        joints: list[tuple[float, np.ndarray]] = []
+        moves: list[tuple[float, dict[str, Any]]] = []
+        replies: list[tuple[float, str]] = []
+        for message in iter_log(log):
+            if message.key.endswith("/sim/joints"):
+                state = json.loads(message.data)
+                joints.append((state["stamp"] * 1e-9, np.array(state["q"])))
+            elif message.inbox:
+                envelope = json.loads(message.data)
+                kind, at = envelope["content"]["kind"], envelope["stamp"] * 1e-9
+                if kind == "MoveArm":
+                    moves.append((at, envelope["content"]))
+                elif kind in ("ArmInPosition", "CloseGripper"):
+                    replies.append((at, kind))
+        if not joints or not len(truth):
+            return
+        in_contact = False
+        for t, q in joints:  # the arm where it was, the base where it was then
+            i = min(len(truth) - 1, int(np.searchsorted(truth[:, 0], t)))
+            self.collision.place(Pose2D(*truth[i, 1:]))
+            touching = not self.collision.check(q).free
+            if touching and not in_contact:
+                run.own_arm_contacts += 1
+            in_contact = touching
+            if run.own_arm_contacts and not run.notes:
+                run.notes.append(f"own check: {self.collision.check(q).reason()} at {t:.2f} s")
+        closes = [t for t, kind in replies if kind == "CloseGripper"]
+        approach = [(t, m) for t, m in moves if closes and t < closes[0] and m.get("trajectory")]
+        if not approach:
+            return
+        began, move = approach[-1]
+        ended = next((t for t, kind in replies if kind == "ArmInPosition" and t > began), closes[0])
+        points = move["trajectory"]
+        i = min(len(truth) - 1, int(np.searchsorted(truth[:, 0], began)))
+        base = Pose2D(*truth[i, 1:])
+        a = self.manipulator.ee_pose(base, np.array(points[0]["q"]))[:3, 3]
+        b = self.manipulator.ee_pose(base, np.array(points[-1]["q"]))[:3, 3]
+        along = [q for t, q in joints if began <= t <= ended]
+        if along:  # the tool where the logged joints put it, off the line from a to b
+            run.deviation = max(
+                _to_segment(self.manipulator.ee_pose(base, q)[:3, 3], a, b) for q in along
+            )
+            run.approach_samples = len(along)
+
+    def planning(self, run: Run, mission: dict[str, Any], start: np.ndarray) -> None:
+        """The arm's planning of the grasp from where the base ended, and a check's cost."""
+        if run.final_base is None:
+            return
+        settings = MapSettings(
+            robot_config=ROBOT, obstacles=self.world.obstacles, objects=self.world.objects
+        )
+        arm = settings.arm_planner(self.manipulator)
+        name = mission["mission"]["object"]
+        test = GraspTest(self.manipulator, arm, 0.10, name, self.world.support_name(name))
+        self.manipulator.workspace  # noqa: B018 (an agent builds it, and toppra, at its setup)
+        arm.warm_up()
+        obj = self.world.objects[0]
+        target = obj.pose() if "target" not in mission["mission"] else _target(mission)
+        began = time.perf_counter()
+        try:
+            if "target" in mission["mission"]:
+                motion = test.motion(target, run.final_base, start)
+            else:
+                candidates = box_grasps(
+                    target, obj.size, 0.08, self.config.gripper.axis, toward=(0.0, 0.0)
+                )
+                motion = test.first(candidates, run.final_base, start).motion
+            arm.timed(arm.free(start, motion.pre))
+            arm.timed(motion.approach, line=True)
+            run.planning = time.perf_counter() - began
+        except ArmPlanningError as exc:
+            run.notes.append(f"planning here: {exc}")
+        rng = np.random.default_rng(0)
+        samples = rng.uniform(
+            self.manipulator.arm.lower, self.manipulator.arm.upper, (2000, self.manipulator.arm.nq)
+        )
+        arm.collision.place(run.final_base)
+        began = time.perf_counter()
+        for q in samples:
+            arm.collision.check(q)
+        run.check_us = (time.perf_counter() - began) / len(samples) * 1e6
+
+
+def _target(mission: dict[str, Any]) -> np.ndarray:
+    return PoseSpec.model_validate(mission["mission"]["target"]).matrix()
+
+
+def _to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(a + t * ab - p))
+
+
+def run_layout(layout: Layout, directory: Path) -> Run:
+    """``mobman launch`` the layout's mission; measure its log and its planning."""
+    directory.mkdir(parents=True, exist_ok=True)
+    mission = layout.mission()
+    path = directory / f"{layout.name}.yaml"
+    path.write_text(yaml.safe_dump(mission, sort_keys=False))
+    began = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-m", "agents.tools.cli", "launch", str(path), "--json"]
+        + ["--run-dir", str(directory / layout.name)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=patience(600),
+        env=dict(os.environ, COLUMNS="200"),
+    )
+    lines = done.stdout.strip().splitlines()
+    summary = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
+    run = Run(
+        layout,
+        done.returncode,
+        str(summary.get("outcome", "no report")),
+        str(summary.get("reason", done.stderr[-300:])),
+        float(summary.get("duration_s", {}).get("wall", time.perf_counter() - began)),
+    )
+    run.base_contacts = int(summary.get("collisions", 0))
+    run.arm_contacts = int(summary.get("arm_collisions", 0))
+    run.moved = float(summary.get("base_travel_m", 0.0)) + float(summary.get("arm_travel_rad", 0.0))
+    pose = summary.get("final_base_pose")
+    if pose:
+        run.final_base = Pose2D(pose["x"], pose["y"], pose["theta"])
+    check = LogCheck(layout)
+    log = directory / layout.name / f"{layout.name}.mcap"
+    if log.exists():
+        check.run(log, run)
+    if run.outcome == "accomplished":
+        arm_start = load_mission(path).arm_start
+        assert arm_start is not None
+        check.planning(run, mission, np.array(arm_start))
+    return run
+
+
+def _stat(values: list[float], q: float) -> float | None:
+    values = [v for v in values if math.isfinite(v)]
+    return round(float(np.percentile(values, q)), 4) if values else None
+
+
+def main() -> None:
+    """Generate, run, measure; print the figures."""
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--n", type=int, default=70, help="layouts (round the families)")
+    parser.add_argument("--seed", type=int, default=23)
+    parser.add_argument("--quick", action="store_true", help=f"one layout of {', '.join(QUICK)}")
+    parser.add_argument("--keep", type=Path, help="keep the missions and their runs here")
+    args = parser.parse_args()
+    families = QUICK if args.quick else FAMILIES
+    count = len(families) if args.quick else args.n
+    worlds = Worlds(np.random.default_rng(args.seed))
+    layouts = [  # round the families; every other mission gives the grasp's orientation
+        worlds.layout(families[i % len(families)], i // len(families), i % 2 == 1)
+        for i in range(count)
+    ]
+    runs: list[Run] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        directory = args.keep or Path(tmp)
+        for n, layout in enumerate(layouts):
+            run = run_layout(layout, directory)
+            runs.append(run)
+            print(
+                f"[{n + 1}/{count}] {'ok ' if run.good else 'BAD'} {layout.name} "
+                f"({'chosen' if layout.target is None else 'given'}): {run.outcome} "
+                f"exit {run.code}, "
+                f"{run.wall:.1f} s wall, contacts arm {run.arm_contacts}/{run.own_arm_contacts} "
+                f"base {run.base_contacts}/{run.own_base_contacts}, deviation "
+                f"{run.deviation * 1e3:.2f} mm; {run.reason[:160]} {' '.join(run.notes)[:200]}",
+                flush=True,
+            )
+    feasible = [r for r in runs if not r.impossible]
+    impossible = [r for r in runs if r.impossible]
+    figures: dict[str, Any] = {
+        "quick": args.quick,
+        "seed": args.seed,
+        "missions": count,
+        "feasible_accomplished_rate": round(sum(r.good for r in feasible) / len(feasible), 3),
+        "impossible_refused_rate": round(sum(r.good for r in impossible) / len(impossible), 3),
+        "chosen_accomplished_rate": _rate([r for r in feasible if r.layout.target is None]),
+        "given_accomplished_rate": _rate([r for r in feasible if r.layout.target is not None]),
+        "arm_contacts": sum(r.arm_contacts for r in runs),
+        "arm_contacts_own_check": sum(r.own_arm_contacts for r in runs),
+        "base_contacts": sum(r.base_contacts for r in runs),
+        "base_contacts_own_check": sum(r.own_base_contacts for r in runs),
+        "approach_deviation_mm_max": _stat([r.deviation * 1e3 for r in runs], 100),
+        "approach_deviation_mm_p50": _stat([r.deviation * 1e3 for r in runs], 50),
+        "approach_samples_min": min((r.approach_samples for r in feasible), default=0),
+        "arm_planning_ms_p50": _stat([r.planning * 1e3 for r in runs], 50),
+        "arm_planning_ms_p95": _stat([r.planning * 1e3 for r in runs], 95),
+        "check_us_p50": _stat([r.check_us for r in runs], 50),
+        "check_us_max": _stat([r.check_us for r in runs], 100),
+        "wall_s_median": _stat([r.wall for r in runs], 50),
+        "families": {
+            family: {
+                "missions": len(of),
+                "good": sum(r.good for r in of),
+                "wall_s_median": _stat([r.wall for r in of], 50),
+            }
+            for family in families
+            if (of := [r for r in runs if r.layout.family == family])
+        },
+        "failures": [
+            {"mission": r.layout.name, "exit": r.code, "reason": r.reason[:300], "notes": r.notes}
+            for r in runs
+            if not r.good
+        ],
+        "goals": {
+            "feasible_accomplished_rate": ">= 0.99",
+            "impossible_refused_rate": "1.0 (exit 3, nothing moved)",
+            "arm_contacts": "0 (and base_contacts 0), both checks",
+            "approach_deviation_mm_max": "<= 2",
+            "arm_planning_ms_p95": "<= 100",
+            "check_us_p50": "<= 50",
+        },
+    }
+    report(figures)
+
+
+def _rate(runs: list[Run]) -> float | None:
+    return round(sum(r.good for r in runs) / len(runs), 3) if runs else None
+
+
+if __name__ == "__main__":
+    main()
