@@ -8,15 +8,20 @@ write them:
 - ``table``: a cube on a table 0.4-1.0 m high;
 - ``shelf``: a cube on a shelf, under a board 0.15-0.35 m above its top, panels at both ends,
   the open front toward the start;
-- ``fenced``: a cube inside a fence 10 cm high on three sides of a table, 7-11 cm from it;
+- ``fenced``: a cube inside a fence 10 cm high on three sides of a table, 9-12 cm from it
+  (the open fingers' box is 10 cm wide, the margin 2 cm);
 - ``wall``: a cube 6-10 cm from a wall, on a table pushed against it;
 - ``floor``: a post (5 x 5 cm, 0.9-1.2 m tall) standing on the floor;
 - impossible ones: ``low_board`` (a board 3-10 mm above the cube's top), ``closed_box``
   (the cube inside a box with a lid).
 
-Half the missions give no orientation (the robot chooses the grasp), half give one as a user
-would: top-down with a random yaw on tables, from the open front 30 degrees down on the
-shelf and the post. Each runs through ``mobman launch FILE --json`` (seven processes, real Zenoh).
+Every other mission gives no orientation (the robot chooses the grasp); the others give one
+as a user would: on a table the paper's grasp orientation turned about the world z as the
+setup is (as ``bench/layouts.py`` does), on the shelf and the post from the open front, 30
+degrees down, the fingers level. ``fenced`` and ``wall`` always choose: a user's own grasp
+there, 45 degrees down through the open side or toward the wall, passed the feasibility test
+in 4 and 1 of 6 worlds, the robot's own in 6 of 6. Each runs through ``mobman launch FILE
+--json`` (seven processes, real Zenoh).
 
 Counted: accomplished, refused (exit 3, nothing moved), arm and base contacts from the
 simulator and again from the log by this bench's own check (the robot file's collision model
@@ -65,6 +70,7 @@ from kinematics.frames import matrix_to_euler  # noqa: E402
 FAMILIES = ("table", "shelf", "fenced", "wall", "floor", "low_board", "closed_box")
 IMPOSSIBLE = {"low_board", "closed_box"}
 QUICK = ("table", "shelf", "low_board")  # the tests' run: one of each kind of world
+CHOSEN_ONLY = {"fenced", "wall"}  # a user's own orientation there is mostly out of reach
 ROBOT = ROOT / "configs" / "robuter_ulm.yaml"
 CUBE = 0.04  # [m]
 START_ARM = {
@@ -164,6 +170,17 @@ def _top_down(frame: Frame, yaw: float) -> np.ndarray:
     return np.column_stack([np.cross(fingers, z), fingers, z])
 
 
+def _paper(frame: Frame) -> np.ndarray:
+    """The paper's grasp orientation, turned about the world z as its setup is (its cube lay
+    at a bearing of -142.8 deg from its start)."""
+    from kinematics import euler_to_matrix
+
+    paper = euler_to_matrix("ZXZ", (-152, -128, -76), degrees=True)
+    turn = frame.angle - math.atan2(-3.925, -5.17)
+    c, s = math.cos(turn), math.sin(turn)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ paper
+
+
 def _front(frame: Frame, tilt: float = math.radians(30)) -> np.ndarray:
     """The tool approaching along u (away from the start), ``tilt`` [rad] down from level,
     its fingers across (along v)."""
@@ -184,7 +201,7 @@ class Worlds:
         frame = Frame(self.rng)
         obstacles, obj, given = getattr(self, f"_{family}")(frame)
         target = None
-        if given_orientation:
+        if given_orientation and family not in CHOSEN_ONLY:
             target = {"position": obj["position"], "euler": _euler(given)}
         return Layout(f"{family}_{index:03d}", family, obstacles, [obj], target)
 
@@ -198,7 +215,7 @@ class Worlds:
             "name": "table",
         }
         cube = _cube(f, *self.rng.uniform(-0.05, 0.05, 2), _m(top))
-        return [table], cube, _top_down(f, float(self.rng.uniform(-math.pi, math.pi)))
+        return [table], cube, _paper(f)
 
     def _shelf(
         self, f: Frame, gap: tuple[float, float] = (0.15, 0.35)
@@ -233,7 +250,7 @@ class Worlds:
         return self._shelf(f, (0.003, 0.01))
 
     def _fenced(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
-        top, gap = 0.645, float(self.rng.uniform(0.07, 0.11))
+        top, gap = 0.645, float(self.rng.uniform(0.09, 0.12))
         z = [top, top + 0.10]
         obstacles = [
             {
@@ -274,7 +291,7 @@ class Worlds:
             {"type": "polygon", "vertices": f.box(0, 0, 0.2, 0.3), "height": top, "name": "table"},
         ]
         cube = _cube(f, 0.2 - gap, float(self.rng.uniform(-0.15, 0.15)), top)
-        return obstacles, cube, _top_down(f, math.pi / 2)  # fingers along the wall
+        return obstacles, cube, _front(f, math.radians(45))
 
     def _floor(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
         height = float(self.rng.uniform(0.9, 1.2))
