@@ -63,7 +63,7 @@ class HMRA(Agent):
     def on_setup(self) -> None:
         """Load the robot; follow LMRA; handlers."""
         self.manipulator, self.planner = self.config.load()
-        self.arm = self.config.arm_planner(self.manipulator)
+        self.arm = self.config.arm_planner(self.manipulator, extra_margin=self.config.grasp_slack)
         self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
         self.perception.follow(self.bus.key("lmra", "obstacles"), ObstaclePoints, self._points)
         self.decision.on(MoveBase, self._move_base)

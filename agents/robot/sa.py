@@ -92,7 +92,7 @@ class SA(Agent):
     def on_setup(self) -> None:
         """Load the robot; follow the odometry; handlers; watch the mission agents."""
         self.manipulator, self.planner = self.config.load()
-        self.arm = self.config.arm_planner(self.manipulator)
+        self.arm = self.config.arm_planner(self.manipulator, extra_margin=self.config.grasp_slack)
         config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
         self.stroke = config.gripper.stroke * LENGTH_SCALE[config.gripper.length_unit]
         self.finger_axis = config.gripper.axis

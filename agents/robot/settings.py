@@ -33,10 +33,17 @@ class WorldSettings(RobotSettings):
         """The obstacles and objects as a world."""
         return WorldSpec(obstacles=self.obstacles, objects=self.objects)
 
-    def arm_planner(self, manipulator: MobileManipulator, line_speed: float = 0.05) -> ArmPlanner:
-        """The arm's planner on this world's collision model (the robot file's shapes)."""
+    def arm_planner(
+        self, manipulator: MobileManipulator, line_speed: float = 0.05, extra_margin: float = 0.0
+    ) -> ArmPlanner:
+        """The arm's planner on this world's collision model (the robot file's shapes).
+
+        ``extra_margin`` [m]: kept on top of the robot file's margin (a base placement's, so
+        that the grasp still clears from wherever within its tolerance the base stops).
+        """
         config = load_yaml(self.robot_config, MobileManipulatorConfig)
-        collision = ArmCollision(config, manipulator.arm, self.world().solids())
+        margin = config.collision.si(config.collision.margin) + extra_margin
+        collision = ArmCollision(config, manipulator.arm, self.world().solids(), margin=margin)
         acceleration = config.arm.acceleration_limits()
         if acceleration is None:  # none in the file: full speed in half a second
             acceleration = 2.0 * manipulator.arm.max_velocity
@@ -47,6 +54,12 @@ class MapSettings(WorldSettings):
     """An agent that places the base: the known map and the clearance kept around the base."""
 
     clearance: float = Field(default=0.05, ge=0, description="[m] around the footprint")
+    grasp_slack: float = Field(
+        default=0.01,
+        ge=0,
+        description="[m] a placement's grasp clears by this more than the arm's margin: the "
+        "base stops within its tolerance of the placement, HARA checks again from there",
+    )
     reach_tolerance: tuple[float, float] = Field(
         default=(0.03, 0.05),
         description="[m, rad] a New Position counts if the arm reaches from anywhere this "
