@@ -252,7 +252,8 @@ class MobileManipulator:
         moved by +-dxy along the base's x or y and turned by +-dtheta at the same time: a
         base that stops anywhere within its goal tolerance still reaches. ``accept(pose, q)``,
         if given, must also pass (a caller's own test, e.g. a collision-free grasp from
-        there, seeded with the target's joints q). Deterministic.
+        there, seeded with the target's joints q), from the pose and from the same shifted
+        poses. Deterministic.
         """
         target = check_homogeneous("worldMtarget", worldMtarget)
         pregrasp = target.copy()
@@ -319,8 +320,9 @@ class MobileManipulator:
             tried += 1
             result = self.arm.ik(arm_targets[i], seeds[i], restarts=0, max_iterations=25)
             ok = result.success and reaches(pose, result.q)
-            if ok and accept is not None and not accept(pose, result.q):
-                refused, ok = refused + 1, False
+            if ok and accept is not None:  # from the pose, and from where within tolerance
+                if not all(accept(p, result.q) for p in (pose, *(pose @ s for s in shifts))):
+                    refused, ok = refused + 1, False
             if ok:
                 score = cost[i] - margin_weight * self.arm.limit_margin(result.q)
                 found.append((score, pose, result))

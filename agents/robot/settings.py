@@ -55,10 +55,11 @@ class MapSettings(WorldSettings):
 
     clearance: float = Field(default=0.05, ge=0, description="[m] around the footprint")
     grasp_slack: float = Field(
-        default=0.01,
+        default=0.005,
         ge=0,
-        description="[m] a placement's grasp clears by this more than the arm's margin: the "
-        "base stops within its tolerance of the placement, HARA checks again from there",
+        description="[m] a placement's grasp clears by this more than the arm's margin, from "
+        "the placement and from its tolerance's corners: the base stops anywhere within it, "
+        "and HARA checks again from there",
     )
     reach_tolerance: tuple[float, float] = Field(
         default=(0.03, 0.05),
