@@ -406,9 +406,10 @@ class LogCheck:
 
     def run(self, log: Path, run: Run) -> None:
         """Contacts of the arm and the base, and the approach line's deviation."""
-        truth = BaseRecord.read(log).truth  # (N, 4) t, x, y, theta
+        record = BaseRecord.read(log)
+        truth = record.truth  # (N, 4) t, x, y, theta
         if len(truth):
-            clearances = BaseRecord.read(log).clearances(self.config.base.footprint_m(), self.low)
+            clearances = record.clearances(self.config.base.footprint_m(), self.low)
             run.own_base_contacts = int((np.asarray(clearances) < 0.0).sum())
         joints: list[tuple[float, np.ndarray]] = []
         moves: list[tuple[float, dict[str, Any]]] = []

@@ -168,6 +168,9 @@ class ArmPlanner:
         self, start: np.ndarray, goal: np.ndarray, seed: int
     ) -> tuple[list[np.ndarray], int]:
         """OMPL RRT-Connect in the joint box, then OMPL's simplifier."""
+        at_start = self.collision.check(start)
+        if not at_start.free:
+            raise ArmPlanningError(f"the start collides: {at_start.reason()}")
         from ompl import base as ob
         from ompl import geometric as og
         from ompl import util as ou
@@ -183,7 +186,6 @@ class ArmPlanner:
         space.setBounds(bounds)
         setup = og.SimpleSetup(space)
         checks = [0]
-        start_free = self.collision.check(start).free  # a start within the margin may leave it
 
         def valid(state: object) -> bool:
             checks[0] += 1
@@ -198,8 +200,6 @@ class ArmPlanner:
             a[i], b[i] = float(start[i]), float(goal[i])
         setup.setStartAndGoalStates(a, b)
         setup.setPlanner(og.RRTConnect(information))
-        if not start_free:
-            raise ArmPlanningError(f"the start collides: {self.collision.check(start).reason()}")
         solved = setup.solve(self.planning_time)
         if not setup.haveExactSolutionPath():
             raise ArmPlanningError(

@@ -105,6 +105,19 @@ def _pose(position: tuple[float, float, float]) -> np.ndarray:
     return pose
 
 
+def board_world(boards: list[tuple[float, float, float, float]]) -> list[Prism]:
+    """Square boards 2 cm thick: centre (x, y), half side h, bottom z [m]."""
+    return [
+        Prism(
+            Polygon([(x - h, y - h), (x + h, y - h), (x + h, y + h), (x - h, y + h)]),
+            z,
+            z + 0.02,
+            f"b{i}",
+        )
+        for i, (x, y, h, z) in enumerate(boards)
+    ]
+
+
 boards = st.tuples(
     st.floats(0.3, 1.2), st.floats(-1.0, 1.0), st.floats(0.05, 0.4), st.floats(0.3, 1.4)
 )
@@ -114,15 +127,7 @@ boards = st.tuples(
 @given(st.lists(boards, min_size=1, max_size=4), st.integers(0, 2**31))
 def test_a_free_check_means_every_pair_clears_the_margin_by_exact_distance(boards, seed):
     """check() (coal's margin test) against distance() and pairwise coal distances."""
-    world = [
-        Prism(
-            Polygon([(x - h, y - h), (x + h, y - h), (x + h, y + h), (x - h, y + h)]),
-            z,
-            z + 0.02,
-            f"b{i}",
-        )
-        for i, (x, y, h, z) in enumerate(boards)
-    ]
+    world = board_world(boards)
     check = ArmCollision(CONFIG, ARM, solids(*world))
     rng = np.random.default_rng(seed)
     for q in rng.uniform(ARM.lower, ARM.upper, size=(5, ARM.nq)):
@@ -158,15 +163,7 @@ def test_planned_arm_paths_among_boards_keep_the_margin_by_an_exact_check(boards
     from agents.control.arm_planner import ArmPlanner
     from agents.errors import ArmPlanningError
 
-    world = [
-        Prism(
-            Polygon([(x - h, y - h), (x + h, y - h), (x + h, y + h), (x - h, y + h)]),
-            z,
-            z + 0.02,
-            f"b{i}",
-        )
-        for i, (x, y, h, z) in enumerate(boards)
-    ]
+    world = board_world(boards)
     check = ArmCollision(CONFIG, ARM, solids(*world))
     planner = ArmPlanner(check, CONFIG.arm.acceleration_limits(), planning_time=0.5)
     rng = np.random.default_rng(seed)

@@ -88,7 +88,12 @@ def test_urdf_loads(tmp_path):
     geometry = pin.buildGeomFromUrdfString(model, out.read_text(), pin.GeometryType.COLLISION)
     links = [o.name.rsplit("_", 1)[0] for o in geometry.geometryObjects]  # pinocchio's names
     assert {link: links.count(link) for link in set(links)} == {
-        "arm_base": 3, "link1": 3, "link2": 6, "link3": 3, "link5": 3, "ee": 3,
+        "arm_base": 3,
+        "link1": 3,
+        "link2": 6,
+        "link3": 3,
+        "link5": 3,
+        "ee": 3,
     }  # fmt: skip (a capsule: a cylinder and two spheres; fingers, palm, camera: boxes)
 
 
