@@ -27,6 +27,13 @@ arm:
   max_acceleration:
     angle_unit: deg
     values: [90, 90, 90, 120, 120, 180]   # [deg/s^2] per joint q1..q6
+  # Not in the paper: the pose the arm drives in, inside the base's footprint (10 cm in):
+  # the paper's initial pose, whose fingers reach 4.6 cm past the footprint's front at
+  # table height, with the wrist folded down (q5 -70 deg). HARA folds the arm into it
+  # before it asks HMRA to move the base, unless the arm is inside the footprint already.
+  travel:
+    angle_unit: deg
+    values: [0, 87, 0, 0, -70, 0]
 
 # baseMarm: pose of the arm frame R_M in the base frame R_B (Section III.D: XM, YM, ZM).
 # The text gives ZM = 52 cm, Fig. 4 prints 25 cm. We take the text: it is the value the

@@ -107,17 +107,32 @@ class JointVelocities(Schema):
         return values
 
 
+class JointAngles(Schema):
+    """Joint angles, one per actuated joint [angle_unit]."""
+
+    angle_unit: AngleUnit
+    values: list[float]
+
+    def radians(self) -> np.ndarray:
+        """(n,) [rad]."""
+        return np.array(self.values) * ANGLE_SCALE[self.angle_unit]
+
+
 class ArmConfig(Schema):
-    """The serial arm: its MDH table and joint speed limits."""
+    """The serial arm: its MDH table, joint speed limits, the pose it drives in."""
 
     mdh: MDHTable
     max_velocity: JointVelocities | None = None
     max_acceleration: JointVelocities | None = None
+    travel: JointAngles | None = Field(
+        default=None,
+        description="the arm's pose while the base drives: inside the footprint, clear",
+    )
 
     @model_validator(mode="after")
     def _lengths(self) -> Self:
         n = sum(row.actuated for row in self.mdh.rows)
-        for name in ("max_velocity", "max_acceleration"):
+        for name in ("max_velocity", "max_acceleration", "travel"):
             limits = getattr(self, name)
             if limits is not None and len(limits.values) != n:
                 raise ValueError(f"{name} has {len(limits.values)} values for {n} joints")

@@ -366,6 +366,99 @@ class MDHArm:
         _, q, position, orientation = best
         return IKResult(q, False, position, orientation, total, len(seeds) - 1)
 
+    def ik_seeds(
+        self,
+        armMee_target: object,  # noqa: N803
+        seeds: object,
+        *,
+        position_tolerance: float = 1e-5,
+        orientation_tolerance: float = 1e-4,
+        max_iterations: int = 60,
+    ) -> list[IKResult]:
+        """One descent of :meth:`ik` from each row of ``seeds`` (S, n), all in one sweep.
+
+        The descents run side by side, their linear solves stacked into one call per
+        iteration, which costs a fraction of S calls of ``ik(target, seed, restarts=0)``;
+        each descent stops as that one would (converged, stalled or out of iterations).
+
+        Returns:
+            One result per seed, in order; ``success`` where both tolerances hold.
+        """
+        target = to_se3(check_homogeneous("armMee_target", armMee_target))
+        if not (position_tolerance > 0 and orientation_tolerance > 0):
+            raise InvalidInputError("tolerance", "position and orientation tolerances must be > 0")
+        starts = np.asarray(seeds, dtype=float).reshape(-1, self.nq)
+        if not np.isfinite(starts).all():
+            raise InvalidInputError("seeds", "seeds must be finite")
+        Q, iterations = self._solve_many(  # noqa: N806
+            target,
+            np.clip(starts, self.lower, self.upper),
+            max_iterations,
+            position_tolerance,
+            orientation_tolerance,
+        )
+        out: list[IKResult] = []
+        for q, count in zip(Q, iterations, strict=True):
+            position, orientation = self.pose_errors(q, target)
+            ok = position <= position_tolerance and orientation <= orientation_tolerance
+            out.append(IKResult(q, ok, position, orientation, int(count)))
+        return out
+
+    def _solve_many(
+        self,
+        target: pin.SE3,
+        Q: np.ndarray,
+        max_iterations: int,
+        tol_p: float,
+        tol_o: float,  # noqa: N803
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_solve` from every row of ``Q`` (S, n) at once; returns (Q, iterations (S,))."""
+        model, data, ee = self.model, self.data, self._ee
+        lower, upper, eye = self.lower, self.upper, np.eye(self.nq)
+        local = pin.ReferenceFrame.LOCAL
+        Q = Q.copy()  # noqa: N806
+        count = len(Q)
+        tol_p2, tol_o2 = (0.25 * tol_p) ** 2, (0.25 * tol_o) ** 2
+        previous = np.full(count, math.inf)
+        iterations = np.full(count, max_iterations)
+        active = np.arange(count)
+        errors, jacobians = np.empty((count, 6)), np.empty((count, 6, self.nq))
+        for iteration in range(1, max_iterations + 1):
+            if not len(active):
+                break
+            for k in active:
+                pin.computeJointJacobians(model, data, Q[k])
+                placed = pin.updateFramePlacement(model, data, ee)
+                errors[k] = pin.log6(placed.actInv(target)).vector
+                jacobians[k] = pin.getFrameJacobian(model, data, ee, local)
+            error = errors[active]  # (A, 6)
+            ep, eo = (error[:, :3] ** 2).sum(axis=1), (error[:, 3:] ** 2).sum(axis=1)
+            energy = 0.5 * (ep + eo)
+            converged = (ep < tol_p2) & (eo < tol_o2)
+            stalled = ~converged & (energy > 0.999 * previous[active]) & (iteration > 20)
+            iterations[active[converged]] = iteration - 1
+            iterations[active[stalled]] = iteration
+            going = ~(converged | stalled)
+            active, error, energy = active[going], error[going], energy[going]
+            if not len(active):
+                break
+            previous[active] = energy
+            q, jac = Q[active], jacobians[active]  # (A, n), (A, 6, n)
+            damping = (energy + 1e-9)[:, None, None] * eye
+            jt = jac.transpose(0, 2, 1)
+            step = np.linalg.solve(jt @ jac + damping, (jt @ error[:, :, None]))[:, :, 0]
+            blocked = ((q <= lower) & (step < 0)) | ((q >= upper) & (step > 0))
+            rows = blocked.any(axis=1)
+            if rows.any():  # joints pinned at a limit: solve again without them
+                pinned = jac[rows] * ~blocked[rows][:, None, :]
+                pt = pinned.transpose(0, 2, 1)
+                step[rows] = np.linalg.solve(
+                    pt @ pinned + damping[rows], pt @ error[rows][:, :, None]
+                )[:, :, 0]
+            Q[active] = np.clip(q + step, lower, upper)
+        time.sleep(0)  # let the process's other threads run (see :meth:`ik`)
+        return Q, iterations
+
     def _solve(
         self, target: pin.SE3, q: np.ndarray, max_iterations: int, tol_p: float, tol_o: float
     ) -> tuple[np.ndarray, int]:

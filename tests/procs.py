@@ -46,6 +46,7 @@ def launch(mission: Path, run_dir: Path, *args: str, timeout: float = 240) -> tu
     report = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
     assert report.get("collisions", 0) == 0, f"the base hit an obstacle: {report['collisions']}"
     assert report.get("arm_collisions", 0) == 0, f"the arm touched: {done.stderr[-2000:]}"
+    assert report.get("arm_out_driving", 0) == 0, "the base drove with the arm out of its footprint"
     return done.returncode, report, done.stderr
 
 

@@ -17,14 +17,14 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from agents.errors import ArmPlanningError
-from kinematics import MDHArm
+from kinematics import IKResult, MDHArm
 
 from .collision_model import ArmCollision, Clearance
 
@@ -275,8 +275,7 @@ class ArmPlanner:
         reasons: dict[str, int] = {}
         starts = [np.asarray(q_now, dtype=float), *hints, *self.arm.seeds][:seeds]
         tried: list[np.ndarray] = []
-        for seed in starts:
-            solution = self.arm.ik(armMpre, seed, restarts=0)
+        for solution in self._solutions(armMpre, starts, 1 + len(hints)):
             if not solution.success or any(np.abs(solution.q - t).max() < 1e-3 for t in tried):
                 continue
             tried.append(solution.q)
@@ -301,6 +300,17 @@ class ArmPlanner:
         reason = max(reasons, key=lambda r: reasons[r])
         solutions = f"{len(tried)} arm solution{'s' if len(tried) > 1 else ''}"
         raise ArmPlanningError(f"{reason} ({solutions} tried)")
+
+    def _solutions(
+        self,
+        armMgoal: np.ndarray,  # noqa: N803
+        starts: Sequence[np.ndarray],
+        first: int,
+    ) -> Iterator[IKResult]:
+        """IK of ``armMgoal`` from each start in order: the ``first`` few, then the rest at once."""
+        yield from self.arm.ik_seeds(armMgoal, np.asarray(starts[:first]))
+        if len(starts) > first:
+            yield from self.arm.ik_seeds(armMgoal, np.asarray(starts[first:]))
 
     def lift(
         self, q_grasp: np.ndarray, up: float, back: float, support: str | None = None

@@ -486,6 +486,50 @@ class ArmCollision:
                 return Clearance(False, names, float(result.distance_lower_bound + margin))
         return Clearance(False)  # (unreachable: computeCollisions found one, a pair holds it)
 
+    def beyond_footprint(self, q: Iterable[float]) -> tuple[float, str]:
+        """How far [m] the arm reaches out of the base's footprint in the plane, and with what.
+
+        The largest depth of any shape of the arm (and of a held object) beyond the
+        footprint's sides, from coal's signed distance to each side's outer half-space;
+        negative: the arm stays that far inside. The base's pose does not matter.
+        """
+        full = self._q.copy()
+        full[:4] = (0.0, 0.0, 1.0, 0.0)
+        full[4:] = np.asarray(q, dtype=float)
+        pin.updateGeometryPlacements(self.model, self.data, self.geometry, self.geometry_data, full)
+        request, identity = coal.DistanceRequest(), coal.Transform3s()
+        worst, what = -math.inf, ""
+        movers = [i for i in self._robot if self._names[i] != "base"]
+        if self._held_index is not None:
+            movers.append(self._held_index)
+        for i in movers:
+            placement = self.geometry_data.oMg[i]
+            shape = coal.Transform3s(placement.rotation, placement.translation)
+            for outside in self._outside:
+                result = coal.DistanceResult()
+                depth = -coal.distance(
+                    self.geometry.geometryObjects[i].geometry,
+                    shape,
+                    outside,
+                    identity,
+                    request,
+                    result,
+                )
+                if depth > worst:
+                    worst, what = depth, self._names[i]
+        return float(worst), what
+
+    @property
+    def _outside(self) -> list[coal.Halfspace]:
+        """The four half-spaces beyond the footprint's sides (n . x < d: outside)."""
+        (x0, x1), (y0, y1) = self.config.base.footprint_m()
+        return [
+            coal.Halfspace(np.array([-1.0, 0.0, 0.0]), -x1),
+            coal.Halfspace(np.array([1.0, 0.0, 0.0]), x0),
+            coal.Halfspace(np.array([0.0, -1.0, 0.0]), -y1),
+            coal.Halfspace(np.array([0.0, 1.0, 0.0]), y0),
+        ]
+
     def distance(self, q: Iterable[float]) -> Clearance:
         """The nearest active pair and its exact distance [m] (negative: overlapping)."""
         full = self.configuration(q)
@@ -499,6 +543,31 @@ class ArmCollision:
             return Clearance(True)
         pair = (self._names[best_pair.first], self._names[best_pair.second])
         return Clearance(best >= self.margin, pair, float(best))
+
+
+def travel_problem(config: MobileManipulatorConfig, arm: MDHArm) -> str | None:
+    """Why the robot file's ``arm.travel`` will not do to drive in, None if it will (or none).
+
+    It must be within the joint limits, clear of the robot itself by the margin and inside
+    the base's footprint.
+    """
+    if config.arm.travel is None:
+        return None
+    q = config.arm.travel.radians()
+    for name, value, lower, upper in zip(arm.joint_names, q, arm.lower, arm.upper, strict=True):
+        if not lower - 1e-9 <= value <= upper + 1e-9:
+            return (
+                f"joint {name} at {math.degrees(value):.1f} deg is outside its limits "
+                f"[{math.degrees(lower):.1f}, {math.degrees(upper):.1f}] deg"
+            )
+    collision = ArmCollision(config, arm)
+    clear = collision.check(q)
+    if not clear.free:
+        return f"the arm is not clear of itself there: {clear.reason()}"
+    out, what = collision.beyond_footprint(q)
+    if out > 0.0:
+        return f"the {what} reaches {out:.3f} m out of the base's footprint there"
+    return None
 
 
 def _size(shape: coal.ShapeBase) -> float:
@@ -518,5 +587,6 @@ __all__ = [
     "deck_height",
     "mobile_model",
     "robot_shapes",
+    "travel_problem",
     "urdf_collisions",
 ]

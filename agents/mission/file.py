@@ -18,6 +18,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from agents import shipped
+from agents.control.collision_model import travel_problem
 from agents.errors import FileError, InvalidValueError, MissionFileError, UnknownNameError
 from agents.robot.protocol import GraspMission, Pose3D
 from agents.robot.world import EulerSpec, WorldSpec
@@ -208,6 +209,23 @@ def find_mission(name_or_path: str | Path) -> Path:
         raise MissionFileError(str(path), None, None, f"no such file, and {exc}") from None
 
 
+def check_robot(path: Path) -> MobileManipulatorConfig | SEADeltaAMRConfig:
+    """Read and validate a robot file, its arm's travel pose too.
+
+    Raises:
+        FileError: naming the file, the line and the field.
+    """
+    try:
+        config = load_robot(path)
+    except ConfigError as exc:
+        raise FileError.from_config(exc) from None
+    if isinstance(config, MobileManipulatorConfig):
+        problem = travel_problem(config, MDHArm.from_schema(config))
+        if problem is not None:
+            raise FileError.from_config(field_error(path, ("arm", "travel", "values"), problem))
+    return config
+
+
 def load_mission(path: str | Path) -> Mission:
     """Read, validate and resolve a mission file.
 
@@ -225,10 +243,7 @@ def load_mission(path: str | Path) -> Mission:
     robot_path = (path.parent / spec.robot).resolve()
     if not robot_path.is_file():
         raise mission_file_error(path, ("robot",), f"no robot file at {robot_path}")
-    try:
-        config = load_robot(robot_path)
-    except ConfigError as exc:
-        raise FileError.from_config(exc) from None
+    config = check_robot(robot_path)
     task = spec.mission
     if isinstance(task, CollaborateTask):
         if not isinstance(config, SEADeltaAMRConfig):

@@ -60,6 +60,7 @@ class MissionReport:
     bus_messages: int = 0  # every message on the robot's keys during the mission
     collisions: int = 0  # the simulator's contacts: times the base ran into an obstacle
     arm_collisions: int = 0  # times the arm, or what it held, touched the world or the base
+    arm_out_driving: int = 0  # times the base drove with the arm out of its footprint
     hri: dict[str, Any] = field(default_factory=dict)  # collaborative: loop and latency figures
     cpu_s: dict[str, float] = field(default_factory=dict)  # [s] per process over the mission
     lost: list[tuple[str, str]] = field(default_factory=list)

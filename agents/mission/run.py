@@ -21,6 +21,7 @@ from pydantic import ValidationError
 from agents.errors import AgentError, NoReply, ReplyError, SwarmStartError
 from agents.logs import Recorder
 from agents.robot.protocol import (
+    ASIDES,
     FIG6,
     MissionAccomplished,
     MissionImpossible,
@@ -103,6 +104,7 @@ class MissionRun:
         self.bus_messages = 0  # everything on mm/<robot>/** while the mission ran
         self.collisions = 0  # the simulator's contacts
         self.arm_collisions = 0  # the simulator's arm contacts
+        self.arm_out_driving = 0  # the simulator's: the base drove with the arm out
         self._lock = threading.Lock()
         self.recorder: Recorder | None = None
         self.swarm: Swarm | None = None
@@ -129,7 +131,7 @@ class MissionRun:
         kind = envelope.content.kind
         conversation = envelope.conversation_id
         in_mission = conversation == self.conversation_id or (
-            self.idle and not conversation.endswith(".look")  # missions from a REPL
+            self.idle and not conversation.endswith(ASIDES)  # missions from a REPL
         )
         record = MessageRecord(
             FIG6.get(kind, "") if in_mission else "",
@@ -165,6 +167,9 @@ class MissionRun:
             self._event(SIM, f"arm contact: {contact.what}")
         self.collisions = max(self.collisions, contact.contacts)
         self.arm_collisions = max(self.arm_collisions, contact.arm_contacts)
+        if contact.arm_out_driving > self.arm_out_driving:
+            self._event(SIM, "the base drives with the arm out of its footprint")
+        self.arm_out_driving = max(self.arm_out_driving, contact.arm_out_driving)
 
     def _recorded(self) -> int:
         """Messages the recorder has received so far (0 without one)."""
@@ -292,6 +297,7 @@ class MissionRun:
         report.bus_messages = self.bus_messages
         report.collisions = self.collisions
         report.arm_collisions = self.arm_collisions
+        report.arm_out_driving = self.arm_out_driving
         if self.accomplished is not None:
             report.vision_correction_m = self.accomplished.correction
             report.final_q = self.accomplished.q

@@ -117,6 +117,7 @@ class HARA(Agent):
         self.world = self.config.world()
         self.planner = self.config.arm_planner(self.manipulator, self.config.line_speed)
         self.collision = self.planner.collision
+        self.travel = None if config.arm.travel is None else config.arm.travel.radians()
         self.background(self._warm_up, _ignore)
         self.robot_state = RobotState(self)
         self.decision.on(GraspObject, self._grasp)
@@ -202,6 +203,33 @@ class HARA(Agent):
             )
             return
         g.base_moves += 1
+        self._fold(self._move_base)
+
+    def _fold(self, then: Callable[[], None]) -> None:
+        """Fold the arm into its travel pose if it reaches out of the footprint, then ``then``.
+
+        The base drives with the arm inside its footprint: the robot file's ``arm.travel``.
+        """
+        g = self.grasp
+        assert g is not None
+        out, what = self.collision.beyond_footprint(self._q())
+        if out <= 0.0:
+            then()
+            return
+        if self.travel is None:
+            self._fail(
+                f"the {what} reaches {out:.3f} m out of the base's footprint, and the robot "
+                "file gives no arm.travel pose to drive in"
+            )
+            return
+        self.activity = "folding the arm"
+        travel = g.request.conversation_id + ".travel"  # not an arrow of Fig. 6
+        self._move(self._free_to(self.travel), lambda _at: then(), travel)
+
+    def _move_base(self) -> None:
+        """M2: a New Position for the grasp; on M4, the workspace test from there."""
+        g = self.grasp
+        assert g is not None
         self.activity = "moving the base"
         self.action.ask(
             "hmra",
@@ -269,7 +297,7 @@ class HARA(Agent):
         g = self.grasp
         assert g is not None
         self.activity = "pre-grasp"
-        look = g.request.conversation_id + ".look"  # not an arrow of Fig. 6: its own dialogue
+        look = g.request.conversation_id + ".look"  # not an arrow of Fig. 6 (ASIDES)
 
         def at_pregrasp(_arm: ArmInPosition) -> None:
             self.activity = "locating"

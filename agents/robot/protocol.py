@@ -292,9 +292,11 @@ FIG6 = {
     "GripperClosed": "M8",
     "ObjectGrasped": "M9",
 }  # content kind -> its arrow in Fig. 6
+ASIDES = (".look", ".travel")  # HARA's dialogues beside Fig. 6 (conversation id + suffix)
 
 
 __all__ = [
+    "ASIDES",
     "AbortMission",
     "ArmInPosition",
     "CancelMove",

@@ -162,7 +162,8 @@ class Contact(Content):
     """The simulator's base ran into an obstacle, or its arm touched something, on ``sim/contact``.
 
     The base stops at an obstacle (``contacts`` goes up); the arm, or what it holds, is judged
-    against the world and the base (``arm_contacts`` goes up, ``what`` names the pair).
+    against the world and the base (``arm_contacts`` goes up, ``what`` names the pair), and
+    while the base moves, against its footprint (``arm_out_driving`` goes up).
     """
 
     kind: Literal["Contact"] = "Contact"
@@ -173,6 +174,7 @@ class Contact(Content):
     contacts: int  # in all since the start
     arm_contacts: int = 0  # in all since the start: the arm (or what it holds) touched something
     what: str = Field(default="", max_length=200)  # the newest arm contact's pair
+    arm_out_driving: int = 0  # in all: times the base drove with the arm out of its footprint
 
 
 class OdometryReading(Content):

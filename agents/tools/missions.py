@@ -175,8 +175,9 @@ def validate_command(
 ) -> None:
     """Validate files against their schemas; errors name the file, the line and the field."""
     from agents.mission import load_mission
+    from agents.mission.file import check_robot
     from agents.runtime import load_swarm
-    from kinematics.config import load_robot, read_yaml
+    from kinematics.config import read_yaml
 
     failed = 0
     for path in files:
@@ -187,7 +188,7 @@ def validate_command(
             elif isinstance(data, dict) and "agents" in data:
                 load_swarm(path)
             else:
-                load_robot(path)
+                check_robot(path)
             console.print(f"[green]ok[/green] {path}", highlight=False)
         except ERRORS as exc:
             failed += 1

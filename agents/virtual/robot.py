@@ -61,6 +61,9 @@ class VirtualRobot:
         self.arm_contact: Clearance | None = None  # the newest arm contact
         self.arm_in_contact = False
         self.arm_checks = 0  # configurations judged
+        self.arm_out_driving = 0  # times the base drove with the arm out of its footprint
+        self._arm_out: tuple[object, float] = (None, 0.0)  # (the arm's state, reach out [m])
+        self._driving_out = False
         self._judged: tuple[int, Pose2D | None] = (-1, None)  # the arm's version, base pose
         self._judged_pose: Pose2D | None = None  # where the arm's checks were placed
         self._free: tuple[Pose2D | None, bool] = (None, True)  # a pose, and it touches nothing
@@ -143,7 +146,7 @@ class VirtualRobot:
         is counted in ``contacts``.
         """
         if self.base.at_rest:  # nothing moves it: no contact test (most of an idle world)
-            self.in_contact = self.base.blocked = False
+            self.in_contact = self.base.blocked = self._driving_out = False
             self._step_parts(dt)
             self._judge_arm()
             return
@@ -160,6 +163,22 @@ class VirtualRobot:
         self.in_contact = self.base.blocked = blocked
         self._step_parts(dt)
         self._judge_arm()
+        self._judge_travel()
+
+    def _judge_travel(self) -> None:
+        """The base moves: a new time the arm (or what it holds) is out of the footprint counts.
+
+        ``arm_out_driving`` counts them: the arm must drive folded inside (HARA's travel pose).
+        """
+        if self.arm_collision is None or self.arm is None:
+            return
+        state = (self.arm.version, tuple(self._grasps))  # its reach changes only with these
+        if self._arm_out[0] != state:
+            self._arm_out = (state, self.arm_collision.beyond_footprint(self.arm.q)[0])
+        out = self._arm_out[1] > ARM_CONTACT_DEPTH
+        if out and not self._driving_out:
+            self.arm_out_driving += 1
+        self._driving_out = out
 
     def _judge_arm(self) -> None:
         """Check the arm where it is now, if it or the base moved: a new contact is counted."""

@@ -64,6 +64,7 @@ log = logging.getLogger("mobman.sim")
 PACE = 0.004  # [s] of wall time the simulation may run ahead of its schedule before it waits
 LOCKSTEP_TICK = 0.01  # [s] of simulation time between ticks in lock-step
 COMMANDER_WAIT = 0.25  # [s] of wall time the world waits at most for a late wheel command
+CONTACTS = ("contacts", "arm_contacts", "arm_out_driving")  # the counts sim/contact carries
 
 STREAM_RATES = {
     "camera": CameraConfig().rate,  # the robot file's camera rate, where it has one
@@ -182,7 +183,7 @@ class SimAgent(Agent):
         self._acked = threading.Condition()
         self.person = Person(c.person)
         self.person_start: int | None = None  # [ns] when StartPerson came
-        self._contacts = (0, 0)  # the virtual robot's base and arm contacts, published
+        self._contacts = (0, 0, 0)  # the virtual robot's CONTACTS, as published
         self._last_frame: tuple[np.ndarray, CameraImage] | None = None  # (its scene, the frame)
         self._versions: dict[str, _Said] = {}  # stream -> what was said last, and when
         self._sea_sent: dict[int, int] = {}  # SEA sample stamp -> wall ns it was published
@@ -437,7 +438,7 @@ class SimAgent(Agent):
             else {name for name, every in self._every.items() if step % every == 0}
         )
         triggered = self._frame_after is not None and now > self._frame_after
-        contacts = (sim.contacts, sim.arm_contacts)
+        contacts = (sim.contacts, sim.arm_contacts, sim.arm_out_driving)
         if not due and not triggered and contacts == self._contacts:
             return ticked
         publish, reading, version = self.action.publish, self._reading, self._version
@@ -449,9 +450,9 @@ class SimAgent(Agent):
                 lambda: EncoderReading(stamp=now, counts=base.encoder_counts().tolist()),
             )
         if contacts != self._contacts:
-            self.supervision.count(
-                "contacts" if sim.contacts != self._contacts[0] else "arm_contacts"
-            )
+            for name, count, before in zip(CONTACTS, contacts, self._contacts, strict=True):
+                if count != before:
+                    self.supervision.count(name)
             self._contacts = contacts
             pose = base.pose
             touched = sim.arm_contact
@@ -463,6 +464,7 @@ class SimAgent(Agent):
                 contacts=sim.contacts,
                 arm_contacts=sim.arm_contacts,
                 what="" if touched is None else touched.reason(),
+                arm_out_driving=sim.arm_out_driving,
             )
             publish("contact", contact)
         if "truth" in due:

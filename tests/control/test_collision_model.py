@@ -178,3 +178,38 @@ def test_planned_arm_paths_among_boards_keep_the_margin_by_an_exact_check(boards
         for q in a + np.linspace(0.0, 1.0, 60)[:, None] * (b - a):
             nearest = check.distance(q)
             assert nearest.distance >= check.margin - 0.005, (nearest, q)
+
+
+def test_the_arm_beyond_the_footprint_is_measured_by_its_deepest_shape_whatever_the_base():
+    collision = ArmCollision(CONFIG, ARM)
+    paper = np.radians([0.0, 86.9, -1.7, 0.0, 4.8, 0.0])  # the paper's initial arm pose
+    out, what = collision.beyond_footprint(paper)
+    assert what == "fingers" and out == pytest.approx(0.046, abs=0.002)  # the 4.6 cm
+    collision.place(Pose2D(3.0, -2.0, 1.0))
+    assert collision.beyond_footprint(paper)[0] == pytest.approx(out)
+    assert CONFIG.arm.travel is not None
+    inside, _ = collision.beyond_footprint(CONFIG.arm.travel.radians())
+    assert inside < -0.05  # folded 10 cm inside
+
+
+def test_a_travel_pose_out_of_the_footprint_or_the_limits_is_refused_naming_the_field(tmp_path):
+    from agents.errors import FileError
+    from agents.mission.file import load_mission
+    from kinematics.errors import ConfigError
+
+    text = (ROOT / "configs" / "robuter_ulm.yaml").read_text()
+    folded = "values: [0, 87, 0, 0, -70, 0]"
+    assert folded in text
+    mission = (ROOT / "missions" / "grasp_object.yaml").read_text()
+    for bad, problem in (
+        ("values: [0, 87, 0, 0, 5, 0]", "fingers reaches 0.04"),
+        ("values: [0, 87, 0, 0, -80, 0]", "outside its limits [-73.0, 40.0] deg"),
+    ):
+        robot = tmp_path / "robot.yaml"
+        robot.write_text(text.replace(folded, bad))
+        line = text[: text.index(folded)].count("\n") + 1
+        (tmp_path / "m.yaml").write_text(mission.replace("../configs/robuter_ulm.yaml", str(robot)))
+        with pytest.raises((FileError, ConfigError)) as caught:
+            load_mission(tmp_path / "m.yaml")
+        assert f"robot.yaml:{line}: arm.travel.values: " in str(caught.value)
+        assert "arm.travel" in str(caught.value) and problem in str(caught.value)

@@ -108,3 +108,19 @@ def test_the_arm_driven_into_a_table_is_a_contact_naming_the_pair_and_a_clear_mo
         robot.step(0.002)
     assert robot.arm_contacts == 1 and robot.arm_contact is not None
     assert "table" in robot.arm_contact.reason(), robot.arm_contact
+
+
+def test_the_base_driving_with_the_arm_out_of_its_footprint_is_counted_and_folded_is_not():
+    from agents.mission.file import load_mission
+    from kinematics.config import MobileManipulatorConfig, load_yaml
+
+    mission = load_mission(ROOT / "missions" / "grasp_object.yaml")
+    travel = load_yaml(DIFFERENTIAL, MobileManipulatorConfig).arm.travel
+    assert travel is not None
+    for q, outs in ((np.array(mission.arm_start), 1), (travel.radians(), 0)):
+        robot = VirtualRobot.from_config(DIFFERENTIAL, WorldSpec(), Pose2D(), arm_start=q)
+        robot.base.command_wheel_rates(np.array([2.0, 2.0]))  # [rad/s] straight ahead
+        for _ in range(500):
+            robot.step(0.002)
+        assert robot.base.pose.x > 0.1
+        assert robot.arm_out_driving == outs  # the paper's start pose reaches 4.6 cm out
