@@ -27,9 +27,12 @@ Counted: accomplished, refused (exit 3, nothing moved), arm and base contacts fr
 simulator and again from the log by this bench's own check (the robot file's collision model
 at the logged joints and base poses; the footprint against the obstacles below the deck), the
 tool's largest deviation from the approach line (the logged joints along the MoveArm of the
-approach), and in this process, on each generated world: the arm's planning time for the
-grasp (pre-grasp and its line from the base pose the mission ended at, the free move there
-and the timing of both) and the time per configuration checked.
+approach), drives with the arm out of the base's footprint (the simulator's, and this
+bench's check of the logged joints while the logged base moves), and in this process, on
+each generated world: HARA's planning of the grasp SA sent it (the pre-grasp and its line
+from the base pose the mission ended at, the free move there from where the arm was, and the
+timing of both), the robot's choice of a grasp from there (the candidates in order, where
+the mission gives no orientation), and the time per configuration checked.
 """
 
 from __future__ import annotations
@@ -37,8 +40,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -53,14 +54,16 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(1, str(ROOT / "bench"))
 
-from _report import patience, report  # noqa: E402
+from _launch import launch  # noqa: E402
+from _report import report  # noqa: E402
 
 from agents.control.collision_model import ArmCollision, deck_height  # noqa: E402
 from agents.control.grasping import GraspTest, box_grasps  # noqa: E402
 from agents.errors import ArmPlanningError  # noqa: E402
 from agents.logs import iter_log  # noqa: E402
-from agents.mission.file import PoseSpec, load_mission  # noqa: E402
+from agents.mission.file import load_mission  # noqa: E402
 from agents.mission.record import BaseRecord  # noqa: E402
+from agents.robot.protocol import Pose3D  # noqa: E402
 from agents.robot.settings import MapSettings  # noqa: E402
 from agents.robot.world import WorldSpec  # noqa: E402
 from kinematics import MobileManipulator, Pose2D  # noqa: E402
@@ -361,11 +364,15 @@ class Run:
     arm_contacts: int = 0  # the simulator's
     own_arm_contacts: int = 0  # this bench's check of the log
     own_base_contacts: int = 0
+    out_driving: int = 0  # the simulator's: drives with the arm out of the footprint
+    own_out_driving: int = 0  # this bench's check of the log
     moved: float = 0.0  # [m] of the base, [rad] of the arm, from the report
     deviation: float = math.nan  # [m] the tool off the approach line, largest
     approach_samples: int = 0  # logged joint readings along the approach
     final_base: Pose2D | None = None
-    planning: float = math.nan  # [s] the arm's, in this process
+    planning: float = math.nan  # [s] HARA's, of the grasp SA sent, in this process
+    choice: float = math.nan  # [s] choosing the grasp from there (the robot's to choose)
+    sent: np.ndarray | None = None  # worldMee (4, 4) of the GraspObject SA sent HARA
     check_us: float = math.nan  # [us] per configuration
     notes: list[str] = field(default_factory=list)
 
@@ -381,7 +388,7 @@ class Run:
             return self.code == 3 and self.moved < 0.01
         touched = (
             self.base_contacts + self.arm_contacts + self.own_arm_contacts + self.own_base_contacts
-        )
+        ) + (self.out_driving + self.own_out_driving)
         return self.outcome == "accomplished" and touched == 0
 
 
@@ -423,11 +430,13 @@ class LogCheck:
                 kind, at = envelope["content"]["kind"], envelope["stamp"] * 1e-9
                 if kind == "MoveArm":
                     moves.append((at, envelope["content"]))
+                elif kind == "GraspObject" and run.sent is None:
+                    run.sent = Pose3D.model_validate(envelope["content"]["target"]).matrix()
                 elif kind in ("ArmInPosition", "CloseGripper"):
                     replies.append((at, kind))
         if not joints or not len(truth):
             return
-        in_contact = False
+        in_contact = out = False
         for t, q in joints:  # the arm where it was, the base where it was then
             i = min(len(truth) - 1, int(np.searchsorted(truth[:, 0], t)))
             self.collision.place(Pose2D(*truth[i, 1:]))
@@ -435,6 +444,11 @@ class LogCheck:
             if touching and not in_contact:
                 run.own_arm_contacts += 1
             in_contact = touching
+            driving = i > 0 and float(np.abs(truth[i, 1:] - truth[i - 1, 1:]).max()) > 1e-5
+            beyond = driving and self.collision.beyond_footprint(q)[0] > 0.001
+            if beyond and not out:
+                run.own_out_driving += 1
+            out = beyond
             if run.own_arm_contacts and not run.notes:
                 run.notes.append(f"own check: {self.collision.check(q).reason()} at {t:.2f} s")
         closes = [t for t, kind in replies if kind == "CloseGripper"]
@@ -456,9 +470,21 @@ class LogCheck:
             run.approach_samples = len(along)
 
     def planning(self, run: Run, mission: dict[str, Any], start: np.ndarray) -> None:
-        """The arm's planning of the grasp from where the base ended, and a check's cost."""
-        if run.final_base is None:
+        """HARA's planning of the grasp SA sent, from where the base ended; a check's cost.
+
+        The arm starts where HARA found it there: folded into the travel pose if the base
+        drove and the start reaches out of the footprint. The robot's choice of a grasp (the
+        candidates in order, from there) is timed on its own.
+        """
+        if run.final_base is None or run.sent is None:
             return
+        travel = self.config.arm.travel
+        if (
+            travel is not None
+            and run.moved > 0.01
+            and self.collision.beyond_footprint(start)[0] > 0.0
+        ):
+            start = travel.radians()
         settings = MapSettings(
             robot_config=ROBOT, obstacles=self.world.obstacles, objects=self.world.objects
         )
@@ -468,21 +494,24 @@ class LogCheck:
         self.manipulator.workspace  # noqa: B018 (an agent builds it, and toppra, at its setup)
         arm.warm_up()
         obj = self.world.objects[0]
-        target = obj.pose() if "target" not in mission["mission"] else _target(mission)
         began = time.perf_counter()
         try:
-            if "target" in mission["mission"]:
-                motion = test.motion(target, run.final_base, start)
-            else:
-                candidates = box_grasps(
-                    target, obj.size, 0.08, self.config.gripper.axis, toward=(0.0, 0.0)
-                )
-                motion = test.first(candidates, run.final_base, start).motion
+            motion = test.motion(run.sent, run.final_base, start)
             arm.timed(arm.free(start, motion.pre))
             arm.timed(motion.approach, line=True)
             run.planning = time.perf_counter() - began
         except ArmPlanningError as exc:
             run.notes.append(f"planning here: {exc}")
+        if "target" not in mission["mission"]:
+            candidates = box_grasps(
+                obj.pose(), obj.size, 0.08, self.config.gripper.axis, toward=(0.0, 0.0)
+            )
+            began = time.perf_counter()
+            try:
+                test.first(candidates, run.final_base, start)
+                run.choice = time.perf_counter() - began
+            except ArmPlanningError as exc:
+                run.notes.append(f"choice here: {exc}")
         rng = np.random.default_rng(0)
         samples = rng.uniform(
             self.manipulator.arm.lower, self.manipulator.arm.upper, (2000, self.manipulator.arm.nq)
@@ -492,10 +521,6 @@ class LogCheck:
         for q in samples:
             arm.collision.check(q)
         run.check_us = (time.perf_counter() - began) / len(samples) * 1e6
-
-
-def _target(mission: dict[str, Any]) -> np.ndarray:
-    return PoseSpec.model_validate(mission["mission"]["target"]).matrix()
 
 
 def _to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
@@ -510,27 +535,12 @@ def run_layout(layout: Layout, directory: Path) -> Run:
     mission = layout.mission()
     path = directory / f"{layout.name}.yaml"
     path.write_text(yaml.safe_dump(mission, sort_keys=False))
-    began = time.perf_counter()
-    done = subprocess.run(
-        [sys.executable, "-m", "agents.tools.cli", "launch", str(path), "--json"]
-        + ["--run-dir", str(directory / layout.name)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=patience(600),
-        env=dict(os.environ, COLUMNS="200"),
-    )
-    lines = done.stdout.strip().splitlines()
-    summary = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
-    run = Run(
-        layout,
-        done.returncode,
-        str(summary.get("outcome", "no report")),
-        str(summary.get("reason", done.stderr[-300:])),
-        float(summary.get("duration_s", {}).get("wall", time.perf_counter() - began)),
-    )
+    launched = launch(path, directory / layout.name, 600)
+    summary = launched.summary
+    run = Run(layout, launched.code, launched.outcome, launched.reason, launched.wall)
     run.base_contacts = int(summary.get("collisions", 0))
     run.arm_contacts = int(summary.get("arm_collisions", 0))
+    run.out_driving = int(summary.get("arm_out_driving", 0))
     run.moved = float(summary.get("base_travel_m", 0.0)) + float(summary.get("arm_travel_rad", 0.0))
     pose = summary.get("final_base_pose")
     if pose:
@@ -577,7 +587,9 @@ def main() -> None:
                 f"({'chosen' if layout.target is None else 'given'}): {run.outcome} "
                 f"exit {run.code}, "
                 f"{run.wall:.1f} s wall, contacts arm {run.arm_contacts}/{run.own_arm_contacts} "
-                f"base {run.base_contacts}/{run.own_base_contacts}, deviation "
+                f"base {run.base_contacts}/{run.own_base_contacts}, out driving "
+                f"{run.out_driving}/{run.own_out_driving}, planning {run.planning * 1e3:.0f} ms, "
+                "deviation "
                 f"{run.deviation * 1e3:.2f} mm; {run.reason[:160]} {' '.join(run.notes)[:200]}",
                 flush=True,
             )
@@ -600,6 +612,11 @@ def main() -> None:
         "approach_samples_min": min((r.approach_samples for r in feasible), default=0),
         "arm_planning_ms_p50": _stat([r.planning * 1e3 for r in runs], 50),
         "arm_planning_ms_p95": _stat([r.planning * 1e3 for r in runs], 95),
+        "arm_planning_ms_max": _stat([r.planning * 1e3 for r in runs], 100),
+        "grasp_choice_ms_p50": _stat([r.choice * 1e3 for r in runs], 50),
+        "grasp_choice_ms_p95": _stat([r.choice * 1e3 for r in runs], 95),
+        "arm_out_driving": sum(r.out_driving for r in runs),
+        "arm_out_driving_own_check": sum(r.own_out_driving for r in runs),
         "check_us_p50": _stat([r.check_us for r in runs], 50),
         "check_us_max": _stat([r.check_us for r in runs], 100),
         "wall_s_median": _stat([r.wall for r in runs], 50),
@@ -623,6 +640,7 @@ def main() -> None:
             "arm_contacts": "0 (and base_contacts 0), both checks",
             "approach_deviation_mm_max": "<= 2",
             "arm_planning_ms_p95": "<= 100",
+            "arm_out_driving": "0, both checks",
             "check_us_p50": "<= 50",
         },
     }

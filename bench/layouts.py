@@ -29,13 +29,9 @@ Layouts go round the families in order: N = 100 gives 12 or 13 of each. Quick: o
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import subprocess
 import sys
 import tempfile
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -49,7 +45,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(1, str(ROOT / "bench"))
 
-from _report import patience, report  # noqa: E402
+from _launch import launch  # noqa: E402
+from _report import report  # noqa: E402
 
 from agents.control.costmap import Costmap, CostmapSettings  # noqa: E402
 from agents.control.planner import LatticePlanner  # noqa: E402
@@ -442,26 +439,15 @@ def run_layout(layout: Layout, directory: Path) -> Run:
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / f"{layout.name}.yaml"
     path.write_text(yaml.safe_dump(layout.mission(), sort_keys=False))
-    began = time.perf_counter()
-    done = subprocess.run(
-        [sys.executable, "-m", "agents.tools.cli", "launch", str(path), "--json"]
-        + ["--run-dir", str(directory / layout.name)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=patience(400),
-        env=dict(os.environ, COLUMNS="200"),
-    )
-    lines = done.stdout.strip().splitlines()
-    summary = json.loads(lines[-1]) if lines and lines[-1].startswith("{") else {}
-    durations = summary.get("duration_s", {})
+    launched = launch(path, directory / layout.name, 400)
+    summary = launched.summary
     run = Run(
         layout,
-        done.returncode,
-        str(summary.get("outcome", "no report")),
-        str(summary.get("reason", done.stderr[-300:])),
-        float(durations.get("wall", time.perf_counter() - began)),
-        float(durations.get("sim", math.nan)),
+        launched.code,
+        launched.outcome,
+        launched.reason,
+        launched.wall,
+        float(summary.get("duration_s", {}).get("sim", math.nan)),
     )
     run.collisions = int(summary.get("collisions", 0))  # the simulator's contacts
     log = directory / layout.name / f"{layout.name}.mcap"

@@ -2,8 +2,9 @@
 
 - **Free moves** go straight in joint space when that line is clear; otherwise OMPL's
   RRT-Connect plans in the joint box, every state and every edge checked by
-  :class:`~agents.control.collision_model.ArmCollision`, and OMPL's path simplifier shortens
-  and smooths the path.
+  :class:`~agents.control.collision_model.ArmCollision`, and OMPL's rope shortcutting
+  shortens the path (its B-spline smoothing is left out: the timing's spline smooths, and
+  the timed samples are checked).
 - **Lines** (pre-grasp to grasp, lift, retreat): the tool's pose interpolated along the line
   (position linearly, orientation by slerp) every ``line_step``, each solved by IK from the
   one before; a jump of a joint by more than ``max_joint_step`` (a branch change or a
@@ -121,16 +122,15 @@ class ArmPlanner:
     def warm_up(self) -> None:
         """Time a short path: loads what a first plan would (toppra, ~0.5 s) ahead of it."""
         q = 0.5 * (self.arm.lower + self.arm.upper)
-        self.timed([q, q + 0.1])
+        self.timed([q, q + 0.1], checked=False)
 
     # -- checks ----------------------------------------------------------------------------
 
     def edge(self, a: np.ndarray, b: np.ndarray) -> Clearance:
         """The joint-space segment a → b, checked every ``resolution``."""
         for q in _interpolate(a, b, self.resolution)[1:]:
-            result = self.collision.check(q)
-            if not result.free:
-                return result
+            if not self.collision.free(q):
+                return self.collision.check(q)
         return Clearance(True)
 
     def path_clear(self, path: Sequence[np.ndarray]) -> Clearance:
@@ -189,8 +189,7 @@ class ArmPlanner:
 
         def valid(state: object) -> bool:
             checks[0] += 1
-            q = np.array([state[i] for i in range(n)])  # type: ignore[index]
-            return self.collision.check(q).free
+            return self.collision.free([state[i] for i in range(n)])  # type: ignore[index]
 
         setup.setStateValidityChecker(valid)
         information = setup.getSpaceInformation()
@@ -205,8 +204,8 @@ class ArmPlanner:
             raise ArmPlanningError(
                 f"no collision-free arm motion found in {self.planning_time:g} s ({solved})"
             )
-        setup.simplifySolution(0.2 * self.planning_time)
         found = setup.getSolutionPath()
+        og.PathSimplifier(information).ropeShortcutPath(found)
         path = [
             np.array([found.getState(k)[i] for i in range(n)]) for k in range(found.getStateCount())
         ]
@@ -342,13 +341,31 @@ class ArmPlanner:
     # -- timing ----------------------------------------------------------------------------
 
     SHORT = 0.01  # [rad] a two-point path shorter than this is timed without TOPP-RA
+    DENSE = 0.05  # [rad] waypoints this close keep the timing's spline near a free path
 
-    def timed(self, path: Sequence[np.ndarray], *, line: bool = False) -> ArmTrajectory:
+    def timed(
+        self, path: Sequence[np.ndarray], *, line: bool = False, checked: bool = True
+    ) -> ArmTrajectory:
         """The path timed within the limits (TOPP-RA), sampled every ``sample`` [s].
 
-        ``line``: the path is a tool line; it is slowed so that the tool moves no faster
-        than ``line_speed``.
+        ``line``: the path is a tool line (its IK points 2 mm apart, each checked); it is
+        slowed so that the tool moves no faster than ``line_speed``. Otherwise the timing's
+        spline through the waypoints rounds the path's corners: the timed samples are
+        checked (``checked``), and if they touch, the path is timed again through waypoints
+        ``DENSE`` apart, which keep the spline near the checked edges.
+
+        Raises:
+            ArmPlanningError: the timed path still touches, or cannot be timed.
         """
+        if not line and checked:
+            trajectory = self.timed(path, checked=False)
+            if self.path_clear(list(trajectory.q)).free:
+                return trajectory
+            trajectory = self.timed(list(_densified(np.asarray(path), self.DENSE)), checked=False)
+            clear = self.path_clear(list(trajectory.q))
+            if not clear.free:
+                raise ArmPlanningError(f"the timed path leaves the planned one: {clear.reason()}")
+            return trajectory
         points = _distinct(np.asarray(path, dtype=float))
         if len(points) == 1:
             return ArmTrajectory(np.zeros(1), points)
@@ -381,6 +398,13 @@ def _seed_once(ou: object, seed: int) -> None:
     if not _SEEDED:
         ou.RNG.setSeed(seed)  # type: ignore[attr-defined]
         _SEEDED.append(seed)
+
+
+def _densified(points: np.ndarray, step: float) -> np.ndarray:
+    """The path's points with more between them, no joint moving more than ``step``."""
+    parts = [_interpolate(a, b, step)[:-1] for a, b in zip(points, points[1:], strict=False)]
+    dense: np.ndarray = np.vstack([*parts, points[-1:]])
+    return dense
 
 
 def _distinct(points: np.ndarray) -> np.ndarray:

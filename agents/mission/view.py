@@ -51,6 +51,7 @@ from foxglove.messages import (
     PosesInFrame,
     SceneEntity,
     SceneUpdate,
+    SpherePrimitive,
     TextPrimitive,
     TriangleListPrimitive,
     Vector2,
@@ -59,6 +60,7 @@ from foxglove.messages import (
 from foxglove.messages import JointState as FoxgloveJoint
 from pydantic import BaseModel, ConfigDict, ValidationError
 
+from agents.control.collision_model import shape_placements
 from agents.errors import LogError
 from agents.logs.foxglove import (
     FoxgloveMessage,
@@ -193,16 +195,18 @@ def load_scene(path: Path) -> SceneDescription:
         raise LogError(f"{path}: not a scene: {exc.errors()[0]['msg']}") from None
 
 
-def _prism(vertices: list[tuple[float, float]], height: float) -> list[tuple[float, float, float]]:
-    """Triangles (as a flat list of corners) of a polygon extruded from the floor to ``height``."""
+def _prism(
+    vertices: list[tuple[float, float]], top: float, bottom: float = 0.0
+) -> list[tuple[float, float, float]]:
+    """Triangles (as a flat list of corners) of a polygon extruded from ``bottom`` to ``top``."""
     ring = np.asarray(vertices, dtype=np.float64)
-    top = mapbox_earcut.triangulate_float64(ring, np.array([len(ring)], dtype=np.uint32))
+    faces = mapbox_earcut.triangulate_float64(ring, np.array([len(ring)], dtype=np.uint32))
     corners: list[tuple[float, float, float]] = []
-    for z in (0.0, height):
-        corners += [(float(ring[i, 0]), float(ring[i, 1]), z) for i in top]
+    for z in (bottom, top):
+        corners += [(float(ring[i, 0]), float(ring[i, 1]), z) for i in faces]
     for i in range(len(ring)):
         (x0, y0), (x1, y1) = ring[i], ring[(i + 1) % len(ring)]
-        a, b, c, d = (x0, y0, 0.0), (x1, y1, 0.0), (x1, y1, height), (x0, y0, height)
+        a, b, c, d = (x0, y0, bottom), (x1, y1, bottom), (x1, y1, top), (x0, y0, top)
         corners += [a, b, c, a, c, d]
     return corners
 
@@ -638,17 +642,20 @@ class RobotView:
         out: list[tuple[str, str, dict[str, Any]]] = []
         grey = color((150, 150, 160), 0.9)
         for i, spec in enumerate(self.scene.world.obstacles):
+            bottom, top = spec.z_range
+            if spec.z is None and spec.height is None:
+                top = OBSTACLE_HEIGHT  # floor to ceiling: drawn low, to see over
             if isinstance(spec, CircleSpec):
                 cylinder = CylinderPrimitive(
-                    pose=planar_pose(spec.center[0], spec.center[1], 0.0, OBSTACLE_HEIGHT / 2),
-                    size=Vector3(x=2 * spec.radius, y=2 * spec.radius, z=OBSTACLE_HEIGHT),
+                    pose=planar_pose(spec.center[0], spec.center[1], 0.0, (bottom + top) / 2),
+                    size=Vector3(x=2 * spec.radius, y=2 * spec.radius, z=top - bottom),
                     bottom_scale=1.0,
                     top_scale=1.0,
                     color=grey,
                 )
                 out.append(("world", f"obstacle/{i}", {"cylinders": [cylinder]}))
             else:
-                corners = _prism(list(spec.vertices), OBSTACLE_HEIGHT)
+                corners = _prism(list(spec.vertices), top, bottom)
                 triangles = TriangleListPrimitive(
                     pose=planar_pose(0.0, 0.0, 0.0), points=[point3(c) for c in corners], color=grey
                 )
@@ -661,7 +668,56 @@ class RobotView:
             color=color((60, 90, 160), 0.8),
         )
         out.append(("base", "robot/base", {"cubes": [base]}))
-        return out + self._arm_parts()
+        return out + self._arm_parts() + self._collision_parts()
+
+    def _collision_parts(self) -> list[tuple[str, str, dict[str, Any]]]:
+        """The robot file's collision shapes, what planning and the simulator check.
+
+        Each is in the frame it moves with: capsules as a cylinder and two spheres, boxes as
+        cubes.
+        """
+        if self.arm is None or not isinstance(self.config, MobileManipulatorConfig):
+            return []
+        tint = color((220, 60, 60), 0.25)
+        out: list[tuple[str, str, dict[str, Any]]] = []
+        for shape, joint, jointMshape in shape_placements(self.config, self.arm):  # noqa: N806
+            frame = "base" if joint == 0 else f"link{joint}"
+            parts: dict[str, Any]
+            if shape.capsule is not None:
+                radius, length = shape.capsule
+                ends = [jointMshape @ (0.0, 0.0, z, 1.0) for z in (-length / 2, length / 2)]
+                parts = {
+                    "cylinders": [
+                        CylinderPrimitive(
+                            pose=pose(jointMshape),
+                            size=Vector3(x=2 * radius, y=2 * radius, z=length),
+                            bottom_scale=1.0,
+                            top_scale=1.0,
+                            color=tint,
+                        )
+                    ],
+                    "spheres": [
+                        SpherePrimitive(
+                            pose=planar_pose(float(end[0]), float(end[1]), 0.0, float(end[2])),
+                            size=Vector3(x=2 * radius, y=2 * radius, z=2 * radius),
+                            color=tint,
+                        )
+                        for end in ends
+                    ],
+                }
+            else:
+                side = 2 * np.asarray(shape.geometry.halfSide)
+                parts = {
+                    "cubes": [
+                        CubePrimitive(
+                            pose=pose(jointMshape),
+                            size=Vector3(x=side[0], y=side[1], z=side[2]),
+                            color=tint,
+                        )
+                    ]
+                }
+            out.append((frame, f"robot/collision/{shape.name}", parts))
+        return out
 
     def _arm_parts(self) -> list[tuple[str, str, dict[str, Any]]]:
         """One cylinder per link, from its joint's frame to the next (constant in that frame)."""

@@ -122,3 +122,36 @@ def test_obstacle_prisms_cover_the_polygon_exactly(n, dent):
     xs, ys = np.asarray(vertices).T
     shoelace = 0.5 * abs(np.dot(xs, np.roll(ys, 1)) - np.dot(ys, np.roll(xs, 1)))
     assert math.isclose(area, shoelace, rel_tol=1e-9)
+
+
+def test_the_collision_shapes_in_the_scene_lie_where_the_checks_put_them():
+    """Each shape's entity, in the frame /tf gives it, is where ArmCollision places its shape."""
+    from agents.control.collision_model import ArmCollision
+    from kinematics.config import MobileManipulatorConfig
+    from kinematics.frames import quaternion_to_matrix
+
+    mission = load_mission(ROOT / "missions" / "grasp_object.yaml")
+    view = RobotView(SceneDescription.of_mission(mission, swarm_for(mission)))
+    truth = GroundTruth(stamp=1, x=0.0, y=0.0, theta=0.0, speed=0.0)
+    messages = view.of("mm/robuter_ulm/sim/truth", truth.model_dump_json().encode())
+    scene = _decoded(next(m.message for m in messages if m.topic == "/scene"))
+    entities = {e.id: e for e in scene.entities if e.id.startswith("robot/collision/")}
+    assert view.arm is not None and isinstance(view.config, MobileManipulatorConfig)
+    collision = ArmCollision(view.config, view.arm)
+    names = [collision.geometry.geometryObjects[i].name for i in range(len(collision.shapes))]
+    assert set(entities) == {f"robot/collision/{name}" for name in names}
+    world_M_base = np.eye(4)
+    world_M_base[2, 3] = view.base_height
+    for q in np.random.default_rng(3).uniform(view.arm.lower, view.arm.upper, (20, 6)):
+        collision.check(q)  # places every shape, the base at the origin
+        links = [world_M_base @ view.base_M_mount @ link for link in view.arm.link_poses(q)]
+        for i, name in enumerate(names):
+            e = entities[f"robot/collision/{name}"]
+            frame = world_M_base if e.frame_id == "base" else links[int(e.frame_id[4:]) - 1]
+            primitive = (e.cylinders or e.cubes)[0]
+            p, o = primitive.pose.position, primitive.pose.orientation
+            local = np.eye(4)
+            local[:3, :3] = quaternion_to_matrix((o.x, o.y, o.z, o.w))
+            local[:3, 3] = (p.x, p.y, p.z)
+            world_M_shape = collision.geometry_data.oMg[i].homogeneous
+            assert np.allclose(frame @ local, world_M_shape, atol=1e-6), name
