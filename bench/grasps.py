@@ -17,10 +17,13 @@ write them:
 
 Every other mission gives no orientation (the robot chooses the grasp); the others give one
 as a user would: on a table the paper's grasp orientation turned about the world z as the
-setup is (as ``bench/layouts.py`` does), on the shelf and the post from the open front, 30
-degrees down, the fingers level. ``fenced`` and ``wall`` always choose: a user's own grasp
-there, 45 degrees down through the open side or toward the wall, passed the feasibility test
-in 4 and 1 of 6 worlds, the robot's own in 6 of 6. Each runs through ``mobman launch FILE
+setup is (as ``bench/layouts.py`` does), on the post from the front, 30 degrees down, the
+fingers level. ``fenced``, ``wall`` and ``shelf`` always choose: a user's own grasp there, 45
+degrees down through the open side or toward the wall, passed the feasibility test in 4 and 1
+of 6 worlds, the robot's own in 6 of 6; on a shelf, 30 degrees down from the open front was
+refused in 1 of 7 worlds (rightly: under a board 0.16 m above the cube the wrist or the
+forearm comes within 1.1 cm of the board, under the 2 cm margin, at any pre-grasp back-off
+from 3 to 10 cm), so a feasible label for it would be a guess. Each runs through ``mobman launch FILE
 --json`` (seven processes, real Zenoh).
 
 Counted: accomplished, refused (exit 3, nothing moved), arm and base contacts from the
@@ -57,7 +60,7 @@ sys.path.insert(1, str(ROOT / "bench"))
 from _launch import launch  # noqa: E402
 from _report import report  # noqa: E402
 
-from agents.control.collision_model import ArmCollision, deck_height  # noqa: E402
+from agents.control.collision_model import ArmCollision, HeldObject, deck_height  # noqa: E402
 from agents.control.grasping import GraspTest, box_grasps  # noqa: E402
 from agents.errors import ArmPlanningError  # noqa: E402
 from agents.logs import iter_log  # noqa: E402
@@ -73,7 +76,7 @@ from kinematics.frames import matrix_to_euler  # noqa: E402
 FAMILIES = ("table", "shelf", "fenced", "wall", "floor", "low_board", "closed_box")
 IMPOSSIBLE = {"low_board", "closed_box"}
 QUICK = ("table", "shelf", "low_board")  # the tests' run: one of each kind of world
-CHOSEN_ONLY = {"fenced", "wall"}  # a user's own orientation there is mostly out of reach
+CHOSEN_ONLY = {"fenced", "wall", "shelf"}  # a user's own orientation there may be refused
 ROBOT = ROOT / "configs" / "robuter_ulm.yaml"
 CUBE = 0.04  # [m]
 START_ARM = {
@@ -393,7 +396,7 @@ class Run:
 
 
 class LogCheck:
-    """This bench's own judge of a log: the arm and the footprint at every logged pose."""
+    """This bench's own judge of a log: the arm, what it holds, the footprint, at every pose."""
 
     def __init__(self, layout: Layout) -> None:
         """The robot file's collision model in the layout's world."""
@@ -421,6 +424,7 @@ class LogCheck:
         joints: list[tuple[float, np.ndarray]] = []
         moves: list[tuple[float, dict[str, Any]]] = []
         replies: list[tuple[float, str]] = []
+        held: tuple[float, str] | None = None  # when the gripper closed on what
         for message in iter_log(log):
             if message.key.endswith("/sim/joints"):
                 state = json.loads(message.data)
@@ -434,12 +438,20 @@ class LogCheck:
                     run.sent = Pose3D.model_validate(envelope["content"]["target"]).matrix()
                 elif kind in ("ArmInPosition", "CloseGripper"):
                     replies.append((at, kind))
+                elif kind == "GripperClosed" and envelope["content"].get("held") and held is None:
+                    held = (at, envelope["content"]["held"])
         if not joints or not len(truth):
             return
-        in_contact = out = False
+        in_contact = out = holding = False
         for t, q in joints:  # the arm where it was, the base where it was then
             i = min(len(truth) - 1, int(np.searchsorted(truth[:, 0], t)))
-            self.collision.place(Pose2D(*truth[i, 1:]))
+            base = Pose2D(*truth[i, 1:])
+            if held is not None and t >= held[0] and not holding:  # from here it rides along
+                holding = True
+                obj = next(o for o in self.world.objects if o.name == held[1])
+                eeMobject = np.linalg.inv(self.manipulator.ee_pose(base, q)) @ obj.pose()  # noqa: N806
+                self.collision.hold(HeldObject(obj.name, tuple(obj.size), eeMobject))
+            self.collision.place(base)
             touching = not self.collision.check(q).free
             if touching and not in_contact:
                 run.own_arm_contacts += 1
@@ -568,8 +580,14 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=23)
     parser.add_argument("--quick", action="store_true", help=f"one layout of {', '.join(QUICK)}")
     parser.add_argument("--keep", type=Path, help="keep the missions and their runs here")
+    parser.add_argument("--families", help=f"comma-separated, of {','.join(FAMILIES)}")
     args = parser.parse_args()
     families = QUICK if args.quick else FAMILIES
+    if args.families:
+        families = tuple(args.families.split(","))
+        unknown = set(families) - set(FAMILIES)
+        if unknown:
+            parser.error(f"unknown families {sorted(unknown)}; known: {', '.join(FAMILIES)}")
     count = len(families) if args.quick else args.n
     worlds = Worlds(np.random.default_rng(args.seed))
     layouts = [  # round the families; every other mission gives the grasp's orientation
@@ -599,8 +617,8 @@ def main() -> None:
         "quick": args.quick,
         "seed": args.seed,
         "missions": count,
-        "feasible_accomplished_rate": round(sum(r.good for r in feasible) / len(feasible), 3),
-        "impossible_refused_rate": round(sum(r.good for r in impossible) / len(impossible), 3),
+        "feasible_accomplished_rate": _rate(feasible),
+        "impossible_refused_rate": _rate(impossible),
         "chosen_accomplished_rate": _rate([r for r in feasible if r.layout.target is None]),
         "given_accomplished_rate": _rate([r for r in feasible if r.layout.target is not None]),
         "arm_contacts": sum(r.arm_contacts for r in runs),
