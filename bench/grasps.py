@@ -23,8 +23,8 @@ degrees down through the open side or toward the wall, passed the feasibility te
 of 6 worlds, the robot's own in 6 of 6; on a shelf, 30 degrees down from the open front was
 refused in 1 of 7 worlds (rightly: under a board 0.16 m above the cube the wrist or the
 forearm comes within 1.1 cm of the board, under the 2 cm margin, at any pre-grasp back-off
-from 3 to 10 cm), so a feasible label for it would be a guess. Each runs through ``mobman launch FILE
---json`` (seven processes, real Zenoh).
+from 3 to 10 cm), so a feasible label for it would be a guess. Each runs through
+``mobman launch FILE --json`` (seven processes, real Zenoh).
 
 Counted: accomplished, refused (exit 3, nothing moved), arm and base contacts from the
 simulator and again from the log by this bench's own check (the robot file's collision model
