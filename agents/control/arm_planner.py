@@ -2,9 +2,10 @@
 
 - **Free moves** go straight in joint space when that line is clear; otherwise OMPL's
   RRT-Connect plans in the joint box, every state and every edge checked by
-  :class:`~agents.control.collision_model.ArmCollision`, and OMPL's rope shortcutting
-  shortens the path (its B-spline smoothing is left out: the timing's spline smooths, and
-  the timed samples are checked).
+  :class:`~agents.control.collision_model.ArmCollision` (three times coarser than
+  ``resolution``: the path found is then checked at ``resolution``, and searched for again
+  at it if it touches), and OMPL's rope shortcutting shortens the path (its B-spline
+  smoothing is left out: the timing's spline smooths, and the timed samples are checked).
 - **Lines** (pre-grasp to grasp, lift, retreat): the tool's pose interpolated along the line
   (position linearly, orientation by slerp) every ``line_step``, each solved by IK from the
   one before; a jump of a joint by more than ``max_joint_step`` (a branch change or a
@@ -160,17 +161,22 @@ class ArmPlanner:
         if self.edge(start, goal).free:
             self.last = PlanReport("direct", time.perf_counter() - begin, 0, 2)
             return [start, goal]
-        path, checks = self._rrt_connect(start, goal, seed)
-        self.last = PlanReport("RRTConnect", time.perf_counter() - begin, checks, len(path))
-        return path
-
-    def _rrt_connect(
-        self, start: np.ndarray, goal: np.ndarray, seed: int
-    ) -> tuple[list[np.ndarray], int]:
-        """OMPL RRT-Connect in the joint box, then OMPL's simplifier."""
         at_start = self.collision.check(start)
         if not at_start.free:
             raise ArmPlanningError(f"the start collides: {at_start.reason()}")
+        path, checks = self._rrt_connect(start, goal, seed, self.LAZY * self.resolution)
+        if not self.path_clear(path).free:  # the coarse search missed a touch: search finely
+            path, more = self._rrt_connect(start, goal, seed, self.resolution)
+            checks += more
+        self.last = PlanReport("RRTConnect", time.perf_counter() - begin, checks, len(path))
+        return path
+
+    LAZY = 3.0  # the search checks edges this many times coarser; its path is checked finely
+
+    def _rrt_connect(
+        self, start: np.ndarray, goal: np.ndarray, seed: int, resolution: float
+    ) -> tuple[list[np.ndarray], int]:
+        """OMPL RRT-Connect, edges checked every ``resolution`` [rad]; rope shortcutting."""
         from ompl import base as ob
         from ompl import geometric as og
         from ompl import util as ou
@@ -193,7 +199,7 @@ class ArmPlanner:
 
         setup.setStateValidityChecker(valid)
         information = setup.getSpaceInformation()
-        information.setStateValidityCheckingResolution(self.resolution / space.getMaximumExtent())
+        information.setStateValidityCheckingResolution(resolution / space.getMaximumExtent())
         a, b = space.allocState(), space.allocState()
         for i in range(n):
             a[i], b[i] = float(start[i]), float(goal[i])
