@@ -17,14 +17,19 @@ write them:
 
 Every other mission gives no orientation (the robot chooses the grasp); the others give one
 as a user would: on a table the paper's grasp orientation turned about the world z as the
-setup is (as ``bench/layouts.py`` does), on the post from the front, 30 degrees down, the
-fingers level. ``fenced``, ``wall`` and ``shelf`` always choose: a user's own grasp there, 45
-degrees down through the open side or toward the wall, passed the feasibility test in 4 and 1
-of 6 worlds, the robot's own in 6 of 6; on a shelf, 30 degrees down from the open front was
-refused in 1 of 7 worlds (rightly: under a board 0.16 m above the cube the wrist or the
-forearm comes within 1.1 cm of the board, under the 2 cm margin, at any pre-grasp back-off
-from 3 to 10 cm), so a feasible label for it would be a guess. Each runs through
-``mobman launch FILE --json`` (seven processes, real Zenoh).
+setup is (as ``bench/layouts.py`` does), on the shelf and the post from the open front, 30
+degrees down, the fingers level. ``fenced`` and ``wall`` always choose: a user's own grasp
+there, 45 degrees down through the open side or toward the wall, passed the feasibility test
+in 4 and 1 of 6 worlds, the robot's own in 6 of 6. Each runs through ``mobman launch FILE
+--json`` (seven processes, real Zenoh).
+
+A family's parameters do not make every world of it graspable: under a shelf's board 0.15 m
+above the cube the ULM arm's forearm or wrist comes within the margin of the board at every
+tilted approach, and a level one is out of its joint limits. So a world of a feasible family
+that the robot refuses (exit 3, nothing moved) is searched again by this bench, wider than
+the robot searches (:func:`wider_search`); if no grasp turns up, the world counts as one
+without a grasp (listed with the reason, and with the impossible ones), else as the robot's
+failure.
 
 Counted: accomplished, refused (exit 3, nothing moved), arm and base contacts from the
 simulator and again from the log by this bench's own check (the robot file's collision model
@@ -61,10 +66,10 @@ from _launch import launch  # noqa: E402
 from _report import report  # noqa: E402
 
 from agents.control.collision_model import ArmCollision, HeldObject, deck_height  # noqa: E402
-from agents.control.grasping import GraspTest, box_grasps  # noqa: E402
+from agents.control.grasping import GraspCandidate, GraspTest, box_grasps  # noqa: E402
 from agents.errors import ArmPlanningError  # noqa: E402
 from agents.logs import iter_log  # noqa: E402
-from agents.mission.file import load_mission  # noqa: E402
+from agents.mission.file import PoseSpec, load_mission  # noqa: E402
 from agents.mission.record import BaseRecord  # noqa: E402
 from agents.robot.protocol import Pose3D  # noqa: E402
 from agents.robot.settings import MapSettings  # noqa: E402
@@ -76,7 +81,7 @@ from kinematics.frames import matrix_to_euler  # noqa: E402
 FAMILIES = ("table", "shelf", "fenced", "wall", "floor", "low_board", "closed_box")
 IMPOSSIBLE = {"low_board", "closed_box"}
 QUICK = ("table", "shelf", "low_board")  # the tests' run: one of each kind of world
-CHOSEN_ONLY = {"fenced", "wall", "shelf"}  # a user's own orientation there may be refused
+CHOSEN_ONLY = {"fenced", "wall"}  # a user's own orientation there is mostly out of reach
 ROBOT = ROOT / "configs" / "robuter_ulm.yaml"
 CUBE = 0.04  # [m]
 START_ARM = {
@@ -379,10 +384,12 @@ class Run:
     check_us: float = math.nan  # [us] per configuration
     notes: list[str] = field(default_factory=list)
 
+    no_grasp: str | None = None  # the bench's wider search found no grasp either: why
+
     @property
     def impossible(self) -> bool:
-        """A family the robot must refuse."""
-        return self.layout.family in IMPOSSIBLE
+        """A family the robot must refuse, or a world where the wider search finds no grasp."""
+        return self.layout.family in IMPOSSIBLE or self.no_grasp is not None
 
     @property
     def good(self) -> bool:
@@ -393,6 +400,42 @@ class Run:
             self.base_contacts + self.arm_contacts + self.own_arm_contacts + self.own_base_contacts
         ) + (self.out_driving + self.own_out_driving)
         return self.outcome == "accomplished" and touched == 0
+
+
+def wider_search(layout: Layout) -> str | None:
+    """The bench's own search for a grasp of a refused world: None if one passes, else why.
+
+    Wider than the robot's: every grasp of :func:`box_grasps` (or the given orientation), up
+    to 12 base placements of 400 IK each per grasp (the robot: 6 of 150), every IK seed at
+    each, with the arm's margin (the robot adds ``grasp_slack``), from the base's start.
+    """
+    world = layout.world()
+    config = load_yaml(ROBOT, MobileManipulatorConfig)
+    settings = MapSettings(robot_config=ROBOT, obstacles=world.obstacles, objects=world.objects)
+    manipulator, _ = settings.load()
+    arm = settings.arm_planner(manipulator)
+    obj = world.objects[0]
+    test = GraspTest(manipulator, arm, 0.10, obj.name, world.support_name(obj.name))
+    grasps = (
+        box_grasps(obj.pose(), obj.size, 0.08, config.gripper.axis, toward=(0.0, 0.0))
+        if layout.target is None
+        else [GraspCandidate("given", PoseSpec.model_validate(layout.target).matrix())]
+    )
+    obstacles = [o.obstacle() for o in world.obstacles]
+    reasons: dict[str, int] = {}
+    for grasp in grasps:
+        placement = manipulator.place_base(
+            grasp.worldMee, obstacles, Pose2D(), approach=0.10, solutions=12, max_ik=400
+        )
+        for pose, q in placement.options if placement.success else ():
+            try:
+                test.motion(grasp.worldMee, pose, q)
+                return None
+            except ArmPlanningError as exc:
+                reasons[str(exc)] = reasons.get(str(exc), 0) + 1
+        if not placement.success:
+            reasons[placement.reason] = reasons.get(placement.reason, 0) + 1
+    return max(reasons, key=lambda r: reasons[r]) if reasons else "no grasp to try"
 
 
 class LogCheck:
@@ -611,8 +654,12 @@ def main() -> None:
                 f"{run.deviation * 1e3:.2f} mm; {run.reason[:160]} {' '.join(run.notes)[:200]}",
                 flush=True,
             )
+    for run in runs:  # a refused world of a feasible family: does any grasp exist?
+        if run.layout.family not in IMPOSSIBLE and run.code == 3 and run.moved < 0.01:
+            run.no_grasp = wider_search(run.layout)
     feasible = [r for r in runs if not r.impossible]
     impossible = [r for r in runs if r.impossible]
+    no_grasp = [r for r in runs if r.no_grasp is not None]
     figures: dict[str, Any] = {
         "quick": args.quick,
         "seed": args.seed,
@@ -647,6 +694,9 @@ def main() -> None:
             for family in families
             if (of := [r for r in runs if r.layout.family == family])
         },
+        "worlds_without_a_grasp": [  # of feasible families: refused, the wider search agrees
+            {"mission": r.layout.name, "reason": str(r.no_grasp)[:300]} for r in no_grasp
+        ],
         "failures": [
             {"mission": r.layout.name, "exit": r.code, "reason": r.reason[:300], "notes": r.notes}
             for r in runs
