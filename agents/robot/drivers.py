@@ -74,7 +74,10 @@ class ArmDriver(ABC):
     def follow(self, times: np.ndarray, path: np.ndarray) -> None:
         """Follow joint angles ``path`` (N, n) [rad] at ``times`` (N,) [s] from now.
 
-        Checked by the caller: within the limits and the speeds, the times increasing.
+        Checked by the caller: within the limits and the speeds, the times increasing, the
+        first point where the arm is. A trajectory that reaches the arm after its stamp starts
+        on arrival: skipping ahead to "where it should be by now" would take the joints there
+        each at its own speed, off the path that was checked.
         """
 
     @abstractmethod

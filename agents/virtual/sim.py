@@ -697,8 +697,10 @@ class SimAgent(Agent):
         # nothing yet catch what comes between them, at each step until they stop
         if sim.arm is not None and (joints := self._joints.get()) is not self._applied["arm"]:
             self._applied["arm"] = joints
-            if joints is not None and joints.times:
-                sim.arm.follow(joints.stamp, np.array(joints.times), np.array(joints.path))
+            if joints is not None and joints.times:  # late (a loaded bus): start on arrival,
+                # where the arm is, rather than chase a point ahead off the path checked
+                start = max(joints.stamp, now)
+                sim.arm.follow(start, np.array(joints.times), np.array(joints.path))
             elif joints is not None:
                 sim.arm.command_positions(np.array(joints.q))
         if sim.gripper is not None and (grip := self._gripper.get()) is not None:
