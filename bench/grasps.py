@@ -74,6 +74,7 @@ from agents.mission.record import BaseRecord  # noqa: E402
 from agents.robot.protocol import Pose3D  # noqa: E402
 from agents.robot.settings import MapSettings  # noqa: E402
 from agents.robot.world import WorldSpec  # noqa: E402
+from agents.virtual.sim import STREAM_RATES  # noqa: E402
 from kinematics import MobileManipulator, Pose2D  # noqa: E402
 from kinematics.config import MobileManipulatorConfig, load_yaml  # noqa: E402
 from kinematics.frames import matrix_to_euler  # noqa: E402
@@ -84,6 +85,7 @@ QUICK = ("table", "shelf", "low_board")  # the tests' run: one of each kind of w
 CHOSEN_ONLY = {"fenced", "wall"}  # a user's own orientation there is mostly out of reach
 ROBOT = ROOT / "configs" / "robuter_ulm.yaml"
 CUBE = 0.04  # [m]
+TRUTH_PERIOD = 2.5 / STREAM_RATES["truth"]  # [s] the ground truth's samples, with room
 START_ARM = {
     "pose": {
         "position": [51.63, -10.85, 66.5],
@@ -499,7 +501,10 @@ class LogCheck:
             if touching and not in_contact:
                 run.own_arm_contacts += 1
             in_contact = touching
-            driving = i > 0 and float(np.abs(truth[i, 1:] - truth[i - 1, 1:]).max()) > 1e-5
+            # the truth is said again only when it changes: a gap before a changed sample is
+            # a base at rest, which set off at most one period before that sample
+            moved = i > 0 and float(np.abs(truth[i, 1:] - truth[i - 1, 1:]).max()) > 1e-5
+            driving = moved and truth[i, 0] - t <= TRUTH_PERIOD
             beyond = driving and self.collision.beyond_footprint(q)[0] > 0.001
             if beyond and not out:
                 run.own_out_driving += 1
