@@ -14,7 +14,8 @@ robot second, and their sum (``cpu_per_robot_s_total``); of an idle swarm (``lau
 <= 0.1). ``--against CHECKOUT`` measures another checkout's ``mobman`` (its ``.venv``) the same
 way in the same run, from outside the processes: ``--cpu-runs`` missions each at
 ``--cpu-speed`` (2, as the figures before this bench were taken) and an idle swarm each,
-alternating, and reports the ratios before / after.
+alternating, each checkout with its own paper mission and ``grasp_near`` (an older one may
+not read the newer schema), and reports the ratios before / after.
 
 ``--view``: every other run with the live Foxglove view (``launch --view``) and a WebSocket
 client subscribed to every channel it advertises, as Foxglove would be; the runs alternate so
@@ -126,7 +127,8 @@ def idle_swarm(seconds: float, folder: Path) -> dict[str, float]:
 def external(checkout: Path, speed: float, idle_seconds: float, folder: Path) -> dict[str, Any]:
     """One checkout's mission and idle swarm, measured from /proc around its output's lines."""
     mobman = str(checkout / ".venv" / "bin" / "mobman")
-    mission = str(ROOT / "missions" / "grasp_object.yaml")
+    # each checkout's own paper mission: an older one may not read the newer file's schema
+    mission = str(checkout / "missions" / "grasp_object.yaml")
     sampler, lines = run_marked(
         [mobman, "launch", mission, "--speed", str(speed)],
         {
@@ -140,7 +142,7 @@ def external(checkout: Path, speed: float, idle_seconds: float, folder: Path) ->
     robot_s = float(found.group(1)) if found else float("nan")
     cpu = sampler.between("mission", "outcome") if "outcome" in sampler.marks else {}
     idle, _ = run_marked(
-        [mobman, "launch", str(ROOT / "missions" / "grasp_near.yaml"), "--idle"],
+        [mobman, "launch", str(checkout / "missions" / "grasp_near.yaml"), "--idle"],
         {"idle": lambda line: "idle: missions from" in line},
         cwd=str(folder),
         stop_after=idle_seconds + 2.0,
