@@ -62,8 +62,11 @@ def test_the_world_waits_for_a_late_command_then_the_watchdog_stops_the_base(dri
     while world.base.driven and time.monotonic() < deadline:  # the wait: COMMANDER_WAIT, once
         time.sleep(0.02)
     assert time.monotonic() - seen_holding > COMMANDER_WAIT / 2  # seen a poll or two late
-    assert world.time > held + sim.command_timeout  # it waited once, then went on...
-    assert not world.base.driven  # ...and the motor driver's watchdog stopped the wheels
+    assert world.time > held  # it waited once, then went on...
+    assert not world.base.driven  # ...and the motor driver's watchdog stopped the wheels,
+    # counted from the command's arrival in simulation time (a loaded machine sees it sooner
+    # after the hold than a free one: the world goes on more slowly between two looks)
+    assert world.time >= sim._wheels_at + sim.command_timeout
     assert sim.status().counters.get("commander_waits_timed_out") == 1
 
 
