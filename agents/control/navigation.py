@@ -126,37 +126,25 @@ def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: floa
 
 
 def twist_poses(
-    twist: np.ndarray,
-    horizon: float,
-    samples: int = 10,
-    straight: bool = False,
-    stops: tuple[float, float] = (math.inf, math.inf),
+    twist: np.ndarray, horizon: float, samples: int = 10, straight: bool = False
 ) -> np.ndarray:
     """Poses (samples, 3) in the base frame of holding ``twist`` (vx, vy, wz) for ``horizon`` [s].
 
     Exact for a constant twist (the arc, or the line). ``straight``: the translation holds its
     direction in the world while the base turns, as a holonomic base re-aiming at its carrot
-    every period does (and as the planner swept it). ``stops`` (move, turn) [s]: the
-    translation and the rotation each end at their own time, as a command that aims at a
-    distance and a heading does: an arc while both go on, then a line or a turn in place.
+    every period does (and as the planner swept it).
     """
     vx, vy, wz = (float(v) for v in twist)
     t = np.linspace(horizon / samples, horizon, samples)
-    moving, turning = np.minimum(t, stops[0]), np.minimum(t, stops[1])
-    theta = wz * turning
+    theta = wz * t
     if straight or abs(wz) < 1e-9:
-        return np.column_stack([vx * moving, vy * moving, theta])
-    both = np.minimum(moving, turning)  # the arc, while both go on
-    sin, cos = np.sin(wz * both), np.cos(wz * both)
+        return np.column_stack([vx * t, vy * t, theta])
+    sin, cos = np.sin(theta), np.cos(theta)
     x = (vx * sin - vy * (1 - cos)) / wz
     y = (vx * (1 - cos) + vy * sin) / wz
-    on = moving - both  # then straight on in the heading the turn ended at
-    x += (vx * cos - vy * sin) * on
-    y += (vx * sin + vy * cos) * on
     return np.column_stack([x, y, theta])
 
 
-APPROACH_LEAD = 0.15  # [m] a differential base's aim on its last leg, ahead along it
 TURN_GAIN = math.radians(3.0)  # [rad] progress of a turn at the goal within the patience
 
 
@@ -191,7 +179,6 @@ class _Track:
     s: np.ndarray  # (N,) [m] along the path
     goal: Pose2D
     corners: np.ndarray  # indices where the path bends by more than a few degrees
-    cusps: np.ndarray  # indices where a differential base changes from forward to back (or on)
 
     @classmethod
     def of(cls, path: Sequence[Pose2D], holonomic: bool, spacing: float = 0.025) -> _Track:
@@ -225,7 +212,6 @@ class _Track:
             np.concatenate([[0.0], np.cumsum(steps)]),
             path[-1],
             np.nonzero(bends)[0] + 1,
-            np.nonzero(np.diff(direction))[0],
         )
 
     @property
@@ -339,7 +325,7 @@ class PathFollower:
         # the base where the planner did not check the footprint
         last_leg = not (track.corners > self._index).any()
         if distance < s.approach and last_leg:
-            twist, reach = self._approach(pose, to_goal, distance)
+            twist, reach = self._approach(to_goal, distance)
         else:
             twist, reach = self._pursue(pose, points)
         return self._checked(twist, reach, points, now, pose)
@@ -391,13 +377,8 @@ class PathFollower:
         w = min(self.settings.gain * 2 * abs(error), brake, lim.max_turn)
         return np.array([0.0, 0.0, math.copysign(w, error)])
 
-    def _approach(
-        self, pose: Pose2D, to_goal: Pose2D, distance: float
-    ) -> tuple[np.ndarray, _Reach]:
-        """Straight at the goal, slowing as it nears (the last ``approach`` metres).
-
-        A differential base aims along its last leg (:meth:`_beyond_goal`), aligned first.
-        """
+    def _approach(self, to_goal: Pose2D, distance: float) -> tuple[np.ndarray, _Reach]:
+        """Straight at the goal, slowing as it nears (the last ``approach`` metres)."""
         s, lim = self.settings, self.limits
         brake = math.sqrt(lim.max_acceleration * distance)  # half the braking: room to stop
         speed = min(lim.max_speed, s.gain * distance, brake)
@@ -408,51 +389,13 @@ class PathFollower:
             twist = np.array([speed * math.cos(bearing), speed * math.sin(bearing), w])
             return twist, (distance, abs(heading))
         reverse = math.cos(bearing) < 0 and abs(wrap_angle(to_goal.theta)) < math.pi / 2
-        aim = self._beyond_goal(pose, distance)
-        if aim is not None:  # along the last leg, as the planner swept it
-            along, local = aim
-            speed = min(speed, s.gain * along)
-            bearing = math.atan2(local.y, local.x)
-            reverse = math.cos(bearing) < 0
         if reverse:  # the goal is behind and faces the way we face: back into it
             bearing = wrap_angle(bearing + math.pi)
-        # along the leg, turned to it in place first (as the planner swept the leg), then kept
-        limit = math.radians(30) if aim is None else 2 * s.aligned
-        if abs(bearing) > limit or (self._aligning and abs(bearing) > s.aligned):
-            self._aligning = aim is not None
+        if abs(bearing) > math.radians(30):
             return self._turn(bearing), (0.0, abs(bearing))
-        self._aligning = False
         w = float(np.clip(s.gain * 2 * bearing, -lim.max_turn, lim.max_turn))
         v = speed * math.cos(bearing)
         return np.array([-v if reverse else v, 0.0, w]), (distance, abs(bearing))
-
-    def _beyond_goal(self, pose: Pose2D, distance: float) -> tuple[float, Pose2D] | None:
-        """A differential base's aim on its last leg: (distance to go along it [m], aim).
-
-        The aim is the point ``APPROACH_LEAD`` ahead of the base's foot on the leg's line, in
-        the base frame. Aimed at the goal itself, the bearing swings wide as the base nears it
-        a centimetre or two to the side, and the base turns in place there (out of the way the
-        planner swept, into a shelf beside the goal); aimed along the leg (on past the goal),
-        the heading holds the leg's and the side error closes as it drives. None once at the
-        goal's side or past it (straight at the goal for the last centimetres), or where the
-        leg is too short to say.
-        """
-        track = self._track
-        assert track is not None
-        if len(track.s) < 2:
-            return None
-        u = track.xy[-1] - track.xy[-2]
-        norm = float(np.hypot(*u))
-        if norm < 1e-9:
-            return None
-        u = u / norm  # the way the base travels along the leg (forward or backing)
-        goal = track.xy[-1]
-        along = float(np.dot(goal - (pose.x, pose.y), u))
-        if along <= self.settings.position_tolerance or along < 0.5 * distance:
-            return None
-        aim = goal - (along - APPROACH_LEAD) * u  # ahead of the base's foot on the line
-        local = pose.inverse().transform_point(aim[None])[0]
-        return along, Pose2D(float(local[0]), float(local[1]), 0.0)
 
     def _pursue(self, pose: Pose2D, points: np.ndarray) -> tuple[np.ndarray, _Reach]:
         """Regulated pure pursuit of the carrot ``lookahead`` ahead."""
@@ -464,9 +407,6 @@ class PathFollower:
         corner = track.corners[track.corners > self._index + 1]  # not past the next bend
         if len(corner) and corner[0] < carrot:
             carrot = int(corner[0])
-        cusp = track.cusps[track.cusps > self._index]  # a change of direction is reached
-        if len(cusp) and cusp[0] < carrot:
-            carrot = int(cusp[0])
         local = pose.inverse().transform_point(track.xy[carrot][None])[0]
         cx, cy = float(local[0]), float(local[1])
         speed = lim.max_speed * self._nearness(points)
@@ -498,8 +438,7 @@ class PathFollower:
         w = v * curvature
         if abs(w) > lim.max_turn:
             v, w = v * lim.max_turn / abs(w), math.copysign(lim.max_turn, w)
-        # the arc to the carrot turns the base twice the bearing, all the way there
-        return np.array([sign * v, 0.0, w]), (math.sqrt(distance2), 2.0 * abs(bearing))
+        return np.array([sign * v, 0.0, w]), (math.sqrt(distance2), abs(bearing))
 
     def _nearness(self, points: np.ndarray) -> float:
         """The speed factor [0.25, 1] from the footprint's distance to the nearest point."""
@@ -518,21 +457,12 @@ class PathFollower:
         zero = np.zeros((1, 1))
         return float(rectangle_clearance(self.footprint, zero, zero, zero, points)[0])
 
-    def safe(
-        self,
-        twist: np.ndarray,
-        points: np.ndarray,
-        horizon: float | None = None,
-        stops: tuple[float, float] = (math.inf, math.inf),
-    ) -> float:
-        """The clearance [m] left by holding ``twist`` for ``horizon`` [s] (inf: nothing near).
-
-        ``stops`` (move, turn) [s]: when its translation and its rotation end (twist_poses).
-        """
+    def safe(self, twist: np.ndarray, points: np.ndarray, horizon: float | None = None) -> float:
+        """The clearance [m] left by holding ``twist`` for ``horizon`` [s] (inf: nothing near)."""
         if not len(points) or not np.any(twist):
             return math.inf
         horizon = self.settings.horizon if horizon is None else horizon
-        poses = twist_poses(twist, horizon, straight=self.holonomic, stops=stops)
+        poses = twist_poses(twist, horizon, straight=self.holonomic)
         return float(
             rectangle_clearance(
                 self.footprint, poses[None, :, 0], poses[None, :, 1], poses[None, :, 2], points
@@ -545,18 +475,16 @@ class PathFollower:
         """``twist`` if holding it until it has done ``reach`` keeps clear of every point.
 
         ``reach`` (distance [m], turn [rad]) is what the command aims at (the carrot, the
-        goal, a heading): its translation is checked until it has gone the distance, its
-        rotation until it has done the turn (not the turn held on for as long as the drive
-        takes), at least a tenth of a second and at most ``horizon`` ahead in all; a blocked
-        command becomes a stop, and a recovery if it stays blocked. Closer than
+        goal, a heading), checked at least a tenth of a second and at most ``horizon`` ahead;
+        a blocked command becomes a stop, and a recovery if it stays blocked. Closer than
         ``stop_clearance`` already, a command that only opens the gap passes (a way out).
         """
         s = self.settings
         distance, turn = reach
         speed, rate = math.hypot(twist[0], twist[1]), abs(float(twist[2]))
-        times = (distance / speed if speed > 1e-9 else 0.0, turn / rate if rate > 1e-9 else 0.0)
+        times = [distance / speed if speed > 1e-9 else 0.0, turn / rate if rate > 1e-9 else 0.0]
         horizon = float(np.clip(max(times), 0.1, s.horizon))
-        clearance = self.safe(twist, points, horizon, stops=times)
+        clearance = self.safe(twist, points, horizon)
         if clearance >= s.stop_clearance or clearance > self._clearance_now(points):
             self._blocked_since = None
             return twist

@@ -12,7 +12,6 @@ from agents.control.navigation import (
     PathFollower,
     points_from_ranges,
     rectangle_clearance,
-    twist_poses,
 )
 from agents.control.planner import LatticePlanner
 from agents.robot.world import WorldSpec
@@ -112,49 +111,6 @@ def test_the_last_corner_before_the_goal_is_not_cut():
     assert min(pose.distance(Pose2D(2.0, 0.0, 0.0)) for pose in track) < 0.04
 
 
-SHELF = [  # a shelf (bench/grasps.py's shelf_007) and its two panels, south of the goal
-    {
-        "type": "polygon",
-        "vertices": [[-1.152, -2.903], [-1.251, -3.291], [-0.476, -3.488], [-0.377, -3.101]],
-        "height": 0.645,
-    },
-    {
-        "type": "polygon",
-        "vertices": [[-0.377, -3.101], [-0.476, -3.488], [-0.457, -3.493], [-0.358, -3.105]],
-        "height": 1.026,
-    },
-    {
-        "type": "polygon",
-        "vertices": [[-1.172, -2.898], [-1.271, -3.286], [-1.251, -3.291], [-1.152, -2.903]],
-        "height": 1.026,
-    },
-]
-
-
-def test_a_differential_base_backs_into_a_goal_beside_a_shelf_along_the_planned_leg():
-    """HMRA's path: past the goal, then 0.19 m back to it, the last leg not on the base's
-    heading. Aimed at the goal, the pursuit's arc (and, nearer, a turn in place toward it) swept
-    the rear corner into the shelf's panel and the base gave up 0.17 m short; it turns at the
-    change of direction, backs along the leg, and turns to the goal's heading there."""
-    path = [
-        Pose2D(),
-        Pose2D(0.1133, -2.5178, -1.52583),
-        Pose2D(-0.4867, -2.5178, -math.pi),
-        Pose2D(-0.3162, -2.6078, 2.92699),
-    ]
-    track: list[Pose2D] = []
-    follower, robot, least = drive(SHELF, path[-1], path=path, track=track)
-    assert follower.status is NavigationStatus.REACHED, follower.reason
-    assert robot.base.pose.distance(path[-1]) <= 0.03
-    assert least > 0.05 and follower.recovered == 0
-    leg = np.array([path[3].x - path[2].x, path[3].y - path[2].y])
-    leg /= np.linalg.norm(leg)
-    cusp = int(np.argmin([p.distance(path[2]) for p in track]))
-    backing = [p for p in track[cusp:] if p.distance(path[3]) > 0.03]
-    side = [abs(leg[0] * (p.y - path[2].y) - leg[1] * (p.x - path[2].x)) for p in backing]
-    assert backing and max(side) < 0.03  # along the leg the planner swept
-
-
 def test_an_obstacle_off_the_map_blocks_it_and_it_says_what_it_tried():
     follower, robot, least = drive([], Pose2D(5.0, 0.0, 0.0), unseen=UNSEEN, limit=90.0)
     assert follower.status is NavigationStatus.FAILED
@@ -174,19 +130,6 @@ def test_a_command_is_checked_with_the_rectangle_along_its_arc():
     assert follower.safe(forward, close, horizon=1.0) == 0.0
     assert follower.safe(-forward, close, horizon=1.0) > 0.02  # backing away opens the gap
     assert follower.safe(np.array([0.0, 0.0, 1.0]), beside, horizon=1.0) == 0.0  # a corner swings
-
-
-def test_a_command_checked_to_its_reach_turns_no_further_than_its_turn():
-    """Translation and rotation each stop at their own time: an arc, then a line."""
-    twist = np.array([0.2, 0.0, 1.0])
-    poses = twist_poses(twist, 1.0, samples=20, stops=(1.0, 0.3))
-    assert poses[-1, 2] == pytest.approx(0.3)
-    arc = twist_poses(twist, 0.3, samples=1)[0]
-    heading = np.array([math.cos(0.3), math.sin(0.3)])
-    assert poses[-1, :2] == pytest.approx(arc[:2] + 0.2 * 0.7 * heading)
-    turn = twist_poses(twist, 1.0, samples=20, stops=(0.3, 1.0))  # stops, then turns in place
-    assert turn[-1, 2] == pytest.approx(1.0) and turn[-1, :2] == pytest.approx(arc[:2])
-    assert twist_poses(twist, 1.0) == pytest.approx(twist_poses(twist, 1.0, stops=(2.0, 2.0)))
 
 
 def test_the_rectangle_clearance_is_the_distance_to_its_edge():
