@@ -9,6 +9,7 @@ from tests.slowdown import SLOWDOWN
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = ROOT / "configs" / "robuter_ulm.yaml"
+MISSIONS = ROOT / "missions"
 
 
 @pytest.hookimpl(trylast=True)

@@ -3,13 +3,19 @@
 Pure: given the pose (odometry), the points the range sensors see (base frame) and the time, a
 :class:`PathFollower` returns the next body twist and where it stands with its path.
 
-- **Tracking**: the carrot is the path point ``lookahead`` ahead of the nearest one. A
-  differential base turns in place toward it when it lies more than ``turn_in_place`` off its
-  heading (a path's corners, the start), else follows the arc through it (curvature
-  2 y / L^2); a holonomic base translates toward it and turns to the path's heading there.
-  Within ``approach`` of the goal, on the path's last leg (never cutting its last corner), it
-  drives straight at it, then turns to its heading, and
-  meets it within ``position_tolerance`` and ``heading_tolerance``.
+- **Tracking, differential**: leg by leg, as the planner swept the path (turn in place,
+  straight, turn in place). Along a leg the base pursues the point ``lookahead`` ahead of its
+  foot on the leg's line (on past the leg's end: the heading holds the leg's as it nears it,
+  and a side error closes), following the arc through it (curvature 2 y / L^2), or turning
+  in place toward it when it lies more than ``turn_in_place`` off; it slows to a stop at the
+  leg's end (within ``corner_tolerance`` along it) and turns there, in place, to the next
+  leg's heading. A first leg shorter than ``join`` is the planner's join of the start to its
+  lattice: the base pursues the next leg's line from where it stands.
+- **Tracking, holonomic**: the carrot is the path point ``lookahead`` ahead of the nearest
+  one, never past the next corner; the base translates toward it and turns to the path's
+  heading there. Within ``approach`` of the goal, on the last leg, it drives straight at it.
+- **The goal**: the base turns there to its heading and meets it within
+  ``position_tolerance`` and ``heading_tolerance``.
 - **Speed**: the limits' top speed, regulated down by the curvature and by nearness: from
   ``slow_clearance`` to ``stop_clearance`` between the footprint rectangle and the nearest
   point, to a quarter.
@@ -66,7 +72,10 @@ class FollowerSettings:
     heading_lead: float = 0.1  # a holonomic base turns to the path's heading this far ahead
     turn_in_place: float = math.radians(35)
     aligned: float = math.radians(4)  # a turn in place goes on until this close
-    approach: float = 0.35  # below this distance from the goal, straight at it
+    approach: float = 0.35  # holonomic: below this distance from the goal, straight at it
+    corner_tolerance: float = 0.02  # differential: a leg's end is reached this close along it
+    join: float = 0.15  # differential: a first leg this short is pursued through
+    creep: float = 0.02  # [m/s] the least speed of a differential base nearing a leg's end
     gain: float = 1.5  # [1/s] of heading and of the final approach
     slow_clearance: float = 0.5  # footprint to the nearest point: full speed beyond
     stop_clearance: float = 0.02  # a command that would come closer than this is refused
@@ -180,6 +189,11 @@ class _Track:
     goal: Pose2D
     corners: np.ndarray  # indices where the path bends by more than a few degrees
 
+    @property
+    def ends(self) -> np.ndarray:
+        """The indices where each leg ends: the corners, then the goal."""
+        return np.append(self.corners, len(self.s) - 1)
+
     @classmethod
     def of(cls, path: Sequence[Pose2D], holonomic: bool, spacing: float = 0.025) -> _Track:
         xy, heading, direction = [np.array([path[0].x, path[0].y])], [path[0].theta], [1.0]
@@ -232,6 +246,8 @@ class PathFollower:
     recovered: int = 0  # recovery rounds done on this path
     _track: _Track | None = None
     _index: int = 0
+    _leg: int = 0  # differential: which leg (of ``_Track.ends``) the base is on
+    _cornering: bool = False  # differential: at the leg's end, turning to the next one
     _progress: GoalProgress = field(default_factory=GoalProgress)
     _turn_progress: GoalProgress = field(default_factory=GoalProgress)  # of the turn at the goal
     _blocked_since: float | None = None
@@ -265,8 +281,12 @@ class PathFollower:
             self.settings = replace(self.settings, position_tolerance=position_tolerance)
         if heading_tolerance is not None:
             self.settings = replace(self.settings, heading_tolerance=heading_tolerance)
-        self._track = _Track.of(path, self.holonomic)
+        self._track = track = _Track.of(path, self.holonomic)
         self._index, self.recovered = 0, 0
+        self._leg, self._cornering = 0, False
+        ends = track.ends
+        if len(ends) > 1 and track.s[ends[0]] < self.settings.join:  # the planner's join
+            self._leg, self._index = 1, int(ends[0])
         self.status, self.reason = NavigationStatus.MOVING, ""
         s = self.settings
         self._progress = GoalProgress(s.progress_patience, s.min_gain)
@@ -321,6 +341,9 @@ class PathFollower:
         self.status = NavigationStatus.MOVING
         if self._progress.stuck(self.remaining(pose), now):
             return self._begin_recovery(pose, points, now, "no progress along the path")
+        if not self.holonomic:
+            twist, reach = self._follow_leg(pose, points, to_goal, distance)
+            return self._checked(twist, reach, points, now, pose)
         # straight at the goal only on the path's last leg: cutting its last corner would take
         # the base where the planner did not check the footprint
         last_leg = not (track.corners > self._index).any()
@@ -331,10 +354,15 @@ class PathFollower:
         return self._checked(twist, reach, points, now, pose)
 
     def _advance(self, pose: Pose2D) -> None:
-        """Move the path index to the nearest point within a metre ahead (never back)."""
+        """Move the path index to the nearest point within a metre ahead (never back).
+
+        A differential base's index stays on its leg until it has turned at the leg's end.
+        """
         track = self._track
         assert track is not None
-        window = np.searchsorted(track.s, track.s[self._index] + 1.0)
+        window = int(np.searchsorted(track.s, track.s[self._index] + 1.0))
+        if not self.holonomic:
+            window = min(window, int(track.ends[self._leg]))
         ahead = track.xy[self._index : window + 1]
         if len(ahead):
             nearest = int(np.argmin(np.hypot(ahead[:, 0] - pose.x, ahead[:, 1] - pose.y)))
@@ -352,6 +380,10 @@ class PathFollower:
             return distance <= 1.5 * tolerance
         if distance <= tolerance / 2:
             return True
+        if not self.holonomic and distance <= tolerance and self._on_last_leg():
+            leg = self._leg_line()
+            if leg is not None and leg[2] <= tolerance / 2:  # at the goal along its last leg
+                return True
         bearing = abs(math.atan2(to_goal.y, to_goal.x))
         sideways = min(bearing, math.pi - bearing) > math.radians(30)
         return distance <= tolerance and sideways and not self.holonomic
@@ -397,8 +429,79 @@ class PathFollower:
         v = speed * math.cos(bearing)
         return np.array([-v if reverse else v, 0.0, w]), (distance, abs(bearing))
 
+    def _on_last_leg(self) -> bool:
+        track = self._track
+        return track is not None and self._leg >= len(track.ends) - 1
+
+    def _leg_line(self, pose: Pose2D | None = None) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """The leg's end point (2,), its way of travel (2,), and [m] to go along it from ``pose``.
+
+        ``pose`` None: the distance from the last pose stepped. None if the leg has no length.
+        """
+        track = self._track
+        assert track is not None
+        end = int(track.ends[self._leg])
+        if end < 1:
+            return None
+        u = track.xy[end] - track.xy[end - 1]
+        norm = float(np.hypot(*u))
+        if norm < 1e-9:
+            return None
+        if pose is None:
+            if self._last is None:
+                return None
+            pose = self._last[1]
+        u = u / norm
+        return track.xy[end], u, float(np.dot(track.xy[end] - (pose.x, pose.y), u))
+
+    def _follow_leg(
+        self, pose: Pose2D, points: np.ndarray, to_goal: Pose2D, distance: float
+    ) -> tuple[np.ndarray, _Reach]:
+        """A differential base along its leg, then turned at its end to the next one."""
+        track = self._track
+        assert track is not None
+        s, lim = self.settings, self.limits
+        leg = self._leg_line(pose)
+        if leg is None:  # a leg of no length: only a turn, done at its end below
+            end, u, along = track.xy[int(track.ends[self._leg])], np.zeros(2), 0.0
+        else:
+            end, u, along = leg
+        if not self._on_last_leg() and (self._cornering or along <= s.corner_tolerance):
+            self._cornering = True  # at the leg's end: turn in place to the next leg
+            error = wrap_angle(float(track.heading[int(track.ends[self._leg]) + 1]) - pose.theta)
+            if abs(error) > s.aligned:
+                return self._turn(error), (0.0, abs(error))
+            self._cornering, self._aligning = False, False
+            self._index = int(track.ends[self._leg])
+            self._leg += 1
+            return self._follow_leg(pose, points, to_goal, distance)
+        if self._on_last_leg() and along <= s.position_tolerance / 2:
+            return self._approach(to_goal, distance)  # a side error left at the goal: at it
+        sign = float(track.direction[int(track.ends[self._leg])])
+        carrot = end - (along - s.lookahead) * u  # ahead of the base's foot on the leg's line
+        local = pose.inverse().transform_point(carrot[None])[0]
+        cx, cy = sign * float(local[0]), sign * float(local[1])  # backing: with the rear
+        bearing = math.atan2(cy, cx)
+        if abs(bearing) > s.turn_in_place or (self._aligning and abs(bearing) > s.aligned):
+            self._aligning = True  # turn until aligned, then drive
+            return self._turn(bearing), (0.0, abs(bearing))
+        self._aligning = False
+        distance2 = cx * cx + cy * cy
+        curvature = 2.0 * cy / distance2 if distance2 > 1e-12 else 0.0
+        stop = max(along, 0.0)  # slow to a stop at the leg's end: half the braking, room to spare
+        brake = max(s.creep, min(s.gain * stop, math.sqrt(lim.max_acceleration * stop)))
+        v = min(
+            lim.max_speed * self._nearness(points),
+            lim.max_speed / (1.0 + abs(curvature) * s.curvature_speed),
+            brake,
+        )
+        w = v * curvature
+        if abs(w) > lim.max_turn:
+            v, w = v * lim.max_turn / abs(w), math.copysign(lim.max_turn, w)
+        return np.array([sign * v, 0.0, w]), (stop, abs(bearing))
+
     def _pursue(self, pose: Pose2D, points: np.ndarray) -> tuple[np.ndarray, _Reach]:
-        """Regulated pure pursuit of the carrot ``lookahead`` ahead."""
+        """A holonomic base's regulated pure pursuit of the carrot ``lookahead`` ahead."""
         track = self._track
         assert track is not None
         s, lim = self.settings, self.limits
@@ -409,36 +512,17 @@ class PathFollower:
             carrot = int(corner[0])
         local = pose.inverse().transform_point(track.xy[carrot][None])[0]
         cx, cy = float(local[0]), float(local[1])
-        speed = lim.max_speed * self._nearness(points)
-        if self.holonomic:
-            distance = math.hypot(cx, cy)
-            if distance < 1e-9:
-                return np.zeros(3), (0.0, 0.0)
-            # the path's heading where the base is (a little ahead), not at the carrot: the
-            # planner swept the footprint turning along the way, not turning early
-            here = int(np.searchsorted(track.s, track.s[self._index] + s.heading_lead))
-            heading = wrap_angle(float(track.heading[min(here, carrot)]) - pose.theta)
-            w = float(np.clip(s.gain * heading, -lim.max_turn, lim.max_turn))
-            speed = min(speed, max(0.05, s.gain * distance))
-            twist = np.array([speed * cx / distance, speed * cy / distance, w])
-            return twist, (distance, abs(heading))
-        sign = float(track.direction[carrot])
-        if sign < 0:
-            cx, cy = -cx, -cy  # backing up: pursue with the rear
-        bearing = math.atan2(cy, cx)
-        if abs(bearing) > s.turn_in_place or (self._aligning and abs(bearing) > s.aligned):
-            self._aligning = True  # turn until aligned, then drive: the path's own corners
-            return self._turn(bearing), (0.0, abs(bearing))
-        self._aligning = False
-        distance2 = cx * cx + cy * cy
-        curvature = 2.0 * cy / distance2 if distance2 > 1e-12 else 0.0
-        v = min(speed, lim.max_speed / (1.0 + abs(curvature) * s.curvature_speed))
-        if carrot in track.corners:  # slow down into a bend, so as to turn there
-            v = min(v, max(0.05, s.gain * math.sqrt(distance2)))
-        w = v * curvature
-        if abs(w) > lim.max_turn:
-            v, w = v * lim.max_turn / abs(w), math.copysign(lim.max_turn, w)
-        return np.array([sign * v, 0.0, w]), (math.sqrt(distance2), abs(bearing))
+        distance = math.hypot(cx, cy)
+        if distance < 1e-9:
+            return np.zeros(3), (0.0, 0.0)
+        # the path's heading where the base is (a little ahead), not at the carrot: the
+        # planner swept the footprint turning along the way, not turning early
+        here = int(np.searchsorted(track.s, track.s[self._index] + s.heading_lead))
+        heading = wrap_angle(float(track.heading[min(here, carrot)]) - pose.theta)
+        w = float(np.clip(s.gain * heading, -lim.max_turn, lim.max_turn))
+        speed = min(lim.max_speed * self._nearness(points), max(0.05, s.gain * distance))
+        twist = np.array([speed * cx / distance, speed * cy / distance, w])
+        return twist, (distance, abs(heading))
 
     def _nearness(self, points: np.ndarray) -> float:
         """The speed factor [0.25, 1] from the footprint's distance to the nearest point."""
@@ -559,7 +643,10 @@ class PathFollower:
         self._progress.reset()
         self._progress.stuck(self.remaining(pose), now)
         self._turn_progress.reset()
-        self._index = max(0, self._index - int(s.backup / 0.025))
+        track = self._track
+        first = 0 if self.holonomic or not self._leg or track is None else track.ends[self._leg - 1]
+        self._index = max(int(first), self._index - int(s.backup / 0.025))
+        self._cornering = self._aligning = False
         return np.zeros(3)
 
 

@@ -109,6 +109,7 @@ class LMRA(Agent):
         self.goal: MoveTo | None = None  # the MoveTo being served
         self.replans = 0  # of a MoveTo that came without a path
         self.twist = np.zeros(3)
+        self._stepped: int | None = None  # [ns] robot time of the last control step
         self.stopped = ""  # the reason of a latched protective stop: no velocity mode until reset
         self.following = False  # fresh velocity commands come in (within the watchdog)
         self.commanded = False  # velocity commands came lately: odometry at its full rate
@@ -406,7 +407,11 @@ class LMRA(Agent):
                 self.limiter.reset()
         elif self.monitored:
             self._monitored("")
-        self.twist = self.limiter(wanted, self.control_period)
+        # the acceleration limits over the robot time since the last step, as the base has had
+        # it (a loaded machine steps late: a nominal period would brake too late, and overshoot)
+        last, self._stepped = self._stepped, now
+        dt = self.control_period if last is None else min((now - last) * 1e-9, self.watchdog * 1e-9)
+        self.twist = self.limiter(wanted, max(dt, 0.0))
         self.base.command_wheel_rates(self.drive.inverse(self.twist), source)
 
     def _pace(self, busy: bool) -> None:

@@ -4,8 +4,10 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
-from agents.control.limits import MotionLimits
+from agents.control.collision import CollisionMonitor
+from agents.control.limits import MotionLimits, TwistLimiter
 from agents.control.navigation import (
     FollowerSettings,
     NavigationStatus,
@@ -17,7 +19,7 @@ from agents.control.planner import LatticePlanner
 from agents.robot.world import WorldSpec
 from agents.virtual.robot import VirtualRobot
 from kinematics import Odometry, Pose2D
-from tests.conftest import ROBOT
+from tests.conftest import MISSIONS, ROBOT
 
 FIG8 = [
     {"type": "circle", "center": [2.0, 0.1], "radius": 0.35},
@@ -38,9 +40,14 @@ def drive(
     limit: float = 120.0,
     path: list[Pose2D] | None = None,
     track: list[Pose2D] | None = None,
+    period: float = 0.05,
+    latency: float = 0.0,
 ):
     """Plan on ``known`` (or take ``path``), follow on a world that also holds ``unseen``.
 
+    As LMRA steps it: the follower every ``period`` [s] on both rangers, its command through
+    the collision monitor and the limiter (over the time since the last step), reaching the
+    wheels ``latency`` [s] later (a loaded machine: 0.2 and 0.1); the world at 200 Hz.
     Returns (follower, robot, least clearance); the true poses go to ``track``.
     """
     world = WorldSpec.model_validate({"obstacles": [*known, *unseen]})
@@ -57,9 +64,13 @@ def drive(
         path = list(planned.poses)
     follower = PathFollower(MotionLimits(), robot.footprint, drive.holonomic)
     follower.start(path, 0.0)
-    dt, last, least = 0.01, robot.base.encoder_counts(), math.inf
+    monitor = CollisionMonitor(robot.footprint, drive.holonomic, stop_margin=0.03)
+    limiter = TwistLimiter(MotionLimits())
+    dt, last, least = 0.005, robot.base.encoder_counts(), math.inf
+    steps, ticks = int(round(period / dt)), int(round(latency / dt))
+    sent: list[tuple[int, np.ndarray]] = []  # (tick it reaches the wheels, wheel rates)
     for k in range(int(limit / dt)):
-        if k % 5 == 0:  # the follower at 20 Hz on both rangers, the world at 100 Hz
+        if k % steps == 0:
             points = np.vstack(
                 [
                     points_from_ranges(read(), list(ring.mounts), ring.max_range)
@@ -69,8 +80,14 @@ def drive(
                     )
                 ]
             )
-            twist = follower.step(odometry.pose, points, k * dt)
-            robot.base.command_wheel_rates(drive.inverse(twist))
+            wanted = follower.step(odometry.pose, points, k * dt)
+            checked = monitor.limit(wanted, points)
+            if checked.limited and not checked.twist.any():
+                limiter.reset()
+            twist = limiter(checked.twist, period)
+            sent.append((k + ticks, drive.inverse(twist)))
+        while sent and sent[0][0] <= k:
+            robot.base.command_wheel_rates(sent.pop(0)[1])
         robot.step(dt)
         counts = robot.base.encoder_counts()
         odometry.update_counts(counts - last)
@@ -109,6 +126,51 @@ def test_the_last_corner_before_the_goal_is_not_cut():
     follower, _, _ = drive([], goal, path=path, track=track)
     assert follower.status is NavigationStatus.REACHED, follower.reason
     assert min(pose.distance(Pose2D(2.0, 0.0, 0.0)) for pose in track) < 0.04
+
+
+SHELF = yaml.safe_load((MISSIONS / "grasp_shelf.yaml").read_text())["world"]["obstacles"]
+SHELF_PATH = [  # HMRA's path to the grasp's base pose, from a fresh clone's CI log: forward,
+    # then backing up (its rear toward the shelf's right panel) three legs into the goal
+    (0.0, 0.0, 0.0), (-0.075, -0.0222, 0.0), (3.325, -0.0222, 0.0), (3.325, -0.0222, 1.5708),
+    (3.325, -0.1222, 1.5708), (3.325, -0.1222, 2.3562), (3.525, -0.3222, 2.3562),
+    (3.6954, -0.4443, 2.8502),
+]  # fmt: skip
+TILTED_SHELF = [  # bench/grasps.py's shelf_007: a shelf at 14 degrees, its two side panels
+    {"type": "polygon", "vertices": [[-1.1524, -2.903], [-1.2511, -3.2906], [-0.4759, -3.4881],
+                                     [-0.3771, -3.1005]], "height": 0.645},
+    {"type": "polygon", "vertices": [[-0.3771, -3.1005], [-0.4759, -3.4881], [-0.4565, -3.493],
+                                     [-0.3578, -3.1054]], "height": 1.0262},
+    {"type": "polygon", "vertices": [[-1.1718, -2.898], [-1.2705, -3.2856], [-1.2511, -3.2906],
+                                     [-1.1524, -2.903]], "height": 1.0262},
+]  # fmt: skip
+TILTED_PATH = [  # down, back along the shelf, and a last leg backing 0.19 m beside it
+    (0.0, 0.0, 0.0), (0.1133, -2.5178, -1.5258), (-0.4867, -2.5178, -3.1416),
+    (-0.3162, -2.6078, 2.9270),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("known", "waypoints"),
+    [(SHELF, SHELF_PATH), (TILTED_SHELF, TILTED_PATH)],
+    ids=["grasp_shelf", "shelf_007"],
+)
+@pytest.mark.parametrize(
+    ("period", "latency"), [(0.05, 0.0), (0.2, 0.1)], ids=["20 Hz", "loaded: 5 Hz, 0.1 s late"]
+)
+def test_beside_a_shelf_it_follows_the_path_leg_by_leg(known, waypoints, period, latency):
+    """A path that backs up beside a shelf's panel, as planned: each leg's end reached and the
+    turn made there in place; neither the follower's checks nor the monitor hold it back, on
+    time or on a loaded machine (commands late, 4 times rarer)."""
+    path = [Pose2D(*p) for p in waypoints]
+    track: list[Pose2D] = []
+    follower, robot, least = drive(
+        known, path[-1], path=path, track=track, period=period, latency=latency, limit=60.0
+    )
+    assert follower.status is NavigationStatus.REACHED, follower.reason
+    assert robot.base.pose.distance(path[-1]) <= 0.03
+    assert follower.recovered == 0 and least > 0.02
+    for corner in path[2:-1]:  # the legs' ends, not cut (the first is the start's join)
+        assert min(pose.distance(corner) for pose in track) < 0.04, corner
 
 
 def test_an_obstacle_off_the_map_blocks_it_and_it_says_what_it_tried():

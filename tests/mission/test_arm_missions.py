@@ -14,10 +14,9 @@ import json
 import pytest
 
 from agents.logs import iter_log
-from tests.conftest import ROOT
+from tests.conftest import MISSIONS
 from tests.procs import launch
 
-MISSIONS = ROOT / "missions"
 pytestmark = pytest.mark.long(40)
 
 

@@ -10,11 +10,10 @@ from agents.errors import MissionFileError
 from agents.logs import iter_log
 from agents.mission import load_mission, swarm_for
 from agents.mission.run import MissionRun
-from tests.conftest import ROOT
+from tests.conftest import MISSIONS, ROOT
 from tests.procs import at_rest_after, fault_while_driving, kill_while_driving, launch
 from tests.slowdown import patience
 
-MISSIONS = ROOT / "missions"
 SILENT_RUNS = 3  # runs of a kill test while its death is seen by silence alone
 # Fig. 6's arrows, in order; the approach line and the lift are MoveArms too (M5 and M6)
 FIG6 = [

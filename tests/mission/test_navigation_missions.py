@@ -16,14 +16,13 @@ import pytest
 
 from agents.mission import load_mission
 from agents.mission.record import BaseRecord
-from tests.conftest import ROOT
+from tests.conftest import MISSIONS, ROOT
 from tests.procs import launch
 from tests.slowdown import patience
 
 # they share what a module fixture starts: one worker runs them; long: their seconds in all
 pytestmark = [pytest.mark.xdist_group("u_trap_runs"), pytest.mark.long(110)]
 
-MISSIONS = ROOT / "missions"
 FOOTPRINT = ((-0.50, 0.50), (-0.34, 0.34))
 
 
