@@ -52,9 +52,22 @@ KEYS = {
     "layouts.py": ("layouts", "planning_20m_ms_p50", "planning_20m_ms_p95", "wall_s_median"),
     "grasps.py": ("missions", "arm_planning_ms_p50", "check_us_p50", "wall_s_median"),
     "chaos.py": ("trials", "ended_as_expected", "log_readable"),
+    "follower.py": (
+        "goal_poses",
+        "on_time_reached_clean",
+        "loaded_reached_clean",
+        "loaded_time_over_plan_median",
+    ),
 }
 TIMEOUTS = {"layouts.py": 900, "chaos.py": 1200, "grasps.py": 900}  # [s] missions, real processes
-LONG = {"layouts.py": 130, "chaos.py": 160, "hri.py": 35, "mission.py": 16, "grasps.py": 60}
+LONG = {
+    "layouts.py": 130,
+    "chaos.py": 160,
+    "hri.py": 35,
+    "mission.py": 16,
+    "grasps.py": 60,
+    "follower.py": 60,
+}
 
 
 def test_every_bench_script_is_covered():
@@ -117,6 +130,10 @@ def test_bench_runs_quick(script):
         assert figures["arm_contacts"] == figures["arm_contacts_own_check"] == 0
         assert figures["base_contacts"] == figures["base_contacts_own_check"] == 0
         assert figures["approach_deviation_mm_max"] <= 2.0
+    if script == "follower.py":  # five goals near obstacles, each on time and loaded
+        for condition in ("on_time", "loaded"):
+            assert figures[f"{condition}_reached_clean"] == 1.0, figures[f"{condition}_failures"]
+            assert figures[f"{condition}_contacts"] == 0
     if script == "chaos.py":  # every mission ended as it should; nothing forged got through
         assert figures["ended_as_expected"] == 1.0 and figures["outcome_missing"] == 0, (
             figures["notes"],  # first: a long message is cut at its end

@@ -6,19 +6,18 @@ import numpy as np
 import pytest
 import yaml
 
-from agents.control.collision import CollisionMonitor
-from agents.control.limits import MotionLimits, TwistLimiter
+from agents.control.limits import MotionLimits
 from agents.control.navigation import (
     FollowerSettings,
     NavigationStatus,
     PathFollower,
-    points_from_ranges,
     rectangle_clearance,
 )
 from agents.control.planner import LatticePlanner
 from agents.robot.world import WorldSpec
+from agents.virtual.following import follow
 from agents.virtual.robot import VirtualRobot
-from kinematics import Odometry, Pose2D
+from kinematics import Pose2D
 from tests.conftest import MISSIONS, ROBOT
 
 FIG8 = [
@@ -45,59 +44,24 @@ def drive(
 ):
     """Plan on ``known`` (or take ``path``), follow on a world that also holds ``unseen``.
 
-    As LMRA steps it: the follower every ``period`` [s] on both rangers, its command through
-    the collision monitor and the limiter (over the time since the last step), reaching the
-    wheels ``latency`` [s] later (a loaded machine: 0.2 and 0.1); the world at 200 Hz.
-    Returns (follower, robot, least clearance); the true poses go to ``track``.
+    Stepped as LMRA steps it (:func:`agents.virtual.following.follow`), every ``period`` [s],
+    its commands ``latency`` [s] late. Returns (follower, robot, least clearance); the true
+    poses go to ``track``.
     """
     world = WorldSpec.model_validate({"obstacles": [*known, *unseen]})
     robot = VirtualRobot.from_config(ROBOT, world)
-    drive = robot.base.drive
-    odometry = Odometry(drive, counts_per_rev=robot.base.model.counts_per_rev)
     if path is None:
-        planner = LatticePlanner(robot.footprint, holonomic=drive.holonomic)
+        planner = LatticePlanner(robot.footprint, holonomic=robot.base.drive.holonomic)
         known_map = planner.prepare(
             WorldSpec.model_validate({"obstacles": known}).obstacle_list(), [Pose2D(), goal]
         )
         planned = planner.plan(known_map, Pose2D(), goal)
         assert planned.success, planned.reason
         path = list(planned.poses)
-    follower = PathFollower(MotionLimits(), robot.footprint, drive.holonomic)
-    follower.start(path, 0.0)
-    monitor = CollisionMonitor(robot.footprint, drive.holonomic, stop_margin=0.03)
-    limiter = TwistLimiter(MotionLimits())
-    dt, last, least = 0.005, robot.base.encoder_counts(), math.inf
-    steps, ticks = int(round(period / dt)), int(round(latency / dt))
-    sent: list[tuple[int, np.ndarray]] = []  # (tick it reaches the wheels, wheel rates)
-    for k in range(int(limit / dt)):
-        if k % steps == 0:
-            points = np.vstack(
-                [
-                    points_from_ranges(read(), list(ring.mounts), ring.max_range)
-                    for read, ring in (
-                        (robot.read_laser, robot.laser),
-                        (robot.read_ultrasonic, robot.ultrasonic),
-                    )
-                ]
-            )
-            wanted = follower.step(odometry.pose, points, k * dt)
-            checked = monitor.limit(wanted, points)
-            if checked.limited and not checked.twist.any():
-                limiter.reset()
-            twist = limiter(checked.twist, period)
-            sent.append((k + ticks, drive.inverse(twist)))
-        while sent and sent[0][0] <= k:
-            robot.base.command_wheel_rates(sent.pop(0)[1])
-        robot.step(dt)
-        counts = robot.base.encoder_counts()
-        odometry.update_counts(counts - last)
-        last = counts
-        least = min(least, robot.clearance())
-        if track is not None:
-            track.append(robot.base.pose)
-        if follower.status.done:
-            break
-    return follower, robot, least
+    run = follow(robot, path, period, latency, limit, keep_track=track is not None)
+    if track is not None:
+        track.extend(run.track)
+    return run.follower, robot, run.least
 
 
 @pytest.mark.parametrize(
