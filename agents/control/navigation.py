@@ -13,7 +13,12 @@ Pure: given the pose (odometry), the points the range sensors see (base frame) a
   lattice: the base pursues the next leg's line from where it stands.
 - **Tracking, holonomic**: the carrot is the path point ``lookahead`` ahead of the nearest
   one, never past the next corner; the base translates toward it and turns to the path's
-  heading there. Within ``approach`` of the goal, on the last leg, it drives straight at it.
+  heading where it is (led by at most half of ``heading_lag``). Within ``approach`` of the
+  goal, on the last leg, it drives straight at it, turning likewise. Translation and rotation
+  keep step, as the planner swept them together: the speed is no more than the path's turn
+  per metre lets the turn rate follow, and it falls to nothing as the heading falls behind
+  the path's by ``heading_lag`` (a 180-degree turn over the last 0.2 m is turned on the way,
+  not at the goal and not the other way round).
 - **The goal**: the base turns there to its heading and meets it within
   ``position_tolerance`` and ``heading_tolerance``.
 - **Speed**: the limits' top speed, regulated down by the curvature and by nearness: from
@@ -70,12 +75,13 @@ class FollowerSettings:
 
     lookahead: float = 0.45
     heading_lead: float = 0.1  # a holonomic base turns to the path's heading this far ahead
+    heading_lag: float = 0.1  # [rad] holonomic: translation stops this far off the path's heading
     turn_in_place: float = math.radians(35)
-    aligned: float = math.radians(4)  # a turn in place goes on until this close
+    aligned: float = math.radians(1.5)  # a turn in place goes on until this close
     approach: float = 0.35  # holonomic: below this distance from the goal, straight at it
-    corner_tolerance: float = 0.02  # differential: a leg's end is reached this close along it
+    corner_tolerance: float = 0.01  # differential: a leg's end is reached this close along it
     join: float = 0.15  # differential: a first leg this short is pursued through
-    creep: float = 0.02  # [m/s] the least speed of a differential base nearing a leg's end
+    creep: float = 0.02  # [m/s] the least speed nearing a leg's end, or in step with a turn
     gain: float = 1.5  # [1/s] of heading and of the final approach
     slow_clearance: float = 0.5  # footprint to the nearest point: full speed beyond
     stop_clearance: float = 0.02  # a command that would come closer than this is refused
@@ -135,17 +141,22 @@ def points_from_ranges(ranges: np.ndarray, mounts: list[Pose2D], max_range: floa
 
 
 def twist_poses(
-    twist: np.ndarray, horizon: float, samples: int = 10, straight: bool = False
+    twist: np.ndarray,
+    horizon: float,
+    samples: int = 10,
+    straight: bool = False,
+    turn_for: float | None = None,
 ) -> np.ndarray:
     """Poses (samples, 3) in the base frame of holding ``twist`` (vx, vy, wz) for ``horizon`` [s].
 
     Exact for a constant twist (the arc, or the line). ``straight``: the translation holds its
     direction in the world while the base turns, as a holonomic base re-aiming at its carrot
-    every period does (and as the planner swept it).
+    every period does (and as the planner swept it); then ``turn_for`` [s] (None: all along)
+    is how long the turn lasts, the heading it aims at reached.
     """
     vx, vy, wz = (float(v) for v in twist)
     t = np.linspace(horizon / samples, horizon, samples)
-    theta = wz * t
+    theta = wz * (np.minimum(t, turn_for) if straight and turn_for is not None else t)
     if straight or abs(wz) < 1e-9:
         return np.column_stack([vx * t, vy * t, theta])
     sin, cos = np.sin(theta), np.cos(theta)
@@ -188,6 +199,7 @@ class _Track:
     s: np.ndarray  # (N,) [m] along the path
     goal: Pose2D
     corners: np.ndarray  # indices where the path bends by more than a few degrees
+    turned: np.ndarray  # (N,) [rad] the heading's turn since the start, unwrapped
 
     @property
     def ends(self) -> np.ndarray:
@@ -219,6 +231,7 @@ class _Track:
         steps = np.hypot(*np.diff(points, axis=0).T) if len(points) > 1 else np.zeros(0)
         travel = np.arctan2(*np.diff(points, axis=0).T[::-1]) if len(points) > 1 else np.zeros(0)
         bends = np.abs(np.angle(np.exp(1j * np.diff(travel)))) > math.radians(5)
+        turns = np.angle(np.exp(1j * np.diff(np.array(heading))))
         return cls(
             points,
             np.array(heading),
@@ -226,11 +239,16 @@ class _Track:
             np.concatenate([[0.0], np.cumsum(steps)]),
             path[-1],
             np.nonzero(bends)[0] + 1,
+            np.concatenate([[0.0], np.cumsum(turns)]),
         )
 
     @property
     def length(self) -> float:
         return float(self.s[-1])
+
+    def heading_at(self, along: float) -> float:
+        """[rad] the path's heading ``along`` [m] it, between samples (unwrapped)."""
+        return float(self.heading[0] + np.interp(along, self.s, self.turned))
 
 
 @dataclass
@@ -348,7 +366,7 @@ class PathFollower:
         # the base where the planner did not check the footprint
         last_leg = not (track.corners > self._index).any()
         if distance < s.approach and last_leg:
-            twist, reach = self._approach(to_goal, distance)
+            twist, reach = self._approach(to_goal, distance, pose)
         else:
             twist, reach = self._pursue(pose, points)
         return self._checked(twist, reach, points, now, pose)
@@ -409,17 +427,26 @@ class PathFollower:
         w = min(self.settings.gain * 2 * abs(error), brake, lim.max_turn)
         return np.array([0.0, 0.0, math.copysign(w, error)])
 
-    def _approach(self, to_goal: Pose2D, distance: float) -> tuple[np.ndarray, _Reach]:
-        """Straight at the goal, slowing as it nears (the last ``approach`` metres)."""
+    def _approach(
+        self, to_goal: Pose2D, distance: float, pose: Pose2D | None = None
+    ) -> tuple[np.ndarray, _Reach]:
+        """Straight at the goal, slowing as it nears (the last ``approach`` metres).
+
+        ``pose``: a holonomic base's, to keep its turn in step with the path's.
+        """
         s, lim = self.settings, self.limits
         brake = math.sqrt(lim.max_acceleration * distance)  # half the braking: room to stop
         speed = min(lim.max_speed, s.gain * distance, brake)
         bearing = math.atan2(to_goal.y, to_goal.x)
         if self.holonomic:
-            heading = wrap_angle(to_goal.theta)
-            w = float(np.clip(s.gain * heading, -lim.max_turn, lim.max_turn))
+            assert pose is not None
+            track = self._track
+            assert track is not None
+            end = len(track.s) - 1
+            speed = self._in_step(pose, speed)
+            w = self._turn_in_step(pose, end, speed)
             twist = np.array([speed * math.cos(bearing), speed * math.sin(bearing), w])
-            return twist, (distance, abs(heading))
+            return twist, (distance, self._turn_to(pose, end))
         reverse = math.cos(bearing) < 0 and abs(wrap_angle(to_goal.theta)) < math.pi / 2
         if reverse:  # the goal is behind and faces the way we face: back into it
             bearing = wrap_angle(bearing + math.pi)
@@ -507,7 +534,7 @@ class PathFollower:
         s, lim = self.settings, self.limits
         carrot = int(np.searchsorted(track.s, track.s[self._index] + s.lookahead))
         carrot = min(carrot, len(track.s) - 1)
-        corner = track.corners[track.corners > self._index + 1]  # not past the next bend
+        corner = track.corners[track.corners > self._index]  # not past the next bend
         if len(corner) and corner[0] < carrot:
             carrot = int(corner[0])
         local = pose.inverse().transform_point(track.xy[carrot][None])[0]
@@ -515,14 +542,90 @@ class PathFollower:
         distance = math.hypot(cx, cy)
         if distance < 1e-9:
             return np.zeros(3), (0.0, 0.0)
-        # the path's heading where the base is (a little ahead), not at the carrot: the
-        # planner swept the footprint turning along the way, not turning early
-        here = int(np.searchsorted(track.s, track.s[self._index] + s.heading_lead))
-        heading = wrap_angle(float(track.heading[min(here, carrot)]) - pose.theta)
-        w = float(np.clip(s.gain * heading, -lim.max_turn, lim.max_turn))
         speed = min(lim.max_speed * self._nearness(points), max(0.05, s.gain * distance))
+        speed = self._in_step(pose, speed)
+        w = self._turn_in_step(pose, carrot, speed)
         twist = np.array([speed * cx / distance, speed * cy / distance, w])
-        return twist, (distance, abs(heading))
+        return twist, (distance, self._turn_to(pose, carrot))
+
+    def _turn_in_step(self, pose: Pose2D, ahead: int, speed: float) -> float:
+        """[rad/s] a holonomic base's turn: the path's own at ``speed`` [m/s], and its error's."""
+        s, lim = self.settings, self.limits
+        along = speed * self._foot(pose)[2]
+        return float(
+            np.clip(s.gain * self._heading_error(pose, ahead) + along, -lim.max_turn, lim.max_turn)
+        )
+
+    def _turn_to(self, pose: Pose2D, ahead: int) -> float:
+        """[rad] a holonomic base turns from its heading to the path's at index ``ahead``."""
+        track = self._track
+        assert track is not None
+        _, here, _ = self._foot(pose)
+        return abs(track.heading_at(float(track.s[ahead])) - here + wrap_angle(here - pose.theta))
+
+    def _foot(self, pose: Pose2D) -> tuple[float, float, float]:
+        """Where ``pose`` stands along the track, between its samples.
+
+        [m] along it, the path's heading there [rad] (unwrapped), and how fast that turns,
+        signed [rad/m].
+        """
+        track = self._track
+        assert track is not None
+        i, last = self._index, len(track.s) - 1
+        j = min(i, last - 1) if last else 0  # the sample segment j -> j + 1
+        if last and i > 0 and (i == last or self._behind(pose, i)):
+            j = i - 1
+        if not last:
+            return 0.0, float(track.heading[0]), 0.0
+        a, b = track.xy[j], track.xy[j + 1]
+        length = float(track.s[j + 1] - track.s[j])
+        t = float(np.clip(np.dot((pose.x, pose.y) - a, b - a) / max(length**2, 1e-12), 0.0, 1.0))
+        along = float(track.s[j]) + t * length
+        per_metre = float(track.turned[j + 1] - track.turned[j]) / max(length, 1e-9)
+        return along, track.heading_at(along), per_metre
+
+    def _behind(self, pose: Pose2D, i: int) -> bool:
+        """Whether ``pose`` lies before sample ``i`` along the track's way there."""
+        track = self._track
+        assert track is not None
+        return float(np.dot((pose.x, pose.y) - track.xy[i], track.xy[i] - track.xy[i - 1])) < 0
+
+    def _heading_error(self, pose: Pose2D, ahead: int) -> float:
+        """[rad] from the heading to the path's where the base is, led a little (holonomic).
+
+        The lead (the heading ``heading_lead`` on, no further than index ``ahead``) is at most
+        half of ``heading_lag``: the planner swept the footprint turning along the way, so the
+        base neither turns early nor, where the path turns fast, the other way round.
+        """
+        track = self._track
+        assert track is not None
+        s = self.settings
+        along, here, _ = self._foot(pose)
+        led = track.heading_at(min(along + s.heading_lead, float(track.s[ahead])))
+        half = s.heading_lag / 2
+        return wrap_angle(here + float(np.clip(led - here, -half, half)) - pose.theta)
+
+    def _in_step(self, pose: Pose2D, speed: float) -> float:
+        """``speed`` [m/s] cut to keep a holonomic base's turn in step with the path's.
+
+        No faster than the path's turn per metre lets ``max_turn`` follow (but a creep), here
+        and, braking for it, on the next ``lookahead`` of the path; and down to nothing as the
+        heading falls ``heading_lag`` behind the path's.
+        """
+        track = self._track
+        assert track is not None
+        s, lim = self.settings, self.limits
+        along, here, _ = self._foot(pose)
+        first = max(int(np.searchsorted(track.s, along, side="right")) - 1, 0)
+        last = min(int(np.searchsorted(track.s, along + s.lookahead)), len(track.s) - 1)
+        steps = np.diff(track.s[first : last + 1])
+        if len(steps):
+            per_metre = np.abs(np.diff(track.turned[first : last + 1])) / np.maximum(steps, 1e-9)
+            cap = np.maximum(s.creep, 0.8 * lim.max_turn / np.maximum(per_metre, 1e-9))
+            to = np.maximum(track.s[first:last] - along, 0.0)  # [m] to each step's start
+            speed = min(speed, float(np.min(np.sqrt(cap**2 + lim.max_acceleration * to))))
+        lag = abs(wrap_angle(here - pose.theta))
+        return speed * float(np.clip((s.heading_lag - lag) / (s.heading_lag / 2), 0.0, 1.0))
 
     def _nearness(self, points: np.ndarray) -> float:
         """The speed factor [0.25, 1] from the footprint's distance to the nearest point."""
@@ -541,12 +644,21 @@ class PathFollower:
         zero = np.zeros((1, 1))
         return float(rectangle_clearance(self.footprint, zero, zero, zero, points)[0])
 
-    def safe(self, twist: np.ndarray, points: np.ndarray, horizon: float | None = None) -> float:
-        """The clearance [m] left by holding ``twist`` for ``horizon`` [s] (inf: nothing near)."""
+    def safe(
+        self,
+        twist: np.ndarray,
+        points: np.ndarray,
+        horizon: float | None = None,
+        turn_for: float | None = None,
+    ) -> float:
+        """The clearance [m] left by holding ``twist`` for ``horizon`` [s] (inf: nothing near).
+
+        ``turn_for`` [s]: a holonomic base's turn ends then (see :func:`twist_poses`).
+        """
         if not len(points) or not np.any(twist):
             return math.inf
         horizon = self.settings.horizon if horizon is None else horizon
-        poses = twist_poses(twist, horizon, straight=self.holonomic)
+        poses = twist_poses(twist, horizon, straight=self.holonomic, turn_for=turn_for)
         return float(
             rectangle_clearance(
                 self.footprint, poses[None, :, 0], poses[None, :, 1], poses[None, :, 2], points
@@ -559,7 +671,8 @@ class PathFollower:
         """``twist`` if holding it until it has done ``reach`` keeps clear of every point.
 
         ``reach`` (distance [m], turn [rad]) is what the command aims at (the carrot, the
-        goal, a heading), checked at least a tenth of a second and at most ``horizon`` ahead;
+        goal, a heading), checked at least a tenth of a second and at most ``horizon`` ahead
+        (a holonomic base's turn only until it has turned its part, at least a tenth);
         a blocked command becomes a stop, and a recovery if it stays blocked. Closer than
         ``stop_clearance`` already, a command that only opens the gap passes (a way out).
         """
@@ -568,7 +681,7 @@ class PathFollower:
         speed, rate = math.hypot(twist[0], twist[1]), abs(float(twist[2]))
         times = [distance / speed if speed > 1e-9 else 0.0, turn / rate if rate > 1e-9 else 0.0]
         horizon = float(np.clip(max(times), 0.1, s.horizon))
-        clearance = self.safe(twist, points, horizon)
+        clearance = self.safe(twist, points, horizon, max(times[1], 0.1))
         if clearance >= s.stop_clearance or clearance > self._clearance_now(points):
             self._blocked_since = None
             return twist

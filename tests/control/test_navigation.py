@@ -41,15 +41,16 @@ def drive(
     track: list[Pose2D] | None = None,
     period: float = 0.05,
     latency: float = 0.0,
+    robot_file=ROBOT,
 ):
     """Plan on ``known`` (or take ``path``), follow on a world that also holds ``unseen``.
 
     Stepped as LMRA steps it (:func:`agents.virtual.following.follow`), every ``period`` [s],
-    its commands ``latency`` [s] late. Returns (follower, robot, least clearance); the true
-    poses go to ``track``.
+    its commands ``latency`` [s] late; from the origin, or from ``path``'s start. Returns
+    (follower, robot, least clearance); the true poses go to ``track``.
     """
     world = WorldSpec.model_validate({"obstacles": [*known, *unseen]})
-    robot = VirtualRobot.from_config(ROBOT, world)
+    robot = VirtualRobot.from_config(robot_file, world, start=path[0] if path else None)
     if path is None:
         planner = LatticePlanner(robot.footprint, holonomic=robot.base.drive.holonomic)
         known_map = planner.prepare(
@@ -135,6 +136,51 @@ def test_beside_a_shelf_it_follows_the_path_leg_by_leg(known, waypoints, period,
     assert follower.recovered == 0 and least > 0.02
     for corner in path[2:-1]:  # the legs' ends, not cut (the first is the start's join)
         assert min(pose.distance(corner) for pose in track) < 0.04, corner
+
+
+CLUTTER = [  # bench/follower.py's clutter_009: boxes around a goal 0.1 m from the nearest
+    {"type": "polygon", "vertices": [[-1.3292, 0.6318], [-1.1098, 0.7273], [-1.2055, 0.9473],
+                                     [-1.425, 0.8518]]},
+    {"type": "polygon", "vertices": [[-1.0616, 1.2751], [-1.3045, 1.4159], [-1.4509, 1.1633],
+                                     [-1.2079, 1.0225]]},
+    {"type": "polygon", "vertices": [[0.5117, -1.18], [0.6378, -0.8746], [0.2078, -0.6971],
+                                     [0.0817, -1.0025]]},
+    {"type": "polygon", "vertices": [[0.7247, -0.3348], [0.566, -0.1835], [0.3205, -0.4408],
+                                     [0.4792, -0.5921]]},
+    {"type": "polygon", "vertices": [[1.6219, 1.0332], [1.7685, 1.4617], [1.3588, 1.6019],
+                                     [1.2121, 1.1734]]},
+    {"type": "polygon", "vertices": [[0.7248, -0.9741], [0.4507, -0.6455], [0.1226, -0.9192],
+                                     [0.3966, -1.2478]]},
+]  # fmt: skip
+CLUTTER_PATH = [  # the planner's: 3.4 m turning 80 degrees, then 0.18 m turning 178 degrees
+    (0.6298, 4.3148, -1.8567), (0.4662, 0.9144, -0.4636), (0.638, 0.976, 2.6425)
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("period", "latency"), [(0.05, 0.0), (0.2, 0.1)], ids=["20 Hz", "loaded: 5 Hz, 0.1 s late"]
+)
+def test_a_holonomic_base_turns_in_step_with_its_path(period, latency):
+    """A mecanum base turns as it goes, as the planner swept it: 178 degrees over the last
+    0.18 m among boxes, turned on the way (not at the goal, not the other way round), reached
+    without a recovery, nowhere near a box."""
+    path = [Pose2D(*p) for p in CLUTTER_PATH]
+    track: list[Pose2D] = []
+    follower, robot, least = drive(
+        CLUTTER, path[-1], path=path, track=track, period=period, latency=latency,
+        limit=60.0, robot_file=ROBOT.with_name("robuter_ulm_mecanum.yaml"),
+    )  # fmt: skip
+    assert follower.status is NavigationStatus.REACHED, follower.reason
+    assert robot.base.pose.distance(path[-1]) <= 0.03
+    assert follower.recovered == 0 and least > 0.06
+    a, b = path[1], path[2]  # on the last leg, the heading as far along the turn as the way
+    turn = math.remainder(b.theta - a.theta, math.tau)
+    for pose in track:
+        along = np.dot((pose.x - a.x, pose.y - a.y), (b.x - a.x, b.y - a.y)) / a.distance(b) ** 2
+        on_leg = pose.distance(Pose2D(a.x + along * (b.x - a.x), a.y + along * (b.y - a.y))) < 0.03
+        if 0.2 < along < 0.8 and on_leg:
+            planned = a.theta + along * turn
+            assert abs(math.remainder(pose.theta - planned, math.tau)) < 0.35, (along, pose)
 
 
 def test_an_obstacle_off_the_map_blocks_it_and_it_says_what_it_tried():
