@@ -62,7 +62,8 @@ class TwistLimiter:
         turn = lim.max_angular_acceleration * dt
         change[2] = float(np.clip(change[2], -turn, turn))
         self.last = self.last + change
-        return self.last.copy()
+        limited: np.ndarray = self.last.copy()
+        return limited
 
     def reset(self) -> None:
         """Forget the last output (after a protective stop)."""

@@ -42,7 +42,8 @@ class P(TranslationLaw):
 
     def step(self, displacement: np.ndarray, dt: float) -> np.ndarray:
         """v = Kp d."""
-        return self.kp * np.asarray(displacement, dtype=float)
+        velocity: np.ndarray = self.kp * np.asarray(displacement, dtype=float)
+        return velocity
 
 
 @dataclass
@@ -63,7 +64,8 @@ class PI(TranslationLaw):
         if not self._held:
             self.integral = self.integral + d * dt
         self._held = False
-        return self.kp * d + self.ki * self.integral
+        velocity: np.ndarray = self.kp * d + self.ki * self.integral
+        return velocity
 
     def turned(self, angle: float) -> None:
         """Rotate the integral by -angle: the speed it holds keeps its world direction.
@@ -117,7 +119,8 @@ class SwitchedPI(PI):
                 active, self.integral, self.integral * math.exp(-self.ki_decay * dt)
             )
         self._held = False
-        return np.where(active, self.kp * d, 0.0) + self.ki * self.integral
+        velocity: np.ndarray = np.where(active, self.kp * d, 0.0) + self.ki * self.integral
+        return velocity
 
 
 class RotationLaw(ABC):
