@@ -40,6 +40,7 @@ import enum
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,6 +52,14 @@ from kinematics.geometry import Footprint
 from .limits import MotionLimits
 
 _Reach = tuple[float, float]  # what a command aims at: a distance [m] and a turn [rad]
+
+
+class _Foot(NamedTuple):
+    """Where the base stands along its track, between the samples (holonomic)."""
+
+    along: float  # [m] along the track
+    heading: float  # [rad] the path's heading there, unwrapped
+    per_metre: float  # [rad/m] how fast that turns, signed
 
 
 class NavigationStatus(enum.StrEnum):
@@ -366,7 +375,7 @@ class PathFollower:
         # the base where the planner did not check the footprint
         last_leg = not (track.corners > self._index).any()
         if distance < s.approach and last_leg:
-            twist, reach = self._approach(to_goal, distance, pose)
+            twist, reach = self._approach(pose, to_goal, distance)
         else:
             twist, reach = self._pursue(pose, points)
         return self._checked(twist, reach, points, now, pose)
@@ -428,25 +437,21 @@ class PathFollower:
         return np.array([0.0, 0.0, math.copysign(w, error)])
 
     def _approach(
-        self, to_goal: Pose2D, distance: float, pose: Pose2D | None = None
+        self, pose: Pose2D, to_goal: Pose2D, distance: float
     ) -> tuple[np.ndarray, _Reach]:
-        """Straight at the goal, slowing as it nears (the last ``approach`` metres).
-
-        ``pose``: a holonomic base's, to keep its turn in step with the path's.
-        """
+        """Straight at the goal, slowing as it nears (the last ``approach`` metres)."""
         s, lim = self.settings, self.limits
         brake = math.sqrt(lim.max_acceleration * distance)  # half the braking: room to stop
         speed = min(lim.max_speed, s.gain * distance, brake)
         bearing = math.atan2(to_goal.y, to_goal.x)
         if self.holonomic:
-            assert pose is not None
             track = self._track
             assert track is not None
-            end = len(track.s) - 1
-            speed = self._in_step(pose, speed)
-            w = self._turn_in_step(pose, end, speed)
+            end, foot = len(track.s) - 1, self._foot(pose)
+            speed = self._in_step(foot, pose, speed)
+            w = self._turn_in_step(foot, pose, end, speed)
             twist = np.array([speed * math.cos(bearing), speed * math.sin(bearing), w])
-            return twist, (distance, self._turn_to(pose, end))
+            return twist, (distance, self._turn_to(foot, pose, end))
         reverse = math.cos(bearing) < 0 and abs(wrap_angle(to_goal.theta)) < math.pi / 2
         if reverse:  # the goal is behind and faces the way we face: back into it
             bearing = wrap_angle(bearing + math.pi)
@@ -503,7 +508,7 @@ class PathFollower:
             self._leg += 1
             return self._follow_leg(pose, points, to_goal, distance)
         if self._on_last_leg() and along <= s.position_tolerance / 2:
-            return self._approach(to_goal, distance)  # a side error left at the goal: at it
+            return self._approach(pose, to_goal, distance)  # a side error left at the goal
         sign = float(track.direction[int(track.ends[self._leg])])
         carrot = end - (along - s.lookahead) * u  # ahead of the base's foot on the leg's line
         local = pose.inverse().transform_point(carrot[None])[0]
@@ -542,47 +547,40 @@ class PathFollower:
         distance = math.hypot(cx, cy)
         if distance < 1e-9:
             return np.zeros(3), (0.0, 0.0)
+        foot = self._foot(pose)
         speed = min(lim.max_speed * self._nearness(points), max(0.05, s.gain * distance))
-        speed = self._in_step(pose, speed)
-        w = self._turn_in_step(pose, carrot, speed)
+        speed = self._in_step(foot, pose, speed)
+        w = self._turn_in_step(foot, pose, carrot, speed)
         twist = np.array([speed * cx / distance, speed * cy / distance, w])
-        return twist, (distance, self._turn_to(pose, carrot))
+        return twist, (distance, self._turn_to(foot, pose, carrot))
 
-    def _turn_in_step(self, pose: Pose2D, ahead: int, speed: float) -> float:
+    def _turn_in_step(self, foot: _Foot, pose: Pose2D, ahead: int, speed: float) -> float:
         """[rad/s] a holonomic base's turn: the path's own at ``speed`` [m/s], and its error's."""
         s, lim = self.settings, self.limits
-        along = speed * self._foot(pose)[2]
-        return float(
-            np.clip(s.gain * self._heading_error(pose, ahead) + along, -lim.max_turn, lim.max_turn)
-        )
+        error = self._heading_error(foot, pose, ahead)
+        return float(np.clip(s.gain * error + speed * foot.per_metre, -lim.max_turn, lim.max_turn))
 
-    def _turn_to(self, pose: Pose2D, ahead: int) -> float:
+    def _turn_to(self, foot: _Foot, pose: Pose2D, ahead: int) -> float:
         """[rad] a holonomic base turns from its heading to the path's at index ``ahead``."""
         track = self._track
         assert track is not None
-        _, here, _ = self._foot(pose)
+        here = foot.heading
         return abs(track.heading_at(float(track.s[ahead])) - here + wrap_angle(here - pose.theta))
 
-    def _foot(self, pose: Pose2D) -> tuple[float, float, float]:
-        """Where ``pose`` stands along the track, between its samples.
-
-        [m] along it, the path's heading there [rad] (unwrapped), and how fast that turns,
-        signed [rad/m].
-        """
+    def _foot(self, pose: Pose2D) -> _Foot:
+        """Where ``pose`` stands along the track: on the sample segment it is on, not at one."""
         track = self._track
         assert track is not None
         i, last = self._index, len(track.s) - 1
-        j = min(i, last - 1) if last else 0  # the sample segment j -> j + 1
-        if last and i > 0 and (i == last or self._behind(pose, i)):
-            j = i - 1
         if not last:
-            return 0.0, float(track.heading[0]), 0.0
+            return _Foot(0.0, float(track.heading[0]), 0.0)
+        j = i - 1 if i > 0 and (i == last or self._behind(pose, i)) else i  # segment j -> j + 1
         a, b = track.xy[j], track.xy[j + 1]
         length = float(track.s[j + 1] - track.s[j])
         t = float(np.clip(np.dot((pose.x, pose.y) - a, b - a) / max(length**2, 1e-12), 0.0, 1.0))
         along = float(track.s[j]) + t * length
         per_metre = float(track.turned[j + 1] - track.turned[j]) / max(length, 1e-9)
-        return along, track.heading_at(along), per_metre
+        return _Foot(along, track.heading_at(along), per_metre)
 
     def _behind(self, pose: Pose2D, i: int) -> bool:
         """Whether ``pose`` lies before sample ``i`` along the track's way there."""
@@ -590,7 +588,7 @@ class PathFollower:
         assert track is not None
         return float(np.dot((pose.x, pose.y) - track.xy[i], track.xy[i] - track.xy[i - 1])) < 0
 
-    def _heading_error(self, pose: Pose2D, ahead: int) -> float:
+    def _heading_error(self, foot: _Foot, pose: Pose2D, ahead: int) -> float:
         """[rad] from the heading to the path's where the base is, led a little (holonomic).
 
         The lead (the heading ``heading_lead`` on, no further than index ``ahead``) is at most
@@ -599,13 +597,12 @@ class PathFollower:
         """
         track = self._track
         assert track is not None
-        s = self.settings
-        along, here, _ = self._foot(pose)
-        led = track.heading_at(min(along + s.heading_lead, float(track.s[ahead])))
+        s, here = self.settings, foot.heading
+        led = track.heading_at(min(foot.along + s.heading_lead, float(track.s[ahead])))
         half = s.heading_lag / 2
         return wrap_angle(here + float(np.clip(led - here, -half, half)) - pose.theta)
 
-    def _in_step(self, pose: Pose2D, speed: float) -> float:
+    def _in_step(self, foot: _Foot, pose: Pose2D, speed: float) -> float:
         """``speed`` [m/s] cut to keep a holonomic base's turn in step with the path's.
 
         No faster than the path's turn per metre lets ``max_turn`` follow (but a creep), here
@@ -615,7 +612,7 @@ class PathFollower:
         track = self._track
         assert track is not None
         s, lim = self.settings, self.limits
-        along, here, _ = self._foot(pose)
+        along, here = foot.along, foot.heading
         first = max(int(np.searchsorted(track.s, along, side="right")) - 1, 0)
         last = min(int(np.searchsorted(track.s, along + s.lookahead)), len(track.s) - 1)
         steps = np.diff(track.s[first : last + 1])
