@@ -125,6 +125,10 @@ class ArmPlanningError(AgentError, RuntimeError):
     """No arm motion was found; the message says why (the pair that collides, the joint)."""
 
 
+class TaskError(AgentError):
+    """A step of a task cannot be done (the reason says why)."""
+
+
 class DriverError(AgentError, ValueError):
     """A command a driver cannot pass to the robot's part."""
 
@@ -173,6 +177,7 @@ __all__ = [
     "ReplyError",
     "SwarmFileError",
     "SwarmStartError",
+    "TaskError",
     "UnknownNameError",
     "UsageError",
     "VisionError",

@@ -122,6 +122,12 @@ class Circle:
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         return np.maximum(np.hypot(pts[:, 0] - self.x, pts[:, 1] - self.y) - self.radius, 0.0)
 
+    def inside_by(self, points: np.ndarray) -> np.ndarray:
+        """How far (N,) [m] each of ``points`` (N, 2) lies inside the circle (negative: out)."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        inside: np.ndarray = self.radius - np.hypot(pts[:, 0] - self.x, pts[:, 1] - self.y)
+        return inside
+
     def intersects(self, polygon: np.ndarray) -> bool:
         """True if the circle overlaps the closed polygon (N, 2)."""
         if len(polygon) <= _SMALL:  # a footprint: plain floats beat NumPy's overhead
@@ -163,13 +169,18 @@ class Polygon:
 
     def distance_to(self, points: np.ndarray) -> np.ndarray:
         """Distance (N,) [m] from each of ``points`` (N, 2) to the polygon (0 inside)."""
+        return np.maximum(-self.inside_by(points), 0.0)
+
+    def inside_by(self, points: np.ndarray) -> np.ndarray:
+        """How far (N,) [m] each of ``points`` (N, 2) lies inside the polygon (negative: out)."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        a, b = self.array, np.roll(self.array, -1, axis=0)  # (E, 2) edges
-        ab = b - a
+        a, b = self.array, np.roll(self.array, -1, axis=0)
+        ab = b - a  # (E, 2) edges
         rel = pts[:, None, :] - a[None, :, :]  # (N, E, 2)
         t = np.clip(np.einsum("nek,ek->ne", rel, ab) / np.einsum("ek,ek->e", ab, ab), 0.0, 1.0)
         gap = np.linalg.norm(rel - t[..., None] * ab[None, :, :], axis=2).min(axis=1)
-        return np.where(point_in_polygon(pts, self.array), 0.0, gap)
+        inside: np.ndarray = np.where(point_in_polygon(pts, self.array), gap, -gap)
+        return inside
 
     def intersects(self, polygon: np.ndarray) -> bool:
         """True if this polygon overlaps the closed polygon (N, 2)."""

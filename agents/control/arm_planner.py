@@ -318,12 +318,18 @@ class ArmPlanner:
             yield from self.arm.ik_seeds(armMgoal, np.asarray(starts[first:]))
 
     def lift(
-        self, q_grasp: np.ndarray, up: float, back: float, support: str | None = None
+        self,
+        q_grasp: np.ndarray,
+        up: float,
+        back: float,
+        support: str | None = None,
+        target: str | None = None,
     ) -> list[np.ndarray]:
         """Lift and retreat: the tool straight up by ``up`` [m], then back by ``back`` [m].
 
         Back is against the approach axis turned horizontal (up again if that axis is near
         vertical); the checks count what the gripper holds, resting on ``support`` at first.
+        ``target``: an object just let go, between the open fingers as they rise.
         """
         armMgrasp = self.arm.fk(q_grasp)  # noqa: N806
         raised = armMgrasp.copy()
@@ -332,10 +338,10 @@ class ArmPlanner:
         away = -approach / n if (n := float(np.linalg.norm(approach))) > 0.3 else self._up
         retreat = raised.copy()
         retreat[:3, 3] += back * away
-        self.collision.approach(None, support)
+        self.collision.approach(target, support)
         try:
             first = self.line(q_grasp, raised)
-            return first + self.line(first[-1], retreat)[1:]
+            return first if back <= 0 else first + self.line(first[-1], retreat)[1:]
         finally:
             self.collision.approach()
 

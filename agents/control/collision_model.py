@@ -222,9 +222,12 @@ class Clearance:
         return f"the {a} and the {b} are only {self.distance:.3f} m apart"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class HeldObject:
-    """An object between the fingers: a box of ``size`` [m] at ``eeMobject`` (4, 4)."""
+    """An object between the fingers: a box of ``size`` [m] at ``eeMobject`` (4, 4).
+
+    Two are the same only if they are one (its pose is an array: no value equality).
+    """
 
     name: str
     size: tuple[float, float, float]

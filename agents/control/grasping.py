@@ -112,6 +112,9 @@ class GraspTest:
         planner: the arm planner on the world's collision model.
         approach: [m] the pre-grasp's back-off along the approach axis.
         target: the object's name (it may lie between the fingers); ``support``: what it rests on.
+        direction: the approach's line in the world (unit (3,), into the target); None: the
+            tool's z axis (a grasp). A place comes down: (0, 0, -1), the planner's collision
+            model holding the object, ``target`` None and ``support`` the top.
     """
 
     def __init__(
@@ -121,6 +124,7 @@ class GraspTest:
         approach: float,
         target: str | None = None,
         support: str | None = None,
+        direction: Sequence[float] | None = None,
     ) -> None:
         """Keep the parts."""
         self.manipulator = manipulator
@@ -128,12 +132,14 @@ class GraspTest:
         self.approach = approach
         self.target = target
         self.support = support
+        self.direction = None if direction is None else np.asarray(direction, dtype=float)
         self.refusals: dict[str, int] = {}  # reason -> how often a placement's test gave it
 
     def pregrasp(self, worldMtarget: np.ndarray) -> np.ndarray:  # noqa: N803
-        """The target backed off along its approach (z) axis (4, 4)."""
+        """The target backed off along the approach (4, 4): its z axis, or ``direction``."""
         out = worldMtarget.copy()
-        out[:3, 3] -= self.approach * worldMtarget[:3, 2]
+        axis = worldMtarget[:3, 2] if self.direction is None else self.direction
+        out[:3, 3] -= self.approach * axis
         return out
 
     def motion(

@@ -20,7 +20,15 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from agents import shipped
 from agents.control.collision_model import travel_problem
 from agents.errors import FileError, InvalidValueError, MissionFileError, UnknownNameError
-from agents.robot.protocol import GraspMission, Pose3D
+from agents.robot.protocol import (
+    GotoStep,
+    GraspMission,
+    PickStep,
+    PlaceStep,
+    Pose3D,
+    TaskMission,
+    TaskStep,
+)
 from agents.robot.world import EulerSpec, WorldSpec
 from agents.virtual.person import Segment
 from kinematics import JointLimitError, MDHArm, euler_to_matrix
@@ -124,6 +132,85 @@ class GraspTask(_Schema):
     search: bool = False
 
 
+class PlaceTarget(_Schema):
+    """Where to put the held object: ``on`` a named top, or at an exact ``position``.
+
+    ``on``: the robot chooses where on that top. ``position``: the object's centre (in
+    ``length_unit``), its bottom on a top; without ``euler`` its turn about the vertical is the
+    robot's to choose.
+    """
+
+    on: str | None = Field(default=None, min_length=1, max_length=64)
+    position: tuple[float, float, float] | None = None
+    length_unit: LengthUnit = "m"
+    euler: EulerSpec | None = None
+
+    @model_validator(mode="after")
+    def _on_or_position(self) -> PlaceTarget:
+        if (self.on is None) == (self.position is None):
+            raise InvalidValueError("give exactly one of on (a named top) or position")
+        if self.euler is not None and self.position is None:
+            raise InvalidValueError("euler goes with position, not with on")
+        return self
+
+    def matrix(self, rotation: np.ndarray) -> np.ndarray:
+        """worldMobject (4, 4) in SI units, at ``rotation`` (3, 3) if no euler is given."""
+        assert self.position is not None
+        position = np.asarray(self.position) * LENGTH_SCALE[self.length_unit]
+        if self.euler is not None:
+            rotation = euler_to_matrix(self.euler.seq, self.euler.deg, degrees=True)
+        return homogeneous(rotation, position)
+
+
+class PickTask(_Schema):
+    """A step of a sequence: grasp ``object`` and hold it.
+
+    ``target``: the end effector's pose at the grasp, with its orientation; none: the robot
+    chooses the grasp of the object where it is.
+    """
+
+    type: Literal["pick"]
+    object: str
+    target: PoseSpec | None = None
+    search: bool = False
+
+
+class PlaceTask(PlaceTarget):
+    """Put down what the hand holds (after a pick)."""
+
+    type: Literal["place"]
+
+
+class PickPlaceTask(_Schema):
+    """Grasp ``object`` (as :class:`PickTask`) and put it down at ``place``."""
+
+    type: Literal["pick_place"]
+    object: str
+    target: PoseSpec | None = None
+    search: bool = False
+    place: PlaceTarget
+
+
+class GotoTask(_Schema):
+    """Drive the base to a pose (the arm folded, what it holds kept)."""
+
+    type: Literal["goto"]
+    x: float  # [m]
+    y: float  # [m]
+    theta: float = 0.0
+    angle_unit: AngleUnit = "deg"
+
+
+StepSpec = Annotated[PickTask | PlaceTask | PickPlaceTask | GotoTask, Field(discriminator="type")]
+
+
+class SequenceTask(_Schema):
+    """Steps done in order; SA checks them all before anything moves."""
+
+    type: Literal["sequence"]
+    steps: list[StepSpec] = Field(min_length=1, max_length=50)
+
+
 class CollaborateTask(_Schema):
     """Collaborative mode (Sutthi et al.): a scripted person pushes the SEA delta's handle.
 
@@ -148,7 +235,10 @@ class MissionFile(_Schema):
     robot: Path = Field(description="robot file, relative to the mission file")
     world: WorldSpec = WorldSpec()
     start: Start = Start()
-    mission: Annotated[GraspTask | CollaborateTask, Field(discriminator="type")]
+    mission: Annotated[
+        GraspTask | CollaborateTask | PickPlaceTask | PlaceTask | GotoTask | SequenceTask,
+        Field(discriminator="type"),
+    ]
     speed: float = Field(default=5.0, ge=0, description="x real time (0: as fast as it can)")
     timeout: float = Field(default=600.0, gt=0, description="[s] on the robot's clock")
     agents: dict[str, dict[str, Any]] = Field(
@@ -170,6 +260,7 @@ class Mission:
     object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     hri: HRIConfig | None = None  # a collaborative mission's, resolved
     choose: bool = False  # the grasp's orientation is the robot's to choose
+    task: TaskMission | None = None  # a pick_place, goto or sequence mission's, resolved
 
     @property
     def collaborative(self) -> bool:
@@ -187,6 +278,108 @@ class Mission:
             search=self.file.mission.search,
             choose=self.choose,
         )
+
+
+class _TaskResolver:
+    """Turns a mission's steps into a :class:`TaskMission`, checking what a file can show.
+
+    It follows what the hand holds (a place needs a pick before it, a pick an empty hand)
+    and where the objects stand: an exact place must rest on a top and enter no solid, with
+    the objects placed by the steps before it where they put them (an object put ``on`` a
+    top leaves the checks: where on it is the robot's choice).
+    """
+
+    def __init__(self, path: Path, world: WorldSpec) -> None:
+        self.path, self.world = path, world
+        self.names = [o.name for o in world.objects]
+        self.holding: str | None = None
+        self.steps: list[TaskStep] = []
+
+    def error(self, loc: tuple[int | str, ...], problem: str) -> MissionFileError:
+        return mission_file_error(self.path, loc, problem)
+
+    def pick(
+        self, loc: tuple[int | str, ...], object_name: str, target: PoseSpec | None, search: bool
+    ) -> None:
+        if object_name not in self.names:
+            raise self.error(
+                (*loc, "object"), f"no object {object_name!r} in world.objects {self.names}"
+            )
+        if self.holding is not None:
+            raise self.error(
+                (*loc, "object"), f"the hand holds {self.holding} here: place it before a pick"
+            )
+        if target is not None and not target.oriented:
+            raise self.error(
+                (*loc, "target"),
+                "give the grasp's orientation (euler or quaternion), or no target: the robot "
+                "then chooses the grasp",
+            )
+        pose = None if target is None else Pose3D.from_matrix(target.matrix())
+        self.steps.append(PickStep(object=object_name, target=pose, search=search))
+        self.holding = object_name
+
+    def place(self, loc: tuple[int | str, ...], place: PlaceTarget) -> None:
+        if self.holding is None:
+            raise self.error(
+                loc,
+                "the hand holds nothing here: a place comes after a pick (in a sequence, or "
+                "after the REPL's pick)",
+            )
+        name = self.holding
+        index = self.world.index_of(name)
+        if place.on is not None:
+            tops = self.world.obstacle_names()
+            if place.on not in tops:
+                raise self.error((*loc, "on"), f"no obstacle named {place.on!r}; named: {tops}")
+            self.steps.append(PlaceStep(on=place.on))
+            if index is not None:  # where on the top is the robot's: out of later checks
+                self.world = self.world.model_copy(
+                    update={"objects": [o for o in self.world.objects if o.name != name]}
+                )
+        else:
+            spec = (
+                next(o for o in self.world.objects if o.name == name) if index is not None else None
+            )
+            size = spec.size if spec is not None else (0.0, 0.0, 0.0)
+            rotation = spec.pose()[:3, :3] if spec is not None else np.eye(3)
+            pose = place.matrix(rotation)
+            if spec is not None:
+                problem = self.world.pose_problem(name, size, pose)
+                if problem is not None:
+                    raise self.error((*loc, "position"), problem)
+                self.world = self.world.moved(name, pose)
+            self.steps.append(PlaceStep(pose=Pose3D.from_matrix(pose), turn=place.euler is None))
+        self.holding = None
+
+    def goto(self, goto: GotoTask) -> None:
+        theta = goto.theta * ANGLE_SCALE[goto.angle_unit]
+        self.steps.append(GotoStep(x=goto.x, y=goto.y, theta=theta))
+
+    def add(
+        self, loc: tuple[int | str, ...], step: PickTask | PlaceTask | PickPlaceTask | GotoTask
+    ) -> None:
+        if isinstance(step, PickTask | PickPlaceTask):
+            self.pick(loc, step.object, step.target, step.search)
+        if isinstance(step, PickPlaceTask):
+            self.place((*loc, "place"), step.place)
+        elif isinstance(step, PlaceTask):
+            self.place(loc, step)
+        elif isinstance(step, GotoTask):
+            self.goto(step)
+
+
+def _resolve_task(path: Path, spec: MissionFile) -> TaskMission:
+    """The mission's steps as SA takes them (raises MissionFileError naming the field)."""
+    resolver = _TaskResolver(path, spec.world)
+    task = spec.mission
+    if isinstance(task, SequenceTask):
+        for i, step in enumerate(task.steps):
+            resolver.add(("mission", "steps", i), step)
+    else:
+        assert isinstance(task, PickPlaceTask | PlaceTask | GotoTask)
+        resolver.add(("mission",), task)
+    return TaskMission(steps=resolver.steps)
 
 
 def mission_file_error(path: Path, loc: tuple[int | str, ...], problem: str) -> MissionFileError:
@@ -226,6 +419,36 @@ def check_robot(path: Path) -> MobileManipulatorConfig | SEADeltaAMRConfig:
     return config
 
 
+def _arm_start(
+    path: Path, spec: MissionFile, config: MobileManipulatorConfig
+) -> list[float] | None:
+    """The arm's initial joints [rad] (None: the default), checked against the limits."""
+    if spec.start.arm is None:
+        return None
+    arm = MDHArm.from_schema(config)
+    if spec.start.arm.q is not None:
+        q = np.asarray(spec.start.arm.q) * ANGLE_SCALE[spec.start.arm.angle_unit]
+        if len(q) != arm.nq:
+            raise mission_file_error(
+                path, ("start", "arm", "q"), f"needs {arm.nq} joint angles, got {len(q)}"
+            )
+    else:
+        assert spec.start.arm.pose is not None
+        result = arm.ik(spec.start.arm.pose.matrix())
+        if not result.success:
+            raise mission_file_error(
+                path,
+                ("start", "arm", "pose"),
+                f"the arm cannot reach this pose (IK residual {result.position_error:.3g} m)",
+            )
+        q = result.q
+    try:
+        arm.check_limits(q)
+    except JointLimitError as exc:
+        raise mission_file_error(path, ("start", "arm"), str(exc)) from None
+    return [float(v) for v in q]
+
+
 def load_mission(path: str | Path) -> Mission:
     """Read, validate and resolve a mission file.
 
@@ -258,37 +481,18 @@ def load_mission(path: str | Path) -> Mission:
             raise mission_file_error(path, where, first["msg"]) from None
         return Mission(spec, path, robot_path, config.name, hri=hri)
     if not isinstance(config, MobileManipulatorConfig):
-        raise mission_file_error(path, ("robot",), "a grasp mission needs an arm on a base")
+        raise mission_file_error(path, ("robot",), f"a {task.type} mission needs an arm on a base")
+    arm_start = _arm_start(path, spec, config)
+    if not isinstance(task, GraspTask):
+        return Mission(
+            spec, path, robot_path, config.name, arm_start, task=_resolve_task(path, spec)
+        )
     names = [o.name for o in spec.world.objects]
     if task.object not in names:
         raise mission_file_error(
             path, ("mission", "object"), f"no object {task.object!r} in world.objects {names}"
         )
     obj = spec.world.objects[names.index(task.object)]
-    arm_start = None
-    if spec.start.arm is not None:
-        arm = MDHArm.from_schema(config)
-        if spec.start.arm.q is not None:
-            q = np.asarray(spec.start.arm.q) * ANGLE_SCALE[spec.start.arm.angle_unit]
-            if len(q) != arm.nq:
-                raise mission_file_error(
-                    path, ("start", "arm", "q"), f"needs {arm.nq} joint angles, got {len(q)}"
-                )
-        else:
-            assert spec.start.arm.pose is not None
-            result = arm.ik(spec.start.arm.pose.matrix())
-            if not result.success:
-                raise mission_file_error(
-                    path,
-                    ("start", "arm", "pose"),
-                    f"the arm cannot reach this pose (IK residual {result.position_error:.3g} m)",
-                )
-            q = result.q
-        try:
-            arm.check_limits(q)
-        except JointLimitError as exc:
-            raise mission_file_error(path, ("start", "arm"), str(exc)) from None
-        arm_start = [float(v) for v in q]
     object_quaternion = tuple(matrix_to_quaternion(obj.pose()[:3, :3]).tolist())
     if task.target is None:  # the object's centre, the grasp the robot's to choose
         target, choose = obj.pose(), True
@@ -311,7 +515,13 @@ __all__ = [
     "ArmStart",
     "BaseStart",
     "CollaborateTask",
+    "GotoTask",
     "GraspTask",
+    "PickPlaceTask",
+    "PickTask",
+    "PlaceTarget",
+    "PlaceTask",
+    "SequenceTask",
     "Mission",
     "MissionFile",
     "PoseSpec",

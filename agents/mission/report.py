@@ -61,6 +61,8 @@ class MissionReport:
     collisions: int = 0  # the simulator's contacts: times the base ran into an obstacle
     arm_collisions: int = 0  # times the arm, or what it held, touched the world or the base
     arm_out_driving: int = 0  # times the base drove with the arm out of its footprint
+    drops: int = 0  # objects let go that fell more than 1 cm to rest
+    steps: list[dict[str, Any]] = field(default_factory=list)  # a task's, each as it ended
     hri: dict[str, Any] = field(default_factory=dict)  # collaborative: loop and latency figures
     cpu_s: dict[str, float] = field(default_factory=dict)  # [s] per process over the mission
     lost: list[tuple[str, str]] = field(default_factory=list)

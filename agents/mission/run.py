@@ -23,6 +23,8 @@ from agents.logs import Recorder
 from agents.robot.protocol import (
     ASIDES,
     FIG6,
+    TASK_ARROWS,
+    AbortMission,
     MissionAccomplished,
     MissionImpossible,
     PersonStarted,
@@ -36,6 +38,7 @@ from agents.robot.streams import (
     HRIState,
     HumanForce,
     JointState,
+    ObjectPoses,
     OdometryReading,
 )
 from agents.runtime import (
@@ -50,6 +53,7 @@ from agents.runtime import (
 
 from .file import CollaborateTask, GraspTask, Mission
 from .report import MessageRecord, MissionReport, Outcome
+from .steps import StepWatch
 from .swarm import swarm_for
 from .trace import Trace
 from .truth import Truth
@@ -105,6 +109,7 @@ class MissionRun:
         self.collisions = 0  # the simulator's contacts
         self.arm_collisions = 0  # the simulator's arm contacts
         self.arm_out_driving = 0  # the simulator's: the base drove with the arm out
+        self.drops = 0  # the simulator's: objects let go that fell to rest
         self._lock = threading.Lock()
         self.recorder: Recorder | None = None
         self.swarm: Swarm | None = None
@@ -115,6 +120,11 @@ class MissionRun:
         self.running = False  # events are reported while True
         self.clock_owners = tuple(n for n, owns in self.spec.clock_owners().items() if owns)
         self.stopped_at: float | None = None  # time.monotonic() of the protective stop, if any
+        self.steps = (
+            None
+            if mission.task is None
+            else StepWatch(mission.task, mission.file.world, self._step_failed)
+        )
 
     def _spec_path(self) -> Path:
         self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -133,8 +143,10 @@ class MissionRun:
         in_mission = conversation == self.conversation_id or (
             self.idle and not conversation.endswith(ASIDES)  # missions from a REPL
         )
+        if self.steps is not None and conversation == self.conversation_id:
+            self.steps.on_message(envelope)
         record = MessageRecord(
-            FIG6.get(kind, "") if in_mission else "",
+            FIG6.get(kind, TASK_ARROWS.get(kind, "")) if in_mission else "",
             kind,
             envelope.performative.value,
             envelope.sender,
@@ -159,7 +171,21 @@ class MissionRun:
         ).start()
         self.swarm.before_close.append(self.recorder.stop)
 
+    def _step_failed(self, reason: str) -> None:
+        """The truth refutes a step the agents call done: SA ends the mission (stopping)."""
+        self._event(SIM, reason)
+        if self.swarm is not None and self.swarm.bus is not None:
+            try:
+                self.swarm.bus.tell("sa", AbortMission(reason=reason[:500]))
+            except AgentError:
+                pass  # the bus is closing
+
     def _contact(self, _key: str, contact: Contact) -> None:
+        if self.steps is not None:
+            self.steps.on_contact(_key, contact)
+        if contact.drops > self.drops:
+            self._event(SIM, f"{contact.dropped} dropped")
+        self.drops = max(self.drops, contact.drops)
         if contact.contacts > self.collisions:
             at = f"({contact.x:.2f}, {contact.y:.2f})"
             self._event(SIM, f"contact at {at}: the base hit an obstacle")
@@ -216,6 +242,8 @@ class MissionRun:
         bus.subscribe(bus.key(SIM, "joints"), JointState, self.truth.on_joints)
         bus.subscribe(bus.key(SIM, "gripper"), GripperState, self.truth.on_gripper)
         bus.subscribe(bus.key(SIM, "contact"), Contact, self._contact)
+        if self.steps is not None:
+            bus.subscribe(bus.key(SIM, "objects"), ObjectPoses, self.steps.on_objects)
         swarm.directory.on_activity(self._event)  # the directory reads the heartbeats already
         if self.mission.collaborative:
             bus.subscribe(bus.key("lara", "hri"), HRIState, self.trace.on_step)
@@ -298,6 +326,9 @@ class MissionRun:
         report.collisions = self.collisions
         report.arm_collisions = self.arm_collisions
         report.arm_out_driving = self.arm_out_driving
+        report.drops = self.drops
+        if self.steps is not None:
+            report.steps = self.steps.records()
         if self.accomplished is not None:
             report.vision_correction_m = self.accomplished.correction
             report.final_q = self.accomplished.q
@@ -434,8 +465,9 @@ class MissionRun:
         bus = swarm.bus
         self.conversation_id = f"{self.mission.file.name}-{time.time_ns()}"
         self.running = True
+        request = self.mission.task if self.mission.task is not None else self.mission.grasp()
         future: Future[Envelope] = bus.ask_async(
-            "sa", self.mission.grasp(), self.mission.file.timeout, self.conversation_id
+            "sa", request, self.mission.file.timeout, self.conversation_id
         )
         while not future.done():
             if self.stop_requested.is_set():

@@ -27,6 +27,7 @@ from pydantic import Field
 from agents.control.arm_planner import ArmTrajectory, GraspMotion
 from agents.control.collision_model import HeldObject
 from agents.control.grasping import GraspTest
+from agents.control.placing import DOWN
 from agents.errors import AgentError, ArmPlanningError, NoReply
 from agents.runtime import Agent, Content, Envelope
 from kinematics import MobileManipulator, Pose2D
@@ -36,23 +37,29 @@ from kinematics.frames import homogeneous, quaternion_to_matrix
 from .protocol import (
     AbortMission,
     ArmInPosition,
+    ArmStowed,
     CancelMove,
     CloseGripper,
     GraspObject,
     GripperClosed,
     GripperOpened,
+    HeldBox,
     LocateObject,
     MoveArm,
     MoveBase,
     ObjectGrasped,
     ObjectLocated,
+    ObjectPlaced,
     OpenGripper,
+    PlaceObject,
     Pose3D,
     PositionReached,
+    StowArm,
     TrajectoryPoint,
 )
 from .robot_state import RobotState
 from .settings import WorldSettings
+from .streams import ObjectPose
 
 T = TypeVar("T")
 log = logging.getLogger(__name__)
@@ -63,12 +70,12 @@ def _ignore(_result: object) -> None:
 
 
 @dataclass
-class _Grasp:
-    """One GraspObject being served."""
+class _Job:
+    """One request being served: a grasp, a place or a stow."""
 
     request: Envelope
-    target: np.ndarray  # worldMee (4, 4) wanted at the grasp
-    goal: GraspObject
+    target: np.ndarray  # worldMee (4, 4) wanted at the grasp or the place
+    goal: GraspObject | PlaceObject | StowArm
     base_moves: int = 0
     located: bool = False
     correction: float = 0.0  # [m]
@@ -86,7 +93,12 @@ class HARA(Agent):
     """
 
     kind = "hara"
-    accepts = {GraspObject: ("sa",), AbortMission: ("sa",)}
+    accepts = {
+        GraspObject: ("sa",),
+        PlaceObject: ("sa",),
+        StowArm: ("sa",),
+        AbortMission: ("sa",),
+    }
 
     class Settings(WorldSettings):
         """HARA's settings."""
@@ -107,7 +119,8 @@ class HARA(Agent):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         """Configure only."""
         super().__init__(*args, **kwargs)
-        self.grasp: _Grasp | None = None
+        self.job: _Job | None = None
+        self.held: HeldObject | None = None  # what the hand holds since its grasp
         self.tracking = 0.0  # [rad] the largest joint error LARA saw along a trajectory
 
     def on_setup(self) -> None:
@@ -121,6 +134,8 @@ class HARA(Agent):
         self.background(self._warm_up, _ignore)
         self.robot_state = RobotState(self)
         self.decision.on(GraspObject, self._grasp)
+        self.decision.on(PlaceObject, self._place)
+        self.decision.on(StowArm, self._stow)
         self.decision.on(AbortMission, self._abort)
         self.watch_peers(self._lost, while_serving=True)
         self.activity = "idle"
@@ -132,16 +147,60 @@ class HARA(Agent):
 
     # -- the mission -----------------------------------------------------------------------
 
-    def _grasp(self, request: Envelope, goal: GraspObject) -> None:
-        if self.grasp is not None:
-            self.action.fail(request, "busy with another grasp", "busy")
-            return
+    def _ready(self, request: Envelope) -> Pose2D | None:
+        """The base's pose if a new request can be served now; else it is failed, and None."""
+        if self.job is not None:
+            self.action.fail(request, "busy with another request", "busy")
+            return None
         o = self.robot_state.odometry
         if o is None or self.robot_state.joints is None:
             self.action.fail(request, "no odometry or joint state yet", "not_ready")
+            return None
+        return Pose2D(o.x, o.y, o.theta)
+
+    def _grasp(self, request: Envelope, goal: GraspObject) -> None:
+        if (pose := self._ready(request)) is None:
             return
-        self.grasp = _Grasp(request, goal.target.matrix(), goal)
-        self._plan(Pose2D(o.x, o.y, o.theta))
+        if self.held is not None and self.held.name != goal.object:
+            self.action.fail(request, f"the hand holds {self.held.name}", "holding")
+            return
+        self.held = None
+        self._moved(goal.moved)
+        self.job = _Job(request, goal.target.matrix(), goal)
+        self._plan(pose)
+
+    def _place(self, request: Envelope, goal: PlaceObject) -> None:
+        """Put the held object down at ``goal.pose``: from above, on a straight line."""
+        if (pose := self._ready(request)) is None:
+            return
+        if self.held is None or self.held.name != goal.object:
+            holds = "nothing" if self.held is None else self.held.name
+            self.action.fail(request, f"the hand holds {holds}, not {goal.object}", "not_held")
+            return
+        self._moved(goal.moved)
+        target = goal.pose.matrix() @ np.linalg.inv(self.held.eeMobject)
+        self.job = _Job(request, target, goal)
+        self._plan(pose)
+
+    def _stow(self, request: Envelope, _goal: StowArm) -> None:
+        """The arm (and what it holds) into the travel pose, if it reaches out of the footprint."""
+        if self._ready(request) is None:
+            return
+        job = self.job = _Job(request, np.eye(4), _goal)
+
+        def stowed() -> None:
+            self.job, self.activity = None, "idle"
+            self.action.reply(job.request, ArmStowed(q=self._q().tolist()))
+
+        self.collision.hold(self.held)
+        self._fold(stowed)
+
+    def _moved(self, moved: list[ObjectPose]) -> None:
+        """Objects that earlier steps put somewhere new: there in the world and its checks."""
+        for placed in moved:
+            if self.world.index_of(placed.name) is not None:
+                self.world = self.world.moved(placed.name, placed.matrix())
+                self.collision.move_solid(placed.name, placed.matrix())
 
     def _q(self) -> np.ndarray:
         joints = self.robot_state.joints
@@ -154,17 +213,15 @@ class HARA(Agent):
         A pre-grasp clear of everything and a clear straight line from it to the target;
         without them, the base moves (MoveBase) or the grasp fails with the reason.
         """
-        g = self.grasp
+        g = self.job
         assert g is not None
         self.activity = "workspace test"
         target, q = g.target.copy(), self._q()
-        name = self._object(g)
-        support = self.world.support_name(name or "")
-
-        test = GraspTest(self.manipulator, self.planner, self.config.approach, name, support)
+        test = self._test(g)
+        held = self.held
 
         def plan() -> GraspMotion:
-            self.collision.hold(None)
+            self.collision.hold(held)
             return test.motion(target, pose, q)
 
         self.background(
@@ -173,8 +230,25 @@ class HARA(Agent):
             self._guarded(g, lambda exc: self._no_grasp(exc)),
         )
 
-    def _object(self, g: _Grasp) -> str | None:
+    def _test(self, g: _Job) -> GraspTest:
+        """The test of the grasp (along the tool's z) or of the place (straight down)."""
+        approach = self.config.approach
+        if isinstance(g.goal, PlaceObject):
+            support = g.goal.support or None
+            return GraspTest(self.manipulator, self.planner, approach, None, support, DOWN)
+        name = self._object(g)
+        support = self._support(g)
+        return GraspTest(self.manipulator, self.planner, approach, name, support)
+
+    def _support(self, g: _Job) -> str | None:
+        """What the grasp's object rests on: the request's word, else the world file's."""
+        if isinstance(g.goal, GraspObject) and g.goal.support is not None:
+            return g.goal.support or None
+        return self.world.support_name(self._object(g) or "")
+
+    def _object(self, g: _Job) -> str | None:
         """The object grasped: the goal's, or (none named) the one at the target."""
+        assert not isinstance(g.goal, StowArm)
         if g.goal.object:
             return g.goal.object
         world = self.world
@@ -183,16 +257,18 @@ class HARA(Agent):
 
     def _planned(self, pose: Pose2D, motion: GraspMotion) -> None:
         """Look from the pre-grasp, or grasp."""
-        g = self.grasp
+        g = self.job
         assert g is not None
-        if self.config.vision and not g.located:
+        if isinstance(g.goal, PlaceObject):
+            self._put_down(pose, motion)
+        elif self.config.vision and not g.located:
             self._look(pose, motion)
         else:
             self._close_in(pose, motion)
 
     def _no_grasp(self, error: BaseException) -> None:
         """No grasp from here: ask HMRA for a new base pose, or fail saying why."""
-        g = self.grasp
+        g = self.job
         assert g is not None
         if not isinstance(error, ArmPlanningError):
             self._fail(f"workspace test failed: {error!r}")
@@ -203,6 +279,7 @@ class HARA(Agent):
             )
             return
         g.base_moves += 1
+        self.collision.hold(self.held)
         self._fold(self._move_base)
 
     def _fold(self, then: Callable[[], None]) -> None:
@@ -210,7 +287,7 @@ class HARA(Agent):
 
         The base drives with the arm inside its footprint: the robot file's ``arm.travel``.
         """
-        g = self.grasp
+        g = self.job
         assert g is not None
         out, what = self.collision.beyond_footprint(self._q())
         if out <= 0.0:
@@ -228,16 +305,35 @@ class HARA(Agent):
 
     def _move_base(self) -> None:
         """M2: a New Position for the grasp; on M4, the workspace test from there."""
-        g = self.grasp
+        g = self.job
         assert g is not None
         self.activity = "moving the base"
-        self.action.ask(
-            "hmra",
-            MoveBase(
+        if isinstance(g.goal, PlaceObject):
+            assert self.held is not None
+            move = MoveBase(
+                target=Pose3D.from_matrix(g.target),
+                approach=self.config.approach,
+                direction=DOWN,
+                held=HeldBox(
+                    name=self.held.name,
+                    size=self.held.size,
+                    grip=Pose3D.from_matrix(self.held.eeMobject),
+                ),
+                support=g.goal.support,
+                moved=g.goal.moved,
+            )
+        else:
+            assert isinstance(g.goal, GraspObject)
+            move = MoveBase(
                 target=Pose3D.from_matrix(g.target),
                 approach=self.config.approach if self.config.vision else 0.0,
                 object=self._object(g) or "",
-            ),
+                support=g.goal.support,
+                moved=g.goal.moved,
+            )
+        self.action.ask(
+            "hmra",
+            move,
             PositionReached,
             self.config.base_timeout,
             on_reply=self._guarded(g, lambda at: self._plan(Pose2D(at.x, at.y, at.theta))),
@@ -254,7 +350,7 @@ class HARA(Agent):
         line: bool = False,
     ) -> None:
         """Plan ``path`` and time it (worker thread), then MoveArm with the trajectory."""
-        g = self.grasp
+        g = self.job
         assert g is not None
 
         def arrived(at: ArmInPosition) -> None:
@@ -294,10 +390,13 @@ class HARA(Agent):
 
     def _look(self, pose: Pose2D, motion: GraspMotion) -> None:
         """Camera to the pre-grasp pose, then ask the VSA where the object is."""
-        g = self.grasp
+        g = self.job
         assert g is not None
         self.activity = "pre-grasp"
         look = g.request.conversation_id + ".look"  # not an arrow of Fig. 6 (ASIDES)
+
+        assert isinstance(g.goal, GraspObject)
+        goal = g.goal
 
         def at_pregrasp(_arm: ArmInPosition) -> None:
             self.activity = "locating"
@@ -305,10 +404,10 @@ class HARA(Agent):
             self.action.ask(
                 "vsa",
                 LocateObject(
-                    object=g.goal.object,
+                    object=goal.object,
                     prior=(x, y, z),
-                    size=g.goal.size,
-                    object_quaternion=g.goal.object_quaternion,
+                    size=goal.size,
+                    object_quaternion=goal.object_quaternion,
                 ),
                 ObjectLocated,
                 self.config.vision_timeout,
@@ -324,8 +423,8 @@ class HARA(Agent):
 
         A VSA that does not answer at all fails the grasp.
         """
-        g = self.grasp
-        assert g is not None
+        g = self.job
+        assert g is not None and isinstance(g.goal, GraspObject)
         if isinstance(error, NoReply):
             self._fail(str(error))
             return
@@ -337,8 +436,8 @@ class HARA(Agent):
         self._plan(pose)
 
     def _located(self, pose: Pose2D, found: ObjectLocated) -> None:
-        g = self.grasp
-        assert g is not None
+        g = self.job
+        assert g is not None and isinstance(g.goal, GraspObject)
         position = np.array(found.position)
         g.correction = float(np.linalg.norm(position - g.target[:3, 3]))
         if g.correction > self.config.max_correction:
@@ -353,7 +452,7 @@ class HARA(Agent):
 
     def _close_in(self, pose: Pose2D, motion: GraspMotion) -> None:
         """M5 (the arm to the pre-grasp, the gripper open), M6, the line to the grasp, M7."""
-        g = self.grasp
+        g = self.job
         assert g is not None
         g.q, g.waiting = motion.grasp, {"ArmInPosition", "GripperOpened"}
         self.activity = "moving the arm"
@@ -382,12 +481,13 @@ class HARA(Agent):
         )
 
     def _close(self, pose: Pose2D) -> None:
-        g = self.grasp
-        assert g is not None
+        g = self.job
+        assert g is not None and isinstance(g.goal, GraspObject)
+        goal = g.goal
         self.activity = "closing the gripper"
 
         def closed(content: GripperClosed) -> None:
-            if content.held is None or (g.goal.object and content.held != g.goal.object):
+            if content.held is None or (goal.object and content.held != goal.object):
                 self._fail(f"the gripper closed on {content.held or 'nothing'}")
                 return
             self._lift(pose, content.held)
@@ -404,19 +504,20 @@ class HARA(Agent):
 
     def _lift(self, pose: Pose2D, held: str) -> None:
         """Lift the object and retreat along straight lines, then M9."""
-        g = self.grasp
-        assert g is not None and g.q is not None
+        g = self.job
+        assert g is not None and g.q is not None and isinstance(g.goal, GraspObject)
         self.activity = "lifting"
         q_grasp = g.q
         worldMobject = homogeneous(  # noqa: N806
             quaternion_to_matrix(g.goal.object_quaternion), g.target[:3, 3]
         )
         eeMobject = np.linalg.inv(self.manipulator.ee_pose(pose, q_grasp)) @ worldMobject  # noqa: N806
-        support = self.world.support_name(held)
+        support = self._support(g)
+        self.held = HeldObject(held, g.goal.size, eeMobject)
 
         def path() -> list[np.ndarray]:
             """Lift as high as the world lets it (a board above: less), then retreat."""
-            self.collision.hold(HeldObject(held, g.goal.size, eeMobject))
+            self.collision.hold(self.held)
             lift, retreat = self.config.lift, self.config.retreat
             for up in (lift, 0.5 * lift, 0.25 * lift):
                 try:
@@ -428,7 +529,7 @@ class HARA(Agent):
             return [q_grasp]
 
         def grasped(_at: ArmInPosition | None = None) -> None:
-            self.grasp = None
+            self.job = None
             self.activity = "idle"
             self.action.reply(
                 g.request,
@@ -437,6 +538,7 @@ class HARA(Agent):
                     base=(pose.x, pose.y, pose.theta),
                     q=q_grasp.tolist(),
                     correction=g.correction,
+                    grip=Pose3D.from_matrix(eeMobject),
                 ),
             )
 
@@ -445,13 +547,72 @@ class HARA(Agent):
             return
         self._move(path, grasped, g.request.conversation_id, line=True)
 
+    def _put_down(self, pose: Pose2D, motion: GraspMotion) -> None:
+        """Above the place, straight down onto it, open (the object is let go), straight up."""
+        g = self.job
+        assert g is not None and isinstance(g.goal, PlaceObject) and self.held is not None
+        goal, held = g.goal, self.held
+        conversation = g.request.conversation_id
+        self.activity = "moving the arm"
+
+        def released(_opened: GripperOpened) -> None:
+            q = self._q()
+            worldMobject = self.manipulator.ee_pose(pose, q) @ held.eeMobject  # noqa: N806
+            self.held = None
+            self.collision.hold(None)
+            self.collision.move_solid(held.name, worldMobject)
+            self.world = self.world.moved(held.name, worldMobject)
+            self.activity = "rising"
+
+            def path() -> list[np.ndarray]:
+                for up in (self.config.lift, 0.5 * self.config.lift, 0.25 * self.config.lift):
+                    try:
+                        return self.planner.lift(q, up, 0.0, goal.support or None, held.name)
+                    except ArmPlanningError as exc:
+                        reason = exc
+                self.supervision.count("rises_refused")
+                log.info("hara: no way up from %s: %s", held.name, reason)
+                return [q]
+
+            def placed(_at: ArmInPosition) -> None:
+                self.job, self.activity = None, "idle"
+                self.action.reply(
+                    g.request,
+                    ObjectPlaced(
+                        object=held.name,
+                        pose=Pose3D.from_matrix(worldMobject),
+                        base=(pose.x, pose.y, pose.theta),
+                        q=q.tolist(),
+                    ),
+                )
+
+            self._move(path, placed, conversation, line=True)
+
+        def release(_at: ArmInPosition) -> None:
+            self.activity = "releasing"
+            self.action.ask(
+                "lara",
+                OpenGripper(),
+                GripperOpened,
+                self.config.arm_timeout,
+                on_reply=self._guarded(g, released),
+                on_failure=self._guarded(g, self._failed),
+                conversation_id=conversation,
+            )
+
+        def down(_at: ArmInPosition) -> None:
+            self.activity = "coming down"
+            self._move(lambda: motion.approach, release, conversation, line=True)
+
+        self._move(self._free_to(motion.pre), down, conversation)
+
     # -- failures and aborts ---------------------------------------------------------------
 
-    def _guarded(self, g: _Grasp, callback: Callable[[T], None]) -> Callable[[T], None]:
+    def _guarded(self, g: _Job, callback: Callable[[T], None]) -> Callable[[T], None]:
         """``callback`` only while ``g`` is still the grasp being served (late replies drop)."""
 
         def run(arg: T) -> None:
-            if self.grasp is g:
+            if self.job is g:
                 callback(arg)
             else:
                 self.supervision.count("late_replies")
@@ -463,7 +624,7 @@ class HARA(Agent):
         self._fail(str(error))
 
     def _fail(self, reason: str, error: str = "grasp_failed") -> None:
-        g, self.grasp = self.grasp, None
+        g, self.job = self.job, None
         self.activity = "idle"
         if g is not None:
             self.supervision.count("failures")
@@ -476,12 +637,12 @@ class HARA(Agent):
         self.bus.tell("hmra", CancelMove())
 
     def _abort(self, _request: Envelope, abort: AbortMission) -> None:
-        if self.grasp is not None:
+        if self.job is not None:
             self._hold()
             self._fail(f"aborted: {abort.reason}", "aborted")
 
     def _lost(self, name: str, reason: str) -> None:
-        if self.grasp is not None and name in ("sa", "hmra", "lara", "lmra", "vsa"):
+        if self.job is not None and name in ("sa", "hmra", "lara", "lmra", "vsa"):
             self.supervision.count("peer_lost_stops")
             self._hold()
             self._fail(f"{name} lost ({reason})", "aborted")

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from agents.control.collision_model import HeldObject
 from agents.control.grasping import GraspTest
 from agents.control.placement import PlacementPlan, plan_placement
 from agents.control.planner import PlannedPath
@@ -26,7 +27,7 @@ from agents.errors import AgentError, ReplyError
 from agents.runtime import Agent, Envelope
 from kinematics import Pose2D
 
-from .protocol import AbortMission, CancelMove, MoveBase, MoveTo, PositionReached
+from .protocol import AbortMission, CancelMove, DriveTo, MoveBase, MoveTo, PositionReached
 from .settings import MapSettings
 from .streams import MapState, ObstaclePoints, OdometryReading, path_message
 
@@ -40,7 +41,12 @@ class HMRA(Agent):
     """
 
     kind = "hmra"
-    accepts = {MoveBase: ("hara",), CancelMove: ("hara",), AbortMission: ("sa",)}
+    accepts = {
+        MoveBase: ("hara",),
+        DriveTo: ("sa",),
+        CancelMove: ("hara", "sa"),
+        AbortMission: ("sa",),
+    }
 
     class Settings(MapSettings):
         """HMRA's settings."""
@@ -67,6 +73,7 @@ class HMRA(Agent):
         self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
         self.perception.follow(self.bus.key("lmra", "obstacles"), ObstaclePoints, self._points)
         self.decision.on(MoveBase, self._move_base)
+        self.decision.on(DriveTo, self._drive_to)
         self.decision.on(CancelMove, self._cancel)
         self.decision.on(AbortMission, self._abort)
         self.watch_peers(self._lost, while_serving=True)
@@ -101,12 +108,45 @@ class HMRA(Agent):
         if self.move is not None:
             self._fail(request, "busy: already moving the base", "busy")
             return
-        self.move = _Move(request, move.target.matrix(), move.approach, move.object)
+        self.move = _Move(request, move.target.matrix(), move.approach, move.object, base=move)
         # place once the sensors have looked twice (what they see at rest is then the same
         # whatever the timing), or at once if no obstacle readings come at all
         self.move.waiting = 0 < self.readings < self.world.min_hits
         if not self.move.waiting:
             self._place(self.move)
+
+    def _drive_to(self, request: Envelope, drive: DriveTo) -> None:
+        """A base pose from SA (a task's goto): its path on the map, then M3."""
+        current = self.base_pose()
+        if current is None:
+            self._fail(request, "no odometry from lmra yet", "no_odometry")
+            return
+        if self.move is not None:
+            self._fail(request, "busy: already moving the base", "busy")
+            return
+        move = self.move = _Move(
+            request, np.eye(4), 0.0, goal=Pose2D(drive.x, drive.y, drive.theta)
+        )
+        goal = move.goal
+        assert goal is not None
+        known, cells = self.world.known, self.world.cells()
+        self.activity = "path"
+
+        def plan() -> PlannedPath:
+            world = self.planner.prepare(known, [current, goal], cells)
+            return self.planner.plan(world, current, goal)
+
+        def planned(path: PlannedPath) -> None:
+            if self.move is not move:
+                return
+            self._publish_map()
+            self._publish_path(path, current, goal.as_tuple(), "goto")
+            if not path.success:
+                self._moved_failed(f"no path to ({goal.x:.2f}, {goal.y:.2f}): {path.reason}")
+                return
+            self._drive(move, path)
+
+        self.background(plan, planned, lambda exc: self._moved_failed(f"path: {exc!r}"))
 
     def _place(self, move: _Move) -> None:
         """The New Position and its path (on the worker thread), then :meth:`_placed`."""
@@ -115,15 +155,33 @@ class HMRA(Agent):
         known = self.world.known
         cells = self.world.cells()
         self.activity = "New Position"
+        request = move.base
+        assert request is not None
         world = self.config.world()
+        for placed in request.moved:  # objects that earlier steps put somewhere new
+            if world.index_of(placed.name) is not None:
+                world = world.moved(placed.name, placed.matrix())
+                self.arm.collision.move_solid(placed.name, placed.matrix())
         target = move.target
-        at = world.object_at((float(target[0, 3]), float(target[1, 3]), float(target[2, 3])))
-        name = move.object or (None if at is None else world.objects[at].name)
+        held = request.held
+        if held is None:
+            at = world.object_at((float(target[0, 3]), float(target[1, 3]), float(target[2, 3])))
+            name = move.object or (None if at is None else world.objects[at].name)
+            support = (
+                request.support if request.support is not None else world.support_name(name or "")
+            )
+            hand = None
+        else:  # a place: the hand holds the object, and comes down onto the top
+            name, support = None, request.support or None
+            hand = HeldObject(held.name, held.size, held.grip.matrix())
         test = GraspTest(
-            self.manipulator, self.arm, move.approach, name, world.support_name(name or "")
-        )  # the New Position counts the arm: a collision-free grasp from there
-        self.background(
-            lambda: plan_placement(
+            self.manipulator, self.arm, move.approach, name, support, request.direction
+        )  # the New Position counts the arm: a collision-free grasp (or place) from there
+        approach = move.approach if request.direction is None else 0.0
+
+        def plan() -> PlacementPlan:
+            self.arm.collision.hold(hand)
+            return plan_placement(
                 self.manipulator,
                 self.planner,
                 move.target,
@@ -131,11 +189,14 @@ class HMRA(Agent):
                 current,
                 cells=cells,
                 clearance=self.config.clearance,
-                approach=move.approach,
+                approach=approach,
                 pose_tolerance=self.config.reach_tolerance,
                 solutions=self.config.placements,
                 accept=test.accepts(move.target),
-            ),
+            )
+
+        self.background(
+            plan,
             lambda plan: self._placed(move, current, plan),
             lambda exc: self._moved_failed(f"base placement failed: {exc!r}"),
         )
@@ -181,7 +242,7 @@ class HMRA(Agent):
         if self.move is not move:
             return
         self.move, self.activity = None, ""
-        self.action.reply(move.request, reached)  # M4, relayed to HARA
+        self.action.reply(move.request, reached)  # M4, relayed to HARA (or SA, for a goto)
 
     def _not_reached(self, move: _Move, error: AgentError) -> None:
         """LMRA gave up: replan on the map as it is now, or fail saying what was tried."""
@@ -218,6 +279,8 @@ class HMRA(Agent):
             self._publish_path(path, current, goal.as_tuple(), f"replan {move.replans}")
             if path.success:
                 self._drive(move, path)
+            elif move.base is None:  # a goto's pose is given: no other to look for
+                self._moved_failed(f"{error}; replanned: no path: {path.reason}")
             else:  # the goal is cut off now: look for another New Position from here
                 move.tries.append(f"no path to the New Position: {path.reason}")
                 self._place(move)
@@ -277,7 +340,8 @@ class _Move:
     target: np.ndarray  # worldMee (4, 4) the arm must reach from the New Position
     approach: float  # [m] pre-grasp back-off
     object: str = ""  # what the arm grasps there (it may lie between the fingers)
-    goal: Pose2D | None = None  # the New Position, once placed
+    goal: Pose2D | None = None  # the New Position, once placed (a goto's: given)
+    base: MoveBase | None = None  # the request, for a New Position (None: a goto)
     waiting: bool = False  # for the sensors' second look before placing
     replans: int = 0
     tries: list[str] = field(default_factory=list)  # what each failed move said

@@ -8,7 +8,7 @@ What streams out of the robot's parts is in :mod:`agents.robot.streams`.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, field_validator
@@ -16,6 +16,8 @@ from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, field_validato
 from agents.errors import InvalidValueError
 from agents.runtime import Content
 from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_matrix
+
+from .streams import ObjectPose
 
 
 class Pose3D(BaseModel):
@@ -72,6 +74,7 @@ class MissionAccomplished(Content):
     base: tuple[float, float, float]  # [m, m, rad] odometry
     q: list[float]  # [rad]
     correction: float = 0.0  # [m] how far vision moved the target
+    steps: int = 0  # a task's: steps done (0: the paper's grasp)
 
 
 class MissionImpossible(Content):
@@ -86,7 +89,11 @@ class MissionImpossible(Content):
 
 
 class GraspObject(Content):
-    """M1, SA to HARA: grasp the object at ``target`` (with its size and orientation)."""
+    """M1, SA to HARA: grasp the object at ``target`` (with its size and orientation).
+
+    ``support``: what it rests on (None: as the world file says); ``moved``: objects that are
+    no longer where the world file put them (earlier steps of a task moved them).
+    """
 
     kind: Literal["GraspObject"] = "GraspObject"
     object: str
@@ -94,15 +101,48 @@ class GraspObject(Content):
     size: tuple[PositiveFloat, PositiveFloat, PositiveFloat]  # [m]
     object_quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
     search: bool = False
+    support: str | None = Field(default=None, max_length=64)
+    moved: list[ObjectPose] = Field(default_factory=list, max_length=100)
+
+
+class HeldBox(BaseModel):
+    """What the gripper holds: a box of ``size`` [m] at ``grip`` (eeMobject)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    name: str = Field(max_length=64)
+    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat]
+    grip: Pose3D
 
 
 class MoveBase(Content):
-    """M2, HARA to HMRA: bring the base where the arm reaches ``target`` (and its approach)."""
+    """M2, HARA to HMRA: bring the base where the arm reaches ``target`` (and its approach).
+
+    ``direction``: the approach's last line in the world (a unit vector; None: the tool's z
+    axis, a grasp's); a place comes straight down. ``held``: what the hand carries there;
+    ``support``: what the tool reaches down to (None: what ``object`` rests on, by the world
+    file); ``moved``: objects no longer where the world file put them.
+    """
 
     kind: Literal["MoveBase"] = "MoveBase"
     target: Pose3D
     approach: float = Field(default=0.0, ge=0, description="[m] pre-grasp back-off")
     object: str = Field(default="", max_length=64, description="what is grasped (empty: unknown)")
+    direction: tuple[float, float, float] | None = None
+    held: HeldBox | None = None
+    support: str | None = Field(default=None, max_length=64)
+    moved: list[ObjectPose] = Field(default_factory=list, max_length=100)
+
+    @field_validator("direction")
+    @classmethod
+    def _unit_direction(
+        cls, d: tuple[float, float, float] | None
+    ) -> tuple[float, float, float] | None:
+        if d is None:
+            return None
+        norm = float(np.linalg.norm(d))
+        if not 0.5 < norm < 1.5:
+            raise InvalidValueError(f"direction norm {norm:.3g} is far from 1")
+        return (d[0] / norm, d[1] / norm, d[2] / norm)
 
 
 class LocateObject(Content):
@@ -129,13 +169,14 @@ class ObjectLocated(Content):
 
 
 class ObjectGrasped(Content):
-    """M9, HARA to SA: the object is between the fingers."""
+    """M9, HARA to SA: the object is between the fingers, held at ``grip`` (eeMobject)."""
 
     kind: Literal["ObjectGrasped"] = "ObjectGrasped"
     object: str
     base: tuple[float, float, float]  # [m, m, rad]
     q: list[float]  # [rad]
     correction: float = 0.0  # [m] how far vision moved the target
+    grip: Pose3D | None = None  # the object in the end effector's frame R_E
 
 
 class AbortMission(Content):
@@ -147,6 +188,121 @@ class AbortMission(Content):
     def explanation(self) -> str:
         """The reason."""
         return self.reason
+
+
+# -- tasks of several steps: pick, place, goto ---------------------------------------------
+
+
+class _Step(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class PickStep(_Step):
+    """Grasp ``object`` and hold it (``target`` None: where it is, the grasp the robot's)."""
+
+    type: Literal["pick"] = "pick"
+    object: str = Field(min_length=1, max_length=64)
+    target: Pose3D | None = None
+    search: bool = False
+
+    def describe(self) -> str:
+        """For logs and reasons."""
+        return f"pick {self.object}"
+
+
+class PlaceStep(_Step):
+    """Put what the hand holds ``on`` a named top (where: the robot's choice), or at ``pose``.
+
+    ``pose``: the object's centre once it stands; ``turn``: its orientation about the vertical
+    is the robot's to choose (the file gave none).
+    """
+
+    type: Literal["place"] = "place"
+    on: str = Field(default="", max_length=64)
+    pose: Pose3D | None = None
+    turn: bool = False
+
+    def describe(self) -> str:
+        """For logs and reasons."""
+        if self.pose is None:
+            return f"place on {self.on}"
+        x, y, z = self.pose.position
+        return f"place at ({x:.3f}, {y:.3f}, {z:.3f})"
+
+
+class GotoStep(_Step):
+    """Drive the base to (x, y, theta) [m, m, rad] in the world, the arm folded."""
+
+    type: Literal["goto"] = "goto"
+    x: float
+    y: float
+    theta: float
+
+    def describe(self) -> str:
+        """For logs and reasons."""
+        return f"goto ({self.x:.2f}, {self.y:.2f}, {self.theta:.2f})"
+
+
+TaskStep = Annotated[PickStep | PlaceStep | GotoStep, Field(discriminator="type")]
+MAX_STEPS = 100  # of a task
+
+
+class TaskMission(Content):
+    """A mission for SA of several steps done in order: picks, places and gotos.
+
+    SA checks every step before anything moves (each grasp and place reachable, each base pose
+    with a path) and refuses the task with :class:`MissionImpossible` naming the step; a step
+    that fails while the task runs ends it with that step's reason.
+    """
+
+    kind: Literal["TaskMission"] = "TaskMission"
+    steps: list[TaskStep] = Field(min_length=1, max_length=MAX_STEPS)
+
+
+class PlaceObject(Content):
+    """SA to HARA: put the held ``object`` down at ``pose`` (worldMobject), on ``support``.
+
+    The hand comes down onto it from above in a straight line, opens, and rises again;
+    ``moved``: objects no longer where the world file put them.
+    """
+
+    kind: Literal["PlaceObject"] = "PlaceObject"
+    object: str = Field(max_length=64)
+    pose: Pose3D
+    support: str = Field(max_length=64)
+    moved: list[ObjectPose] = Field(default_factory=list, max_length=100)
+
+
+class ObjectPlaced(Content):
+    """HARA to SA: the object was let go at ``pose`` (worldMobject, by the arm's joints)."""
+
+    kind: Literal["ObjectPlaced"] = "ObjectPlaced"
+    object: str
+    pose: Pose3D
+    base: tuple[float, float, float]  # [m, m, rad]
+    q: list[float]  # [rad]
+
+
+class StowArm(Content):
+    """SA to HARA: bring the arm (and what it holds) into the travel pose inside the footprint."""
+
+    kind: Literal["StowArm"] = "StowArm"
+
+
+class ArmStowed(Content):
+    """HARA to SA: the arm is inside the footprint, at q [rad]."""
+
+    kind: Literal["ArmStowed"] = "ArmStowed"
+    q: list[float]
+
+
+class DriveTo(Content):
+    """SA to HMRA: drive the base to (x, y, theta) [m, m, rad] (answered PositionReached)."""
+
+    kind: Literal["DriveTo"] = "DriveTo"
+    x: float
+    y: float
+    theta: float
 
 
 # -- the low-level requests (Fig. 6: M3 to M8) and the simulator's person ------------------
@@ -293,10 +449,30 @@ FIG6 = {
     "ObjectGrasped": "M9",
 }  # content kind -> its arrow in Fig. 6
 ASIDES = (".look", ".travel")  # HARA's dialogues beside Fig. 6 (conversation id + suffix)
+TASK_ARROWS = {
+    "PlaceObject": "P1",
+    "ObjectPlaced": "P2",
+    "StowArm": "S1",
+    "ArmStowed": "S2",
+    "DriveTo": "D1",
+}  # a task's own requests and answers, labelled as Fig. 6's are (the rest reuse M2-M8)
 
 
 __all__ = [
     "ASIDES",
+    "ArmStowed",
+    "DriveTo",
+    "GotoStep",
+    "HeldBox",
+    "MAX_STEPS",
+    "ObjectPlaced",
+    "PickStep",
+    "PlaceObject",
+    "PlaceStep",
+    "StowArm",
+    "TASK_ARROWS",
+    "TaskMission",
+    "TaskStep",
     "AbortMission",
     "ArmInPosition",
     "CancelMove",

@@ -14,15 +14,17 @@ directly, so the base stops even when the agent between them is the one that die
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from pydantic import Field
 
+from agents.control.collision_model import HeldObject
 from agents.control.grasping import GraspCandidate, GraspTest, box_grasps
 from agents.control.placement import plan_placement
-from agents.errors import ArmPlanningError
+from agents.errors import AgentError, ArmPlanningError, TaskError
 from agents.runtime import OPERATORS, Agent, Envelope, Failure, Performative
 from kinematics import Pose2D
 from kinematics.config import LENGTH_SCALE, MobileManipulatorConfig, load_yaml
@@ -30,16 +32,24 @@ from kinematics.frames import homogeneous, quaternion_to_matrix
 
 from .protocol import (
     AbortMission,
+    ArmStowed,
+    DriveTo,
     GraspMission,
     GraspObject,
     MissionAccomplished,
     MissionImpossible,
     ObjectGrasped,
+    ObjectPlaced,
+    PlaceObject,
     Pose3D,
+    PositionReached,
     ProtectiveStop,
+    StowArm,
+    TaskMission,
 )
 from .settings import MapSettings
 from .streams import MapState, OdometryReading
+from .tasks import PlannedStep, StepPlanner, TaskState
 from .world import WorldSpec
 
 MISSION_AGENTS = ("hmra", "hara", "vsa", "lmra", "lara")
@@ -69,7 +79,11 @@ class SA(Agent):
     """
 
     kind = "sa"
-    accepts = {GraspMission: (OPERATORS,), AbortMission: (OPERATORS,)}
+    accepts = {
+        GraspMission: (OPERATORS,),
+        TaskMission: (OPERATORS,),
+        AbortMission: (OPERATORS,),
+    }
 
     class Settings(MapSettings):
         """SA's settings."""
@@ -77,6 +91,9 @@ class SA(Agent):
         approach: float = Field(default=0.10, ge=0, description="[m]")
         placement_candidates: int = Field(
             default=40, ge=1, description="chosen grasps tried with a base placement, in order"
+        )
+        place_candidates: int = Field(
+            default=8, ge=1, description="places on a top tried with a base placement, in order"
         )
         mission_timeout: float = Field(default=600.0, gt=0, description="[s]")
         watch: list[str] = Field(default_factory=lambda: list(MISSION_AGENTS))
@@ -88,6 +105,7 @@ class SA(Agent):
         super().__init__(*args, **kwargs)
         self.obstacles = [o.obstacle() for o in self.config.obstacles]
         self.mission: Envelope | None = None
+        self.last: tuple[str, list[float]] = ("", [])  # the newest object handled, the arm's q
 
     def on_setup(self) -> None:
         """Load the robot; follow the odometry; handlers; watch the mission agents."""
@@ -97,7 +115,26 @@ class SA(Agent):
         self.stroke = config.gripper.stroke * LENGTH_SCALE[config.gripper.length_unit]
         self.finger_axis = config.gripper.axis
         self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
+        self.steps = StepPlanner(
+            self.manipulator,
+            self.planner,
+            self.arm,
+            self.obstacles,
+            travel=None if config.arm.travel is None else np.asarray(config.arm.travel.radians()),
+            stroke=self.stroke,
+            finger_axis=self.finger_axis,
+            approach=self.config.approach,
+            clearance=self.config.clearance,
+            reach_tolerance=self.config.reach_tolerance,
+            candidates=self.config.placement_candidates,
+            place_candidates=self.config.place_candidates,
+        )
+        self.world_now = self.config.world()  # the objects where the missions have put them
+        self.moved: dict[str, np.ndarray] = {}  # of those, the ones not where the file said
+        self.holding: HeldObject | None = None  # what the hand holds, since its grasp
+        self.upright: np.ndarray | None = None  # worldRobject (3, 3) of it as it stood
         self.decision.on(GraspMission, self._grasp_mission)
+        self.decision.on(TaskMission, self._task_mission)
         self.decision.on(AbortMission, self._abort_request)
         self.watch_peers(self._lost, while_serving=True)
         self.background(lambda: self.manipulator.workspace, lambda _workspace: None)  # warm up
@@ -166,28 +203,199 @@ class SA(Agent):
         log.debug("sa: no grasp from where the base is (%s)", here)
         return Feasibility(reasons[0])
 
-    def _grasp_mission(self, request: Envelope, mission: GraspMission) -> None:
+    def _start(self, request: Envelope) -> Pose2D | None:
+        """The base's pose if a mission can start now (it is then SA's); else refused, None."""
         if self.mission is not None:
             self.action.reply(
                 request,
                 Failure(reason="busy: a mission is running", error="busy"),
                 Performative.REFUSE,
             )
-            return
+            return None
         missing = sorted(set(self.config.watch) - self._alive())
         if missing:
             self._refuse(request, f"agents not alive: {', '.join(missing)}")
-            return
-        if self.odometry is None:
-            self._refuse(request, "no odometry from lmra: the base's pose is unknown")
-            return
+            return None
         o = self.odometry
+        if o is None:
+            self._refuse(request, "no odometry from lmra: the base's pose is unknown")
+            return None
         self.mission = request
         self.activity = "feasibility"
+        return Pose2D(o.x, o.y, o.theta)
+
+    def _grasp_mission(self, request: Envelope, mission: GraspMission) -> None:
+        if (pose := self._start(request)) is None:
+            return
         self.background(
-            lambda: self.feasibility(mission, Pose2D(o.x, o.y, o.theta)),
+            lambda: self.feasibility(mission, pose),
             lambda result: self._decided(request, mission, result),
             lambda exc: self._end(request, f"feasibility check failed: {exc!r}"),
+        )
+
+    # -- tasks of several steps --------------------------------------------------------------
+
+    def task_state(self, pose: Pose2D) -> TaskState:
+        """What SA knows of the robot now, the base at ``pose``."""
+        return TaskState(pose, self.world_now, self.holding, self.upright, dict(self.moved))
+
+    def check_task(self, mission: TaskMission, state: TaskState) -> list[PlannedStep]:
+        """Every step judged from the state the steps before it leave, before anything moves.
+
+        Raises:
+            TaskError: the first step that cannot be done, named, and why.
+        """
+        q = self.manipulator.arm.seeds[0]
+        planned: list[PlannedStep] = []
+        for i, step in enumerate(mission.steps):
+            try:
+                planned.append(self.steps.plan(step, state, q))
+            except TaskError as exc:
+                raise TaskError(f"step {i + 1} ({step.describe()}): {exc}") from None
+            state = planned[-1].after
+        return planned
+
+    def _task_mission(self, request: Envelope, mission: TaskMission) -> None:
+        if (pose := self._start(request)) is None:
+            return
+
+        def impossible(exc: BaseException) -> None:
+            if self.mission is not request:
+                return
+            if not isinstance(exc, TaskError):
+                self._end(request, f"the task's check failed: {exc!r}")
+                return
+            self.mission, self.activity = None, "idle"
+            self._publish_map()
+            self._refuse(request, str(exc))
+
+        def checked(planned: list[PlannedStep]) -> None:
+            if self.mission is not request:
+                return
+            self.supervision.count("tasks_checked")
+            for i, step in enumerate(planned):
+                log.info("sa: step %d (%s): %s", i + 1, mission.steps[i].describe(), step.how)
+            self._run_step(request, mission, 0, planned[0])
+
+        self.background(
+            lambda: self.check_task(mission, self.task_state(pose)), checked, impossible
+        )
+
+    def _next_step(self, request: Envelope, mission: TaskMission, index: int) -> None:
+        """Step ``index`` judged again from where the robot really is, then done."""
+        if self.mission is not request:
+            return
+        if index == len(mission.steps):
+            self._task_done(request, mission)
+            return
+        o = self.odometry
+        assert o is not None
+        state = self.task_state(Pose2D(o.x, o.y, o.theta))
+        step = mission.steps[index]
+        q = self.manipulator.arm.seeds[0]
+        self.activity = f"step {index + 1}: planning"
+        self.background(
+            lambda: self.steps.plan(step, state, q),
+            lambda planned: self._run_step(request, mission, index, planned),
+            lambda exc: self._end(request, f"step {index + 1} ({step.describe()}): {exc}"),
+        )
+
+    def _run_step(
+        self, request: Envelope, mission: TaskMission, index: int, planned: PlannedStep
+    ) -> None:
+        """Ask for step ``index``: HARA picks or places, HMRA drives (the arm stowed first)."""
+        if self.mission is not request:
+            return
+        step = mission.steps[index]
+        self.activity = f"step {index + 1}: {step.describe()}"
+        conversation = request.conversation_id
+
+        def failed(error: AgentError) -> None:
+            self._end(request, f"step {index + 1} ({step.describe()}): {error}")
+
+        def then(update: Callable[[Any], None]) -> Callable[[Any], None]:
+            def done(reply: Any) -> None:
+                if self.mission is request:
+                    update(reply)
+                    self.supervision.count("steps_done")
+                    self._next_step(request, mission, index + 1)
+
+            return done
+
+        content = planned.request
+        timeout = self.config.mission_timeout
+        if isinstance(content, GraspObject):
+            predicted = planned.after
+
+            def picked(grasped: ObjectGrasped) -> None:
+                held = predicted.holding
+                assert held is not None
+                grip = held.eeMobject if grasped.grip is None else grasped.grip.matrix()
+                self.holding = HeldObject(held.name, held.size, grip)
+                self.upright = predicted.upright
+                self.last = (grasped.object, grasped.q)
+
+            self.action.ask(
+                "hara",
+                content,
+                ObjectGrasped,
+                timeout,
+                on_reply=then(picked),
+                on_failure=failed,
+                conversation_id=conversation,
+            )
+        elif isinstance(content, PlaceObject):
+
+            def placed(done: ObjectPlaced) -> None:
+                pose = done.pose.matrix()
+                self.world_now = self.world_now.moved(done.object, pose)
+                self.moved[done.object] = pose
+                self.holding = self.upright = None
+                self.last = (done.object, done.q)
+
+            self.action.ask(
+                "hara",
+                content,
+                ObjectPlaced,
+                timeout,
+                on_reply=then(placed),
+                on_failure=failed,
+                conversation_id=conversation,
+            )
+        else:
+            assert isinstance(content, DriveTo)
+
+            def drive(_stowed: ArmStowed) -> None:
+                self.action.ask(
+                    "hmra",
+                    content,
+                    PositionReached,
+                    timeout,
+                    on_reply=then(lambda _reached: None),
+                    on_failure=failed,
+                    conversation_id=conversation,
+                )
+
+            self.action.ask(
+                "hara",
+                StowArm(),
+                ArmStowed,
+                timeout,
+                on_reply=lambda stowed: drive(stowed) if self.mission is request else None,
+                on_failure=failed,
+                conversation_id=conversation,
+            )
+
+    def _task_done(self, request: Envelope, mission: TaskMission) -> None:
+        self.mission = None
+        self.activity = "idle"
+        self.supervision.count("accomplished")
+        o = self.odometry
+        base = (0.0, 0.0, 0.0) if o is None else (o.x, o.y, o.theta)
+        name, q = self.last
+        self.action.reply(
+            request,
+            MissionAccomplished(object=name, base=base, q=q, steps=len(mission.steps)),
         )
 
     def _publish_map(self) -> None:
@@ -237,14 +445,18 @@ class SA(Agent):
             ),
             ObjectGrasped,
             self.config.mission_timeout,
-            on_reply=lambda grasped: self._grasped(request, grasped),
+            on_reply=lambda grasped: self._grasped(request, mission, grasped),
             on_failure=lambda error: self._end(request, str(error)),
             conversation_id=request.conversation_id,
         )
 
-    def _grasped(self, request: Envelope, grasped: ObjectGrasped) -> None:
+    def _grasped(self, request: Envelope, mission: GraspMission, grasped: ObjectGrasped) -> None:
         if self.mission is not request:
             return  # already aborted
+        if grasped.grip is not None:  # held: a task's place may follow (from the REPL)
+            self.holding = HeldObject(grasped.object, mission.size, grasped.grip.matrix())
+            self.upright = quaternion_to_matrix(mission.object_quaternion)
+        self.last = (grasped.object, grasped.q)
         self.mission = None
         self.activity = "idle"
         self.supervision.count("accomplished")

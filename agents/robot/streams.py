@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from agents.control.planner import PlannedPath
 from agents.runtime import Content
 from kinematics import Pose2D
+from kinematics.frames import homogeneous, matrix_to_quaternion, quaternion_to_matrix
 
 from .world import ObstacleSpec
 
@@ -146,6 +147,18 @@ class ObjectPose(BaseModel):
     position: tuple[float, float, float]
     quaternion: tuple[float, float, float, float]
 
+    @classmethod
+    def of(cls, name: str, worldMobject: np.ndarray) -> ObjectPose:  # noqa: N803
+        """From a (4, 4) pose."""
+        x, y, z = (float(v) for v in worldMobject[:3, 3])
+        qx, qy, qz, qw = (float(v) for v in matrix_to_quaternion(worldMobject[:3, :3]))
+        return cls(name=name, position=(x, y, z), quaternion=(qx, qy, qz, qw))
+
+    def matrix(self) -> np.ndarray:
+        """worldMobject (4, 4)."""
+        q = np.asarray(self.quaternion, dtype=float)
+        return homogeneous(quaternion_to_matrix(q / np.linalg.norm(q)), self.position)
+
 
 class ObjectPoses(Content):
     """The simulator's objects where they are (a held one rides with the gripper).
@@ -163,7 +176,8 @@ class Contact(Content):
 
     The base stops at an obstacle (``contacts`` goes up); the arm, or what it holds, is judged
     against the world and the base (``arm_contacts`` goes up, ``what`` names the pair), and
-    while the base moves, against its footprint (``arm_out_driving`` goes up).
+    while the base moves, against its footprint (``arm_out_driving`` goes up); an object let go
+    that falls more than 1 cm to rest is a drop (``drops`` goes up, ``dropped`` names it).
     """
 
     kind: Literal["Contact"] = "Contact"
@@ -175,6 +189,8 @@ class Contact(Content):
     arm_contacts: int = 0  # in all since the start: the arm (or what it holds) touched something
     what: str = Field(default="", max_length=200)  # the newest arm contact's pair
     arm_out_driving: int = 0  # in all: times the base drove with the arm out of its footprint
+    drops: int = 0  # in all: objects let go that fell more than 1 cm to rest
+    dropped: str = Field(default="", max_length=64)  # the newest dropped object
 
 
 class OdometryReading(Content):

@@ -14,10 +14,11 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, model_validator
 
+from agents.control.placing import half_height
 from agents.control.solids import Solid, box_solid, prism_solids, signed_distance
 from agents.errors import InvalidValueError
 from kinematics import Circle, Polygon, euler_to_matrix
-from kinematics.frames import homogeneous
+from kinematics.frames import homogeneous, matrix_to_euler
 from kinematics.geometry import Prism
 
 MAX_OBSTACLES = 1000  # of a world: a floor plan, not a point cloud (the planner's grid is 10 cm)
@@ -175,19 +176,13 @@ class WorldSpec(_Spec):
 
     def support_of(self, index: int) -> Prism | None:
         """The obstacle object ``index`` rests on (None: the floor, or nothing)."""
-        spec = self.objects[index]
-        x, y, _ = spec.position
-        bottom = self.object_bottom(index)
-        for prism in self.prisms():
-            if abs(prism.top - bottom) <= REST_TOLERANCE and prism.under(x, y):
-                return prism
-        return None
+        x, y, _ = self.objects[index].position
+        return self._top_under(x, y, self.object_bottom(index))
 
     def object_bottom(self, index: int) -> float:
         """The height [m] of object ``index``'s lowest point."""
         spec = self.objects[index]
-        rotation = spec.pose()[:3, :3]
-        return spec.position[2] - 0.5 * float(np.abs(rotation[2]) @ np.asarray(spec.size))
+        return spec.position[2] - half_height(spec.pose()[:3, :3], spec.size)
 
     def object_problems(self) -> list[tuple[int, str]]:
         """(index, why) of each object that neither rests on a top or the floor, or overlaps.
@@ -197,32 +192,79 @@ class WorldSpec(_Spec):
         object) that it enters by more than that.
         """
         problems: list[tuple[int, str]] = []
-        solids = [(p.name, s) for p in self.prisms() for s in prism_solids(p)]
-        boxes = [self.object_solid(i) for i in range(len(self.objects))]
         for i, spec in enumerate(self.objects):
-            bottom = self.object_bottom(i)
-            others = [("object " + b.name, b) for j, b in enumerate(boxes) if j != i]
-            for name, solid in solids + others:
-                depth = -signed_distance(boxes[i], solid)
-                if depth > REST_TOLERANCE:
-                    problems.append((i, f"{spec.name} overlaps {name} by {depth:.3f} m"))
-                    break
-            else:
-                if abs(bottom) > REST_TOLERANCE and self.support_of(i) is None:
-                    tops = [
-                        f"{p.name} (top {p.top:g} m)"
-                        for p in self.prisms()
-                        if p.under(spec.position[0], spec.position[1])
-                    ]
-                    under = f"; under it: {', '.join(tops)}" if tops else "; nothing is under it"
-                    problems.append(
-                        (
-                            i,
-                            f"{spec.name} does not rest on anything: its bottom is {bottom:.3f} m "
-                            f"above the floor{under} (within {REST_TOLERANCE} m)",
-                        )
-                    )
+            problem = self.pose_problem(spec.name, spec.size, spec.pose())
+            if problem is not None:
+                problems.append((i, problem))
         return problems
+
+    def pose_problem(
+        self,
+        name: str,
+        size: tuple[float, float, float],
+        worldMobject: np.ndarray,  # noqa: N803
+    ) -> str | None:
+        """Why the box ``name`` of ``size`` [m] cannot stand at ``worldMobject``, None if it can.
+
+        It must rest (its lowest point within :data:`REST_TOLERANCE` of the floor or of the
+        top of an obstacle under its centre) and enter no solid (an obstacle, or an object
+        other than ``name``) by more than that.
+        """
+        box = box_solid(name, size, worldMobject)
+        others = [(p.name, s) for p in self.prisms() for s in prism_solids(p)]
+        others += [
+            ("object " + o.name, self.object_solid(j))
+            for j, o in enumerate(self.objects)
+            if o.name != name
+        ]
+        for label, solid in others:
+            depth = -signed_distance(box, solid)
+            if depth > REST_TOLERANCE:
+                return f"{name} overlaps {label} by {depth:.3f} m"
+        x, y = float(worldMobject[0, 3]), float(worldMobject[1, 3])
+        bottom = float(worldMobject[2, 3]) - half_height(worldMobject[:3, :3], size)
+        if abs(bottom) <= REST_TOLERANCE or self._top_under(x, y, bottom) is not None:
+            return None
+        tops = [f"{p.name} (top {p.top:g} m)" for p in self.prisms() if p.under(x, y)]
+        under = f"; under it: {', '.join(tops)}" if tops else "; nothing is under it"
+        return (
+            f"{name} does not rest on anything: its bottom is {bottom:.3f} m "
+            f"above the floor{under} (within {REST_TOLERANCE} m)"
+        )
+
+    def _top_under(self, x: float, y: float, bottom: float) -> Prism | None:
+        """The obstacle whose top is within REST_TOLERANCE of ``bottom`` [m] under (x, y)."""
+        for prism in self.prisms():
+            if abs(prism.top - bottom) <= REST_TOLERANCE and prism.under(x, y):
+                return prism
+        return None
+
+    def tops(self, name: str) -> list[Prism]:
+        """The obstacles called ``name``: what a place ``on: name`` stands on."""
+        return [p for p, o in zip(self.prisms(), self.obstacles, strict=True) if o.name == name]
+
+    def obstacle_names(self) -> list[str]:
+        """The names the obstacles carry, each once, in order."""
+        return list(dict.fromkeys(o.name for o in self.obstacles if o.name is not None))
+
+    def index_of(self, name: str) -> int | None:
+        """The index of the object ``name`` (None: no such object)."""
+        return next((i for i, o in enumerate(self.objects) if o.name == name), None)
+
+    def moved(self, name: str, worldMobject: np.ndarray) -> WorldSpec:  # noqa: N803
+        """This world with the object ``name`` at ``worldMobject`` (4, 4) instead."""
+        index = self.index_of(name)
+        if index is None:
+            raise InvalidValueError(f"no object {name!r} in the world")
+        deg = matrix_to_euler("ZYX", worldMobject[:3, :3], degrees=True)
+        spec = self.objects[index].model_copy(
+            update={
+                "position": tuple(float(v) for v in worldMobject[:3, 3]),
+                "euler": EulerSpec(seq="ZYX", deg=tuple(float(v) for v in deg)),  # type: ignore[arg-type]
+            }
+        )
+        objects = [*self.objects[:index], spec, *self.objects[index + 1 :]]
+        return self.model_copy(update={"objects": objects})
 
     def bounds(
         self, *points: tuple[float, float], margin: float = 5.0

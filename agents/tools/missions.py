@@ -128,11 +128,23 @@ def launch_command(
     )
     report = run.run()
     colour = OUTCOME_COLOURS.get(report.outcome, "red")
-    what = (
-        f"; {report.hri.get('steps', 0)} HRI steps" + (f", trace in {trace}" if trace else "")
-        if loaded.collaborative
-        else f"; object grasped: {report.object_grasped}"
-    )
+    if loaded.collaborative:
+        what = f"; {report.hri.get('steps', 0)} HRI steps" + (
+            f", trace in {trace}" if trace else ""
+        )
+    elif report.steps:
+        done = sum(step["outcome"] == "accomplished" for step in report.steps)
+        what = f"; steps done: {done} of {len(report.steps)}, drops: {report.drops}"
+    else:
+        what = f"; object grasped: {report.object_grasped}"
+    for step in report.steps:
+        time_s = "" if step["time_s"] is None else f" in {step['time_s']:.1f} s"
+        why = f": {escape(step['reason'])}" if step["reason"] else ""
+        out.print(
+            f"           step {step['index']} ({step['step']}): {step['outcome']}{time_s}{why}",
+            highlight=False,
+            soft_wrap=True,
+        )
     out.print(
         f"[{colour}]{report.outcome}[/{colour}]: {escape(report.reason)} "
         f"({report.duration_s.get('sim', 0):.1f} s robot time, "

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from agents.control.collision_model import ArmCollision, Clearance, HeldObject, deck_height
+from agents.control.placing import half_height, resting_height
 from agents.robot.sensors import RangeSensorRing, RangeSensors
 from agents.robot.world import WorldSpec
 from kinematics import DeltaKinematics, MobileManipulator, Pose2D, drive_from_config
@@ -22,6 +23,8 @@ from .raycast import Scene2D
 from .sea import VirtualSEADelta
 
 ARM_CONTACT_DEPTH = 0.001  # [m] the arm entering something deeper than this is a contact
+DROP = 0.01  # [m] an object let go that falls more than this to rest is dropped
+SINK = 0.005  # [m] an object let go this far into a top stands on it (lifted out)
 
 
 @dataclass
@@ -62,6 +65,8 @@ class VirtualRobot:
         self.arm_in_contact = False
         self.arm_checks = 0  # configurations judged
         self.arm_out_driving = 0  # times the base drove with the arm out of its footprint
+        self.drops = 0  # objects let go that fell more than DROP to rest
+        self.dropped = ""  # the newest of them
         self._arm_out: tuple[object, float] = (None, 0.0)  # (the arm's state, reach out [m])
         self._driving_out = False
         self._judged: tuple[int, Pose2D | None] = (-1, None)  # the arm's version, base pose
@@ -290,16 +295,38 @@ class VirtualRobot:
         self.gripper.close()
 
     def open_gripper(self) -> None:
-        """Open; a held object stays where it is."""
+        """Open; a held object comes to rest on what is under it.
+
+        A fall of more than :data:`DROP` is a drop, counted in ``drops``.
+        """
         assert self.gripper is not None
         if self.gripper.held is not None:
             name = self.gripper.held
-            self._held_poses[name] = self.object_poses()[name]
+            self._held_poses[name] = self._at_rest(name, self.object_poses())
             self._grasps.pop(name, None)
             if self.arm_collision is not None:
                 self.arm_collision.hold(None)
                 self.arm_collision.move_solid(name, self._held_poses[name])
         self.gripper.open()
+
+    def _at_rest(self, name: str, poses: dict[str, np.ndarray]) -> np.ndarray:
+        """Where object ``name``, let go at ``poses[name]``, comes to rest: straight down.
+
+        On the highest top (an obstacle's or another object's) under its centre and not above
+        its bottom (by at most SINK), else on the floor; it keeps its orientation.
+        """
+        spec = next(s for s in self.world.objects if s.name == name)
+        pose = poses[name].copy()
+        bottom = float(pose[2, 3]) - half_height(pose[:3, :3], spec.size)
+        others = [(o.name, poses[o.name], o.size) for o in self.world.objects if o.name != name]
+        height, _ = resting_height(
+            float(pose[0, 3]), float(pose[1, 3]), bottom + SINK, self.world.prisms(), others
+        )
+        if bottom - height > DROP:
+            self.drops += 1
+            self.dropped = name
+        pose[2, 3] -= bottom - height
+        return pose
 
     def read_ultrasonic(self) -> np.ndarray:
         """The ring's ranges [m] at the true pose."""

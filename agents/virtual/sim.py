@@ -64,7 +64,7 @@ log = logging.getLogger("mobman.sim")
 PACE = 0.004  # [s] of wall time the simulation may run ahead of its schedule before it waits
 LOCKSTEP_TICK = 0.01  # [s] of simulation time between ticks in lock-step
 COMMANDER_WAIT = 0.25  # [s] of wall time the world waits at most for a late wheel command
-CONTACTS = ("contacts", "arm_contacts", "arm_out_driving")  # the counts sim/contact carries
+CONTACTS = ("contacts", "arm_contacts", "arm_out_driving", "drops")  # sim/contact's counts
 
 STREAM_RATES = {
     "camera": CameraConfig().rate,  # the robot file's camera rate, where it has one
@@ -183,7 +183,7 @@ class SimAgent(Agent):
         self._acked = threading.Condition()
         self.person = Person(c.person)
         self.person_start: int | None = None  # [ns] when StartPerson came
-        self._contacts = (0, 0, 0)  # the virtual robot's CONTACTS, as published
+        self._contacts = (0, 0, 0, 0)  # the virtual robot's CONTACTS, as published
         self._last_frame: tuple[np.ndarray, CameraImage] | None = None  # (its scene, the frame)
         self._versions: dict[str, _Said] = {}  # stream -> what was said last, and when
         self._sea_sent: dict[int, int] = {}  # SEA sample stamp -> wall ns it was published
@@ -438,7 +438,7 @@ class SimAgent(Agent):
             else {name for name, every in self._every.items() if step % every == 0}
         )
         triggered = self._frame_after is not None and now > self._frame_after
-        contacts = (sim.contacts, sim.arm_contacts, sim.arm_out_driving)
+        contacts = (sim.contacts, sim.arm_contacts, sim.arm_out_driving, sim.drops)
         if not due and not triggered and contacts == self._contacts:
             return ticked
         publish, reading, version = self.action.publish, self._reading, self._version
@@ -465,6 +465,8 @@ class SimAgent(Agent):
                 arm_contacts=sim.arm_contacts,
                 what="" if touched is None else touched.reason(),
                 arm_out_driving=sim.arm_out_driving,
+                drops=sim.drops,
+                dropped=sim.dropped,
             )
             publish("contact", contact)
         if "truth" in due:

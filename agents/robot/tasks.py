@@ -1,0 +1,327 @@
+"""SA's planner of a task's steps: each pick, place and goto judged from where the last leaves it.
+
+A :class:`TaskState` is what SA knows of the robot between steps: the base's pose, the world
+with the objects where the steps have put them, and what the hand holds (the object's box and
+its pose in the end effector's frame). :class:`StepPlanner` judges one step from a state: the
+request to send for it (a :class:`GraspObject`, a :class:`PlaceObject` or a :class:`DriveTo`)
+and the state it leaves, or :class:`~agents.errors.TaskError` saying why it cannot be done.
+SA runs it over every step before anything moves, from the predicted states, and again for
+each step as it comes, from the state the robot is really in.
+
+- **pick**: the grasp given, or the first of the grasps the robot chooses
+  (:func:`~agents.control.grasping.box_grasps`) that passes from the base where it is, else
+  from a base placement with a path (:func:`~agents.control.placement.plan_placement`).
+- **place**: the places on the named top (:func:`~agents.control.placing.place_candidates`)
+  or the exact pose (turned about the vertical too, if the file gave no orientation), each
+  with the hand coming straight down onto it holding the object, from where the base is or
+  from a base placement. The carried object must fit inside the footprint in the travel pose
+  if the base is to move.
+- **goto**: a path on the known map, the arm (and what it holds) inside the footprint.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field, replace
+from itertools import islice
+
+import numpy as np
+
+from agents.control.arm_planner import ArmPlanner
+from agents.control.collision_model import HeldObject
+from agents.control.grasping import GraspCandidate, GraspTest, box_grasps
+from agents.control.placement import plan_placement
+from agents.control.placing import (
+    DOWN,
+    YAWS,
+    PlaceCandidate,
+    half_height,
+    place_candidates,
+    resting_height,
+)
+from agents.control.planner import LatticePlanner
+from agents.errors import ArmPlanningError, TaskError
+from agents.runtime import Content
+from kinematics import Circle, MobileManipulator, Polygon, Pose2D
+from kinematics.frames import homogeneous, matrix_to_quaternion, rot_z
+
+from .protocol import (
+    DriveTo,
+    GotoStep,
+    GraspObject,
+    PickStep,
+    PlaceObject,
+    PlaceStep,
+    Pose3D,
+    TaskStep,
+)
+from .streams import ObjectPose
+from .world import WorldSpec
+
+FROM_HERE = 24  # places tried from where the base stands before a base placement is looked for
+
+
+@dataclass(frozen=True)
+class TaskState:
+    """The robot between two steps, as SA knows it or predicts it."""
+
+    pose: Pose2D  # the base's [m, m, rad]
+    world: WorldSpec  # with the objects where the steps put them
+    holding: HeldObject | None = None  # the object in the hand, at eeMobject
+    upright: np.ndarray | None = None  # worldRobject (3, 3) of the held object as it stood
+    moved: dict[str, np.ndarray] = field(default_factory=dict)  # name -> worldMobject (4, 4)
+
+    def moved_list(self) -> list[ObjectPose]:
+        """The objects no longer where the world file put them, for the requests."""
+        return [ObjectPose.of(name, pose) for name, pose in self.moved.items()]
+
+    def placed(self, name: str, worldMobject: np.ndarray) -> TaskState:  # noqa: N803
+        """The state once ``name`` stands at ``worldMobject`` and the hand is empty."""
+        return replace(
+            self,
+            world=self.world.moved(name, worldMobject),
+            holding=None,
+            upright=None,
+            moved={**self.moved, name: worldMobject},
+        )
+
+
+@dataclass(frozen=True)
+class PlannedStep:
+    """A step judged from a state: its request, and the state it leaves."""
+
+    request: Content
+    after: TaskState
+    how: str  # what was chosen, for logs
+
+
+class StepPlanner:
+    """Judges the steps of a task for SA (the same tests HARA and HMRA make as they do them).
+
+    Args:
+        manipulator, planner, arm: the robot, its base's planner, the arm's planner (with
+            the placement's slack on its margin).
+        obstacles: the known map; ``travel``: the arm's travel pose [rad] (None: none).
+        stroke, finger_axis: the gripper's; ``approach`` [m]: the back-off before a grasp
+            and above a place; ``candidates``, ``place_candidates``: the grasps and places
+            tried with a base placement, in order; the rest as SA's settings.
+    """
+
+    def __init__(
+        self,
+        manipulator: MobileManipulator,
+        planner: LatticePlanner,
+        arm: ArmPlanner,
+        obstacles: Sequence[Circle | Polygon],
+        *,
+        travel: np.ndarray | None,
+        stroke: float,
+        finger_axis: str,
+        approach: float,
+        clearance: float,
+        reach_tolerance: tuple[float, float],
+        candidates: int,
+        place_candidates: int = 8,
+    ) -> None:
+        """Keep the parts."""
+        self.manipulator, self.planner, self.arm = manipulator, planner, arm
+        self.obstacles = list(obstacles)
+        self.travel = travel
+        self.stroke, self.finger_axis = stroke, finger_axis
+        self.approach, self.clearance = approach, clearance
+        self.reach_tolerance = reach_tolerance
+        self.candidates = candidates
+        self.place_candidates = place_candidates
+
+    def plan(self, step: TaskStep, state: TaskState, q: np.ndarray) -> PlannedStep:
+        """The step from ``state``, the arm at ``q`` [rad].
+
+        Raises:
+            TaskError: why it cannot be done.
+        """
+        self._sync(state)
+        if isinstance(step, PickStep):
+            return self.pick(step, state, q)
+        if isinstance(step, PlaceStep):
+            return self.place(step, state, q)
+        return self.goto(step, state)
+
+    def _sync(self, state: TaskState) -> None:
+        """The arm's collision model on the state's world: every object where it stands."""
+        collision = self.arm.collision
+        for spec in state.world.objects:  # all: a check before may have moved any
+            collision.move_solid(spec.name, spec.pose())
+        collision.hold(state.holding)
+
+    # -- pick ------------------------------------------------------------------------------
+
+    def pick(self, step: PickStep, state: TaskState, q: np.ndarray) -> PlannedStep:
+        """Grasp ``step.object`` where it stands in ``state``."""
+        if state.holding is not None:
+            raise TaskError(f"the hand holds {state.holding.name}: place it before a pick")
+        index = state.world.index_of(step.object)
+        if index is None:
+            raise TaskError(f"no object {step.object!r} in the world")
+        spec = state.world.objects[index]
+        worldMobject = spec.pose()  # noqa: N806
+        support = state.world.support_name(step.object)
+        if step.target is not None:
+            targets = [GraspCandidate("given", step.target.matrix())]
+        else:
+            targets = box_grasps(
+                worldMobject,
+                spec.size,
+                self.stroke,
+                self.finger_axis,
+                toward=(state.pose.x, state.pose.y),
+            )
+            if not targets:
+                raise TaskError(
+                    f"{step.object} is wider than the gripper's stroke ({self.stroke:.3f} m) "
+                    "across every pair of its side faces"
+                )
+        test = GraspTest(self.manipulator, self.arm, self.approach, step.object, support)
+        worldMee, base, how = self._reach(  # noqa: N806
+            test, targets, state, q, self.approach, self.candidates
+        )
+        request = GraspObject(
+            object=step.object,
+            target=Pose3D.from_matrix(worldMee),
+            size=spec.size,
+            object_quaternion=tuple(float(v) for v in matrix_to_quaternion(worldMobject[:3, :3])),  # type: ignore[arg-type]
+            search=step.search,
+            support=support,
+            moved=state.moved_list(),
+        )
+        held = HeldObject(step.object, spec.size, np.linalg.inv(worldMee) @ worldMobject)
+        after = replace(state, pose=base, holding=held, upright=worldMobject[:3, :3])
+        return PlannedStep(request, after, how)
+
+    # -- place -----------------------------------------------------------------------------
+
+    def place(self, step: PlaceStep, state: TaskState, q: np.ndarray) -> PlannedStep:
+        """Put what the hand holds on ``step.on`` (where the robot chooses) or at ``step.pose``."""
+        held = state.holding
+        if held is None:
+            raise TaskError("the hand holds nothing: a place comes after a pick")
+        upright = np.eye(3) if state.upright is None else state.upright
+        world = state.world
+        solids = [s for s in world.solids() if s.name != held.name]
+        if step.pose is None:
+            tops = world.tops(step.on)
+            if not tops:
+                raise TaskError(f"no obstacle named {step.on!r} in the world")
+            places: Iterator[PlaceCandidate] = (
+                c for top in tops for c in place_candidates(top, held.size, upright, solids)
+            )
+            support: str | None = step.on
+        else:
+            places = iter(_turned(step, upright))
+            pose = step.pose.matrix()
+            bottom = float(pose[2, 3]) - half_height(pose[:3, :3], held.size)
+            support = resting_height(pose[0, 3], pose[1, 3], bottom, world.prisms())[1]
+        candidates = list(islice(places, FROM_HERE))
+        if not candidates:
+            raise TaskError(f"no room for {held.name} on {step.on}: every place there is taken")
+        inverse = np.linalg.inv(held.eeMobject)
+        targets = [GraspCandidate(c.name, c.worldMobject @ inverse) for c in candidates]
+        test = GraspTest(self.manipulator, self.arm, self.approach, None, support, DOWN)
+        worldMee, base, how = self._reach(test, targets, state, q, 0.0, self.place_candidates)  # noqa: N806
+        worldMobject = worldMee @ held.eeMobject  # noqa: N806
+        request = PlaceObject(
+            object=held.name,
+            pose=Pose3D.from_matrix(worldMobject),
+            support=support or "",
+            moved=state.moved_list(),
+        )
+        after = replace(state.placed(held.name, worldMobject), pose=base)
+        return PlannedStep(request, after, how)
+
+    # -- goto ------------------------------------------------------------------------------
+
+    def goto(self, step: GotoStep, state: TaskState) -> PlannedStep:
+        """A path on the known map from the state's pose to the step's."""
+        goal = Pose2D(step.x, step.y, step.theta)
+        self._fits_travel(state)
+        world = self.planner.prepare(self.obstacles, [state.pose, goal])
+        path = self.planner.plan(world, state.pose, goal)
+        if not path.success:
+            raise TaskError(f"no path to ({goal.x:.2f}, {goal.y:.2f}): {path.reason}")
+        request = DriveTo(x=goal.x, y=goal.y, theta=goal.theta)
+        return PlannedStep(request, replace(state, pose=goal), f"a path of {path.length:.2f} m")
+
+    def _fits_travel(self, state: TaskState) -> None:
+        """The hand's object fits inside the footprint in the travel pose (else TaskError)."""
+        if state.holding is None or self.travel is None:
+            return
+        out, what = self.arm.collision.beyond_footprint(self.travel)
+        if out > 0.0:
+            raise TaskError(
+                f"carrying {state.holding.name}, the {what} reaches {out:.3f} m out of the "
+                "base's footprint in the travel pose: the base cannot drive with it"
+            )
+
+    # -- both ------------------------------------------------------------------------------
+
+    def _reach(
+        self,
+        test: GraspTest,
+        targets: Sequence[GraspCandidate],
+        state: TaskState,
+        q: np.ndarray,
+        approach: float,
+        placements: int,
+    ) -> tuple[np.ndarray, Pose2D, str]:
+        """The first target the arm reaches from the base's pose, else from a placement.
+
+        Returns the end effector's pose, the base's, and the candidate's name.
+
+        Raises:
+            TaskError: none, with the reason of the first placement's failure (or the
+                collision the grasps met most often).
+        """
+        try:
+            chosen = test.first(targets[:FROM_HERE], state.pose, q)
+            return chosen.worldMtarget, state.pose, chosen.candidate
+        except ArmPlanningError:
+            pass
+        self._fits_travel(state)
+        reasons: list[str] = []
+        for candidate in targets[:placements]:
+            plan = plan_placement(
+                self.manipulator,
+                self.planner,
+                candidate.worldMee,
+                self.obstacles,
+                state.pose,
+                clearance=self.clearance,
+                approach=approach,
+                pose_tolerance=self.reach_tolerance,
+                accept=test.accepts(candidate.worldMee),
+            )
+            if plan.success and plan.base_pose is not None:
+                return candidate.worldMee, plan.base_pose, candidate.name
+            reasons.append(plan.reason)
+        collides = test.most_often()
+        if collides is not None and any("refused it" in r for r in reasons):
+            raise TaskError(f"every way in collides; most often: {collides}")
+        raise TaskError(reasons[0] if reasons else "nothing to try")
+
+
+def _turned(step: PlaceStep, upright: np.ndarray) -> list[PlaceCandidate]:
+    """An exact place: the pose given, and turned about the vertical if the turn is free."""
+    assert step.pose is not None
+    pose = step.pose.matrix()
+    if not step.turn:
+        return [PlaceCandidate("the pose given", pose)]
+    return [
+        PlaceCandidate(
+            f"the pose given, turned {yaw:g} deg",
+            homogeneous(rot_z(math.radians(yaw)) @ upright, pose[:3, 3]),
+        )
+        for yaw in YAWS
+    ]
+
+
+__all__ = ["PlannedStep", "StepPlanner", "TaskState"]
