@@ -47,6 +47,7 @@ def launch(mission: Path, run_dir: Path, *args: str, timeout: float = 240) -> tu
     assert report.get("collisions", 0) == 0, f"the base hit an obstacle: {report['collisions']}"
     assert report.get("arm_collisions", 0) == 0, f"the arm touched: {done.stderr[-2000:]}"
     assert report.get("arm_out_driving", 0) == 0, "the base drove with the arm out of its footprint"
+    assert report.get("drops", 0) == 0, "an object let go fell to rest"
     return done.returncode, report, done.stderr
 
 

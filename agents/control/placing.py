@@ -13,6 +13,7 @@ the approach from above).
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
@@ -81,6 +82,7 @@ def place_candidates(
     step: float = 0.04,
     yaws: Sequence[float] = YAWS,
     limit: int = 400,
+    refusals: Counter[str] | None = None,
 ) -> Iterator[PlaceCandidate]:
     """Places on ``top`` for a box of ``size`` [m] held at ``rotation`` (3, 3), in order to try.
 
@@ -88,7 +90,7 @@ def place_candidates(
     over the top, nearest its centre first; at each, the box turned about the vertical by
     each of ``yaws`` [deg]; made as they are asked for. Kept: the footprint ``edge`` [m]
     inside the top, the box ``clearance`` [m] from every solid but its support (which it may
-    touch, not enter).
+    touch, not enter). ``refusals`` counts the solids that ruled places out, by name.
     """
     x, y, r = top.shape.bounds
     step = max(step, 2.0 * r / math.sqrt(limit))
@@ -103,7 +105,10 @@ def place_candidates(
             if not stands_on(top, pose, size, edge):
                 continue
             box = box_solid("placed", tuple(size), pose)  # type: ignore[arg-type]
-            if blocked_by(box, solids, top.name, clearance) is not None:
+            blocked = blocked_by(box, solids, top.name, clearance)
+            if blocked is not None:
+                if refusals is not None:
+                    refusals[blocked[0]] += 1
                 continue
             name = f"{top.name} at ({px:.2f}, {py:.2f}), turned {yaw:g} deg"
             yield PlaceCandidate(name, pose)

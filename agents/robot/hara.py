@@ -26,7 +26,7 @@ from pydantic import Field
 
 from agents.control.arm_planner import ArmTrajectory, GraspMotion
 from agents.control.collision_model import HeldObject
-from agents.control.grasping import GraspTest
+from agents.control.grasping import ChosenGrasp, GraspCandidate, GraspTest
 from agents.control.placing import DOWN
 from agents.errors import AgentError, ArmPlanningError, NoReply
 from agents.runtime import Agent, Content, Envelope
@@ -76,6 +76,7 @@ class _Job:
     request: Envelope
     target: np.ndarray  # worldMee (4, 4) wanted at the grasp or the place
     goal: GraspObject | PlaceObject | StowArm
+    others: list[np.ndarray] = field(default_factory=list)  # a place's alternatives (worldMee)
     base_moves: int = 0
     located: bool = False
     correction: float = 0.0  # [m]
@@ -178,8 +179,10 @@ class HARA(Agent):
             self.action.fail(request, f"the hand holds {holds}, not {goal.object}", "not_held")
             return
         self._moved(goal.moved)
-        target = goal.pose.matrix() @ np.linalg.inv(self.held.eeMobject)
-        self.job = _Job(request, target, goal)
+        inverse = np.linalg.inv(self.held.eeMobject)
+        target = goal.pose.matrix() @ inverse
+        others = [alternative.matrix() @ inverse for alternative in goal.alternatives]
+        self.job = _Job(request, target, goal, others)
         self._plan(pose)
 
     def _stow(self, request: Envelope, _goal: StowArm) -> None:
@@ -219,14 +222,23 @@ class HARA(Agent):
         target, q = g.target.copy(), self._q()
         test = self._test(g)
         held = self.held
+        candidates = [GraspCandidate("given", target)]
+        candidates += [GraspCandidate(f"alternative {i + 1}", o) for i, o in enumerate(g.others)]
 
-        def plan() -> GraspMotion:
+        def plan() -> ChosenGrasp:
             self.collision.hold(held)
-            return test.motion(target, pose, q)
+            if len(candidates) == 1:
+                return ChosenGrasp(target, test.motion(target, pose, q), "given")
+            return test.first(candidates, pose, q)  # a place: its alternatives, in order
+
+        def planned(chosen: ChosenGrasp) -> None:
+            g.target = chosen.worldMtarget
+            g.others = [c.worldMee for c in candidates if c.name != chosen.candidate]
+            self._planned(pose, chosen.motion)
 
         self.background(
             plan,
-            self._guarded(g, lambda motion: self._planned(pose, motion)),
+            self._guarded(g, planned),
             self._guarded(g, lambda exc: self._no_grasp(exc)),
         )
 
@@ -312,6 +324,7 @@ class HARA(Agent):
             assert self.held is not None
             move = MoveBase(
                 target=Pose3D.from_matrix(g.target),
+                alternatives=[Pose3D.from_matrix(o) for o in g.others],
                 approach=self.config.approach,
                 direction=DOWN,
                 held=HeldBox(

@@ -179,21 +179,30 @@ class HMRA(Agent):
         )  # the New Position counts the arm: a collision-free grasp (or place) from there
         approach = move.approach if request.direction is None else 0.0
 
+        targets = [move.target, *(o.matrix() for o in request.alternatives)]
+
         def plan() -> PlacementPlan:
+            """The first target, in order, with a New Position (a place's alternatives)."""
             self.arm.collision.hold(hand)
-            return plan_placement(
-                self.manipulator,
-                self.planner,
-                move.target,
-                known,
-                current,
-                cells=cells,
-                clearance=self.config.clearance,
-                approach=approach,
-                pose_tolerance=self.config.reach_tolerance,
-                solutions=self.config.placements,
-                accept=test.accepts(move.target),
-            )
+            plans: list[PlacementPlan] = []
+            for target in targets:
+                plan = plan_placement(
+                    self.manipulator,
+                    self.planner,
+                    target,
+                    known,
+                    current,
+                    cells=cells,
+                    clearance=self.config.clearance,
+                    approach=approach,
+                    pose_tolerance=self.config.reach_tolerance,
+                    solutions=self.config.placements,
+                    accept=test.accepts(target),
+                )
+                if plan.success:
+                    return plan
+                plans.append(plan)
+            return plans[0]  # none: the first one's reason
 
         self.background(
             plan,

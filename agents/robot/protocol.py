@@ -105,6 +105,9 @@ class GraspObject(Content):
     moved: list[ObjectPose] = Field(default_factory=list, max_length=100)
 
 
+MAX_ALTERNATIVES = 32  # of a place's or a MoveBase's other targets
+
+
 class HeldBox(BaseModel):
     """What the gripper holds: a box of ``size`` [m] at ``grip`` (eeMobject)."""
 
@@ -120,7 +123,8 @@ class MoveBase(Content):
     ``direction``: the approach's last line in the world (a unit vector; None: the tool's z
     axis, a grasp's); a place comes straight down. ``held``: what the hand carries there;
     ``support``: what the tool reaches down to (None: what ``object`` rests on, by the world
-    file); ``moved``: objects no longer where the world file put them.
+    file); ``moved``: objects no longer where the world file put them; ``alternatives``: other
+    targets, tried in order if ``target`` has no New Position.
     """
 
     kind: Literal["MoveBase"] = "MoveBase"
@@ -131,6 +135,7 @@ class MoveBase(Content):
     held: HeldBox | None = None
     support: str | None = Field(default=None, max_length=64)
     moved: list[ObjectPose] = Field(default_factory=list, max_length=100)
+    alternatives: list[Pose3D] = Field(default_factory=list, max_length=MAX_ALTERNATIVES)
 
     @field_validator("direction")
     @classmethod
@@ -263,7 +268,9 @@ class PlaceObject(Content):
     """SA to HARA: put the held ``object`` down at ``pose`` (worldMobject), on ``support``.
 
     The hand comes down onto it from above in a straight line, opens, and rises again;
-    ``moved``: objects no longer where the world file put them.
+    ``moved``: objects no longer where the world file put them; ``alternatives``: other
+    places on the same top, tried in order if ``pose`` cannot be reached (what the robot's
+    sensors found may close a way SA's map left open).
     """
 
     kind: Literal["PlaceObject"] = "PlaceObject"
@@ -271,6 +278,7 @@ class PlaceObject(Content):
     pose: Pose3D
     support: str = Field(max_length=64)
     moved: list[ObjectPose] = Field(default_factory=list, max_length=100)
+    alternatives: list[Pose3D] = Field(default_factory=list, max_length=MAX_ALTERNATIVES)
 
 
 class ObjectPlaced(Content):

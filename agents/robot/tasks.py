@@ -22,6 +22,7 @@ each step as it comes, from the state the robot is really in.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from itertools import islice
@@ -59,6 +60,8 @@ from .protocol import (
 from .streams import ObjectPose
 from .world import WorldSpec
 
+PLACE_CLEARANCE = 0.02  # [m] a place keeps from every solid but its top (place_candidates')
+ALTERNATIVES = 8  # other places sent with a place, for HARA and HMRA to fall back on
 FROM_HERE = 24  # places tried from where the base stands before a base placement is looked for
 
 
@@ -208,12 +211,17 @@ class StepPlanner:
         upright = np.eye(3) if state.upright is None else state.upright
         world = state.world
         solids = [s for s in world.solids() if s.name != held.name]
+        refusals: Counter[str] = Counter()
         if step.pose is None:
             tops = world.tops(step.on)
             if not tops:
                 raise TaskError(f"no obstacle named {step.on!r} in the world")
             places: Iterator[PlaceCandidate] = (
-                c for top in tops for c in place_candidates(top, held.size, upright, solids)
+                c
+                for top in tops
+                for c in place_candidates(
+                    top, held.size, upright, solids, clearance=PLACE_CLEARANCE, refusals=refusals
+                )
             )
             support: str | None = step.on
         else:
@@ -223,17 +231,24 @@ class StepPlanner:
             support = resting_height(pose[0, 3], pose[1, 3], bottom, world.prisms())[1]
         candidates = list(islice(places, FROM_HERE))
         if not candidates:
-            raise TaskError(f"no room for {held.name} on {step.on}: every place there is taken")
+            near = (
+                f"; most often within {PLACE_CLEARANCE} m of {refusals.most_common(1)[0][0]}"
+                if refusals
+                else ""
+            )
+            raise TaskError(f"no room for {held.name} on {step.on}{near}")
         inverse = np.linalg.inv(held.eeMobject)
         targets = [GraspCandidate(c.name, c.worldMobject @ inverse) for c in candidates]
         test = GraspTest(self.manipulator, self.arm, self.approach, None, support, DOWN)
         worldMee, base, how = self._reach(test, targets, state, q, 0.0, self.place_candidates)  # noqa: N806
         worldMobject = worldMee @ held.eeMobject  # noqa: N806
+        others = [c.worldMobject for c in candidates if c.name != how][:ALTERNATIVES]
         request = PlaceObject(
             object=held.name,
             pose=Pose3D.from_matrix(worldMobject),
             support=support or "",
             moved=state.moved_list(),
+            alternatives=[Pose3D.from_matrix(pose) for pose in others],
         )
         after = replace(state.placed(held.name, worldMobject), pose=base)
         return PlannedStep(request, after, how)

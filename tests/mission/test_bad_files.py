@@ -22,6 +22,14 @@ BASE = (
 DESCRIPTION = "description: grasp a cube in front of the robot without moving the base"
 
 
+GRASP = BASE[BASE.index("mission:\n") : BASE.index("speed:")]
+
+
+def task(mission: str) -> bytes:
+    """The near grasp's file with another mission, on one line (line 21)."""
+    return BASE.replace(GRASP, f"mission: {mission}\n").encode()
+
+
 def obstacles(n: int) -> bytes:
     rows = "".join(
         f"    - {{type: circle, center: [{10 + i * 0.01:.2f}, 5], radius: 0.01}}\n"
@@ -79,6 +87,37 @@ CASES = {  # name: (file content, what the one line says, its line number or Non
         BASE.replace("height: 0.645", "z: [0.7, 0.6]").encode(),
         "z must be [bottom, top] with 0 <= bottom < top, got (0.7, 0.6)",
         11,
+    ),
+    "place_on_an_unknown_top": (
+        task("{type: pick_place, object: cube, place: {on: shelf}}"),
+        "mission.place.on: no obstacle named 'shelf'; named: ['table']",
+        21,
+    ),
+    "place_in_the_air": (
+        task("{type: pick_place, object: cube, place: {position: [0.4, -0.7, 0.9]}}"),
+        "mission.place.position: cube does not rest on anything: its bottom is 0.880 m above the "
+        "floor; under it: table (top 0.645 m)",
+        21,
+    ),
+    "place_inside_the_table": (
+        task("{type: pick_place, object: cube, place: {position: [0.4, -0.7, 0.6]}}"),
+        "mission.place.position: cube overlaps table by",
+        21,
+    ),
+    "place_with_an_empty_hand": (
+        task("{type: place, on: table}"),
+        "mission: the hand holds nothing here: a place comes after a pick",
+        21,
+    ),
+    "pick_with_a_full_hand": (
+        task("{type: sequence, steps: [{type: pick, object: cube}, {type: pick, object: cube}]}"),
+        "mission.steps[1].object: the hand holds cube here: place it before a pick",
+        21,
+    ),
+    "pick_an_unknown_object": (
+        task("{type: sequence, steps: [{type: goto, x: 1, y: 0}, {type: pick, object: ball}]}"),
+        "mission.steps[1].object: no object 'ball' in world.objects ['cube']",
+        21,
     ),
     "duplicate_key": (
         BASE.replace("speed: 5\n", "speed: 5\nspeed: 0\n").encode(),
