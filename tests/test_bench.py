@@ -52,6 +52,7 @@ KEYS = {
     "layouts.py": ("layouts", "planning_20m_ms_p50", "planning_20m_ms_p95", "wall_s_median"),
     "grasps.py": ("missions", "arm_planning_ms_p50", "check_us_p50", "wall_s_median"),
     "chaos.py": ("trials", "ended_as_expected", "log_readable"),
+    "tasks.py": ("rooms", "steps_accomplished", "places_checked", "step_robot_s_median"),
     "follower.py": (
         "goal_poses",
         "on_time_reached_clean",
@@ -59,7 +60,12 @@ KEYS = {
         "loaded_time_over_plan_median",
     ),
 }
-TIMEOUTS = {"layouts.py": 900, "chaos.py": 1200, "grasps.py": 900}  # [s] missions, real processes
+TIMEOUTS = {
+    "layouts.py": 900,
+    "chaos.py": 1200,
+    "grasps.py": 900,
+    "tasks.py": 900,
+}  # [s] missions, real processes
 LONG = {
     "layouts.py": 130,
     "chaos.py": 160,
@@ -67,6 +73,7 @@ LONG = {
     "mission.py": 16,
     "grasps.py": 60,
     "follower.py": 60,
+    "tasks.py": 60,
 }
 
 
@@ -130,6 +137,10 @@ def test_bench_runs_quick(script):
         assert figures["arm_contacts"] == figures["arm_contacts_own_check"] == 0
         assert figures["base_contacts"] == figures["base_contacts_own_check"] == 0
         assert figures["approach_deviation_mm_max"] <= 2.0
+    if script == "tasks.py":  # a cube to another surface; one under a board too low, refused
+        assert figures["steps_rate"] == 1.0 and figures["places_off"] == [], figures["failures"]
+        assert figures["impossible_refused"] == figures["impossible_step_named"] == 1
+        assert figures["base_contacts"] == figures["arm_contacts"] == figures["drops"] == 0
     if script == "follower.py":  # five goals near obstacles, each on time and loaded
         for condition in ("on_time", "loaded"):
             assert figures[f"{condition}_reached_clean"] == 1.0, figures[f"{condition}_failures"]

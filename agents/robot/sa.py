@@ -245,15 +245,7 @@ class SA(Agent):
         Raises:
             TaskError: the first step that cannot be done, named, and why.
         """
-        q = self.manipulator.arm.seeds[0]
-        planned: list[PlannedStep] = []
-        for i, step in enumerate(mission.steps):
-            try:
-                planned.append(self.steps.plan(step, state, q))
-            except TaskError as exc:
-                raise TaskError(f"step {i + 1} ({step.describe()}): {exc}") from None
-            state = planned[-1].after
-        return planned
+        return self.steps.plan_steps(mission.steps, state, self.manipulator.arm.seeds[0])
 
     def _task_mission(self, request: Envelope, mission: TaskMission) -> None:
         if (pose := self._start(request)) is None:
@@ -291,13 +283,13 @@ class SA(Agent):
         o = self.odometry
         assert o is not None
         state = self.task_state(Pose2D(o.x, o.y, o.theta))
-        step = mission.steps[index]
+        ahead = mission.steps[index : index + 2]  # a pick is chosen with its place in view
         q = self.manipulator.arm.seeds[0]
         self.activity = f"step {index + 1}: planning"
         self.background(
-            lambda: self.steps.plan(step, state, q),
+            lambda: self.steps.plan_steps(ahead, state, q, first=index)[0],
             lambda planned: self._run_step(request, mission, index, planned),
-            lambda exc: self._end(request, f"step {index + 1} ({step.describe()}): {exc}"),
+            lambda exc: self._end(request, str(exc)),
         )
 
     def _run_step(

@@ -62,7 +62,12 @@ from .world import WorldSpec
 
 PLACE_CLEARANCE = 0.02  # [m] a place keeps from every solid but its top (place_candidates')
 ALTERNATIVES = 8  # other places sent with a place, for HARA and HMRA to fall back on
+PICK_OPTIONS = 6  # grasps tried for a pick, each with the place after it
 FROM_HERE = 24  # places tried from where the base stands before a base placement is looked for
+
+
+class NoRoomError(TaskError):
+    """No place on the top is clear for the object, whatever the grasp."""
 
 
 @dataclass(frozen=True)
@@ -160,7 +165,17 @@ class StepPlanner:
     # -- pick ------------------------------------------------------------------------------
 
     def pick(self, step: PickStep, state: TaskState, q: np.ndarray) -> PlannedStep:
-        """Grasp ``step.object`` where it stands in ``state``."""
+        """Grasp ``step.object`` where it stands in ``state``: the first grasp that passes."""
+        return next(self.pick_options(step, state, q))
+
+    def pick_options(
+        self, step: PickStep, state: TaskState, q: np.ndarray
+    ) -> Iterator[PlannedStep]:
+        """The grasps of ``step.object`` that pass, in order, each judged as it is asked for.
+
+        Raises:
+            TaskError: (once none is left to try and none passed) why.
+        """
         if state.holding is not None:
             raise TaskError(f"the hand holds {state.holding.name}: place it before a pick")
         index = state.world.index_of(step.object)
@@ -185,21 +200,22 @@ class StepPlanner:
                     "across every pair of its side faces"
                 )
         test = GraspTest(self.manipulator, self.arm, self.approach, step.object, support)
-        worldMee, base, how = self._reach(  # noqa: N806
+        quaternion = tuple(float(v) for v in matrix_to_quaternion(worldMobject[:3, :3]))
+        for worldMee, base, how in self._reaches(  # noqa: N806
             test, targets, state, q, self.approach, self.candidates
-        )
-        request = GraspObject(
-            object=step.object,
-            target=Pose3D.from_matrix(worldMee),
-            size=spec.size,
-            object_quaternion=tuple(float(v) for v in matrix_to_quaternion(worldMobject[:3, :3])),  # type: ignore[arg-type]
-            search=step.search,
-            support=support,
-            moved=state.moved_list(),
-        )
-        held = HeldObject(step.object, spec.size, np.linalg.inv(worldMee) @ worldMobject)
-        after = replace(state, pose=base, holding=held, upright=worldMobject[:3, :3])
-        return PlannedStep(request, after, how)
+        ):
+            request = GraspObject(
+                object=step.object,
+                target=Pose3D.from_matrix(worldMee),
+                size=spec.size,
+                object_quaternion=quaternion,  # type: ignore[arg-type]
+                search=step.search,
+                support=support,
+                moved=state.moved_list(),
+            )
+            held = HeldObject(step.object, spec.size, np.linalg.inv(worldMee) @ worldMobject)
+            after = replace(state, pose=base, holding=held, upright=worldMobject[:3, :3])
+            yield PlannedStep(request, after, how)
 
     # -- place -----------------------------------------------------------------------------
 
@@ -236,11 +252,12 @@ class StepPlanner:
                 if refusals
                 else ""
             )
-            raise TaskError(f"no room for {held.name} on {step.on}{near}")
+            raise NoRoomError(f"no room for {held.name} on {step.on}{near}")
         inverse = np.linalg.inv(held.eeMobject)
         targets = [GraspCandidate(c.name, c.worldMobject @ inverse) for c in candidates]
         test = GraspTest(self.manipulator, self.arm, self.approach, None, support, DOWN)
-        worldMee, base, how = self._reach(test, targets, state, q, 0.0, self.place_candidates)  # noqa: N806
+        reaches = self._reaches(test, targets, state, q, 0.0, self.place_candidates)
+        worldMee, base, how = next(reaches)  # noqa: N806
         worldMobject = worldMee @ held.eeMobject  # noqa: N806
         others = [c.worldMobject for c in candidates if c.name != how][:ALTERNATIVES]
         request = PlaceObject(
@@ -279,7 +296,7 @@ class StepPlanner:
 
     # -- both ------------------------------------------------------------------------------
 
-    def _reach(
+    def _reaches(
         self,
         test: GraspTest,
         targets: Sequence[GraspCandidate],
@@ -287,23 +304,33 @@ class StepPlanner:
         q: np.ndarray,
         approach: float,
         placements: int,
-    ) -> tuple[np.ndarray, Pose2D, str]:
-        """The first target the arm reaches from the base's pose, else from a placement.
+    ) -> Iterator[tuple[np.ndarray, Pose2D, str]]:
+        """The targets the arm reaches, in order: from the base's pose, then from placements.
 
-        Returns the end effector's pose, the base's, and the candidate's name.
+        Each as (the end effector's pose, the base's, the candidate's name), judged as it is
+        asked for (the collision model set to ``state`` again each time: a caller may have
+        judged something else meanwhile).
 
         Raises:
-            TaskError: none, with the reason of the first placement's failure (or the
-                collision the grasps met most often).
+            TaskError: (once none is left and none was reached) the reason of the first
+                placement's failure, or what the arm met most often.
         """
-        try:
-            chosen = test.first(targets[:FROM_HERE], state.pose, q)
-            return chosen.worldMtarget, state.pose, chosen.candidate
-        except ArmPlanningError:
-            pass
+        reached: set[str] = set()
+        for candidate in targets[:FROM_HERE]:
+            self._sync(state)
+            try:
+                test.motion(candidate.worldMee, state.pose, q)
+            except ArmPlanningError as exc:
+                test.refusals[str(exc)] = test.refusals.get(str(exc), 0) + 1
+                continue
+            reached.add(candidate.name)
+            yield candidate.worldMee, state.pose, candidate.name
         self._fits_travel(state)
         reasons: list[str] = []
         for candidate in targets[:placements]:
+            if candidate.name in reached:
+                continue
+            self._sync(state)
             plan = plan_placement(
                 self.manipulator,
                 self.planner,
@@ -316,12 +343,70 @@ class StepPlanner:
                 accept=test.accepts(candidate.worldMee),
             )
             if plan.success and plan.base_pose is not None:
-                return candidate.worldMee, plan.base_pose, candidate.name
-            reasons.append(plan.reason)
-        collides = test.most_often()
-        if collides is not None and any("refused it" in r for r in reasons):
-            raise TaskError(f"every way in collides; most often: {collides}")
+                reached.add(candidate.name)
+                yield candidate.worldMee, plan.base_pose, candidate.name
+            else:
+                reasons.append(plan.reason)
+        if reached:
+            return
+        arm = test.most_often()
+        if arm is not None and any("refused it" in r for r in reasons):
+            raise TaskError(f"no way in passes; most often: {arm}")
         raise TaskError(reasons[0] if reasons else "nothing to try")
+
+    # -- a task ----------------------------------------------------------------------------
+
+    def plan_steps(
+        self, steps: Sequence[TaskStep], state: TaskState, q: np.ndarray, first: int = 0
+    ) -> list[PlannedStep]:
+        """The steps in order, each from the state the one before leaves.
+
+        A pick followed by a place is chosen with the place in view: of the grasps that pass,
+        the first (of :data:`PICK_OPTIONS`) with which the place passes too (a tilted grasp
+        may leave the hand no way down into a bin). ``first``: the first step's index in its
+        task (for the reasons' numbers).
+
+        Raises:
+            TaskError: the first step that cannot be done, named ("step 2 (place on bin)"),
+                and why.
+        """
+        planned: list[PlannedStep] = []
+        i = 0
+        while i < len(steps):
+            step = steps[i]
+            then = steps[i + 1] if i + 1 < len(steps) else None
+            if isinstance(step, PickStep) and isinstance(then, PlaceStep):
+                planned += self._pick_and_place(step, then, state, q, first + i)
+                i += 2
+            else:
+                try:
+                    planned.append(self.plan(step, state, q))
+                except TaskError as exc:
+                    raise TaskError(f"step {first + i + 1} ({step.describe()}): {exc}") from None
+                i += 1
+            state = planned[-1].after
+        return planned
+
+    def _pick_and_place(
+        self, pick: PickStep, place: PlaceStep, state: TaskState, q: np.ndarray, index: int
+    ) -> list[PlannedStep]:
+        """A grasp with which the place after it passes, and that place."""
+        reason: TaskError | None = None
+        try:
+            for k, option in enumerate(self.pick_options(pick, state, q)):
+                if k == PICK_OPTIONS:
+                    break
+                try:
+                    return [option, self.plan(place, option.after, q)]
+                except NoRoomError as exc:
+                    reason = exc  # whatever the grasp, no place there
+                    break
+                except TaskError as exc:
+                    reason = reason or exc  # the first grasp's: the one the robot would take
+        except TaskError as exc:
+            if reason is None:
+                raise TaskError(f"step {index + 1} ({pick.describe()}): {exc}") from None
+        raise TaskError(f"step {index + 2} ({place.describe()}): {reason}")
 
 
 def _turned(step: PlaceStep, upright: np.ndarray) -> list[PlaceCandidate]:
