@@ -123,6 +123,34 @@ def plan_placement(
     return PlacementPlan(False, None, None, None, reason, len(options), planned, world)
 
 
+def planning_map(
+    manipulator: MobileManipulator,
+    planner: LatticePlanner,
+    obstacles: Sequence[Circle | Polygon],
+    start: Pose2D,
+    goal: Pose2D,
+    cells: Iterable[tuple[float, float, float]] = (),
+    clearance: float = 0.05,
+) -> PlanningMap:
+    """The planner's map from ``start`` to ``goal``, cleared under either where it must be.
+
+    The grid is a few centimetres more cautious than exact geometry: a base that stands
+    nearer something than the clearance (it has just grasped or placed beside a table) is
+    cleared under where it stands, so that it may move off; a goal that exact geometry clears
+    of the obstacles and the sensed cells by ``clearance`` [m] (a New Position, judged so) is
+    cleared under too. Otherwise the grid decides, as everywhere between them.
+    """
+    cells = list(cells)
+    world = planner.prepare(obstacles, [start, goal], cells)
+    start_hit, goal_hit = planner.collides(world, pose_array([start, goal]))
+    if start_hit:
+        world = planner.cleared(world, start)
+    sensed = [Circle(x, y, side * math.sqrt(0.5)) for x, y, side in cells]
+    if goal_hit and manipulator.clear_poses([goal], [*obstacles, *sensed], clearance):
+        world = planner.cleared(world, goal)
+    return world
+
+
 def _field_at(
     planner: LatticePlanner, world: PlanningMap, field: np.ndarray, pose: Pose2D
 ) -> float:
@@ -132,4 +160,4 @@ def _field_at(
     return float(field[j, i]) if 0 <= j < rows and 0 <= i < cols else math.inf
 
 
-__all__ = ["PlacementPlan", "plan_placement"]
+__all__ = ["PlacementPlan", "plan_placement", "planning_map"]

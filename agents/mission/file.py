@@ -211,6 +211,58 @@ class SequenceTask(_Schema):
     steps: list[StepSpec] = Field(min_length=1, max_length=50)
 
 
+class SequenceFile(_Schema):
+    """A file of steps alone (the REPL's ``run FILE``), done in the running swarm's world."""
+
+    description: str = Field(default="", max_length=2000)
+    steps: list[StepSpec] = Field(min_length=1, max_length=50)
+
+
+def task_of(steps: list[StepSpec]) -> TaskMission:
+    """Steps as SA takes them, unchecked: the running swarm's SA checks them in its world.
+
+    A pick_place is a pick and a place; an exact place without ``euler`` keeps the object's
+    orientation and leaves its turn to the robot.
+    """
+    out: list[TaskStep] = []
+    for step in steps:
+        if isinstance(step, PickTask | PickPlaceTask):
+            pose = None if step.target is None else Pose3D.from_matrix(step.target.matrix())
+            out.append(PickStep(object=step.object, target=pose, search=step.search))
+        place = step.place if isinstance(step, PickPlaceTask) else step
+        if isinstance(place, PlaceTarget):
+            if place.on is not None:
+                out.append(PlaceStep(on=place.on))
+            else:
+                pose = Pose3D.from_matrix(place.matrix(np.eye(3)))
+                out.append(PlaceStep(pose=pose, turn=place.euler is None))
+        if isinstance(step, GotoTask):
+            theta = step.theta * ANGLE_SCALE[step.angle_unit]
+            out.append(GotoStep(x=step.x, y=step.y, theta=theta))
+    return TaskMission(steps=out)
+
+
+def load_sequence(path: str | Path) -> TaskMission:
+    """A sequence file's steps, or a task mission file's (its steps only).
+
+    Raises:
+        MissionFileError: naming the file, the line and the field.
+    """
+    path = Path(path)
+    try:
+        keys = set(load_yaml(path, _TopKeys).model_extra or {})
+        if "mission" not in keys:
+            return task_of(load_yaml(path, SequenceFile).steps)
+        task = load_yaml(path, MissionFile).mission
+    except ConfigError as exc:
+        raise MissionFileError.from_config(exc) from None
+    if isinstance(task, SequenceTask):
+        return task_of(task.steps)
+    if isinstance(task, PickPlaceTask | PlaceTask | GotoTask):
+        return task_of([task])
+    raise mission_file_error(path, ("mission", "type"), f"a {task.type} mission has no steps")
+
+
 class CollaborateTask(_Schema):
     """Collaborative mode (Sutthi et al.): a scripted person pushes the SEA delta's handle.
 
@@ -244,6 +296,12 @@ class MissionFile(_Schema):
     agents: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="settings per agent, over the defaults"
     )
+
+
+class _TopKeys(BaseModel):
+    """A file's top-level keys, whatever they hold (which schema reads it)."""
+
+    model_config = ConfigDict(extra="allow")
 
 
 @dataclass(frozen=True)
@@ -521,6 +579,7 @@ __all__ = [
     "PickTask",
     "PlaceTarget",
     "PlaceTask",
+    "SequenceFile",
     "SequenceTask",
     "Mission",
     "MissionFile",
@@ -528,4 +587,6 @@ __all__ = [
     "Start",
     "find_mission",
     "load_mission",
+    "load_sequence",
+    "task_of",
 ]

@@ -12,6 +12,7 @@ itself is cut off), and only then answers ``failure`` saying what was tried;
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,12 +21,12 @@ from pydantic import Field
 
 from agents.control.collision_model import HeldObject
 from agents.control.grasping import GraspTest
-from agents.control.placement import PlacementPlan, plan_placement
-from agents.control.planner import PlannedPath
+from agents.control.placement import PlacementPlan, plan_placement, planning_map
+from agents.control.planner import PlannedPath, PlanningMap
 from agents.control.world_model import ObstacleMap
 from agents.errors import AgentError, ReplyError
 from agents.runtime import Agent, Envelope
-from kinematics import Pose2D
+from kinematics import Circle, Polygon, Pose2D
 
 from .protocol import AbortMission, CancelMove, DriveTo, MoveBase, MoveTo, PositionReached
 from .settings import MapSettings
@@ -133,7 +134,7 @@ class HMRA(Agent):
         self.activity = "path"
 
         def plan() -> PlannedPath:
-            world = self.planner.prepare(known, [current, goal], cells)
+            world = self._map(known, current, goal, cells)
             return self.planner.plan(world, current, goal)
 
         def planned(path: PlannedPath) -> None:
@@ -278,7 +279,7 @@ class HMRA(Agent):
         self.activity = f"replanning ({move.replans})"
 
         def replan() -> PlannedPath:
-            world = self.planner.prepare(known, [current, goal], cells)
+            world = self._map(known, current, goal, cells)
             return self.planner.plan(world, current, goal)
 
         def replanned(path: PlannedPath) -> None:
@@ -295,6 +296,18 @@ class HMRA(Agent):
                 self._place(move)
 
         self.background(replan, replanned, lambda exc: self._moved_failed(f"replan: {exc!r}"))
+
+    def _map(
+        self,
+        known: Sequence[Circle | Polygon],
+        start: Pose2D,
+        goal: Pose2D,
+        cells: Sequence[tuple[float, float, float]],
+    ) -> PlanningMap:
+        """The planner's map from ``start`` to ``goal``, cleared where the base must stand."""
+        return planning_map(
+            self.manipulator, self.planner, known, start, goal, cells, self.config.clearance
+        )
 
     def _publish_path(
         self, path: PlannedPath, start: Pose2D, goal: tuple[float, float, float], purpose: str

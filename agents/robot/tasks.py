@@ -32,7 +32,7 @@ import numpy as np
 from agents.control.arm_planner import ArmPlanner
 from agents.control.collision_model import HeldObject
 from agents.control.grasping import GraspCandidate, GraspTest, box_grasps
-from agents.control.placement import plan_placement
+from agents.control.placement import plan_placement, planning_map
 from agents.control.placing import (
     DOWN,
     YAWS,
@@ -276,7 +276,9 @@ class StepPlanner:
         """A path on the known map from the state's pose to the step's."""
         goal = Pose2D(step.x, step.y, step.theta)
         self._fits_travel(state)
-        world = self.planner.prepare(self.obstacles, [state.pose, goal])
+        world = planning_map(
+            self.manipulator, self.planner, self.obstacles, state.pose, goal, (), self.clearance
+        )
         path = self.planner.plan(world, state.pose, goal)
         if not path.success:
             raise TaskError(f"no path to ({goal.x:.2f}, {goal.y:.2f}): {path.reason}")

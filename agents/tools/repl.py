@@ -1,12 +1,15 @@
 """The REPL: talk to a running swarm by hand — missions, moves, any message, status, streams.
 
 Commands (``help`` lists them): ``agents``, ``grasp X Y Z [--euler SEQ A B C] [--object NAME]
-[--size S]``, ``goto X Y THETA``, ``arm Q1 ... Qn``, ``gripper open|close``,
+[--size S]``, ``pick OBJECT``, ``place on NAME | at X Y Z [YAW]``, ``goto X Y THETA``,
+``run FILE``, ``drive X Y THETA``, ``arm Q1 ... Qn``, ``gripper open|close``,
 ``send AGENT KIND JSON``, ``status [AGENT]``, ``watch KEY [SECONDS]``, ``abort``, ``help``,
 ``quit``. Lengths in metres, angles in degrees. A mission injected here runs like one from a
-file (it goes to SA). Every bad input gets a clear error and the session goes on. On a terminal
-it is a prompt_toolkit prompt with history and completion of commands, agent names, message
-kinds and their fields; otherwise it reads commands from standard input, one a line.
+file (it goes to SA; SA remembers what the hand holds from one to the next, so ``pick`` then
+``place`` is a pick and place). Every bad input gets a clear error and the session goes on.
+On a terminal it is a prompt_toolkit prompt with history and completion of commands, agent
+names, message kinds and their fields; otherwise it reads commands from standard input, one a
+line.
 """
 
 from __future__ import annotations
@@ -24,17 +27,22 @@ import typer
 from pydantic import ValidationError
 
 from agents.errors import AgentError, NoReply, ReplError
+from agents.mission.file import load_sequence
 from agents.robot.protocol import (
     AbortMission,
     CloseGripper,
+    GotoStep,
     GraspMission,
     MissionAccomplished,
     MoveArm,
     MoveTo,
     OpenGripper,
+    PickStep,
+    PlaceStep,
     Pose3D,
     ProtectiveStop,
     ResumeMotion,
+    TaskMission,
 )
 from agents.runtime import (
     Bus,
@@ -56,7 +64,11 @@ MAX_LINE = 65_536  # [characters] of one command line
 COMMANDS = {
     "agents": "who is alive, with their state and activity",
     "grasp": "grasp X Y Z [--euler SEQ A B C] [--object NAME] [--size S]: a mission [m, deg]",
-    "goto": "goto X Y THETA: drive the base (LMRA's MoveTo) [m, m, deg]",
+    "pick": "pick OBJECT: grasp it and hold it (a task for SA)",
+    "place": "place on NAME | at X Y Z [YAW]: put down what the hand holds [m, deg]",
+    "goto": "goto X Y THETA: the base to a pose on a planned path, the arm folded [m, m, deg]",
+    "run": "run FILE: a sequence file's steps (or a task mission file's), as one task",
+    "drive": "drive X Y THETA: the base straight to a pose (LMRA's MoveTo) [m, m, deg]",
     "arm": "arm Q1 ... Qn: move the arm (LARA's MoveArm) [deg]",
     "gripper": "gripper open|close",
     "send": 'send AGENT KIND JSON: any request, e.g. send lara MoveArm {"q": [0, 0, 0, 0, 0, 0]}',
@@ -79,7 +91,11 @@ class Repl:
         self._commands: dict[str, Callable[[list[str]], None]] = {
             "agents": self._agents,
             "grasp": self._grasp,
+            "pick": self._pick,
+            "place": self._place,
             "goto": self._goto,
+            "run": self._run,
+            "drive": self._drive,
             "arm": self._arm,
             "gripper": self._gripper,
             "send": self._send,
@@ -177,8 +193,26 @@ class Repl:
         mission = grasp_mission((x, y, z), rotation, options.get("--object", [""])[0], size)
         self._request("sa", mission, self.timeout)
 
+    def _pick(self, args: list[str]) -> None:
+        if len(args) != 1:
+            raise ReplError("pick OBJECT: the object's name")
+        self._request("sa", TaskMission(steps=[PickStep(object=args[0])]), self.timeout)
+
+    def _place(self, args: list[str]) -> None:
+        self._request("sa", TaskMission(steps=[place_step(args)]), self.timeout)
+
     def _goto(self, args: list[str]) -> None:
         x, y, theta = _floats(args, 3, "goto X Y THETA")
+        step = GotoStep(x=x, y=y, theta=math.radians(theta))
+        self._request("sa", TaskMission(steps=[step]), self.timeout)
+
+    def _run(self, args: list[str]) -> None:
+        if len(args) != 1:
+            raise ReplError("run FILE: a sequence file (steps:) or a task mission file")
+        self._request("sa", load_sequence(args[0]), self.timeout)
+
+    def _drive(self, args: list[str]) -> None:
+        x, y, theta = _floats(args, 3, "drive X Y THETA")
         self._request("lmra", goto_move(x, y, theta), self.timeout)
 
     def _arm(self, args: list[str]) -> None:
@@ -292,6 +326,28 @@ def grasp_mission(
     )
 
 
+def place_step(args: list[str]) -> PlaceStep:
+    """``place on NAME`` or ``place at X Y Z [YAW]`` [m, deg] as a task's step.
+
+    Without YAW the object keeps its orientation and its turn is the robot's to choose.
+
+    Raises:
+        ReplError: neither form.
+    """
+    usage = "place on NAME | at X Y Z [YAW]"
+    if len(args) == 2 and args[0] == "on":
+        return PlaceStep(on=args[1])
+    if args[:1] == ["at"] and len(args) in (4, 5):
+        numbers = _floats(args[1:], len(args) - 1, usage)
+        yaw = math.radians(numbers[3]) if len(numbers) == 4 else 0.0
+        pose = Pose3D(
+            position=(numbers[0], numbers[1], numbers[2]),
+            quaternion=(0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)),
+        )
+        return PlaceStep(pose=pose, turn=len(numbers) == 3)
+    raise ReplError(usage)
+
+
 def goto_move(x: float, y: float, theta: float) -> MoveTo:
     """The move ``goto`` sends LMRA: to (x, y) [m] facing ``theta`` [deg]."""
     return MoveTo(x=x, y=y, theta=math.radians(theta))
@@ -388,6 +444,8 @@ class Completions:
             options = ['{"' + f + '": ' for f in fields] + ['"' + f + '": ' for f in fields]
         elif words[0] == "gripper" and index == 1:
             options = ["open", "close"]
+        elif words[0] == "place" and index == 1:
+            options = ["on", "at"]
         elif words[0] == "grasp" and index >= 4:
             options = ["--euler", "--object", "--size"]
         else:
@@ -486,6 +544,7 @@ __all__ = [
     "describe",
     "goto_move",
     "grasp_mission",
+    "place_step",
     "repl_command",
     "repl_session",
 ]

@@ -9,7 +9,13 @@ the log like any other message):
 
 - ``grasp`` ``{"object": "cube"}`` or ``{"position": [x, y, z], "euler": {"seq": "ZXZ",
   "deg": [a, b, c]}, "size": 0.04}`` [m, deg]: a mission for SA; answers with its outcome;
-- ``goto`` ``{"x": 1.0, "y": 0.5, "theta": 90}`` [m, m, deg]: LMRA's MoveTo;
+- ``pick`` ``{"object": "cube"}``: a task for SA, grasp it and hold it;
+- ``place`` ``{"on": "table_b"}`` or ``{"position": [x, y, z], "yaw": 90}`` [m, deg]: put down
+  what the hand holds (without ``yaw``, the turn is the robot's);
+- ``sequence`` ``{"steps": [{"type": "pick_place", "object": "cube", "place": {"on":
+  "bin"}}, ...]}``: the steps of a mission file's sequence, as one task;
+- ``goto`` ``{"x": 1.0, "y": 0.5, "theta": 90}`` [m, m, deg]: a task for SA, the base to a
+  pose on a planned path, the arm folded;
 - ``abort`` ``{}``: SA drops the mission, the base brakes, the arm holds;
 - ``status`` ``{}``: the agents alive, their state and activity.
 
@@ -90,12 +96,34 @@ class GotoRequest(_Request):
     theta: float = 0.0
 
 
+class PickRequest(_Request):
+    """``pick``: an object by name."""
+
+    object: str = Field(min_length=1, max_length=64)
+
+
+class PlaceRequest(_Request):
+    """``place``: ``on`` a named top, or at ``position`` [m] turned by ``yaw`` [deg]."""
+
+    on: str | None = Field(default=None, min_length=1, max_length=64)
+    position: tuple[float, float, float] | None = None
+    yaw: float | None = None
+
+
+class SequenceRequest(_Request):
+    """``sequence``: steps as a mission file's sequence has them."""
+
+    steps: list[dict[str, Any]] = Field(min_length=1, max_length=50)
+
+
 class EmptyRequest(_Request):
     """``abort``, ``status``: no fields."""
 
 
 class ViewServices:
-    """The services of a live view: grasp, goto, abort, status (as the REPL sends them).
+    """The services of a live view: grasp, pick, place, sequence, goto, abort, status.
+
+    They send what the REPL sends.
 
     Each call passes ``gate`` first (the view's key).
     """
@@ -111,6 +139,9 @@ class ViewServices:
         """Service name -> (request model, handler)."""
         return {
             "grasp": (GraspRequest, self.grasp),
+            "pick": (PickRequest, self.pick),
+            "place": (PlaceRequest, self.place),
+            "sequence": (SequenceRequest, self.sequence),
             "goto": (GotoRequest, self.goto),
             "abort": (EmptyRequest, self.abort),
             "status": (EmptyRequest, self.status),
@@ -165,11 +196,46 @@ class ViewServices:
         mission = grasp_mission(position, rotation, request.object, size)
         return self._ask("sa", mission, MISSION_TIMEOUT)
 
-    def goto(self, request: GotoRequest) -> dict[str, Any]:
-        """LMRA's MoveTo; its answer once there."""
-        from .repl import goto_move
+    def pick(self, request: PickRequest) -> dict[str, Any]:
+        """A task for SA: grasp the object and hold it; the outcome."""
+        from agents.robot.protocol import PickStep, TaskMission
 
-        return self._ask("lmra", goto_move(request.x, request.y, request.theta), MISSION_TIMEOUT)
+        return self._task(TaskMission(steps=[PickStep(object=request.object)]))
+
+    def place(self, request: PlaceRequest) -> dict[str, Any]:
+        """A task for SA: put down what the hand holds; the outcome."""
+        from agents.robot.protocol import TaskMission
+
+        from .repl import place_step
+
+        if (request.on is None) == (request.position is None):
+            raise ReplError("place needs on (a named top) or position [x, y, z], one of them")
+        if request.on is not None:
+            args = ["on", request.on]
+        else:
+            assert request.position is not None
+            turn = [] if request.yaw is None else [str(request.yaw)]
+            args = ["at", *(repr(v) for v in request.position), *turn]
+        return self._task(TaskMission(steps=[place_step(args)]))
+
+    def sequence(self, request: SequenceRequest) -> dict[str, Any]:
+        """A task for SA of the steps given (a mission file's sequence); the outcome."""
+        from agents.mission.file import SequenceFile, task_of
+
+        steps = SequenceFile.model_validate({"steps": request.steps}).steps
+        return self._task(task_of(steps))
+
+    def goto(self, request: GotoRequest) -> dict[str, Any]:
+        """A task for SA: the base to the pose, on a planned path; the outcome."""
+        import math
+
+        from agents.robot.protocol import GotoStep, TaskMission
+
+        step = GotoStep(x=request.x, y=request.y, theta=math.radians(request.theta))
+        return self._task(TaskMission(steps=[step]))
+
+    def _task(self, task: Any) -> dict[str, Any]:
+        return self._ask("sa", task, MISSION_TIMEOUT * len(task.steps))
 
     def abort(self, _request: EmptyRequest) -> dict[str, Any]:
         """SA drops the mission; LMRA brakes, LARA holds."""
@@ -506,7 +572,10 @@ def view_command(
         Path | None, typer.Option(help="Write the Foxglove layout (docs/foxglove.md) and exit.")
     ] = None,
     commands: Annotated[
-        bool, typer.Option("--commands", help="Serve grasp, goto, abort, status, behind a key.")
+        bool,
+        typer.Option(
+            "--commands", help="Serve grasp, pick, place, sequence, goto, abort, status: a key."
+        ),
     ] = False,
     key_file: Annotated[
         Path | None, typer.Option(help="Where the key goes, 0600 (default: the runtime dir).")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import math
 import signal
 import subprocess
 import sys
@@ -123,8 +124,8 @@ def test_a_huge_line_is_an_error_and_the_session_goes_on():
     assert time.monotonic() - started < 1.0
 
 
-def test_far_goals_are_refused_and_abort_from_another_repl_stops_a_goto(tmp_path):
-    """goto 1e9 is refused; a goto under way stops within 0.5 s (robot time) of LMRA taking abort.
+def test_far_goals_are_refused_and_abort_from_another_repl_stops_a_drive(tmp_path):
+    """drive 1e9 is refused; a drive under way stops within 0.5 s (robot time) of LMRA taking abort.
 
     Counted from LMRA's answer to the goto (a failure: the protective stop), not from the REPL's
     stamp on the stop: at ``--speed 5`` a loaded machine's delivery takes robot seconds (5.1 s
@@ -187,7 +188,7 @@ def test_far_goals_are_refused_and_abort_from_another_repl_stops_a_goto(tmp_path
         while "lmra" not in second.stdout.readline():
             pass
         assert first.stdin is not None
-        first.stdin.write("goto 1e9 1e9 0\ngoto 3 0 0\n")
+        first.stdin.write("drive 1e9 1e9 0\ndrive 3 0 0\n")
         first.stdin.flush()
         deadline = time.monotonic() + patience(60)
         while not (truth and truth[-1].speed > 0.1) and time.monotonic() < deadline:
@@ -227,3 +228,52 @@ def test_far_goals_are_refused_and_abort_from_another_repl_stops_a_goto(tmp_path
         f"sent at {stops[0]}, taken at {taken[0]}, rest {rest}; the truth from 0.1 s before the "
         f"stop until the rest (stamp, speed): {after[:40]}{' ...' if len(after) > 40 else ''}"
     )
+
+
+def test_pick_place_goto_and_run_are_tasks_for_sa_and_bad_ones_are_errors(tmp_path):
+    """Each becomes SA's TaskMission (seen on SA's inbox); a bad one is one line, nothing sent."""
+    from agents.robot.protocol import TaskMission
+    from agents.runtime import Envelope
+
+    hub = LocalHub()
+    sa_bus = LocalBus(hub, "r", "sa")
+    sent: list[TaskMission] = []
+    sa_bus.subscribe_raw(
+        sa_bus.inbox_of("sa"), lambda _k, p: sent.append(Envelope.from_json(p).content)
+    )
+    steps = tmp_path / "steps.yaml"
+    steps.write_text("steps:\n  - {type: pick_place, object: cube, place: {on: bin}}\n")
+    out = io.StringIO()
+    repl = Repl(LocalBus(hub, "r", "repl"), out, timeout=0.05)
+    repl.directory.alive = lambda: {"sa"}  # type: ignore[method-assign]
+    for line in (
+        "pick cube",
+        "place on table_b",
+        "place at 1 2 0.72 90",
+        "place at 1 2 0.72",
+        "goto 1 2 90",
+        f"run {steps}",
+        "place under table",
+        "place at 1 2",
+        "pick",
+        f"run {tmp_path / 'missing.yaml'}",
+    ):
+        assert repl.execute(line)
+    repl.close()
+    assert [type(s).__name__ for t in sent for s in t.steps] == [
+        "PickStep",
+        "PlaceStep",
+        "PlaceStep",
+        "PlaceStep",
+        "GotoStep",
+        "PickStep",
+        "PlaceStep",
+    ]
+    on, turned, free = sent[1].steps[0], sent[2].steps[0], sent[3].steps[0]
+    assert on.on == "table_b" and not turned.turn and free.turn
+    assert abs(sent[4].steps[0].theta - math.pi / 2) < 1e-9
+    errors = [line for line in out.getvalue().splitlines() if line.startswith("error")]
+    assert errors[-4:-1] == ["error: place on NAME | at X Y Z [YAW]"] * 2 + [
+        "error: pick OBJECT: the object's name"
+    ]
+    assert "missing.yaml" in errors[-1]
