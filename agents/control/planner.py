@@ -91,6 +91,27 @@ class PlannedPath:
     expansions: int = 0
 
 
+def way_back(at: Pose2D, came_from: Pose2D, holonomic: bool, length: float = 0.5) -> Pose2D | None:
+    """Where a base at ``at`` gets back to by retracing ``length`` [m] of the leg it came in on.
+
+    The leg ran straight from ``came_from`` to ``at`` (a differential base drove it facing its
+    bearing, then turned in place; a holonomic base turned as it translated). Retracing it is
+    a turn back to the leg's heading and a straight back-up (differential), or the translation
+    and turn undone (holonomic): the way in was clear, so this way out is too. None: no leg.
+    """
+    dx, dy = at.x - came_from.x, at.y - came_from.y
+    leg = math.hypot(dx, dy)
+    if leg < 1e-6:
+        return None
+    back = min(length, leg) / leg
+    x, y = at.x - back * dx, at.y - back * dy
+    if holonomic:
+        return Pose2D(x, y, wrap_angle(at.theta + back * wrap_angle(came_from.theta - at.theta)))
+    bearing = math.atan2(dy, dx)
+    forward = math.cos(wrap_angle(bearing - at.theta)) >= 0  # it drove in facing ahead (planner)
+    return Pose2D(x, y, bearing if forward else wrap_angle(bearing + math.pi))
+
+
 @dataclass(frozen=True)
 class _Motion:
     """A lattice motion from a heading: its move, turn, cost and the cells it sweeps."""
@@ -643,4 +664,5 @@ __all__ = [
     "PlannedPath",
     "PlannerSettings",
     "PlanningMap",
+    "way_back",
 ]

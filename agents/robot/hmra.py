@@ -13,7 +13,7 @@ itself is cut off), and only then answers ``failure`` saying what was tried;
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -22,15 +22,18 @@ from pydantic import Field
 from agents.control.collision_model import HeldObject
 from agents.control.grasping import GraspTest
 from agents.control.placement import PlacementPlan, plan_placement, planning_map
-from agents.control.planner import PlannedPath, PlanningMap
+from agents.control.planner import PlannedPath, PlanningMap, way_back
 from agents.control.world_model import ObstacleMap
 from agents.errors import AgentError, ReplyError
 from agents.runtime import Agent, Envelope
 from kinematics import Circle, Polygon, Pose2D
+from kinematics.frames import wrap_angle
 
 from .protocol import AbortMission, CancelMove, DriveTo, MoveBase, MoveTo, PositionReached
 from .settings import MapSettings
 from .streams import MapState, ObstaclePoints, OdometryReading, path_message
+
+RETRACE_NEAR = (0.05, 0.1)  # [m, rad] a base this near its last goal retraces its way in
 
 
 class HMRA(Agent):
@@ -65,6 +68,7 @@ class HMRA(Agent):
         super().__init__(*args, **kwargs)
         self.world = ObstacleMap([o.obstacle() for o in self.config.obstacles])
         self.move: _Move | None = None  # the MoveBase being served
+        self.arrival: tuple[Pose2D, Pose2D] | None = None  # the last goal, the leg's start
         self.readings = 0  # obstacle readings taken in so far
 
     def on_setup(self) -> None:
@@ -130,6 +134,7 @@ class HMRA(Agent):
         )
         goal = move.goal
         assert goal is not None
+        current, move.lead = self._start()
         known, cells = self.world.known, self.world.cells()
         self.activity = "path"
 
@@ -149,10 +154,30 @@ class HMRA(Agent):
 
         self.background(plan, planned, lambda exc: self._moved_failed(f"path: {exc!r}"))
 
-    def _place(self, move: _Move) -> None:
-        """The New Position and its path (on the worker thread), then :meth:`_placed`."""
+    def _start(self) -> tuple[Pose2D, Pose2D | None]:
+        """Where a new drive's plan starts, and the pose the base stands at if not there.
+
+        A base still where its last drive left it (beside the table it grasped from, nearer
+        it than the clearance) first retraces the last half metre of the way it came in
+        (:func:`~agents.control.planner.way_back`): a turn in place or a lattice motion from
+        there may sweep the footprint into the table, the way in did not.
+        """
         current = self.base_pose()
         assert current is not None
+        if self.arrival is None:
+            return current, None
+        at, came_from = self.arrival
+        if (
+            current.distance(at) > RETRACE_NEAR[0]
+            or abs(wrap_angle(current.theta - at.theta)) > RETRACE_NEAR[1]
+        ):
+            return current, None
+        back = way_back(at, came_from, self.planner.holonomic)
+        return (current, None) if back is None else (back, current)
+
+    def _place(self, move: _Move) -> None:
+        """The New Position and its path (on the worker thread), then :meth:`_placed`."""
+        current, move.lead = self._start()
         known = self.world.known
         cells = self.world.cells()
         self.activity = "New Position"
@@ -230,6 +255,10 @@ class HMRA(Agent):
     def _drive(self, move: _Move, path: PlannedPath) -> None:
         goal = move.goal
         assert goal is not None
+        if move.lead is not None:  # from where the base stands, back to where the plan starts
+            path = replace(path, poses=(move.lead, *path.poses))
+            move.lead = None
+        move.path = path
         self.activity = f"moving to ({goal.x:.2f}, {goal.y:.2f}, {goal.theta:.2f})"
         self.action.ask(
             "lmra",
@@ -252,6 +281,8 @@ class HMRA(Agent):
         if self.move is not move:
             return
         self.move, self.activity = None, ""
+        if move.path is not None and len(move.path.poses) >= 2 and move.goal is not None:
+            self.arrival = (move.goal, move.path.poses[-2])
         self.action.reply(move.request, reached)  # M4, relayed to HARA (or SA, for a goto)
 
     def _not_reached(self, move: _Move, error: AgentError) -> None:
@@ -364,6 +395,8 @@ class _Move:
     object: str = ""  # what the arm grasps there (it may lie between the fingers)
     goal: Pose2D | None = None  # the New Position, once placed (a goto's: given)
     base: MoveBase | None = None  # the request, for a New Position (None: a goto)
+    lead: Pose2D | None = None  # where the base stands, if the plan starts on its way back
+    path: PlannedPath | None = None  # what LMRA was sent
     waiting: bool = False  # for the sensors' second look before placing
     replans: int = 0
     tries: list[str] = field(default_factory=list)  # what each failed move said

@@ -177,3 +177,20 @@ def test_a_path_never_overlaps_an_obstacle_with_the_footprint(obstacles, goal, h
 def test_settings_are_checked():
     with pytest.raises(ValueError, match="resolution"):
         CostmapSettings(resolution=0.0)
+
+
+def test_the_way_back_retraces_the_leg_the_base_came_in_on():
+    """Half a metre back along the last leg (all of a shorter one), as it was driven in."""
+    from agents.control.planner import way_back
+
+    came_from, at = Pose2D(0.0, 0.0, 0.0), Pose2D(2.0, 0.0, math.pi / 2)  # drove +x, then turned
+    back = way_back(at, came_from, holonomic=False)
+    assert back is not None and math.isclose(back.x, 1.5) and abs(back.y) < 1e-12
+    assert abs(back.theta) < 1e-12  # facing the way it drove in: it backs out
+    reversed_in = way_back(Pose2D(2.0, 0.0, math.pi), came_from, holonomic=False)
+    assert reversed_in is not None and math.isclose(abs(reversed_in.theta), math.pi)  # backed in
+    short = way_back(Pose2D(0.3, 0.0, 0.0), came_from, holonomic=True)
+    assert short is not None and math.isclose(short.x, 0.0, abs_tol=1e-12)  # the whole leg
+    turned = way_back(Pose2D(1.0, 0.0, 1.0), Pose2D(0.0, 0.0, 0.0), holonomic=True, length=0.5)
+    assert turned is not None and math.isclose(turned.theta, 0.5)  # half the turn undone
+    assert way_back(at, at, holonomic=False) is None
