@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -50,6 +50,7 @@ def plan_placement(
     solutions: int = 6,
     max_paths: int = 4,
     accept: Callable[[Pose2D, np.ndarray], bool] | None = None,
+    way_in: float = 1.0,
 ) -> PlacementPlan:
     """The base placement for ``target`` (4, 4) with the cheapest path from ``start``.
 
@@ -63,7 +64,10 @@ def plan_placement(
     grid is a few centimetres more cautious: the placements it sees clear are preferred (the
     grid checks their final turns too); if it sees none clear, it is cleared under them (as
     under the start), so that a pose exact geometry clears is never refused for the grid's
-    caution.
+    caution. A path into a cleared placement is then judged by exact geometry too, its last
+    ``way_in`` [m] and its final turn: the footprint keeps :data:`WAY_IN_CLEARANCE` from
+    everything (the cleared cells let the grid pass a last leg or turn that sweeps the
+    footprint into the table beside the placement, where LMRA's monitor stops).
     """
     cells = list(cells)
     sensed = [Circle(x, y, side * math.sqrt(0.5)) for x, y, side in cells]
@@ -87,11 +91,13 @@ def plan_placement(
     # if it sees none clear is the grid cleared under them, so that exact geometry decides
     options = list(placement.options)
     hits = planner.collides(world, pose_array([pose for pose, _ in options]))
-    if hits.all():
+    cleared = bool(hits.all())
+    if cleared:
         for pose, _ in options:
             world = planner.cleared(world, pose)
     else:
         options = [option for option, hit in zip(options, hits, strict=True) if not hit]
+    exact = [*obstacles, *sensed]
     field = planner.cost_to_go(world, start)
     bounds = [_field_at(planner, world, field, pose) for pose, _ in options]
     order = sorted(range(len(options)), key=lambda i: (bounds[i], i))
@@ -105,6 +111,10 @@ def plan_placement(
             break  # no cheaper path can come
         path = planner.plan(world, start, options[i][0])
         planned += 1
+        if path.success and cleared:
+            tight = _tight_way_in(manipulator, planner, path, exact, way_in)
+            if tight is not None:
+                path = replace(path, success=False, reason=tight)
         if path.success and (best is None or path.cost < best[0].cost):
             best = (path, i)
         elif not path.success and closest is None:
@@ -121,6 +131,40 @@ def plan_placement(
         f"({pose.x:.2f}, {pose.y:.2f}, {math.degrees(pose.theta):.0f} deg): {why}"
     )
     return PlacementPlan(False, None, None, None, reason, len(options), planned, world)
+
+
+WAY_IN_CLEARANCE = 0.03  # [m] LMRA's monitor stops nearer than this
+
+
+def _tight_way_in(
+    manipulator: MobileManipulator,
+    planner: LatticePlanner,
+    path: PlannedPath,
+    obstacles: Sequence[Circle | Polygon],
+    length: float,
+) -> str | None:
+    """Why the last ``length`` [m] of ``path`` (and its final turn) pass too near, or None."""
+    poses = path.poses
+    goal = poses[-1]
+    moves: list[np.ndarray] = []
+    for a, b in zip(poses[-2::-1], poses[:0:-1], strict=True):  # from the goal back
+        moves.append(planner.move_poses(a, b))
+        if a.distance(goal) > length:
+            break
+    start = poses[0]
+    near = [  # where it starts is not judged: it may stand nearer (and retraces its way out)
+        Pose2D(float(x), float(y), float(t))
+        for x, y, t in np.vstack(moves)
+        if math.hypot(x - start.x, y - start.y) > 0.3
+    ]
+    clear = {id(p) for p in manipulator.clear_poses(near, obstacles, WAY_IN_CLEARANCE)}
+    first = next((p for p in near if id(p) not in clear), None)
+    if first is None:
+        return None
+    return (
+        f"the way into ({goal.x:.2f}, {goal.y:.2f}) passes within {WAY_IN_CLEARANCE} m of an "
+        f"obstacle at ({first.x:.2f}, {first.y:.2f}, {math.degrees(first.theta):.0f} deg)"
+    )
 
 
 def planning_map(

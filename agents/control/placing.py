@@ -26,6 +26,7 @@ from .solids import Solid, box_solid, signed_distance
 
 DOWN = (0.0, 0.0, -1.0)  # a place's approach: straight down onto the top
 YAWS = (0.0, 90.0, -90.0, 180.0, 45.0, -45.0, 135.0, -135.0)  # [deg] turns tried, in order
+INSET = 0.10  # [m] inside a top's edge: where places are tried first
 REST = 1e-4  # [m] a place's bottom stands this far above its top (no numerical contact)
 
 
@@ -82,23 +83,37 @@ def place_candidates(
     step: float = 0.04,
     yaws: Sequence[float] = YAWS,
     limit: int = 400,
+    inset: float = INSET,
+    toward: Sequence[float] | None = None,
     refusals: Counter[str] | None = None,
 ) -> Iterator[PlaceCandidate]:
     """Places on ``top`` for a box of ``size`` [m] held at ``rotation`` (3, 3), in order to try.
 
     Positions on a grid of ``step`` [m] (coarser on a large top, at most ``limit`` positions)
-    over the top, nearest its centre first; at each, the box turned about the vertical by
-    each of ``yaws`` [deg]; made as they are asked for. Kept: the footprint ``edge`` [m]
-    inside the top, the box ``clearance`` [m] from every solid but its support (which it may
-    touch, not enter). ``refusals`` counts the solids that ruled places out, by name.
+    over the top; at each, the box turned about the vertical by each of ``yaws`` [deg]; made
+    as they are asked for. Kept: the footprint ``edge`` [m] inside the top, the box
+    ``clearance`` [m] from every solid but its support (which it may touch, not enter).
+
+    The order: positions about ``inset`` [m] inside the top's edge first (a hand's width in:
+    the arm reaches them from beside the top; the centre of a deep table it may not), nearest
+    ``toward`` (x, y) [m] (the robot) among those; then positions and turns taken together,
+    the n-th position at its first turn before the first position at its n-th (a base that
+    reaches neither the first position nor its turns then tries others). ``refusals`` counts
+    the solids that ruled places out, by name.
     """
     x, y, r = top.shape.bounds
     step = max(step, 2.0 * r / math.sqrt(limit))
     ticks = np.arange(-math.floor(r / step), math.floor(r / step) + 1) * step
     grid = np.array([(x + dx, y + dy) for dx in ticks for dy in ticks])
-    grid = grid[np.argsort(np.hypot(grid[:, 0] - x, grid[:, 1] - y), kind="stable")]
-    for px, py in grid:
-        for yaw in yaws:
+    depth = top.shape.inside_by(grid)
+    grid, depth = grid[depth > 0], depth[depth > 0]
+    near = np.zeros(len(grid)) if toward is None else np.hypot(*(grid - toward[:2]).T)
+    order = np.lexsort((near, np.round(np.abs(depth - inset) / step)))
+    grid = grid[order]
+    for total in range(len(grid) + len(yaws) - 1):
+        for k in range(max(0, total - len(grid) + 1), min(total, len(yaws) - 1) + 1):
+            px, py = grid[total - k]
+            yaw = yaws[k]
             turned = rot_z(math.radians(yaw)) @ np.asarray(rotation)
             z = top.top + half_height(turned, size) + REST
             pose = homogeneous(turned, (float(px), float(py), z))

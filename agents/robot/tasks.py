@@ -236,7 +236,13 @@ class StepPlanner:
                 c
                 for top in tops
                 for c in place_candidates(
-                    top, held.size, upright, solids, clearance=PLACE_CLEARANCE, refusals=refusals
+                    top,
+                    held.size,
+                    upright,
+                    solids,
+                    clearance=PLACE_CLEARANCE,
+                    toward=(state.pose.x, state.pose.y),
+                    refusals=refusals,
                 )
             )
             support: str | None = step.on

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agents.control.placing import (
+    INSET,
     half_height,
     place_candidates,
     resting_height,
@@ -60,15 +61,16 @@ def test_every_place_stands_on_the_top_upright_and_clear(w, d, top, size, yaw, b
         assert places, "an empty table with room has a place"
 
 
-def test_places_come_nearest_the_centre_first_and_none_on_a_full_top():
-    table = _table(0.0, 0.0, 0.4, 0.4, 0.7)
+def test_places_come_a_hand_in_from_the_edge_nearest_the_robot_first_and_none_on_a_full_top():
+    table = _table(0.0, 0.0, 1.2, 0.6, 0.7)
     size = (0.04, 0.04, 0.04)
-    places = list(place_candidates(table, size, np.eye(3), prism_solids(table)))
-    centre = np.array([0.2, 0.2])
-    gaps = [float(np.linalg.norm(p.worldMobject[:2, 3] - centre)) for p in places]
-    assert (np.diff(gaps) >= -1e-9).all() and gaps[0] < 1e-9
+    places = list(place_candidates(table, size, np.eye(3), prism_solids(table), toward=(0.6, -2)))
+    first = places[0].worldMobject[:2, 3]
+    assert abs(first[1] - INSET) < 0.05 and abs(first[0] - 0.6) < 0.05  # the near side, a hand in
+    assert len({tuple(p.worldMobject[:2, 3].round(3)) for p in places[:8]}) >= 4  # spread out
+    small = _table(0.0, 0.0, 0.4, 0.4, 0.7)
     cover = box_solid("cover", (0.4, 0.4, 0.2), homogeneous(np.eye(3), (0.2, 0.2, 0.8)))
-    assert [*place_candidates(table, size, np.eye(3), [*prism_solids(table), cover])] == []
+    assert [*place_candidates(small, size, np.eye(3), [*prism_solids(small), cover])] == []
 
 
 def test_a_round_top_and_a_box_too_big_for_it():
