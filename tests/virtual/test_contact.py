@@ -124,3 +124,49 @@ def test_the_base_driving_with_the_arm_out_of_its_footprint_is_counted_and_folde
             robot.step(0.002)
         assert robot.base.pose.x > 0.1
         assert robot.arm_out_driving == outs  # the paper's start pose reaches 4.6 cm out
+
+
+def test_a_released_object_rests_on_the_top_below_and_a_fall_over_1_cm_is_a_drop():
+    """Let go 5 mm above a table it rests on the table (no drop); 5 cm above, a drop; over the
+    floor beside the table, on the floor (a drop). It keeps its orientation."""
+    for gap, beside, drops, rests_on in (
+        (0.005, False, 0, 0.5),
+        (0.05, False, 1, 0.5),
+        (0.005, True, 1, 0.0),
+    ):
+        probe = VirtualRobot.from_config(DIFFERENTIAL, WorldSpec(), Pose2D())
+        ee = probe.world_M_ee()
+        assert ee is not None
+        x, y, z = ee[:3, 3]
+        top = z - 0.02 - gap  # the cube's bottom is gap above it
+        dy = 0.3 if beside else 0.0  # the table under the tool point, or 15 cm beside it
+        table = {
+            "type": "polygon",
+            "height": top,
+            "name": "table",
+            "vertices": [
+                [x - 0.15, y - 0.15 + dy],
+                [x + 0.15, y - 0.15 + dy],
+                [x + 0.15, y + 0.15 + dy],
+                [x - 0.15, y + 0.15 + dy],
+            ],
+        }
+        cube = {
+            "name": "cube",
+            "position": [x, y, z],
+            "size": [0.04, 0.04, 0.04],
+            "euler": {"seq": "ZYX", "deg": [30, 0, 0]},
+        }
+        world = WorldSpec.model_validate({"obstacles": [table], "objects": [cube]})
+        robot = VirtualRobot.from_config(DIFFERENTIAL, world, Pose2D())
+        robot.open_gripper()
+        for _ in range(600):  # its stroke takes 1 s
+            robot.step(0.002)
+        robot.close_gripper()
+        assert robot.gripper is not None and robot.gripper.held == "cube"
+        robot.open_gripper()
+        pose = robot.object_poses()["cube"]
+        assert robot.drops == drops and robot.dropped == ("cube" if drops else "")
+        bottom = pose[2, 3] - 0.02
+        assert abs(bottom - (top if rests_on else 0.0)) < 1e-9, (gap, beside, bottom)
+        assert math.isclose(math.degrees(math.atan2(pose[1, 0], pose[0, 0])), 30.0, abs_tol=1e-6)
