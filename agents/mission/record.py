@@ -3,7 +3,8 @@
 :meth:`BaseRecord.read` gathers from a log (``mobman launch`` records every message) the map
 SA refused on or HMRA planned on (``sa/map``, ``hmra/map``), every planned path (``*/path``),
 the New Positions sent to LMRA (``MoveTo``), the target (``GraspMission`` or ``MoveBase``), the
-simulator's ground truth (``sim/truth``) and the outcome sent to the launcher. ``mobman plot
+places of a task (``PlaceObject``), the simulator's ground truth (``sim/truth``, and each
+object's track from ``sim/objects``) and the outcome sent to the launcher. ``mobman plot
 mission`` draws it; the layout benchmark counts collisions and measures paths with it.
 """
 
@@ -17,8 +18,8 @@ import numpy as np
 from pydantic import ValidationError
 
 from agents.logs import iter_log
-from agents.robot.protocol import GraspMission, MoveBase, MoveTo, Pose3D
-from agents.robot.streams import GroundTruth, MapState, PathPlan
+from agents.robot.protocol import GraspMission, MoveBase, MoveTo, PlaceObject, Pose3D
+from agents.robot.streams import GroundTruth, MapState, ObjectPoses, PathPlan
 from agents.robot.world import ObstacleSpec
 from agents.runtime import Key
 from kinematics import Circle, Polygon, Pose2D
@@ -39,6 +40,10 @@ class BaseRecord:
     truth: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (N, 4) t [s], x, y, th
     outcome: str = ""  # the last answer to the launcher: its content kind
     reason: str = ""  # and its reason, if it has one
+    places: list[PlaceObject] = field(default_factory=list)  # a task's places, in order
+    objects: dict[str, list[tuple[float, float, float, float]]] = field(
+        default_factory=dict
+    )  # name -> the true track (t [s], x, y, z [m]), a point each time it moved
 
     @classmethod
     def read(cls, path: str | Path) -> BaseRecord:
@@ -57,12 +62,24 @@ class BaseRecord:
                     record.cell, record.footprint = state.cell, state.footprint
                 elif key.endswith("/path"):
                     record.paths.append(PathPlan.model_validate_json(message.data))
+                elif key.endswith("/sim/objects"):
+                    record._objects(ObjectPoses.model_validate_json(message.data))
                 elif message.inbox:
                     record._envelope(key, message.data)
             except (ValidationError, ValueError):
                 continue  # a message the log holds but this record has no use for
         record.truth = np.array(truth).reshape(-1, 4)
         return record
+
+    def _objects(self, poses: ObjectPoses) -> None:
+        for pose in poses.objects:
+            track = self.objects.setdefault(pose.name, [])
+            x, y, z = pose.position
+            if (
+                not track
+                or max(abs(x - track[-1][1]), abs(y - track[-1][2]), abs(z - track[-1][3])) > 1e-4
+            ):
+                track.append((poses.stamp * 1e-9, x, y, z))
 
     def _envelope(self, key: str, data: bytes) -> None:
         envelope = json.loads(data)
@@ -75,6 +92,8 @@ class BaseRecord:
             self.target = GraspMission.model_validate(content).target
         elif kind == "MoveBase" and self.target is None:
             self.target = MoveBase.model_validate(content).target
+        elif kind == "PlaceObject" and receiver == "hara":
+            self.places.append(PlaceObject.model_validate(content))
         elif receiver == "launcher":
             self.outcome, self.reason = str(kind or ""), str(content.get("reason", ""))
 

@@ -112,7 +112,9 @@ def plot_mission(path: str | Path, out: str | Path, title: str | None = None) ->
     The known obstacles and the sensed cells are HMRA's last map; each path is drawn from its
     start (a failed plan as a cross at its start); the ground-truth track of the base runs
     from a circle (start) to its footprint where it ended; each New Position sent to LMRA is
-    the footprint dashed, and the target a star.
+    the footprint dashed, and the target a star. A task's places (what SA asked HARA for)
+    are diamonds, numbered; each object that moved, its true track from an open square to a
+    filled one.
     """
     plt = _pyplot()
     from matplotlib.patches import Circle as CirclePatch
@@ -156,6 +158,25 @@ def plot_mission(path: str | Path, out: str | Path, title: str | None = None) ->
             ax.add_patch(PolygonPatch(corners, fill=False, ec="tab:orange", lw=2, zorder=5))
     if record.target is not None:
         ax.plot(*record.target.position[:2], "*", color="tab:red", ms=14, label="target")
+    for name, points in record.objects.items():
+        if len(points) < 2:
+            continue  # it never moved
+        track = np.array(points)[:, 1:3]
+        ax.plot(*track.T, ":", color="tab:purple", lw=1, zorder=6)
+        ax.plot(*track[0], "s", mfc="none", mec="tab:purple", ms=7, zorder=6)
+        ax.plot(*track[-1], "s", color="tab:purple", ms=7, zorder=6)
+        ax.annotate(name, track[-1], fontsize=7, color="tab:purple", xytext=(4, 4),
+                    textcoords="offset points")  # fmt: skip
+    for n, place in enumerate(record.places):
+        x, y, _ = place.pose.position
+        ax.plot(x, y, "D", mfc="none", mec="tab:green", ms=9, zorder=6)
+        where = f"{n + 1}: {place.object} on {place.support or 'the floor'}"
+        ax.annotate(where, (x, y), fontsize=7, color="tab:green", xytext=(4, -10),
+                    textcoords="offset points")  # fmt: skip
+    if record.places:
+        ax.plot([], [], "D", mfc="none", mec="tab:green", label="places asked (P1)")
+    if any(len(p) > 1 for p in record.objects.values()):
+        ax.plot([], [], "s:", color="tab:purple", ms=5, label="objects (truth): start, end")
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.grid(alpha=0.3)
