@@ -185,11 +185,11 @@ class HARA(Agent):
         self.job = _Job(request, target, goal, others)
         self._plan(pose)
 
-    def _stow(self, request: Envelope, _goal: StowArm) -> None:
+    def _stow(self, request: Envelope, goal: StowArm) -> None:
         """The arm (and what it holds) into the travel pose, if it reaches out of the footprint."""
         if self._ready(request) is None:
             return
-        job = self.job = _Job(request, np.eye(4), _goal)
+        job = self.job = _Job(request, np.eye(4), goal)
 
         def stowed() -> None:
             self.job, self.activity = None, "idle"

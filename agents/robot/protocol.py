@@ -8,6 +8,7 @@ What streams out of the robot's parts is in :mod:`agents.robot.streams`.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 import numpy as np
@@ -245,7 +246,7 @@ class GotoStep(_Step):
 
     def describe(self) -> str:
         """For logs and reasons."""
-        return f"goto ({self.x:.2f}, {self.y:.2f}, {self.theta:.2f})"
+        return f"goto ({self.x:.2f}, {self.y:.2f}, {math.degrees(self.theta):.0f} deg)"
 
 
 TaskStep = Annotated[PickStep | PlaceStep | GotoStep, Field(discriminator="type")]
