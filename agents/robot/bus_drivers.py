@@ -84,6 +84,10 @@ class BusBaseDriver(_BusPart, BaseDriver):
         """Command zero rates."""
         self.command_wheel_rates(np.zeros(len(self._counts) if self._counts is not None else 0))
 
+    def encoder_stamp(self) -> int | None:
+        """[ns] the stamp of the reading :meth:`encoder_counts` last returned."""
+        return None if self._reading is None else self._reading.stamp
+
 
 class BusRangeDriver(_BusPart, RangeDriver):
     """Ranges from ``<source>/ultrasonic`` and ``<source>/laser``."""
@@ -112,6 +116,11 @@ class BusRangeDriver(_BusPart, RangeDriver):
     def laser(self) -> np.ndarray:
         """Latest scan [m] (empty before the first)."""
         return self._read("laser")
+
+    def laser_stamp(self) -> int | None:
+        """[ns] the stamp of the scan :meth:`laser` last returned."""
+        scan = self._scans.get("laser")
+        return None if scan is None else scan.stamp
 
 
 class BusArmDriver(_BusPart, ArmDriver):

@@ -50,6 +50,10 @@ class BaseDriver(ABC):
     def stop(self) -> None:
         """Bring the wheels to rest (targets zero)."""
 
+    def encoder_stamp(self) -> int | None:
+        """[ns] when the counts :meth:`encoder_counts` last returned were read (None: unknown)."""
+        return None
+
 
 class RangeDriver(ABC):
     """Range sensors: ultrasonic rangers and a laser scanner."""
@@ -61,6 +65,10 @@ class RangeDriver(ABC):
     @abstractmethod
     def laser(self) -> np.ndarray:
         """Latest scan (B,) [m], beams from right to left."""
+
+    def laser_stamp(self) -> int | None:
+        """[ns] when the scan :meth:`laser` last returned was taken (None: unknown)."""
+        return None
 
 
 class ArmDriver(ABC):

@@ -13,6 +13,7 @@ or ``failure`` with a reason), :class:`CancelMove`. Streams in: :class:`Velocity
 from __future__ import annotations
 
 import math
+from collections import deque
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,7 @@ from agents.control.world_model import ObstacleMap
 from agents.runtime import OPERATORS, Agent, Envelope, Handle
 from kinematics import Odometry, Pose2D, drive_from_config
 from kinematics.config import LENGTH_SCALE, load_robot
+from kinematics.frames import wrap_angle
 
 from .bus_drivers import BusBaseDriver, BusRangeDriver
 from .protocol import CancelMove, MoveTo, PositionReached, ProtectiveStop, ResumeMotion
@@ -38,6 +40,7 @@ LIMITS = MotionLimits()  # the defaults of the settings
 ODOM_KEEPALIVE = 1.0  # [s] an unchanged odometry reading goes out again after this
 IDLE_PERIOD = 0.2  # [s] of the odometry and control loops while LMRA has nothing to do
 IDLE_AFTER = 2.0  # [s] without a velocity command (and from the start) before LMRA idles
+TRACK = 200  # odometry poses kept, to place a scan where it was taken (4 s at 50 Hz)
 
 
 class LMRA(Agent):
@@ -149,6 +152,7 @@ class LMRA(Agent):
         self._cmd_vel = bus.latest(self._cmd_vel_key, VelocityCommand)
         self._doorbell: Handle | None = None  # while idle: the first velocity command wakes
         self._counts: np.ndarray | None = None
+        self._track: deque[tuple[int, Pose2D]] = deque(maxlen=TRACK)  # (stamp [ns], pose)
         self.decision.on(MoveTo, self._move_to)
         self.decision.on(CancelMove, self._cancel)
         self.decision.on(ProtectiveStop, self._protective_stop)
@@ -171,6 +175,8 @@ class LMRA(Agent):
                 self.odometry.update_counts(increments)
                 moved = True
             self._counts = counts
+            stamp = self.base.encoder_stamp()
+            self._track.append((self.clock.now() if stamp is None else stamp, self.odometry.pose))
         now = self.clock.now()
         quiet = not (self.commanded or moved or self.twist.any())
         said = self._odom_said
@@ -215,7 +221,10 @@ class LMRA(Agent):
         At rest with the same scan, the last message again once a second: its points are the
         same, and the maps have counted them often enough to hold them.
         """
-        pose, scan, now = self.odometry.pose, self.ranges.laser(), self.clock.now()
+        scan, now = self.ranges.laser(), self.clock.now()
+        pose = self._pose_at(self.ranges.laser_stamp())
+        if pose is None:
+            return  # a scan older than the odometry kept: where it was taken is not known
         last = self._seen_last
         if last is not None and last[0] == pose and last[1] is scan and last[3] >= 2:
             repeat = last[2].model_copy(update={"stamp": now})
@@ -229,6 +238,30 @@ class LMRA(Agent):
         same = last is not None and last[0] == pose and last[1] is scan
         self._seen_last = (pose, scan, message, last[3] + 1 if same and last else 1)
         self.action.publish("obstacles", message)
+
+    def _pose_at(self, stamp: int | None) -> Pose2D | None:
+        """The odometry's pose [m, rad] at ``stamp`` [ns] (between readings, interpolated).
+
+        A scan taken while the base turned, paired with the pose of a later reading, puts
+        its points off by the turn times their range (a halo 0.15-0.4 m around a bin was
+        seen on HMRA's map, which then shut out every base pose near it). None: older than
+        the odometry kept; ``stamp`` None (a driver that does not say): the newest pose.
+        """
+        track = self._track
+        if stamp is None or not track or stamp >= track[-1][0]:
+            return self.odometry.pose if stamp is None or not track else track[-1][1]
+        if stamp < track[0][0]:
+            return None
+        later = next(i for i, (t, _) in enumerate(track) if t >= stamp)
+        if later == 0:
+            return track[0][1]
+        (t0, a), (t1, b) = track[later - 1], track[later]
+        f = (stamp - t0) / (t1 - t0) if t1 > t0 else 1.0
+        return Pose2D(
+            a.x + f * (b.x - a.x),
+            a.y + f * (b.y - a.y),
+            a.theta + f * wrap_angle(b.theta - a.theta),
+        )
 
     # -- decision --------------------------------------------------------------------------
 

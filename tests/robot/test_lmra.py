@@ -275,3 +275,34 @@ def test_lockstep_runs_the_mission_with_no_late_loop(tmp_path):
         assert wall < patience(100)
     finally:
         swarm.stop()
+
+
+def test_each_scan_is_mapped_from_where_it_was_taken_even_while_turning(swarm):
+    """The laser's points on lmra/obstacles, placed by the pose they carry, lie on the obstacles.
+
+    Paired with the newest odometry instead, a scan taken while the base turned was placed
+    off by the turn times its range: a halo 0.15-0.4 m around furniture on HMRA's map.
+    """
+    from agents.robot.streams import ObstaclePoints
+    from agents.robot.world import WorldSpec
+
+    swarm, truth, odom, clock = swarm
+    obstacles = WorldSpec.model_validate({"obstacles": FIG8}).obstacle_list()
+    seen: list[ObstaclePoints] = []
+    handle = swarm.bus.subscribe(
+        "mm/fig8/lmra/obstacles", ObstaclePoints, lambda k, m: seen.append(m)
+    )
+    here = truth[-1]
+    reply = swarm.bus.ask(  # a turn in place, half a turn and more, with obstacles around
+        "lmra", MoveTo(x=here.x, y=here.y, theta=here.theta + 3.0), timeout=patience(60.0)
+    )
+    handle.close()
+    assert reply.performative == Performative.INFORM, reply.content
+    gaps = [
+        min(float(o.distance_to(np.array([point]))[0]) for o in obstacles)
+        for message in seen
+        for point in Pose2D(*message.pose).transform_point(np.array(message.points).reshape(-1, 2))
+    ]
+    assert len(gaps) > 20, len(gaps)
+    # odometry's own heading error at 2-4 m: 0.07 m measured; with the newest pose 0.31 m
+    assert max(gaps) < 0.1, sorted(gaps)[-10:]
