@@ -103,6 +103,8 @@ def test_bench_runs_quick(script):
         cwd=ROOT,
     )
     figures = json.loads(done.stdout.strip().splitlines()[-1])
+    if script == "tasks.py":  # each room's line first: a failed step says what it was
+        assert figures["steps_rate"] == 1.0, (figures["failures"], done.stdout[-3000:])
     for key in KEYS[script]:
         assert figures[key] >= 0 if "late" in key else figures[key] > 0, key
     assert figures["quick"] is True
