@@ -64,6 +64,7 @@ sys.path.insert(1, str(ROOT / "bench"))
 
 from _launch import launch  # noqa: E402
 from _report import report  # noqa: E402
+from _rooms import CUBE, ROBOT, Facing, mission_file, rounded  # noqa: E402
 
 from agents.control.collision_model import ArmCollision, HeldObject, deck_height  # noqa: E402
 from agents.control.grasping import GraspCandidate, GraspTest, box_grasps  # noqa: E402
@@ -83,45 +84,7 @@ FAMILIES = ("table", "shelf", "fenced", "wall", "floor", "low_board", "closed_bo
 IMPOSSIBLE = {"low_board", "closed_box"}
 QUICK = ("table", "shelf", "low_board")  # the tests' run: one of each kind of world
 CHOSEN_ONLY = {"fenced", "wall"}  # a user's own orientation there is mostly out of reach
-ROBOT = ROOT / "configs" / "robuter_ulm.yaml"
-CUBE = 0.04  # [m]
 TRUTH_PERIOD = 2.5 / STREAM_RATES["truth"]  # [s] the ground truth's samples, with room
-START_ARM = {
-    "pose": {
-        "position": [51.63, -10.85, 66.5],
-        "length_unit": "cm",
-        "euler": {"seq": "ZXZ", "deg": [-90, -90, -90]},
-    }
-}
-
-
-def _m(value: float) -> float:
-    return round(float(value), 4)
-
-
-class Frame:
-    """The setup's frame: its centre at distance ``d`` along ``u`` from the start, ``v`` left."""
-
-    def __init__(self, rng: np.random.Generator) -> None:
-        """A random direction and distance."""
-        self.angle = float(rng.uniform(-math.pi, math.pi))
-        self.d = float(rng.uniform(2.0, 4.0))
-        self.u = np.array([math.cos(self.angle), math.sin(self.angle)])
-        self.v = np.array([-self.u[1], self.u[0]])
-
-    def at(self, along: float, left: float) -> np.ndarray:
-        """A point ``along`` [m] beyond the centre (away from the start), ``left`` of it."""
-        return (self.d + along) * self.u + left * self.v
-
-    def box(
-        self, along: float, left: float, half_along: float, half_left: float
-    ) -> list[list[float]]:
-        """A rectangle's vertices, its sides along u and v."""
-        corners = [(-1, -1), (1, -1), (1, 1), (-1, 1)]
-        return [
-            [_m(c) for c in self.at(along + a * half_along, left + b * half_left)]
-            for a, b in corners
-        ]
 
 
 @dataclass
@@ -139,16 +102,9 @@ class Layout:
         task: dict[str, Any] = {"type": "grasp", "object": self.objects[0]["name"]}
         if self.target is not None:
             task["target"] = self.target
-        return {
-            "name": self.name,
-            "description": f"bench/grasps.py: {self.family}",
-            "robot": str(ROBOT),
-            "world": {"obstacles": self.obstacles, "objects": self.objects},
-            "start": {"base": {"x": 0, "y": 0, "theta": 0}, "arm": START_ARM},
-            "mission": task,
-            "speed": 5,
-            "timeout": 600,
-        }
+        return mission_file(
+            self.name, f"bench/grasps.py: {self.family}", self.obstacles, self.objects, task
+        )
 
     def world(self) -> WorldSpec:
         """Its world, validated."""
@@ -156,13 +112,13 @@ class Layout:
 
 
 def _cube(
-    frame: Frame, along: float, left: float, top: float, name: str = "cube"
+    frame: Facing, along: float, left: float, top: float, name: str = "cube"
 ) -> dict[str, Any]:
     x, y = frame.at(along, left)
     yaw = math.degrees(frame.angle)
     return {
         "name": name,
-        "position": [_m(x), _m(y), _m(top + CUBE / 2)],
+        "position": [rounded(x), rounded(y), rounded(top + CUBE / 2)],
         "euler": {"seq": "ZYX", "deg": [round(yaw, 2), 0, 0]},
         "size": [CUBE] * 3,
     }
@@ -175,7 +131,7 @@ def _euler(rotation: np.ndarray) -> dict[str, Any]:
     }
 
 
-def _top_down(frame: Frame, yaw: float) -> np.ndarray:
+def _top_down(frame: Facing, yaw: float) -> np.ndarray:
     """The tool pointing down, its fingers' axis (y) at ``yaw`` [rad] from the frame's u."""
     c, s = math.cos(frame.angle + yaw), math.sin(frame.angle + yaw)
     fingers = np.array([c, s, 0.0])
@@ -183,7 +139,7 @@ def _top_down(frame: Frame, yaw: float) -> np.ndarray:
     return np.column_stack([np.cross(fingers, z), fingers, z])
 
 
-def _paper(frame: Frame) -> np.ndarray:
+def _paper(frame: Facing) -> np.ndarray:
     """The paper's grasp orientation, turned about the world z as its setup is (its cube lay
     at a bearing of -142.8 deg from its start)."""
     from kinematics import euler_to_matrix
@@ -194,7 +150,7 @@ def _paper(frame: Frame) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ paper
 
 
-def _front(frame: Frame, tilt: float = math.radians(30)) -> np.ndarray:
+def _front(frame: Facing, tilt: float = math.radians(30)) -> np.ndarray:
     """The tool approaching along u (away from the start), ``tilt`` [rad] down from level,
     its fingers across (along v)."""
     z = np.array([*(math.cos(tilt) * frame.u), -math.sin(tilt)])
@@ -211,27 +167,27 @@ class Worlds:
 
     def layout(self, family: str, index: int, given_orientation: bool) -> Layout:
         """The ``index``-th layout of ``family``, with the grasp's orientation or without."""
-        frame = Frame(self.rng)
+        frame = Facing.random(self.rng, 2.0, 4.0)
         obstacles, obj, given = getattr(self, f"_{family}")(frame)
         target = None
         if given_orientation and family not in CHOSEN_ONLY:
             target = {"position": obj["position"], "euler": _euler(given)}
         return Layout(f"{family}_{index:03d}", family, obstacles, [obj], target)
 
-    def _table(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+    def _table(self, f: Facing) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
         top = float(self.rng.uniform(0.4, 1.0))
         half = float(self.rng.uniform(0.2, 0.3))
         table = {
             "type": "polygon",
             "vertices": f.box(0, 0, half, half),
-            "height": _m(top),
+            "height": rounded(top),
             "name": "table",
         }
-        cube = _cube(f, *self.rng.uniform(-0.05, 0.05, 2), _m(top))
+        cube = _cube(f, *self.rng.uniform(-0.05, 0.05, 2), rounded(top))
         return [table], cube, _paper(f)
 
     def _shelf(
-        self, f: Frame, gap: tuple[float, float] = (0.15, 0.35)
+        self, f: Facing, gap: tuple[float, float] = (0.15, 0.35)
     ) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
         top = 0.645
         board = top + CUBE + float(self.rng.uniform(*gap))
@@ -240,29 +196,29 @@ class Worlds:
             {
                 "type": "polygon",
                 "vertices": f.box(0, 0, 0.2, 0.4),
-                "z": [_m(board), _m(board + 0.02)],
+                "z": [rounded(board), rounded(board + 0.02)],
                 "name": "board",
             },
             {
                 "type": "polygon",
                 "vertices": f.box(0, 0.41, 0.2, 0.01),
-                "height": _m(board + 0.02),
+                "height": rounded(board + 0.02),
                 "name": "left panel",
             },
             {
                 "type": "polygon",
                 "vertices": f.box(0, -0.41, 0.2, 0.01),
-                "height": _m(board + 0.02),
+                "height": rounded(board + 0.02),
                 "name": "right panel",
             },
         ]
         cube = _cube(f, float(self.rng.uniform(-0.1, 0.0)), float(self.rng.uniform(-0.1, 0.1)), top)
         return obstacles, cube, _front(f)
 
-    def _low_board(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+    def _low_board(self, f: Facing) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
         return self._shelf(f, (0.003, 0.01))
 
-    def _fenced(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+    def _fenced(self, f: Facing) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
         top, gap = 0.645, float(self.rng.uniform(0.09, 0.12))
         z = [top, top + 0.10]
         obstacles = [
@@ -297,7 +253,7 @@ class Worlds:
             _top_down(f, float(self.rng.uniform(-math.pi, math.pi))),
         )
 
-    def _wall(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+    def _wall(self, f: Facing) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
         top, gap = 0.645, float(self.rng.uniform(0.06, 0.10))
         obstacles = [
             {"type": "polygon", "vertices": f.box(0.2 + 0.075, 0, 0.075, 1.5), "name": "wall"},
@@ -306,18 +262,18 @@ class Worlds:
         cube = _cube(f, 0.2 - gap, float(self.rng.uniform(-0.15, 0.15)), top)
         return obstacles, cube, _front(f, math.radians(45))
 
-    def _floor(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+    def _floor(self, f: Facing) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
         height = float(self.rng.uniform(0.9, 1.2))
         x, y = f.at(0, 0)
         post = {
             "name": "post",
-            "position": [_m(x), _m(y), _m(height / 2)],
+            "position": [rounded(x), rounded(y), rounded(height / 2)],
             "euler": {"seq": "ZYX", "deg": [round(math.degrees(f.angle), 2), 0, 0]},
-            "size": [0.05, 0.05, _m(height)],
+            "size": [0.05, 0.05, rounded(height)],
         }
         return [], post, _front(f)
 
-    def _closed_box(self, f: Frame) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
+    def _closed_box(self, f: Facing) -> tuple[list[dict[str, Any]], dict[str, Any], np.ndarray]:
         top = 0.645
         z = [top, top + 0.10]
         obstacles = [
@@ -464,7 +420,7 @@ class LogCheck:
         record = BaseRecord.read(log)
         truth = record.truth  # (N, 4) t, x, y, theta
         if len(truth):
-            clearances = record.clearances(self.config.base.footprint_m(), self.low)
+            clearances = record.clearances(self.config.base.footprintrounded(), self.low)
             run.own_base_contacts = int((np.asarray(clearances) < 0.0).sum())
         joints: list[tuple[float, np.ndarray]] = []
         moves: list[tuple[float, dict[str, Any]]] = []

@@ -42,47 +42,13 @@ sys.path.insert(1, str(ROOT / "bench"))
 
 from _launch import launch  # noqa: E402
 from _report import report  # noqa: E402
+from _rooms import CUBE, Facing, mission_file, rounded  # noqa: E402
 
 from agents.logs import iter_log  # noqa: E402
 from agents.robot.world import WorldSpec  # noqa: E402
 
-ROBOT = ROOT / "configs" / "robuter_ulm.yaml"
-CUBE = 0.04  # [m]
 ON = 0.01  # [m] a cube's bottom this close to a top rests on it
 EXACT = 0.01  # [m] of an exact place
-START_ARM = {
-    "pose": {
-        "position": [51.63, -10.85, 66.5],
-        "length_unit": "cm",
-        "euler": {"seq": "ZXZ", "deg": [-90, -90, -90]},
-    }
-}
-
-
-def _m(value: float) -> float:
-    return round(float(value), 4)
-
-
-class Facing:
-    """A surface's frame: its centre ``d`` from the start at ``angle``; u away, v left."""
-
-    def __init__(self, angle: float, d: float) -> None:
-        """From a bearing [rad] and a distance [m]."""
-        self.angle, self.d = angle, d
-        self.u = np.array([math.cos(angle), math.sin(angle)])
-        self.v = np.array([-self.u[1], self.u[0]])
-
-    def at(self, along: float, left: float) -> tuple[float, float]:
-        """A point ``along`` [m] beyond the centre, ``left`` of it."""
-        x, y = (self.d + along) * self.u + left * self.v
-        return (_m(x), _m(y))
-
-    def box(self, along: float, left: float, half_along: float, half_left: float) -> list:
-        """A rectangle's vertices, its sides along u and v."""
-        return [
-            list(self.at(along + a * half_along, left + b * half_left))
-            for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))
-        ]
 
 
 @dataclass
@@ -126,7 +92,7 @@ class Rooms:
         table = {
             "type": "polygon",
             "vertices": f.box(0, 0, ha, hl),
-            "height": _m(top),
+            "height": rounded(top),
             "name": name,
         }
         spots = [f.at(-0.05, left) for left in (-0.12, 0.0, 0.12)]
@@ -137,11 +103,16 @@ class Rooms:
         top = float(self.rng.uniform(0.5, 0.7))
         board = top + float(self.rng.uniform(0.28, 0.35))
         parts = [
-            {"type": "polygon", "vertices": f.box(0, 0, 0.2, 0.4), "height": _m(top), "name": name},
             {
                 "type": "polygon",
                 "vertices": f.box(0, 0, 0.2, 0.4),
-                "z": [_m(board), _m(board + 0.02)],
+                "height": rounded(top),
+                "name": name,
+            },
+            {
+                "type": "polygon",
+                "vertices": f.box(0, 0, 0.2, 0.4),
+                "z": [rounded(board), rounded(board + 0.02)],
                 "name": f"{name} board",
             },
         ]
@@ -150,7 +121,7 @@ class Rooms:
                 {
                     "type": "polygon",
                     "vertices": f.box(0, side, 0.2, 0.01),
-                    "height": _m(board + 0.02),
+                    "height": rounded(board + 0.02),
                     "name": f"{name} panel",
                 }
             )
@@ -165,7 +136,7 @@ class Rooms:
             {
                 "type": "polygon",
                 "vertices": f.box(0, 0, half, half),
-                "height": _m(top),
+                "height": rounded(top),
                 "name": name,
             }
         ]
@@ -176,7 +147,7 @@ class Rooms:
                 {
                     "type": "polygon",
                     "vertices": f.box(along, left, ha, hl),
-                    "z": [_m(top), _m(top + 0.15)],
+                    "z": [rounded(top), rounded(top + 0.15)],
                     "name": f"{name} wall",
                 }
             )
@@ -209,7 +180,7 @@ class Rooms:
             cubes.append(
                 {
                     "name": name,
-                    "position": [x, y, _m(source.top + CUBE / 2)],
+                    "position": [x, y, rounded(source.top + CUBE / 2)],
                     "euler": {"seq": "ZYX", "deg": [round(float(rng.uniform(-45, 45)), 1), 0, 0]},
                     "size": [CUBE] * 3,
                     "color": colours[k],
@@ -220,7 +191,7 @@ class Rooms:
             place: dict[str, Any] = {"on": target.name}
             if target.kind == "table" and rng.random() < 0.25:
                 x, y = target.facing.at(0.1, float(rng.uniform(-0.1, 0.1)))  # beyond the spots
-                place = {"position": [x, y, _m(target.top + CUBE / 2)]}
+                place = {"position": [x, y, rounded(target.top + CUBE / 2)]}
             steps.append({"type": "pick_place", "object": name, "place": place})
         covered = None
         obstacles = [o for s in surfaces for o in s.obstacles]
@@ -235,7 +206,11 @@ class Rooms:
             lid = covered.top + CUBE + float(rng.uniform(0.005, 0.01))
             for o in covered.obstacles[:1]:
                 obstacles.append(
-                    {**o, "z": [_m(lid), _m(lid + 0.02)], "name": f"{covered.name} low board"}
+                    {
+                        **o,
+                        "z": [rounded(lid), rounded(lid + 0.02)],
+                        "name": f"{covered.name} low board",
+                    }
                 )
                 obstacles[-1].pop("height", None)
         return Room(f"room_{index:03d}", surfaces, obstacles, cubes, steps, impossible)
@@ -259,17 +234,15 @@ class Room:
 
     def mission(self) -> dict[str, Any]:
         """As a mission file."""
-        return {
-            "name": self.name,
-            "description": f"bench/tasks.py: {len(self.objects)} cubes, "
+        return mission_file(
+            self.name,
+            f"bench/tasks.py: {len(self.objects)} cubes, "
             + ", ".join(s.name for s in self.surfaces),
-            "robot": str(ROBOT),
-            "world": {"obstacles": self.obstacles, "objects": self.objects},
-            "start": {"base": {"x": 0, "y": 0, "theta": 0}, "arm": START_ARM},
-            "mission": {"type": "sequence", "steps": self.steps},
-            "speed": 5,
-            "timeout": 600 * len(self.steps),
-        }
+            self.obstacles,
+            self.objects,
+            {"type": "sequence", "steps": self.steps},
+            timeout=600 * len(self.steps),
+        )
 
     def world(self) -> WorldSpec:
         """Its world, validated."""
