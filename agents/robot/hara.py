@@ -59,7 +59,7 @@ from .protocol import (
 )
 from .robot_state import RobotState
 from .settings import WorldSettings
-from .streams import ObjectPose
+from .world import rearranged
 
 T = TypeVar("T")
 log = logging.getLogger(__name__)
@@ -166,7 +166,7 @@ class HARA(Agent):
             self.action.fail(request, f"the hand holds {self.held.name}", "holding")
             return
         self.held = None
-        self._moved(goal.moved)
+        self.world = rearranged(self.world, self.collision, goal.moved)
         self.job = _Job(request, goal.target.matrix(), goal)
         self._plan(pose)
 
@@ -178,7 +178,7 @@ class HARA(Agent):
             holds = "nothing" if self.held is None else self.held.name
             self.action.fail(request, f"the hand holds {holds}, not {goal.object}", "not_held")
             return
-        self._moved(goal.moved)
+        self.world = rearranged(self.world, self.collision, goal.moved)
         inverse = np.linalg.inv(self.held.eeMobject)
         target = goal.pose.matrix() @ inverse
         others = [alternative.matrix() @ inverse for alternative in goal.alternatives]
@@ -197,13 +197,6 @@ class HARA(Agent):
 
         self.collision.hold(self.held)
         self._fold(stowed)
-
-    def _moved(self, moved: list[ObjectPose]) -> None:
-        """Objects that earlier steps put somewhere new: there in the world and its checks."""
-        for placed in moved:
-            if self.world.index_of(placed.name) is not None:
-                self.world = self.world.moved(placed.name, placed.matrix())
-                self.collision.move_solid(placed.name, placed.matrix())
 
     def _q(self) -> np.ndarray:
         joints = self.robot_state.joints

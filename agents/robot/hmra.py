@@ -32,6 +32,7 @@ from kinematics.frames import wrap_angle
 from .protocol import AbortMission, CancelMove, DriveTo, MoveBase, MoveTo, PositionReached
 from .settings import MapSettings
 from .streams import MapState, ObstaclePoints, OdometryReading, path_message
+from .world import rearranged
 
 RETRACE_NEAR = (0.05, 0.1)  # [m, rad] a base this near its last goal retraces its way in
 
@@ -183,11 +184,7 @@ class HMRA(Agent):
         self.activity = "New Position"
         request = move.base
         assert request is not None
-        world = self.config.world()
-        for placed in request.moved:  # objects that earlier steps put somewhere new
-            if world.index_of(placed.name) is not None:
-                world = world.moved(placed.name, placed.matrix())
-                self.arm.collision.move_solid(placed.name, placed.matrix())
+        world = rearranged(self.config.world(), self.arm.collision, request.moved)
         target = move.target
         held = request.held
         if held is None:

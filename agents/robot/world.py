@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import math
 from abc import abstractmethod
-from typing import Annotated, Literal
+from collections.abc import Iterable
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, model_validator
@@ -20,6 +21,11 @@ from agents.errors import InvalidValueError
 from kinematics import Circle, Polygon, euler_to_matrix
 from kinematics.frames import homogeneous, matrix_to_euler
 from kinematics.geometry import Prism
+
+if TYPE_CHECKING:
+    from agents.control.collision_model import ArmCollision
+
+    from .streams import ObjectPose
 
 MAX_OBSTACLES = 1000  # of a world: a floor plan, not a point cloud (the planner's grid is 10 cm)
 MAX_OBJECTS = 100
@@ -277,3 +283,15 @@ class WorldSpec(_Spec):
         xy += extent_points(self.obstacles)
         xs, ys = [p[0] for p in xy] or [0.0], [p[1] for p in xy] or [0.0]
         return (min(xs) - margin, min(ys) - margin, max(xs) + margin, max(ys) + margin)
+
+
+def rearranged(world: WorldSpec, collision: ArmCollision, moved: Iterable[ObjectPose]) -> WorldSpec:
+    """``world`` with the objects earlier steps put somewhere new, moved in ``collision`` too.
+
+    A name ``world`` has no object of is passed over (it is not this world's to move).
+    """
+    for placed in moved:
+        if world.index_of(placed.name) is not None:
+            world = world.moved(placed.name, placed.matrix())
+            collision.move_solid(placed.name, placed.matrix())
+    return world
