@@ -67,7 +67,8 @@ def plan_placement(
     caution. A path into a cleared placement is then judged by exact geometry too, its last
     ``way_in`` [m] and its final turn: the footprint keeps :data:`WAY_IN_CLEARANCE` from
     everything (the cleared cells let the grid pass a last leg or turn that sweeps the
-    footprint into the table beside the placement, where LMRA's monitor stops).
+    footprint into the table beside the placement, where LMRA's monitor stops). A way in that
+    fails it is planned again to a staging pose, with a straight last leg (:func:`_staged_way_in`).
     """
     cells = list(cells)
     sensed = [Circle(x, y, side * math.sqrt(0.5)) for x, y, side in cells]
@@ -114,7 +115,8 @@ def plan_placement(
         if path.success and cleared:
             tight = _tight_way_in(manipulator, planner, path, exact, way_in)
             if tight is not None:
-                path = replace(path, success=False, reason=tight)
+                staged = _staged_way_in(manipulator, planner, world, start, path, exact, way_in)
+                path = staged or replace(path, success=False, reason=tight)
         if path.success and (best is None or path.cost < best[0].cost):
             best = (path, i)
         elif not path.success and closest is None:
@@ -134,6 +136,47 @@ def plan_placement(
 
 
 WAY_IN_CLEARANCE = 0.03  # [m] LMRA's monitor stops nearer than this
+STAGING = (0.5, 0.8)  # [m] a straight last leg's lengths, tried in turn (_staged_way_in)
+
+
+def _staged_way_in(
+    manipulator: MobileManipulator,
+    planner: LatticePlanner,
+    world: PlanningMap,
+    start: Pose2D,
+    tight: PlannedPath,
+    obstacles: Sequence[Circle | Polygon],
+    length: float,
+) -> PlannedPath | None:
+    """A way into ``tight``'s goal on a straight last leg, where the lattice's passed too near.
+
+    The lattice comes into a goal the grid was cleared under from any side; beside a shelf
+    or between a table and a bin, the side it chose may sweep the footprint within
+    :data:`WAY_IN_CLEARANCE`. A base parks the way a driver does: it stops at a staging pose
+    :data:`STAGING` behind the goal (or ahead of it, to back in), then drives straight along
+    its heading into it. That leg is judged by exact geometry, the path to the staging pose
+    by the grid, and the whole last ``length`` [m] by :func:`_tight_way_in`. None: no
+    staging pose gives a way in.
+    """
+    goal = tight.poses[-1]
+    for distance in STAGING:
+        for sign in (1.0, -1.0):  # drive in forward, then back in
+            staging = goal @ Pose2D(-sign * distance, 0.0, 0.0)
+            leg = [Pose2D(*p) for p in planner.move_poses(staging, goal)]
+            if len(manipulator.clear_poses(leg, obstacles, WAY_IN_CLEARANCE)) < len(leg):
+                continue
+            there = planner.plan(world, start, staging)
+            if not there.success:
+                continue
+            path = replace(
+                there,
+                poses=(*there.poses, goal),
+                length=there.length + distance,
+                cost=there.cost + distance,
+            )
+            if _tight_way_in(manipulator, planner, path, obstacles, length) is None:
+                return path
+    return None
 
 
 def _tight_way_in(

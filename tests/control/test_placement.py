@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from agents.control.placement import plan_placement
+from agents.control.placement import WAY_IN_CLEARANCE, plan_placement
 from agents.robot.settings import MapSettings
 from kinematics import Circle, Polygon, Pose2D
 from kinematics.frames import euler_to_matrix, homogeneous, quaternion_to_matrix, rot_z
@@ -68,3 +68,39 @@ def test_a_table_in_any_direction_gets_a_placement_with_a_path(seed):
     x, y = distance * math.cos(bearing), distance * math.sin(bearing)
     target = homogeneous(rot_z(yaw) @ PAPER, (x, y, 0.6653))
     assert_planned(place(target, [table(x, y, turn)]))
+
+
+def test_a_way_in_the_lattice_sweeps_too_near_is_replaced_by_a_straight_last_leg():
+    """bench/tasks.py's room_006, its third step: the one base pose that reaches the cube on
+    the shelf's lower board stands beside the shelf's end; from where the base backed out of
+    the bin, the lattice came into it turning past that end within 3 cm. The way in comes
+    from a staging pose behind it, straight along its heading, clear by exact geometry."""
+    orientation = quaternion_to_matrix([0.0241843, 0.9235629, -0.0100175, 0.3825523])
+    target = homogeneous(orientation, (2.8138, -0.7574, 0.5814))
+    room = [  # the table, the bin and its walls, the shelf, its board and its end panels
+        Polygon(vertices)
+        for vertices in (
+            [(1.2701, 1.2095), (1.5334, 1.5715), (1.0231, 1.9428), (0.7598, 1.5808)],
+            [(-0.3852, -2.2385), (-0.4175, -2.6747), (0.0187, -2.707), (0.051, -2.2708)],
+            [(-0.416, -2.6548), (-0.4175, -2.6747), (0.0187, -2.707), (0.0202, -2.6871)],
+            [(-0.3852, -2.2385), (-0.3867, -2.2584), (0.0496, -2.2908), (0.051, -2.2708)],
+            [(0.0296, -2.2893), (0.0002, -2.6856), (0.0202, -2.6871), (0.0496, -2.2908)],
+            [(-0.3867, -2.2584), (-0.416, -2.6548), (-0.3961, -2.6562), (-0.3667, -2.2599)],
+            [(2.6133, -1.1177), (2.9995, -1.2216), (3.2075, -0.4491), (2.8212, -0.3452)],
+            [(2.6133, -1.1177), (2.9995, -1.2216), (3.2075, -0.4491), (2.8212, -0.3452)],
+            [(2.8212, -0.3452), (3.2075, -0.4491), (3.2126, -0.4298), (2.8264, -0.3258)],
+            [(2.6081, -1.137), (2.9943, -1.2409), (2.9995, -1.2216), (2.6133, -1.1177)],
+        )
+    ]
+    start = Pose2D(0.5627010821830831, -1.5883027746750935, 1.4966201192556765)  # backed out
+    plan = place(target, room, start)
+    assert plan.success, plan.reason
+    staging, goal = plan.path.poses[-2:]
+    assert goal.as_tuple() == pytest.approx(plan.base_pose.as_tuple())
+    assert staging.theta == pytest.approx(goal.theta)
+    ahead = (goal.x - staging.x) * math.cos(goal.theta) + (goal.y - staging.y) * math.sin(
+        goal.theta
+    )
+    assert abs(ahead) == pytest.approx(staging.distance(goal)) and abs(ahead) >= 0.5
+    leg = [Pose2D(*p) for p in PLANNER.move_poses(staging, goal)]
+    assert MANIPULATOR.clear_poses(leg, room, WAY_IN_CLEARANCE) == leg
