@@ -174,16 +174,22 @@ class GraspTest:
         A few IK seeds only (the placement's own solution first); refusals are counted in
         :attr:`refusals` by reason.
         """
+        return lambda pose, q: self.passes(worldMtarget, pose, q, seeds=3)
 
-        def test(pose: Pose2D, q: np.ndarray) -> bool:
-            try:
-                self.motion(worldMtarget, pose, q, seeds=3)
-            except ArmPlanningError as exc:
-                self.refusals[str(exc)] = self.refusals.get(str(exc), 0) + 1
-                return False
-            return True
-
-        return test
+    def passes(
+        self,
+        worldMtarget: np.ndarray,  # noqa: N803
+        pose: Pose2D,
+        q: np.ndarray,
+        seeds: int | None = None,
+    ) -> bool:
+        """Whether the grasp (4, 4) passes from the base's ``pose``, its refusal counted if not."""
+        try:
+            self.motion(worldMtarget, pose, q, seeds)
+        except ArmPlanningError as exc:
+            self.refusals[str(exc)] = self.refusals.get(str(exc), 0) + 1
+            return False
+        return True
 
     def most_often(self) -> str | None:
         """The reason refusals gave most often, None if none."""

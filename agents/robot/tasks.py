@@ -42,7 +42,7 @@ from agents.control.placing import (
     resting_height,
 )
 from agents.control.planner import LatticePlanner
-from agents.errors import ArmPlanningError, TaskError
+from agents.errors import TaskError
 from agents.runtime import Content
 from kinematics import Circle, MobileManipulator, Polygon, Pose2D
 from kinematics.frames import homogeneous, matrix_to_quaternion, rot_z
@@ -326,10 +326,7 @@ class StepPlanner:
         reached: set[str] = set()
         for candidate in targets[:FROM_HERE]:
             self._sync(state)
-            try:
-                test.motion(candidate.worldMee, state.pose, q)
-            except ArmPlanningError as exc:
-                test.refusals[str(exc)] = test.refusals.get(str(exc), 0) + 1
+            if not test.passes(candidate.worldMee, state.pose, q):
                 continue
             reached.add(candidate.name)
             yield candidate.worldMee, state.pose, candidate.name
