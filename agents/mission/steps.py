@@ -118,7 +118,7 @@ class StepWatch:
             record = self.steps[self._current]
             if envelope.performative in (Performative.FAILURE, Performative.REFUSE):
                 record.outcome, record.ended = "failed", envelope.stamp
-                record.reason = content.explanation() if hasattr(content, "explanation") else ""
+                record.reason = content.explanation()
                 return
             if isinstance(content, ObjectGrasped | ObjectPlaced | PositionReached):
                 if isinstance(content, PositionReached) and envelope.sender != "hmra":
