@@ -21,12 +21,14 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from agents.control.arm_planner import ArmPlanner
 from agents.control.collision_model import HeldObject
 from agents.control.grasping import GraspCandidate, GraspTest, box_grasps
 from agents.control.placement import plan_placement
+from agents.control.planner import LatticePlanner
 from agents.errors import AgentError, ArmPlanningError, TaskError
 from agents.runtime import OPERATORS, Agent, Envelope, Failure, Performative
-from kinematics import Pose2D
+from kinematics import MobileManipulator, Pose2D
 from kinematics.config import LENGTH_SCALE, MobileManipulatorConfig, load_yaml
 from kinematics.frames import homogeneous, quaternion_to_matrix
 
@@ -98,6 +100,27 @@ class SA(Agent):
         mission_timeout: float = Field(default=600.0, gt=0, description="[s]")
         watch: list[str] = Field(default_factory=lambda: list(MISSION_AGENTS))
 
+        def step_planner(
+            self, manipulator: MobileManipulator, planner: LatticePlanner, arm: ArmPlanner
+        ) -> StepPlanner:
+            """The judge of a task's steps: these settings, the robot file's gripper and travel."""
+            config = load_yaml(self.robot_config, MobileManipulatorConfig)
+            travel = config.arm.travel
+            return StepPlanner(
+                manipulator,
+                planner,
+                arm,
+                [o.obstacle() for o in self.obstacles],
+                travel=None if travel is None else np.asarray(travel.radians()),
+                stroke=config.gripper.stroke * LENGTH_SCALE[config.gripper.length_unit],
+                finger_axis=config.gripper.axis,
+                approach=self.approach,
+                clearance=self.clearance,
+                reach_tolerance=self.reach_tolerance,
+                candidates=self.placement_candidates,
+                place_candidates=self.place_candidates,
+            )
+
     config: Settings
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -111,24 +134,9 @@ class SA(Agent):
         """Load the robot; follow the odometry; handlers; watch the mission agents."""
         self.manipulator, self.planner = self.config.load()
         self.arm = self.config.arm_planner(self.manipulator, extra_margin=self.config.grasp_slack)
-        config = load_yaml(self.config.robot_config, MobileManipulatorConfig)
-        self.stroke = config.gripper.stroke * LENGTH_SCALE[config.gripper.length_unit]
-        self.finger_axis = config.gripper.axis
+        self.steps = self.config.step_planner(self.manipulator, self.planner, self.arm)
+        self.stroke, self.finger_axis = self.steps.stroke, self.steps.finger_axis
         self._odometry = self.perception.latest(self.bus.key("lmra", "odom"), OdometryReading)
-        self.steps = StepPlanner(
-            self.manipulator,
-            self.planner,
-            self.arm,
-            self.obstacles,
-            travel=None if config.arm.travel is None else np.asarray(config.arm.travel.radians()),
-            stroke=self.stroke,
-            finger_axis=self.finger_axis,
-            approach=self.config.approach,
-            clearance=self.config.clearance,
-            reach_tolerance=self.config.reach_tolerance,
-            candidates=self.config.placement_candidates,
-            place_candidates=self.config.place_candidates,
-        )
         self.world_now = self.config.world()  # the objects where the missions have put them
         self.moved: dict[str, np.ndarray] = {}  # of those, the ones not where the file said
         self.holding: HeldObject | None = None  # what the hand holds, since its grasp
