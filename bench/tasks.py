@@ -266,6 +266,7 @@ class Run:
     moved: float = 0.0  # [m + rad] the base's travel and the arm's
     places_checked: int = 0
     places_off: list[str] = field(default_factory=list)  # this bench's truth check
+    drive: list[str] = field(default_factory=list)  # a failed drive's last seconds (last_drive)
 
 
 def check_places(room: Room, log: Path, run: Run) -> None:
@@ -298,6 +299,34 @@ def check_places(room: Room, log: Path, run: Run) -> None:
             run.places_off.append(f"{name}: not on {place['on']} at {position.round(3).tolist()}")
 
 
+def last_drive(log: Path, lines: int = 40) -> list[str]:
+    """The last drive LMRA was asked for, from the log: a line a second of robot time.
+
+    Each: the robot's time [s], the true pose, the wheel rates commanded and LMRA's activity
+    (what a failed room's line cannot say: where the base went, and what held it).
+    """
+    out: list[str] = []
+    activity, rates, next_at = "", [0.0, 0.0], 0
+    for message in iter_log(log):
+        key = message.key
+        if key.endswith("/lmra/inbox/hmra") and b'"MoveTo"' in message.data:
+            out, next_at = ["a MoveTo to LMRA"], 0
+        elif key.endswith("/lmra/status"):
+            activity = json.loads(message.data)["activity"]
+        elif key.endswith("/lmra/wheel_cmd"):
+            rates = json.loads(message.data)["rates"]
+        elif key.endswith("/sim/truth") and out:
+            truth = json.loads(message.data)
+            if truth["stamp"] >= next_at:
+                next_at = truth["stamp"] + 1_000_000_000
+                out.append(
+                    f"{truth['stamp'] * 1e-9:7.1f} s ({truth['x']:.2f}, {truth['y']:.2f}, "
+                    f"{math.degrees(truth['theta']):.0f} deg) wheels "
+                    f"{' '.join(f'{r:+.2f}' for r in rates)} {activity}"
+                )
+    return out[-lines:]
+
+
 def run_room(room: Room, directory: Path) -> Run:
     """``mobman launch`` the room's task; check its places in its log."""
     directory.mkdir(parents=True, exist_ok=True)
@@ -321,6 +350,8 @@ def run_room(room: Room, directory: Path) -> Run:
     log = directory / room.name / f"{room.name}.mcap"
     if log.exists():
         check_places(room, log, run)
+        if run.outcome != "accomplished" and not room.impossible and "lmra" in run.reason:
+            run.drive = last_drive(log)
     return run
 
 
@@ -351,6 +382,8 @@ def main() -> None:
                 f"{run.wall:.0f} s wall) {why}",
                 flush=True,
             )
+            for line in run.drive:
+                print(f"    {line}", flush=True)
     feasible = [r for r in runs if not r.room.impossible]
     impossible = [r for r in runs if r.room.impossible]
     steps = [s for r in feasible for s in r.steps]
