@@ -103,8 +103,10 @@ def test_bench_runs_quick(script):
         cwd=ROOT,
     )
     figures = json.loads(done.stdout.strip().splitlines()[-1])
-    if script == "tasks.py":  # a failed step must say what it was (the rate is the bench's)
-        assert figures["steps_accomplished"] >= 1, (figures["failures"], done.stdout[-3000:])
+    if script == "tasks.py":  # a failed step must say what it was (the rate is the bench's);
+        # beside the suite the feasible room's place drive has failed at times, blocked beside
+        # the table it picked from: its last seconds are in the output (bench/tasks.py)
+        assert figures["steps_accomplished"] >= 1, (figures["failures"], done.stdout[-8000:])
         assert all(why.startswith("step ") for why in figures["failures"].values()), figures
     for key in KEYS[script]:
         assert figures[key] >= 0 if "late" in key else figures[key] > 0, key
