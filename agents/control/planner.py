@@ -91,6 +91,19 @@ class PlannedPath:
     expansions: int = 0
 
 
+def leg_start(poses: Sequence[Pose2D], near: float = 1e-3) -> Pose2D | None:
+    """Where a path's last leg starts: the last pose before its goal that is not at the goal.
+
+    A planned path may end with a turn in place, a last pose at the goal's position (within
+    ``near`` [m]) turned a little: the leg the base came in on starts before it. None: the
+    path never leaves the goal's position.
+    """
+    if not poses:
+        return None
+    goal = poses[-1]
+    return next((p for p in reversed(poses[:-1]) if p.distance(goal) > near), None)
+
+
 def way_back(at: Pose2D, came_from: Pose2D, holonomic: bool, length: float = 0.5) -> Pose2D | None:
     """Where a base at ``at`` gets back to by retracing ``length`` [m] of the leg it came in on.
 
@@ -664,5 +677,6 @@ __all__ = [
     "PlannedPath",
     "PlannerSettings",
     "PlanningMap",
+    "leg_start",
     "way_back",
 ]

@@ -22,7 +22,7 @@ from pydantic import Field
 from agents.control.collision_model import HeldObject
 from agents.control.grasping import GraspTest
 from agents.control.placement import PlacementPlan, plan_placement, planning_map
-from agents.control.planner import PlannedPath, PlanningMap, way_back
+from agents.control.planner import PlannedPath, PlanningMap, leg_start, way_back
 from agents.control.world_model import ObstacleMap
 from agents.errors import AgentError, ReplyError
 from agents.runtime import Agent, Envelope
@@ -278,8 +278,8 @@ class HMRA(Agent):
         if self.move is not move:
             return
         self.move, self.activity = None, ""
-        if move.path is not None and len(move.path.poses) >= 2 and move.goal is not None:
-            self.arrival = (move.goal, move.path.poses[-2])
+        came_from = None if move.path is None else leg_start(move.path.poses)
+        self.arrival = None if came_from is None or move.goal is None else (move.goal, came_from)
         self.action.reply(move.request, reached)  # M4, relayed to HARA (or SA, for a goto)
 
     def _not_reached(self, move: _Move, error: AgentError) -> None:

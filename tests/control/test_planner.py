@@ -194,3 +194,16 @@ def test_the_way_back_retraces_the_leg_the_base_came_in_on():
     turned = way_back(Pose2D(1.0, 0.0, 1.0), Pose2D(0.0, 0.0, 0.0), holonomic=True, length=0.5)
     assert turned is not None and math.isclose(turned.theta, 0.5)  # half the turn undone
     assert way_back(at, at, holonomic=False) is None
+
+
+def test_a_path_that_ends_turning_in_place_has_its_last_leg_before_the_turn():
+    """A clear shot to a New Position ends at the goal's position turned 0.3 deg: the leg the
+    base came in on (and retraces on its way out) starts where the path started."""
+    from agents.control.planner import leg_start
+
+    start, there = Pose2D(0.0, 0.0, 0.0), Pose2D(-0.7721, -1.694, -1.9985)
+    goal = Pose2D(-0.7721, -1.694, -2.0034)
+    assert leg_start([start, there, goal]) == start
+    assert leg_start([start, goal]) == start
+    assert leg_start([goal, Pose2D(goal.x, goal.y, 0.0), goal]) is None  # only turns
+    assert leg_start([]) is None
