@@ -103,10 +103,8 @@ def test_bench_runs_quick(script):
         cwd=ROOT,
     )
     figures = json.loads(done.stdout.strip().splitlines()[-1])
-    if script == "tasks.py":  # a failed step must say what it was (the rate is the bench's);
-        # beside the suite the feasible room's place drive has failed at times, blocked beside
-        # the table it picked from: its last seconds are in the output (bench/tasks.py)
-        assert figures["steps_accomplished"] >= 1, (figures["failures"], done.stdout[-8000:])
+    if script == "tasks.py":  # both steps of the feasible room; else what held its last drive
+        assert figures["steps_rate"] == 1.0, (figures["failures"], done.stdout[-8000:])
         assert all(why.startswith("step ") for why in figures["failures"].values()), figures
     for key in KEYS[script]:
         assert figures[key] >= 0 if "late" in key else figures[key] > 0, key
