@@ -72,6 +72,30 @@ def blocked_by(
     return None
 
 
+def way_down_blocked(
+    worldMobject: np.ndarray,  # noqa: N803
+    size: Sequence[float],
+    solids: Sequence[Solid],
+    support: str,
+    drop: float,
+    step: float = 0.005,
+) -> str | None:
+    """The solid a box coming straight down its last ``drop`` [m] onto ``worldMobject`` meets.
+
+    The box of ``size`` [m] at every ``step`` [m] of its way down (its ``support`` may be
+    touched, nothing entered): whatever the hand that holds it, a place under a board lower
+    than the box's way down is out. None: the way down is clear.
+    """
+    box = (float(size[0]), float(size[1]), float(size[2]))
+    for dz in np.arange(step, drop + 0.5 * step, step):
+        lifted = worldMobject.copy()
+        lifted[2, 3] += dz
+        hit = blocked_by(box_solid("held", box, lifted), solids, support, 0.0)
+        if hit is not None:
+            return hit[0]
+    return None
+
+
 def place_candidates(
     top: Prism,
     size: Sequence[float],
@@ -167,4 +191,5 @@ __all__ = [
     "place_candidates",
     "resting_height",
     "stands_on",
+    "way_down_blocked",
 ]

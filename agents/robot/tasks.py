@@ -40,6 +40,7 @@ from agents.control.placing import (
     half_height,
     place_candidates,
     resting_height,
+    way_down_blocked,
 )
 from agents.control.planner import LatticePlanner
 from agents.errors import TaskError
@@ -247,10 +248,24 @@ class StepPlanner:
             )
             support: str | None = step.on
         else:
-            places = iter(_turned(step, upright))
             pose = step.pose.matrix()
             bottom = float(pose[2, 3]) - half_height(pose[:3, :3], held.size)
             support = resting_height(pose[0, 3], pose[1, 3], bottom, world.prisms())[1]
+            kept = []
+            for candidate in _turned(step, upright):
+                hit = way_down_blocked(
+                    candidate.worldMobject, held.size, solids, support or "", self.approach
+                )
+                if hit is None:
+                    kept.append(candidate)
+                else:
+                    refusals[hit] += 1
+            if not kept:  # whatever the grasp: the object itself cannot come down there
+                raise NoRoomError(
+                    f"the way down of {held.name}, the last {self.approach:.2f} m above its "
+                    f"place, passes through {refusals.most_common(1)[0][0]}"
+                )
+            places = iter(kept)
         candidates = list(islice(places, FROM_HERE))
         if not candidates:
             near = (

@@ -15,6 +15,7 @@ from agents.control.placing import (
     place_candidates,
     resting_height,
     stands_on,
+    way_down_blocked,
 )
 from agents.control.solids import box_solid, prism_solids, signed_distance
 from kinematics import Circle, Polygon, Prism
@@ -88,3 +89,21 @@ def test_a_released_box_rests_on_the_highest_top_below_it():
     assert resting_height(0.6, 0.2, 0.9, [table, shelf]) == (0.0, None)  # off the edge
     height, name = resting_height(0.1, 0.1, 0.9, [table], [cube])
     assert name == "cube" and math.isclose(height, 0.74)
+
+
+@settings(max_examples=30, deadline=None)
+@given(gap=st.floats(0.0, 0.2), yaw=st.floats(-180, 180))
+def test_a_board_lower_than_the_way_down_blocks_the_place_and_a_higher_one_does_not(gap, yaw):
+    """A cube set down on a table under a board ``gap`` above its top: its last 10 cm straight
+    down pass through the board if and only if the gap is less than those 10 cm."""
+    table = _table(0.0, 0.0, 0.6, 0.6, 0.5)
+    board = Prism(table.shape, 0.54 + gap, 0.56 + gap, "board")
+    solids = [*prism_solids(table), *prism_solids(board)]
+    place = homogeneous(euler_to_matrix("ZYX", (yaw, 0.0, 0.0), degrees=True), (0.3, 0.3, 0.5201))
+    blocked = way_down_blocked(place, (0.04, 0.04, 0.04), solids, "table", 0.10)
+    if gap < 0.1 - 0.005:  # the sampling's step
+        assert blocked == "board"
+    elif gap > 0.1:
+        assert blocked is None
+    assert way_down_blocked(place, (0.04, 0.04, 0.04), solids[:1], "table", 0.10) is None
+

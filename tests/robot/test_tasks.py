@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 
 from agents.control.placing import REST
 from agents.errors import TaskError
@@ -16,9 +19,9 @@ from kinematics import Pose2D
 from tests.conftest import ROOT
 
 
-def judge(name: str) -> tuple[StepPlanner, list, TaskState, np.ndarray]:
-    """A shipped mission's steps, SA's judge of them and the state they start from."""
-    mission = load_mission(ROOT / "missions" / f"{name}.yaml")
+def judge(name: str | Path) -> tuple[StepPlanner, list, TaskState, np.ndarray]:
+    """A mission's steps (a shipped one's, by name), SA's judge of them and their first state."""
+    mission = load_mission(name if isinstance(name, Path) else ROOT / "missions" / f"{name}.yaml")
     settings = SA.Settings.model_validate(swarm_for(mission).agent("sa").settings)
     manipulator, planner = settings.load()
     arm = settings.arm_planner(manipulator, extra_margin=settings.grasp_slack)
@@ -56,3 +59,19 @@ def test_a_place_with_an_empty_hand_is_refused():
     place = next(s for s in task if isinstance(s, PlaceStep))
     with pytest.raises(TaskError, match=r"step 1 \(place on table_b\): the hand holds nothing"):
         steps.plan_steps([place], state, q)
+
+
+def test_an_exact_place_under_a_board_lower_than_the_way_down_is_refused_for_the_board(tmp_path):
+    """Whatever the grasp, the cube cannot come down its last 10 cm there: refused naming the
+    board, after one grasp (not after every grasp with every base pose)."""
+    mission = yaml.safe_load((ROOT / "missions" / "pick_place.yaml").read_text())
+    table_b = next(o for o in mission["world"]["obstacles"] if o.get("name") == "table_b")
+    board = {"type": "polygon", "vertices": table_b["vertices"], "z": [0.50, 0.52]}
+    mission["world"]["obstacles"].append({**board, "name": "board"})
+    mission["robot"] = str(ROOT / "configs" / "robuter_ulm.yaml")
+    mission["mission"]["place"] = {"position": [-2.75, -4.25, 0.4701]}
+    path = tmp_path / "under_board.yaml"
+    path.write_text(yaml.safe_dump(mission))
+    steps, task, state, q = judge(path)
+    with pytest.raises(TaskError, match=r"^step 2 \(place at .*passes through board$"):
+        steps.plan_steps(task, state, q)
