@@ -167,6 +167,7 @@ class Rooms:
         count = objects if objects is not None else 1 if impossible else int(rng.integers(1, 4))
         cubes, steps = [], []
         taken: set[tuple[str, int]] = set()
+        exact: dict[str, list[tuple[float, float]]] = {}  # the exact places on each table
         colours = ([220, 40, 40], [40, 180, 60], [40, 90, 220])
         for k in range(count):
             source = sources[int(rng.integers(len(sources)))]
@@ -191,7 +192,9 @@ class Rooms:
             place: dict[str, Any] = {"on": target.name}
             if target.kind == "table" and rng.random() < 0.25:
                 x, y = target.facing.at(0.1, float(rng.uniform(-0.1, 0.1)))  # beyond the spots
-                place = {"position": [x, y, rounded(target.top + CUBE / 2)]}
+                if all(math.dist((x, y), xy) >= 2 * CUBE for xy in exact.get(target.name, [])):
+                    place = {"position": [x, y, rounded(target.top + CUBE / 2)]}
+                    exact.setdefault(target.name, []).append((x, y))  # else: on it (no overlap)
             steps.append({"type": "pick_place", "object": name, "place": place})
         covered = None
         obstacles = [o for s in surfaces for o in s.obstacles]

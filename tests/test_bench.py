@@ -158,3 +158,23 @@ def test_bench_runs_quick(script):
             figures["per_fault"],
         )
         assert figures["forged_executed"] == 0 and figures["orphans"] == 0
+
+
+@pytest.mark.parametrize("seed", [25, 26, 31])
+def test_every_room_the_task_bench_generates_is_a_valid_mission_file(seed, tmp_path, monkeypatch):
+    """The bench judges the robot on its rooms: a room the validator refuses (two exact places
+    on one spot, seed 26's room_018 once) is the generator's failure, not the robot's."""
+    import numpy as np
+    import yaml
+
+    from agents.mission import load_mission
+
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    import tasks
+
+    rooms = tasks.Rooms(np.random.default_rng(seed))
+    for i in range(20):
+        room = rooms.room(i, i % 5 == 4)
+        path = tmp_path / f"{room.name}.yaml"
+        path.write_text(yaml.safe_dump(room.mission(), sort_keys=False))
+        load_mission(path)  # raises, naming the file, line and field
