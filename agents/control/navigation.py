@@ -355,7 +355,12 @@ class PathFollower:
         s = self.settings
         error = wrap_angle(goal.theta - pose.theta)
         turned_out = abs(error) <= s.heading_tolerance and distance > s.position_tolerance
-        if self._at_position(to_goal, distance) and not turned_out:
+        # at the goal only on the path's last leg: a path may pass by its goal before it comes
+        # back to it (a differential base that must turn round somewhere with room for it)
+        last_leg = (
+            self._on_last_leg() if not self.holonomic else not (track.corners > self._index).any()
+        )
+        if self._at_position(to_goal, distance) and not turned_out and last_leg:
             self.status = NavigationStatus.TURNING
             if abs(error) <= s.heading_tolerance:  # stop, and count once at rest within both
                 at_rest = self._still_since is not None and now - self._still_since >= s.settle
@@ -373,7 +378,6 @@ class PathFollower:
             return self._checked(twist, reach, points, now, pose)
         # straight at the goal only on the path's last leg: cutting its last corner would take
         # the base where the planner did not check the footprint
-        last_leg = not (track.corners > self._index).any()
         if distance < s.approach and last_leg:
             twist, reach = self._approach(pose, to_goal, distance)
         else:

@@ -183,6 +183,34 @@ def test_a_holonomic_base_turns_in_step_with_its_path(period, latency):
             assert abs(math.remainder(pose.theta - planned, math.tau)) < 0.35, (along, pose)
 
 
+def test_a_path_that_passes_its_goal_before_it_comes_back_is_followed_to_its_end():
+    """bench/tasks.py (seed 26) room_013: the base backs out of a place along a straight leg
+    that passes 1 cm beside the next goal, which it must face the other way: the plan turns it
+    round where there is room. Taken for arrival there, the turn in place beside the table
+    was blocked, four times. Now the goal counts on the path's last leg only."""
+    path = [
+        Pose2D(*p)
+        for p in (
+            (1.435, 0.284, -1.759), (1.341, -0.207, -1.759), (1.344, -0.182, -1.107),
+            (1.344, -0.182, -0.785), (1.244, -0.082, -0.785), (1.244, -0.082, 1.571),
+            (1.244, 0.218, 1.571), (1.244, 0.218, 1.107), (1.344, 0.418, 1.107),
+            (1.4213, 0.1591, 1.537),
+        )
+    ]  # fmt: skip
+    follower = PathFollower(MotionLimits(), ((-0.5, 0.5), (-0.34, 0.34)), holonomic=False)
+    follower.start(path, 0.0)
+    pose, now, lowest, dt = path[0], 0.0, math.inf, 0.02  # stepped every 20 ms, exactly
+    for _ in range(5000):
+        twist = follower.step(pose, np.zeros((0, 2)), now)
+        if follower.status.done:
+            break
+        pose, now = pose @ Pose2D(twist[0] * dt, 0.0, twist[2] * dt), now + dt
+        lowest = min(lowest, pose.y)
+    assert follower.status is NavigationStatus.REACHED, follower.reason
+    assert lowest < -0.15  # it went down the leg to where the plan turns it round
+    assert pose.distance(path[-1]) < 0.03
+
+
 def test_an_obstacle_off_the_map_blocks_it_and_it_says_what_it_tried():
     follower, robot, least = drive([], Pose2D(5.0, 0.0, 0.0), unseen=UNSEEN, limit=90.0)
     assert follower.status is NavigationStatus.FAILED
