@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from agents.control.placing import (
     INSET,
+    REST,
     half_height,
     place_candidates,
     resting_height,
@@ -101,9 +102,9 @@ def test_a_board_lower_than_the_way_down_blocks_the_place_and_a_higher_one_does_
     solids = [*prism_solids(table), *prism_solids(board)]
     place = homogeneous(euler_to_matrix("ZYX", (yaw, 0.0, 0.0), degrees=True), (0.3, 0.3, 0.5201))
     blocked = way_down_blocked(place, (0.04, 0.04, 0.04), solids, "table", 0.10)
-    if gap < 0.1 - 0.005:  # the sampling's step
+    if gap < 0.1 - 0.005:  # less than the way down, by the sampling's step
         assert blocked == "board"
-    elif gap > 0.1:
+    elif gap > 0.1 + REST:  # the cube stands REST above the top: its top is that much higher
         assert blocked is None
     assert way_down_blocked(place, (0.04, 0.04, 0.04), solids[:1], "table", 0.10) is None
 
