@@ -158,11 +158,11 @@ class StepWatch:
         asked, step = self._asked, self.task.steps[record.index - 1]
         if truth is None or asked is None or not isinstance(step, PlaceStep):
             return None if truth is not None else f"no truth of {record.object}"
-        if step.pose is not None:
-            wanted = asked.pose.matrix()
-            off = float(np.linalg.norm(truth[:3, 3] - wanted[:3, 3]))
-            rotation = wanted[:3, :3].T @ truth[:3, :3]
-            angle = math.acos(max(-1.0, min(1.0, (float(np.trace(rotation)) - 1.0) / 2.0)))
+        if step.pose is not None:  # the pose asked for, or (a turn left free) a turn of it
+            off, angle = min(
+                (_offset(truth, pose.matrix()) for pose in (asked.pose, *asked.alternatives)),
+                key=lambda o: (o[0] > PLACE_TOLERANCE[0] or o[1] > PLACE_TOLERANCE[1], o),
+            )
             if off > PLACE_TOLERANCE[0] or angle > PLACE_TOLERANCE[1]:
                 return (
                     f"{record.object} stands {off * 1000:.1f} mm and {math.degrees(angle):.1f} deg "
@@ -188,6 +188,13 @@ class StepWatch:
         """Every step, for the report."""
         with self._lock:
             return [s.as_dict() for s in self.steps]
+
+
+def _offset(truth: np.ndarray, wanted: np.ndarray) -> tuple[float, float]:
+    """How far (4, 4) ``truth`` is from ``wanted``: [m] between their origins, [rad] of turn."""
+    rotation = wanted[:3, :3].T @ truth[:3, :3]
+    angle = math.acos(max(-1.0, min(1.0, (float(np.trace(rotation)) - 1.0) / 2.0)))
+    return float(np.linalg.norm(truth[:3, 3] - wanted[:3, 3])), angle
 
 
 def _pose_dict(pose: np.ndarray) -> dict[str, Any]:
