@@ -420,7 +420,7 @@ class LogCheck:
         record = BaseRecord.read(log)
         truth = record.truth  # (N, 4) t, x, y, theta
         if len(truth):
-            clearances = record.clearances(self.config.base.footprintrounded(), self.low)
+            clearances = record.clearances(self.config.base.footprint_m(), self.low)
             run.own_base_contacts = int((np.asarray(clearances) < 0.0).sum())
         joints: list[tuple[float, np.ndarray]] = []
         moves: list[tuple[float, dict[str, Any]]] = []
